@@ -1,0 +1,51 @@
+//! Shared DDS wiring for the magscan nodes: `--ros-args` parsing, one config struct per node mapped
+//! to ROS parameters, loopback-only participants by default, the QoS table of DESIGN.md, and the
+//! injected clocks.
+#![warn(missing_docs)]
+
+pub mod args;
+pub mod clock;
+pub mod net;
+pub mod node;
+pub mod params;
+pub mod qos;
+pub mod stamp;
+
+pub use args::RosArgs;
+pub use clock::{Clock, ScaledWallClock, SetClock};
+pub use net::{DiscoveryRange, NetworkConfig};
+pub use node::{drain, RosNode, TypeName, Waiter};
+
+/// Everything a node's `main` needs before it builds its node: the parsed ROS arguments, the node
+/// name and namespace, and its config with defaults overridden by `-p` / `--params-file`.
+pub struct Startup<C> {
+    /// Parsed arguments.
+    pub args: RosArgs,
+    /// The node's config.
+    pub config: C,
+    /// Network (domain, discovery range) from the environment.
+    pub net: NetworkConfig,
+}
+
+/// Parses `argv` (without the program name) for node `default_name` with config `defaults`.
+/// Every error is one line naming the problem.
+pub fn startup<C>(default_name: &str, argv: Vec<String>, defaults: C) -> Result<Startup<C>, String>
+where
+    C: serde::Serialize + serde::de::DeserializeOwned,
+{
+    let args = RosArgs::parse(argv).map_err(|e| e.to_string())?;
+    let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
+    let ns = args.namespace.clone().unwrap_or_else(|| "/".to_string());
+    let overrides = args.collect_params(&name, &ns)?;
+    let config = params::apply_params(&name, &defaults, &overrides)?;
+    let net = NetworkConfig::from_env()?;
+    Ok(Startup { args, config, net })
+}
+
+/// Runs `body`; on error prints `program: error: MESSAGE` (one line) and exits 1.
+pub fn exit_on_error(program: &str, result: Result<(), String>) {
+    if let Err(e) = result {
+        eprintln!("{program}: error: {}", e.replace('\n', " "));
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,161 @@
+//! A ROS node on a loopback-restricted participant: name/namespace from `--ros-args`, the node's
+//! config declared as ROS parameters (served by ros2-client's parameter services in a spinner
+//! thread, so `ros2 param list/get` work), rosout logging, topic remapping, explicit QoS, and a
+//! [`Waiter`] that blocks until any registered subscription has data.
+
+use std::time::Duration;
+
+use ros2_client::{
+    dds::rustdds::mio1::{event::Source, Events, Interest, Poll, Token},
+    log::LogLevel,
+    MessageTypeName, Name, NodeName, NodeOptions, Publisher, QosProfile, Subscription,
+};
+use serde::{de::DeserializeOwned, Serialize};
+
+use crate::args::RosArgs;
+use crate::net::NetworkConfig;
+
+/// A ROS 2 message type name, e.g. `("nav_msgs", "Odometry")`.
+pub type TypeName = (&'static str, &'static str);
+
+/// A running ROS node (context + node + spinner thread).
+pub struct RosNode {
+    node: ros2_client::Node,
+    name: String,
+    args: RosArgs,
+    _context: ros2_client::Context,
+}
+
+impl RosNode {
+    /// Creates the node `default_name` (or `-r __node:=`) in `/` (or `-r __ns:=`) with `parameters`
+    /// declared and rosout enabled, on a participant restricted by `net`.
+    pub fn new(
+        default_name: &str,
+        args: &RosArgs,
+        net: &NetworkConfig,
+        parameters: Vec<(String, ros2_client::ParameterValue)>,
+    ) -> Result<RosNode, String> {
+        let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
+        let namespace = args.namespace.clone().unwrap_or_else(|| "/".to_string());
+        let context = net.context()?;
+        let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
+        for (k, v) in parameters {
+            options = options.declare_parameter(&k, v);
+        }
+        let node_name = NodeName::new(&namespace, &name).map_err(|e| format!("bad node name `{namespace}/{name}`: {e:?}"))?;
+        let mut node = context.new_node(node_name, options).map_err(|e| format!("cannot create node {name}: {e:?}"))?;
+        let spinner = node.spinner().map_err(|e| format!("cannot create spinner: {e:?}"))?;
+        std::thread::Builder::new()
+            .name(format!("{name}-spinner"))
+            .spawn(move || {
+                if let Err(e) = futures::executor::block_on(spinner.spin()) {
+                    log::warn!("spinner stopped: {e:?}");
+                }
+            })
+            .map_err(|e| format!("cannot start spinner thread: {e}"))?;
+        Ok(RosNode { node, name, args: args.clone(), _context: context })
+    }
+
+    /// The node's (possibly remapped) name.
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The underlying ros2-client node.
+    pub fn inner(&mut self) -> &mut ros2_client::Node {
+        &mut self.node
+    }
+
+    fn topic(&mut self, topic: &str, ty: TypeName, qos: &QosProfile) -> Result<ros2_client::dds::rustdds::Topic, String> {
+        let remapped = self.args.remap_topic(&self.name, topic);
+        let (ns, base) = match remapped.rsplit_once('/') {
+            Some((ns, base)) => (if ns.is_empty() { "/" } else { ns }, base),
+            None => ("", remapped.as_str()),
+        };
+        let name = Name::new(ns, base).map_err(|e| format!("bad topic name `{remapped}`: {e:?}"))?;
+        self.node
+            .create_topic(&name, MessageTypeName::new(ty.0, ty.1), qos)
+            .map_err(|e| format!("cannot create topic {remapped}: {e:?}"))
+    }
+
+    /// A publisher on `topic` (remapped) with exactly `qos`.
+    pub fn publisher<M: Serialize>(&mut self, topic: &str, ty: TypeName, qos: QosProfile) -> Result<Publisher<M>, String> {
+        let t = self.topic(topic, ty, &qos)?;
+        self.node.create_publisher(&t, Some(qos)).map_err(|e| format!("cannot publish {topic}: {e:?}"))
+    }
+
+    /// A subscription on `topic` (remapped) with exactly `qos`.
+    pub fn subscription<M: DeserializeOwned + 'static>(
+        &mut self,
+        topic: &str,
+        ty: TypeName,
+        qos: QosProfile,
+    ) -> Result<Subscription<M>, String> {
+        let t = self.topic(topic, ty, &qos)?;
+        self.node.create_subscription(&t, Some(qos)).map_err(|e| format!("cannot subscribe {topic}: {e:?}"))
+    }
+
+    /// Logs to /rosout and stderr.
+    pub fn log(&self, level: LogLevel, msg: &str) {
+        eprintln!("[{}] [{}]: {msg}", level_name(level), self.name);
+        ros2_client::rosout!(self.node, level, "{}", msg);
+    }
+}
+
+fn level_name(l: LogLevel) -> &'static str {
+    match l {
+        LogLevel::Fatal => "FATAL",
+        LogLevel::Error => "ERROR",
+        LogLevel::Warn => "WARN",
+        LogLevel::Info => "INFO",
+        LogLevel::Debug => "DEBUG",
+    }
+}
+
+/// Blocks until one of the registered subscriptions has data (or a timeout). Registrations are
+/// edge-triggered: after `wait` returns, drain every subscription with `take()` until `None`.
+pub struct Waiter {
+    poll: Poll,
+    events: Events,
+    next: usize,
+}
+
+impl Waiter {
+    /// An empty waiter.
+    pub fn new() -> Result<Waiter, String> {
+        Ok(Waiter { poll: Poll::new().map_err(|e| format!("mio poll: {e}"))?, events: Events::with_capacity(64), next: 0 })
+    }
+
+    /// Registers a subscription.
+    pub fn register<S: Source>(&mut self, source: &mut S) -> Result<(), String> {
+        self.next += 1;
+        self.poll
+            .registry()
+            .register(source, Token(self.next), Interest::READABLE)
+            .map_err(|e| format!("mio register: {e}"))
+    }
+
+    /// Waits up to `timeout` for data on any registered subscription.
+    pub fn wait(&mut self, timeout: Duration) {
+        if let Err(e) = self.poll.poll(&mut self.events, Some(timeout)) {
+            if e.kind() != std::io::ErrorKind::Interrupted {
+                log::warn!("poll: {e}");
+            }
+        }
+    }
+}
+
+/// Takes every pending sample from `sub` (logging, not failing, on a deserialization error).
+pub fn drain<M: DeserializeOwned + 'static>(sub: &Subscription<M>) -> Vec<M> {
+    let mut out = Vec::new();
+    loop {
+        match sub.take() {
+            Ok(Some((m, _info))) => out.push(m),
+            Ok(None) => break,
+            Err(e) => {
+                log::warn!("dropping an undecodable sample: {e:?}");
+            }
+        }
+    }
+    out
+}
