@@ -1,0 +1,206 @@
+//! Checkpoints in safetensors: every network's weights (linear weights `[out, in]` as PyTorch
+//! stores them), the observation-normalisation statistics, and as string metadata the format tag,
+//! algorithm, environment kind, observation set, dimensions, step and the whole behaviour config as
+//! JSON. Load errors are one line naming the file and the problem.
+
+use std::collections::{BTreeMap, HashMap};
+use std::path::Path;
+
+use anyhow::{anyhow, bail, Context};
+use safetensors::tensor::{Dtype, SafeTensors, TensorView};
+
+use crate::config::{Activation, Behavior};
+use crate::networks::{PlainLinear, RunningNorm};
+
+/// Format tag written into every checkpoint.
+pub const FORMAT: &str = "magscan-policy/1";
+
+/// What a checkpoint says about itself.
+#[derive(Clone, Debug, PartialEq)]
+pub struct CheckpointMeta {
+    /// "ppo" or "sac".
+    pub algo: String,
+    /// Environment kind trained on ("capsule", "pendulum").
+    pub env_kind: String,
+    /// Observation set name ("paper", "extended"; "pendulum" for Pendulum).
+    pub obs_set: String,
+    /// Observation length.
+    pub obs_dim: usize,
+    /// Action length.
+    pub action_dim: usize,
+    /// Environment steps trained so far.
+    pub step: u64,
+    /// The behaviour config it was trained with.
+    pub behavior: Behavior,
+}
+
+/// An in-memory checkpoint: named f32 tensors plus normalisation statistics and metadata.
+#[derive(Clone, Debug)]
+pub struct Checkpoint {
+    /// Metadata.
+    pub meta: CheckpointMeta,
+    /// Observation normalisation.
+    pub norm: RunningNorm,
+    /// name → (shape, values).
+    pub tensors: BTreeMap<String, (Vec<usize>, Vec<f32>)>,
+}
+
+impl Checkpoint {
+    /// An empty checkpoint.
+    pub fn new(meta: CheckpointMeta, norm: RunningNorm) -> Self {
+        Checkpoint { meta, norm, tensors: BTreeMap::new() }
+    }
+
+    /// Adds an MLP's layers under `prefix` (`prefix.layers.{i}.weight|bias`).
+    pub fn put_layers(&mut self, prefix: &str, layers: &[PlainLinear]) {
+        for (i, l) in layers.iter().enumerate() {
+            self.tensors.insert(format!("{prefix}.layers.{i}.weight"), (vec![l.d_out, l.d_in], l.weight.clone()));
+            self.tensors.insert(format!("{prefix}.layers.{i}.bias"), (vec![l.d_out], l.bias.clone()));
+        }
+    }
+
+    /// Adds one tensor.
+    pub fn put(&mut self, name: &str, shape: Vec<usize>, values: Vec<f32>) {
+        self.tensors.insert(name.to_string(), (shape, values));
+    }
+
+    /// A tensor by name with an expected shape.
+    pub fn get(&self, name: &str, shape: &[usize]) -> anyhow::Result<Vec<f32>> {
+        let (s, v) = self.tensors.get(name).ok_or_else(|| anyhow!("tensor `{name}` is missing"))?;
+        if s != shape {
+            bail!("tensor `{name}` has shape {s:?}, expected {shape:?}");
+        }
+        Ok(v.clone())
+    }
+
+    /// The MLP under `prefix`, checking that its first layer takes `d_in` inputs, its last gives
+    /// `d_out` outputs, and consecutive shapes chain.
+    pub fn get_layers(&self, prefix: &str, d_in: usize, d_out: usize) -> anyhow::Result<Vec<PlainLinear>> {
+        let mut layers = Vec::new();
+        let mut expected_in = d_in;
+        for i in 0.. {
+            let wname = format!("{prefix}.layers.{i}.weight");
+            let Some((shape, w)) = self.tensors.get(&wname) else { break };
+            if shape.len() != 2 || shape[1] != expected_in {
+                bail!("tensor `{wname}` has shape {shape:?}, expected [_, {expected_in}]");
+            }
+            let out = shape[0];
+            let b = self.get(&format!("{prefix}.layers.{i}.bias"), &[out])?;
+            layers.push(PlainLinear { weight: w.clone(), bias: b, d_in: expected_in, d_out: out });
+            expected_in = out;
+        }
+        if layers.is_empty() {
+            bail!("tensor `{prefix}.layers.0.weight` is missing");
+        }
+        if expected_in != d_out {
+            bail!("network `{prefix}` outputs {expected_in} values, expected {d_out}");
+        }
+        Ok(layers)
+    }
+
+    /// The hidden activation recorded in the config.
+    pub fn activation(&self) -> Activation {
+        self.meta.behavior.network_settings.activation
+    }
+
+    /// Writes the checkpoint (to a temporary file renamed into place, so a crash never leaves a
+    /// half-written checkpoint).
+    pub fn save(&self, path: &Path) -> anyhow::Result<()> {
+        let mut raw: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
+        for (name, (shape, v)) in &self.tensors {
+            raw.push((name.clone(), Dtype::F32, shape.clone(), v.iter().flat_map(|x| x.to_le_bytes()).collect()));
+        }
+        let f64s = |v: &[f64]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
+        let d = self.norm.mean.len();
+        raw.push(("obs_norm.mean".into(), Dtype::F64, vec![d], f64s(&self.norm.mean)));
+        raw.push(("obs_norm.var".into(), Dtype::F64, vec![d], f64s(&self.norm.var)));
+        raw.push(("obs_norm.count".into(), Dtype::F64, vec![1], f64s(&[self.norm.count])));
+        let views = raw
+            .iter()
+            .map(|(n, dt, s, b)| Ok((n.clone(), TensorView::new(*dt, s.clone(), b)?)))
+            .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
+        let m = &self.meta;
+        let metadata: HashMap<String, String> = [
+            ("format", FORMAT.to_string()),
+            ("algo", m.algo.clone()),
+            ("env_kind", m.env_kind.clone()),
+            ("obs_set", m.obs_set.clone()),
+            ("obs_dim", m.obs_dim.to_string()),
+            ("action_dim", m.action_dim.to_string()),
+            ("step", m.step.to_string()),
+            ("obs_norm_enabled", self.norm.enabled.to_string()),
+            ("config", serde_json::to_string(&m.behavior)?),
+        ]
+        .into_iter()
+        .map(|(k, v)| (k.to_string(), v))
+        .collect();
+        let bytes = safetensors::serialize(views, Some(metadata))?;
+        let tmp = path.with_extension("safetensors.tmp");
+        std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
+        std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+        Ok(())
+    }
+
+    /// Reads a checkpoint; every failure is one line naming the file.
+    pub fn load(path: &Path) -> anyhow::Result<Self> {
+        let shown = path.display();
+        let bytes = std::fs::read(path).map_err(|e| anyhow!("cannot read checkpoint {shown}: {e}"))?;
+        Self::from_bytes(&bytes).map_err(|e| anyhow!("checkpoint {shown}: {e:#}"))
+    }
+
+    fn from_bytes(bytes: &[u8]) -> anyhow::Result<Self> {
+        let st = SafeTensors::deserialize(bytes).map_err(|e| anyhow!("not a valid safetensors file ({e})"))?;
+        let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| anyhow!("not a valid safetensors file ({e})"))?;
+        let md = header.metadata().clone().unwrap_or_default();
+        let field = |k: &str| md.get(k).cloned().ok_or_else(|| anyhow!("metadata `{k}` is missing (not a magscan policy?)"));
+        let format = field("format")?;
+        if format != FORMAT {
+            bail!("unsupported format `{format}`, expected `{FORMAT}`");
+        }
+        let num = |k: &str| -> anyhow::Result<u64> { field(k)?.parse().map_err(|_| anyhow!("metadata `{k}` is not a number")) };
+        let behavior: Behavior =
+            serde_json::from_str(&field("config")?).map_err(|e| anyhow!("metadata `config` is not a valid config ({e})"))?;
+        let meta = CheckpointMeta {
+            algo: field("algo")?,
+            env_kind: field("env_kind")?,
+            obs_set: field("obs_set")?,
+            obs_dim: num("obs_dim")? as usize,
+            action_dim: num("action_dim")? as usize,
+            step: num("step")?,
+            behavior,
+        };
+        let mut tensors = BTreeMap::new();
+        let mut f64_tensors: HashMap<String, Vec<f64>> = HashMap::new();
+        for (name, view) in st.tensors() {
+            match view.dtype() {
+                Dtype::F32 => {
+                    let v = view.data().chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
+                    tensors.insert(name, (view.shape().to_vec(), v));
+                }
+                Dtype::F64 => {
+                    let v = view
+                        .data()
+                        .chunks_exact(8)
+                        .map(|c| f64::from_le_bytes(c.try_into().expect("8 bytes")))
+                        .collect();
+                    f64_tensors.insert(name, v);
+                }
+                other => bail!("tensor `{name}` has unsupported dtype {other:?}"),
+            }
+        }
+        let mut stat = |k: &str, len: usize| -> anyhow::Result<Vec<f64>> {
+            let v = f64_tensors.remove(k).ok_or_else(|| anyhow!("tensor `{k}` is missing"))?;
+            if v.len() != len {
+                bail!("tensor `{k}` has {} values, expected {len}", v.len());
+            }
+            Ok(v)
+        };
+        let norm = RunningNorm {
+            mean: stat("obs_norm.mean", meta.obs_dim)?,
+            var: stat("obs_norm.var", meta.obs_dim)?,
+            count: stat("obs_norm.count", 1)?[0],
+            enabled: field("obs_norm_enabled")? == "true",
+        };
+        Ok(Checkpoint { meta, norm, tensors })
+    }
+}

@@ -1,0 +1,58 @@
+//! Policies and learning for magscan: networks (burn, flex CPU backend), PPO and SAC, ML-Agents
+//! style trainer configs, safetensors checkpoints, the generic training loop, Pendulum-v1 for
+//! validation, and [`LoadedPolicy`], a trained checkpoint as a [`sim_core::baselines::Policy`].
+#![warn(missing_docs)]
+
+pub mod checkpoint;
+pub mod config;
+pub mod networks;
+pub mod pendulum;
+pub mod plots;
+pub mod policy;
+pub mod ppo;
+pub mod sac;
+pub mod trainer;
+
+pub use policy::{load_policy, LoadedPolicy};
+
+use sim_core::env::BatchedStep;
+
+/// Losses and entropy of one update (averaged over its minibatches).
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct UpdateStats {
+    /// Surrogate (PPO) or actor (SAC) loss.
+    pub policy_loss: f64,
+    /// Value (PPO) or critic (SAC) loss.
+    pub value_loss: f64,
+    /// Policy entropy (PPO: exact; SAC: −mean log π).
+    pub entropy: f64,
+}
+
+/// What the training loop needs from a learner.
+pub trait Algorithm {
+    /// Exploration actions (each in [-1, 1]) for the current observation of every environment.
+    fn act(&mut self, obs: &[Vec<f32>], total_steps: u64) -> Vec<Vec<f32>>;
+    /// Stores the batched step that followed the last `act`, and updates when due.
+    fn observe(&mut self, steps: &[BatchedStep], total_steps: u64) -> Option<UpdateStats>;
+    /// The learning rate in force at `step`.
+    fn learning_rate(&self, step: u64) -> f64;
+    /// Deterministic actions (for evaluation).
+    fn deterministic(&mut self, obs: &[Vec<f32>]) -> Vec<Vec<f32>>;
+    /// A checkpoint of the current state (`meta.algo` and `meta.behavior` are filled in).
+    fn checkpoint(&self, meta: checkpoint::CheckpointMeta) -> checkpoint::Checkpoint;
+}
+
+/// Runs `f` on the single thread reserved for network arithmetic (burn flex uses rayon; one
+/// compute thread measured faster than two on this 2-core machine and leaves a core to the
+/// simulator).
+pub fn on_compute_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
+    POOL.get_or_init(|| {
+        rayon::ThreadPoolBuilder::new()
+            .num_threads(1)
+            .thread_name(|_| "magscan-nn".into())
+            .build()
+            .expect("a one-thread rayon pool always builds")
+    })
+    .install(f)
+}

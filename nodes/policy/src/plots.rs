@@ -1,0 +1,122 @@
+//! PNG curves from progress CSVs (plotters, bitmap backend).
+
+use std::path::Path;
+
+use anyhow::{anyhow, Context};
+use plotters::prelude::*;
+
+use crate::trainer::read_csv;
+
+/// Curves drawn for every run, with their axis labels.
+pub const CURVES: [(&str, &str); 7] = [
+    ("cumulative_reward", "cumulative reward (mean episode return)"),
+    ("episode_length", "episode length (steps)"),
+    ("policy_loss", "policy loss"),
+    ("value_loss", "value loss"),
+    ("entropy", "entropy"),
+    ("learning_rate", "learning rate"),
+    ("coverage_150", "coverage at 150 s (%)"),
+];
+
+/// One labelled series of (step, value).
+pub type Series = (String, Vec<(f64, f64)>);
+
+/// The (step, value) points of `column` in a progress CSV (rows without a value are skipped).
+pub fn column(path: &Path, name: &str) -> anyhow::Result<Vec<(f64, f64)>> {
+    let (header, rows) = read_csv(path)?;
+    let c = header.iter().position(|h| h == name).ok_or_else(|| anyhow!("{} has no column `{name}`", path.display()))?;
+    Ok(rows.iter().filter_map(|r| Some((r.first().copied().flatten()?, r.get(c).copied().flatten()?))).collect())
+}
+
+/// Draws several series on one chart.
+pub fn draw_lines(path: &Path, title: &str, y_label: &str, series: &[Series]) -> anyhow::Result<()> {
+    draw_into(&BitMapBackend::new(path, (900, 560)).into_drawing_area(), title, y_label, series)
+        .with_context(|| format!("cannot draw {}", path.display()))
+}
+
+fn draw_into<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, title: &str, y_label: &str, series: &[Series]) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
+    area.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let pts: Vec<&(f64, f64)> = series.iter().flat_map(|(_, s)| s.iter()).collect();
+    if pts.is_empty() {
+        area.titled(&format!("{title} (no data)"), ("sans-serif", 22)).map_err(|e| anyhow!("{e}"))?;
+        area.present().map_err(|e| anyhow!("{e}"))?;
+        return Ok(());
+    }
+    let (x0, x1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
+    let (mut y0, mut y1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.1), b.max(p.1)));
+    if (y1 - y0).abs() < 1e-12 {
+        y0 -= 1.0;
+        y1 += 1.0;
+    }
+    let pad = 0.05 * (y1 - y0);
+    let x1 = if x1 > x0 { x1 } else { x0 + 1.0 };
+    let mut chart = ChartBuilder::on(area)
+        .caption(title, ("sans-serif", 22))
+        .margin(12)
+        .x_label_area_size(40)
+        .y_label_area_size(70)
+        .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
+        .map_err(|e| anyhow!("{e}"))?;
+    chart
+        .configure_mesh()
+        .x_desc("environment steps")
+        .y_desc(y_label)
+        .draw()
+        .map_err(|e| anyhow!("{e}"))?;
+    for (i, (label, s)) in series.iter().enumerate() {
+        let color = Palette99::pick(i).to_rgba();
+        chart
+            .draw_series(LineSeries::new(s.iter().copied(), color.stroke_width(2)))
+            .map_err(|e| anyhow!("{e}"))?
+            .label(label.as_str())
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    }
+    if series.len() > 1 || !series[0].0.is_empty() {
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.8))
+            .border_style(BLACK)
+            .draw()
+            .map_err(|e| anyhow!("{e}"))?;
+    }
+    area.present().map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
+
+/// One PNG per curve of one run, into `dir`.
+pub fn plot_run(csv: &Path, dir: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    for (name, label) in CURVES {
+        let s = column(csv, name)?;
+        draw_lines(&dir.join(format!("{name}.png")), name, label, &[(String::new(), s)])?;
+    }
+    Ok(())
+}
+
+/// One PNG per curve overlaying several runs (e.g. learning rates), into `dir`.
+pub fn plot_overlay(runs: &[(String, std::path::PathBuf)], dir: &Path, prefix: &str) -> anyhow::Result<()> {
+    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+    for (name, label) in CURVES {
+        let series = runs.iter().map(|(l, p)| Ok((l.clone(), column(p, name)?))).collect::<anyhow::Result<Vec<_>>>()?;
+        draw_lines(&dir.join(format!("{prefix}{name}.png")), &format!("{prefix}{name}"), label, &series)?;
+    }
+    Ok(())
+}
+
+/// The paper's Figures 4-6 style: reward, episode length, entropy, policy loss and value loss of
+/// several runs (PPO vs SAC) in one PNG.
+pub fn plot_comparison(runs: &[(String, std::path::PathBuf)], path: &Path) -> anyhow::Result<()> {
+    let root = BitMapBackend::new(path, (1500, 900)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    let panels = root.split_evenly((2, 3));
+    let names = ["cumulative_reward", "episode_length", "entropy", "policy_loss", "value_loss", "coverage_150"];
+    for (panel, name) in panels.iter().zip(names) {
+        let series = runs.iter().map(|(l, p)| Ok((l.clone(), column(p, name)?))).collect::<anyhow::Result<Vec<_>>>()?;
+        draw_into(panel, name, name, &series)?;
+    }
+    root.present().map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}

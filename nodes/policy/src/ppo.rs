@@ -1,0 +1,491 @@
+//! Proximal policy optimisation (Schulman et al. 2017) with ML-Agents' semantics, in one file.
+//!
+//! * Policy: Gaussian with a state-independent log-std (ML-Agents' PPO: `conditional_sigma: false`,
+//!   no tanh squash); the sampled action is clipped to [-1, 1] for the environment (ML-Agents clips
+//!   to ±3 and divides by 3; we clip at ±1 as Stable-Baselines3 does, so a unit of action is a unit
+//!   of command). Separate critic network (`shared_critic: false`).
+//! * Rollout: `buffer_size` transitions over all environments, GAE(γ, λ) with bootstrapping on
+//!   time-limit truncation (value of the final observation) and every `time_horizon` steps.
+//! * Loss: clipped surrogate + `value_coef`·value loss − β·entropy, one Adam over both networks.
+//!   Value clipping (ML-Agents' `trust_region_value_loss`: max of the clipped and unclipped squared
+//!   errors, clipped by the same ε) is ON by default because ML-Agents does it; `clip_value: false`
+//!   gives SB3's plain MSE. Advantages are normalised over the whole buffer (ML-Agents).
+//! * Schedules: learning rate, β and ε decay linearly to 1e-10, 1e-5 and 0.1 at `max_steps`
+//!   (ML-Agents' `DecayedValue` floors) or stay constant.
+//! * Observation normalisation (running mean/var, `network_settings.normalize`): statistics are
+//!   updated with each batch of observations before acting; normalised observations are stored, so
+//!   the first epoch's ratio is exactly 1.
+//! * Adam with ε = 1e-8 (PyTorch's default; burn's default is 1e-5). No gradient clipping unless
+//!   `max_grad_norm` is set (then a global L2 norm over all parameters, like `clip_grad_norm_`).
+
+use burn::module::{Module, Param};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Tensor, TensorData};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+use sim_core::env::BatchedStep;
+
+use crate::checkpoint::{Checkpoint, CheckpointMeta};
+use crate::config::{Behavior, Schedule};
+use crate::networks::{self, clip_grad_norm, gaussian_log_prob, plain_device, scalar, tensor2, to_vec, Mlp, RunningNorm};
+use crate::{Algorithm, UpdateStats};
+
+/// PPO hyperparameters; field names are ML-Agents' (`hyperparameters:` block), defaults are the
+/// paper's Table I where it gives them and ML-Agents' otherwise.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct PpoHyperparameters {
+    /// Minibatch size (Table I: 512).
+    pub batch_size: usize,
+    /// Transitions per update, over all environments (Table I: 4096).
+    pub buffer_size: usize,
+    /// Initial Adam learning rate (Table I: 1e-3).
+    pub learning_rate: f64,
+    /// Learning-rate schedule (Table I: linear).
+    pub learning_rate_schedule: Schedule,
+    /// Entropy coefficient β (Table I: 0.005).
+    pub beta: f64,
+    /// β schedule (ML-Agents: defaults to the learning-rate schedule).
+    pub beta_schedule: Option<Schedule>,
+    /// Surrogate clip ε (Table I: 0.2).
+    pub epsilon: f64,
+    /// ε schedule (ML-Agents: defaults to the learning-rate schedule).
+    pub epsilon_schedule: Option<Schedule>,
+    /// GAE λ (Table I: 0.95).
+    pub lambd: f64,
+    /// Passes over the buffer per update (Table I: 5).
+    pub num_epoch: usize,
+    /// Accepted for ML-Agents compatibility; must be false (separate critic).
+    pub shared_critic: bool,
+    /// Extension: clip the value loss like ML-Agents (default true).
+    pub clip_value: bool,
+    /// Extension: weight of the value loss (ML-Agents and SB3: 0.5).
+    pub value_coef: f64,
+    /// Extension: normalise advantages over the buffer (default true, ML-Agents).
+    pub normalize_advantage: bool,
+    /// Extension: global gradient-norm clip (default none, ML-Agents; SB3 uses 0.5).
+    pub max_grad_norm: Option<f64>,
+    /// Extension: initial log-std of the policy (ML-Agents and SB3: 0).
+    pub log_std_init: f64,
+}
+
+impl Default for PpoHyperparameters {
+    fn default() -> Self {
+        PpoHyperparameters {
+            batch_size: 512,
+            buffer_size: 4096,
+            learning_rate: 1e-3,
+            learning_rate_schedule: Schedule::Linear,
+            beta: 5e-3,
+            beta_schedule: None,
+            epsilon: 0.2,
+            epsilon_schedule: None,
+            lambd: 0.95,
+            num_epoch: 5,
+            shared_critic: false,
+            clip_value: true,
+            value_coef: 0.5,
+            normalize_advantage: true,
+            max_grad_norm: None,
+            log_std_init: 0.0,
+        }
+    }
+}
+
+/// Floors of ML-Agents' linear schedules (`DecayedValue(..., min_value, max_steps)`).
+pub const LR_FLOOR: f64 = 1e-10;
+/// β floor.
+pub const BETA_FLOOR: f64 = 1e-5;
+/// ε floor.
+pub const EPSILON_FLOOR: f64 = 0.1;
+/// Adam ε (PyTorch's default, which ML-Agents and SB3 use).
+pub const ADAM_EPSILON: f32 = 1e-8;
+
+impl PpoHyperparameters {
+    /// Checks ranges; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.batch_size == 0 || self.buffer_size < self.batch_size {
+            return Err(format!("batch_size ({}) must be positive and at most buffer_size ({})", self.batch_size, self.buffer_size));
+        }
+        if self.num_epoch == 0 {
+            return Err("num_epoch must be positive".into());
+        }
+        if !(self.learning_rate > 0.0) || !(self.epsilon > 0.0) || !(0.0..=1.0).contains(&self.lambd) {
+            return Err("learning_rate and epsilon must be positive, lambd in [0, 1]".into());
+        }
+        if self.shared_critic {
+            return Err("shared_critic: true is not supported".into());
+        }
+        Ok(())
+    }
+}
+
+/// Generalised advantage estimation over one sequence of steps.
+///
+/// `next_values[t]` is V(s_{t+1}) (the final observation's value for a truncated episode);
+/// `terminated[t]` zeroes the bootstrap; `ends[t]` (episode over or trajectory cut) stops the
+/// advantage from flowing back across t. Returns (advantages, returns = advantages + values).
+pub fn gae(
+    rewards: &[f32],
+    values: &[f32],
+    next_values: &[f32],
+    terminated: &[bool],
+    ends: &[bool],
+    gamma: f64,
+    lambda: f64,
+) -> (Vec<f32>, Vec<f32>) {
+    let n = rewards.len();
+    let mut adv = vec![0.0f32; n];
+    let mut running = 0.0f64;
+    for t in (0..n).rev() {
+        let bootstrap = if terminated[t] { 0.0 } else { gamma * f64::from(next_values[t]) };
+        let delta = f64::from(rewards[t]) + bootstrap - f64::from(values[t]);
+        if ends[t] {
+            running = 0.0;
+        }
+        running = delta + gamma * lambda * running;
+        adv[t] = running as f32;
+    }
+    let returns = adv.iter().zip(values).map(|(a, v)| a + v).collect();
+    (adv, returns)
+}
+
+/// Actor (mean), state-independent log-std, and critic, optimised together.
+#[derive(Module, Debug)]
+pub struct PpoNets {
+    /// obs → action mean.
+    pub actor: Mlp,
+    /// Log standard deviation per action component.
+    pub log_std: Param<Tensor<1>>,
+    /// obs → value.
+    pub critic: Mlp,
+}
+
+/// One stored step of one environment.
+#[derive(Clone, Debug)]
+struct Record {
+    obs: Vec<f32>,
+    action: Vec<f32>,
+    log_prob: f32,
+    value: f32,
+    reward: f32,
+    terminated: bool,
+    done: bool,
+    /// V(final obs) for a truncated step.
+    final_value: Option<f32>,
+}
+
+/// What `act` computed and `observe` needs.
+struct Pending {
+    obs: Vec<Vec<f32>>,
+    actions: Vec<Vec<f32>>,
+    log_probs: Vec<f32>,
+    values: Vec<f32>,
+}
+
+/// The PPO learner.
+pub struct Ppo {
+    h: PpoHyperparameters,
+    gamma: f64,
+    reward_scale: f64,
+    max_steps: u64,
+    time_horizon: usize,
+    obs_dim: usize,
+    act_dim: usize,
+    nets: PpoNets,
+    plain: Option<PpoNets>,
+    optim: ModuleOptimizer,
+    norm: RunningNorm,
+    rng: ChaCha8Rng,
+    steps_per_env: usize,
+    rollout: Vec<Vec<Record>>,
+    pending: Option<Pending>,
+    behavior: Behavior,
+}
+
+impl Ppo {
+    /// A fresh learner for `n_envs` environments.
+    pub fn new(behavior: &Behavior, h: &PpoHyperparameters, obs_dim: usize, act_dim: usize, n_envs: usize, seed: u64) -> Self {
+        let device = networks::train_device();
+        device.seed(seed);
+        let ns = &behavior.network_settings;
+        let nets = PpoNets {
+            actor: Mlp::new(obs_dim, ns.hidden_units, ns.num_layers, act_dim, ns.activation, &device),
+            log_std: Param::from_tensor(Tensor::<1>::full([act_dim], h.log_std_init, &device)),
+            critic: Mlp::new(obs_dim, ns.hidden_units, ns.num_layers, 1, ns.activation, &device),
+        };
+        Self::with_nets(behavior, h, nets, RunningNorm::new(obs_dim, ns.normalize), obs_dim, act_dim, n_envs, seed)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn with_nets(behavior: &Behavior, h: &PpoHyperparameters, nets: PpoNets, norm: RunningNorm, obs_dim: usize, act_dim: usize, n_envs: usize, seed: u64) -> Self {
+        Ppo {
+            h: h.clone(),
+            gamma: behavior.reward_signals.extrinsic.gamma,
+            reward_scale: behavior.reward_signals.extrinsic.strength,
+            max_steps: behavior.max_steps,
+            time_horizon: behavior.time_horizon,
+            obs_dim,
+            act_dim,
+            nets,
+            plain: None,
+            optim: AdamConfig::new().with_epsilon(ADAM_EPSILON).init(),
+            norm,
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5050_4f00),
+            steps_per_env: h.buffer_size.div_ceil(n_envs),
+            rollout: vec![Vec::new(); n_envs],
+            pending: None,
+            behavior: behavior.clone(),
+        }
+    }
+
+    /// Restores the networks and normalisation from a checkpoint (optimizer state starts fresh).
+    pub fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior, h: &PpoHyperparameters, n_envs: usize, seed: u64) -> anyhow::Result<Self> {
+        let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
+        let device = networks::train_device();
+        let act = behavior.network_settings.activation;
+        let nets = PpoNets {
+            actor: Mlp::import(&ck.get_layers("actor", o, a)?, act, &device),
+            log_std: Param::from_tensor(Tensor::from_data(TensorData::new(ck.get("actor.log_std", &[a])?, [a]), &device)),
+            critic: Mlp::import(&ck.get_layers("critic", o, 1)?, act, &device),
+        };
+        Ok(Self::with_nets(behavior, h, nets, ck.norm.clone(), o, a, n_envs, seed))
+    }
+
+    fn plain_nets(&mut self) -> &PpoNets {
+        if self.plain.is_none() {
+            self.plain = Some(self.nets.valid());
+        }
+        self.plain.as_ref().expect("just set")
+    }
+
+    fn beta(&self, step: u64) -> f64 {
+        self.h.beta_schedule.unwrap_or(self.h.learning_rate_schedule).value(self.h.beta, BETA_FLOOR, step, self.max_steps)
+    }
+
+    fn epsilon(&self, step: u64) -> f64 {
+        self.h.epsilon_schedule.unwrap_or(self.h.learning_rate_schedule).value(self.h.epsilon, EPSILON_FLOOR, step, self.max_steps)
+    }
+
+    /// (means, values) for a batch of normalised observations, on the plain device.
+    fn forward_plain(&mut self, norm_obs: &[Vec<f32>]) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
+        let n = norm_obs.len();
+        let od = self.obs_dim;
+        let nets = self.plain_nets();
+        let x = tensor2(norm_obs.concat(), n, od, &plain_device());
+        let mean = to_vec(nets.actor.forward(x.clone()));
+        let value = to_vec(nets.critic.forward(x));
+        let log_std = to_vec(nets.log_std.val());
+        (mean, value, log_std)
+    }
+
+    fn values_of(&mut self, raw_obs: &[Vec<f32>]) -> Vec<f32> {
+        let normed: Vec<Vec<f32>> = raw_obs.iter().map(|o| self.norm.apply(o)).collect();
+        self.forward_plain(&normed).1
+    }
+
+    fn update(&mut self, next_raw_obs: &[Vec<f32>], step: u64) -> UpdateStats {
+        // Bootstrap values for the last step of every environment's rollout.
+        let last_values = self.values_of(next_raw_obs);
+        let (mut obs, mut actions, mut old_logp, mut old_values, mut advs, mut rets) =
+            (Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new(), Vec::new());
+        for (env, recs) in self.rollout.iter().enumerate() {
+            let n = recs.len();
+            let rewards: Vec<f32> = recs.iter().map(|r| r.reward).collect();
+            let values: Vec<f32> = recs.iter().map(|r| r.value).collect();
+            let next_values: Vec<f32> = (0..n)
+                .map(|t| match recs[t].final_value {
+                    Some(v) => v,
+                    None if t + 1 < n => recs[t + 1].value,
+                    None => last_values[env],
+                })
+                .collect();
+            let terminated: Vec<bool> = recs.iter().map(|r| r.terminated).collect();
+            let ends: Vec<bool> = (0..n).map(|t| recs[t].done || (t + 1) % self.time_horizon == 0).collect();
+            let (a, r) = gae(&rewards, &values, &next_values, &terminated, &ends, self.gamma, self.h.lambd);
+            advs.extend(a);
+            rets.extend(r);
+            for rec in recs {
+                obs.push(rec.obs.clone());
+                actions.push(rec.action.clone());
+                old_logp.push(rec.log_prob);
+                old_values.push(rec.value);
+            }
+        }
+        for r in &mut self.rollout {
+            r.clear();
+        }
+        if self.h.normalize_advantage {
+            let n = advs.len() as f64;
+            let mean = advs.iter().map(|&a| f64::from(a)).sum::<f64>() / n;
+            let std = (advs.iter().map(|&a| (f64::from(a) - mean).powi(2)).sum::<f64>() / n).sqrt();
+            advs.iter_mut().for_each(|a| *a = ((f64::from(*a) - mean) / (std + 1e-8)) as f32);
+        }
+
+        let lr = self.learning_rate(step);
+        let beta = self.beta(step);
+        let eps = self.epsilon(step);
+        let device = networks::train_device();
+        let total = obs.len();
+        let mut order: Vec<usize> = (0..total).collect();
+        let (mut sum_p, mut sum_v, mut sum_e, mut batches) = (0.0, 0.0, 0.0, 0usize);
+        for _ in 0..self.h.num_epoch {
+            order.shuffle(&mut self.rng);
+            for chunk in order.chunks(self.h.batch_size) {
+                let b = chunk.len();
+                let gather = |src: &[Vec<f32>]| chunk.iter().flat_map(|&i| src[i].iter().copied()).collect::<Vec<f32>>();
+                let pick = |src: &[f32]| chunk.iter().map(|&i| src[i]).collect::<Vec<f32>>();
+                let x = tensor2(gather(&obs), b, self.obs_dim, &device);
+                let act = tensor2(gather(&actions), b, self.act_dim, &device);
+                let old_lp = tensor2(pick(&old_logp), b, 1, &device);
+                let old_v = tensor2(pick(&old_values), b, 1, &device);
+                let adv = tensor2(pick(&advs), b, 1, &device);
+                let ret = tensor2(pick(&rets), b, 1, &device);
+                let (p_loss, v_loss, entropy) = self.losses(x, act, old_lp, old_v, adv, ret, eps);
+                let loss = p_loss.clone() + v_loss.clone().mul_scalar(self.h.value_coef) - entropy.clone().mul_scalar(beta);
+                let mut grads = GradientsParams::from_grads(loss.backward(), &self.nets);
+                if let Some(max) = self.h.max_grad_norm {
+                    clip_grad_norm(&mut grads, &self.nets, max);
+                }
+                let nets = std::mem::replace(&mut self.nets, placeholder_nets());
+                self.nets = self.optim.step(lr, nets, grads);
+                sum_p += scalar(p_loss);
+                sum_v += scalar(v_loss);
+                sum_e += scalar(entropy);
+                batches += 1;
+            }
+        }
+        self.plain = None;
+        let k = batches.max(1) as f64;
+        UpdateStats { policy_loss: sum_p / k, value_loss: sum_v / k, entropy: sum_e / k }
+    }
+
+    /// Clipped-surrogate policy loss, (clipped) value loss and mean entropy for one minibatch.
+    #[allow(clippy::too_many_arguments)]
+    pub fn losses(
+        &self,
+        x: Tensor<2>,
+        act: Tensor<2>,
+        old_lp: Tensor<2>,
+        old_v: Tensor<2>,
+        adv: Tensor<2>,
+        ret: Tensor<2>,
+        eps: f64,
+    ) -> (Tensor<1>, Tensor<1>, Tensor<1>) {
+        let [b, _] = x.dims();
+        let mean = self.nets.actor.forward(x.clone());
+        let log_std = self.nets.log_std.val().unsqueeze::<2>().expand([b, self.act_dim]);
+        let lp = gaussian_log_prob(act, mean, log_std);
+        let ratio = (lp - old_lp).exp();
+        let surr1 = ratio.clone() * adv.clone();
+        let surr2 = ratio.clamp(1.0 - eps, 1.0 + eps) * adv;
+        let p_loss = surr1.min_pair(surr2).mean().neg();
+        let v = self.nets.critic.forward(x);
+        let err = (ret.clone() - v.clone()).powi_scalar(2);
+        let v_loss = if self.h.clip_value {
+            let v_clipped = old_v.clone() + (v - old_v).clamp(-eps, eps);
+            err.max_pair((ret - v_clipped).powi_scalar(2)).mean()
+        } else {
+            err.mean()
+        };
+        // Entropy of a diagonal Gaussian: Σ (log σ + ½ ln(2πe)).
+        let half_ln_2pi_e = 0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln();
+        let entropy = self.nets.log_std.val().add_scalar(half_ln_2pi_e).sum();
+        (p_loss, v_loss, entropy)
+    }
+}
+
+/// A zero-size stand-in used while the optimizer consumes the networks.
+fn placeholder_nets() -> PpoNets {
+    let d = plain_device();
+    PpoNets {
+        actor: Mlp { layers: Vec::new(), activation: crate::config::Activation::Relu },
+        log_std: Param::from_tensor(Tensor::<1>::zeros([1], &d)),
+        critic: Mlp { layers: Vec::new(), activation: crate::config::Activation::Relu },
+    }
+}
+
+impl Algorithm for Ppo {
+    fn act(&mut self, obs: &[Vec<f32>], _total_steps: u64) -> Vec<Vec<f32>> {
+        self.norm.update(obs);
+        let normed: Vec<Vec<f32>> = obs.iter().map(|o| self.norm.apply(o)).collect();
+        let (mean, values, log_std) = self.forward_plain(&normed);
+        let ad = self.act_dim;
+        let ln_2pi = (2.0 * std::f64::consts::PI).ln();
+        let mut actions = Vec::with_capacity(obs.len());
+        let mut log_probs = Vec::with_capacity(obs.len());
+        for i in 0..obs.len() {
+            let mut a = Vec::with_capacity(ad);
+            let mut lp = 0.0f64;
+            for d in 0..ad {
+                let z: f64 = StandardNormal.sample(&mut self.rng);
+                let ls = f64::from(log_std[d]);
+                a.push((f64::from(mean[i * ad + d]) + ls.exp() * z) as f32);
+                lp += -0.5 * z * z - ls - 0.5 * ln_2pi;
+            }
+            actions.push(a);
+            log_probs.push(lp as f32);
+        }
+        let env_actions = actions.iter().map(|a| a.iter().map(|v| v.clamp(-1.0, 1.0)).collect()).collect();
+        self.pending = Some(Pending { obs: normed, actions, log_probs, values });
+        env_actions
+    }
+
+    fn observe(&mut self, steps: &[BatchedStep], total_steps: u64) -> Option<UpdateStats> {
+        let p = self.pending.take().expect("act before observe");
+        let finals: Vec<(usize, Vec<f32>)> = steps
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.step.truncated && !s.step.terminated)
+            .filter_map(|(i, s)| s.final_obs.clone().map(|o| (i, o)))
+            .collect();
+        let final_values = if finals.is_empty() {
+            Vec::new()
+        } else {
+            self.values_of(&finals.iter().map(|(_, o)| o.clone()).collect::<Vec<_>>())
+        };
+        for (i, s) in steps.iter().enumerate() {
+            let final_value = finals.iter().position(|(j, _)| *j == i).map(|k| final_values[k]);
+            self.rollout[i].push(Record {
+                obs: p.obs[i].clone(),
+                action: p.actions[i].clone(),
+                log_prob: p.log_probs[i],
+                value: p.values[i],
+                reward: (f64::from(s.step.reward) * self.reward_scale) as f32,
+                terminated: s.step.terminated,
+                done: s.step.terminated || s.step.truncated,
+                final_value,
+            });
+        }
+        if self.rollout[0].len() >= self.steps_per_env {
+            let next: Vec<Vec<f32>> = steps.iter().map(|s| s.step.obs.clone()).collect();
+            Some(self.update(&next, total_steps))
+        } else {
+            None
+        }
+    }
+
+    fn learning_rate(&self, step: u64) -> f64 {
+        self.h.learning_rate_schedule.value(self.h.learning_rate, LR_FLOOR, step, self.max_steps)
+    }
+
+    fn deterministic(&mut self, obs: &[Vec<f32>]) -> Vec<Vec<f32>> {
+        let normed: Vec<Vec<f32>> = obs.iter().map(|o| self.norm.apply(o)).collect();
+        let (mean, _, _) = self.forward_plain(&normed);
+        mean.chunks(self.act_dim).map(|c| c.iter().map(|v| v.clamp(-1.0, 1.0)).collect()).collect()
+    }
+
+    fn checkpoint(&self, mut meta: CheckpointMeta) -> Checkpoint {
+        meta.algo = "ppo".into();
+        meta.behavior = self.behavior.clone();
+        let mut ck = Checkpoint::new(meta, self.norm.clone());
+        let plain = self.nets.valid();
+        ck.put_layers("actor", &plain.actor.export());
+        ck.put("actor.log_std", vec![self.act_dim], to_vec(plain.log_std.val()));
+        ck.put_layers("critic", &plain.critic.export());
+        ck
+    }
+}

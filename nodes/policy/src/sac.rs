@@ -1,0 +1,454 @@
+//! Soft actor-critic (Haarnoja et al. 2018, the twin-Q version with automatic entropy tuning), in
+//! one file, with ML-Agents' update bookkeeping.
+//!
+//! * Actor: MLP → (mean, log-std) per action (state-dependent σ, log-std clamped to [-20, 2]),
+//!   a = tanh(u), u ~ N(mean, σ); log π(a|s) = log N(u) − Σ log(1 − tanh²u) (stable form).
+//!   Deterministic action: tanh(mean).
+//! * Critics: two Q networks Q(s, a) with Polyak-averaged targets (τ), updated every update.
+//!   Target y = r + γ·(1 − terminated)·(min Q'(s', a') − α·log π(a'|s')), a' ~ π(s'); a time-limit
+//!   truncation bootstraps from the final observation. (ML-Agents' SAC also trains a separate value
+//!   network; we use the twin-target-Q formulation of SAC v2 / Stable-Baselines3.)
+//! * Entropy: α = exp(log α), log α trained so that E[−log π] → target entropy = −action_dim
+//!   (ML-Agents' and SB3's choice), starting at `init_entcoef`.
+//! * Update schedule (ML-Agents): nothing before `buffer_init_steps` environment steps (those steps
+//!   act uniformly at random, as SB3's `learning_starts`); afterwards one update per
+//!   `steps_per_update` environment steps (fractions give several updates per step).
+//! * Order per update (SB3's): critic step with the current α, then actor and α steps.
+//! * Adam with ε = 1e-8 for actor, critics and α; no gradient clipping (ML-Agents, SB3).
+
+use burn::module::{Module, Param};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::tensor::{Tensor, TensorData};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+use serde::{Deserialize, Serialize};
+use sim_core::env::BatchedStep;
+
+use crate::checkpoint::{Checkpoint, CheckpointMeta};
+use crate::config::{Activation, Behavior, Schedule};
+use crate::networks::{self, plain_device, scalar, squashed_log_prob, tensor2, to_vec, Mlp, RunningNorm};
+use crate::{Algorithm, UpdateStats};
+
+/// SAC hyperparameters; field names are ML-Agents' (`hyperparameters:` block), defaults are the
+/// paper's Table I where it gives them and ML-Agents' otherwise.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SacHyperparameters {
+    /// Minibatch size (Table I: 512).
+    pub batch_size: usize,
+    /// Replay buffer capacity (Table I: 512000).
+    pub buffer_size: usize,
+    /// Initial Adam learning rate for actor, critics and α (Table I: 5e-4).
+    pub learning_rate: f64,
+    /// Learning-rate schedule (Table I: linear).
+    pub learning_rate_schedule: Schedule,
+    /// Environment steps collected before the first update (ML-Agents: 0).
+    pub buffer_init_steps: u64,
+    /// Target smoothing coefficient τ (Table I: 0.005).
+    pub tau: f64,
+    /// Environment steps per update (ML-Agents: 1).
+    pub steps_per_update: f64,
+    /// Initial entropy coefficient α (ML-Agents: 1.0).
+    pub init_entcoef: f64,
+    /// Accepted for ML-Agents compatibility (the replay buffer is never saved).
+    pub save_replay_buffer: bool,
+    /// Accepted for ML-Agents compatibility (equals `steps_per_update` here).
+    pub reward_signal_steps_per_update: Option<f64>,
+}
+
+impl Default for SacHyperparameters {
+    fn default() -> Self {
+        SacHyperparameters {
+            batch_size: 512,
+            buffer_size: 512_000,
+            learning_rate: 5e-4,
+            learning_rate_schedule: Schedule::Linear,
+            buffer_init_steps: 0,
+            tau: 0.005,
+            steps_per_update: 1.0,
+            init_entcoef: 1.0,
+            save_replay_buffer: false,
+            reward_signal_steps_per_update: None,
+        }
+    }
+}
+
+/// Learning-rate floor of the linear schedule (ML-Agents).
+pub const LR_FLOOR: f64 = 1e-10;
+/// Adam ε (PyTorch's default).
+pub const ADAM_EPSILON: f32 = 1e-8;
+/// Log-std clamp (ML-Agents and SB3).
+pub const LOG_STD_MIN: f64 = -20.0;
+/// Log-std clamp upper end.
+pub const LOG_STD_MAX: f64 = 2.0;
+
+impl SacHyperparameters {
+    /// Checks ranges; the message names the key.
+    pub fn validate(&self) -> Result<(), String> {
+        if self.batch_size == 0 || self.buffer_size < self.batch_size {
+            return Err(format!("batch_size ({}) must be positive and at most buffer_size ({})", self.batch_size, self.buffer_size));
+        }
+        if !(self.tau > 0.0 && self.tau <= 1.0) {
+            return Err(format!("tau ({}) must be in (0, 1]", self.tau));
+        }
+        if !(self.steps_per_update > 0.0) {
+            return Err("steps_per_update must be positive".into());
+        }
+        if !(self.learning_rate > 0.0) || !(self.init_entcoef > 0.0) {
+            return Err("learning_rate and init_entcoef must be positive".into());
+        }
+        Ok(())
+    }
+}
+
+/// Twin Q networks, optimised together.
+#[derive(Module, Debug)]
+pub struct TwinQ {
+    /// First critic.
+    pub q1: Mlp,
+    /// Second critic.
+    pub q2: Mlp,
+}
+
+impl TwinQ {
+    /// (Q1, Q2) for `[batch, obs+act]` inputs.
+    pub fn forward(&self, x: Tensor<2>) -> (Tensor<2>, Tensor<2>) {
+        (self.q1.forward(x.clone()), self.q2.forward(x))
+    }
+}
+
+/// The entropy temperature's logarithm.
+#[derive(Module, Debug)]
+pub struct LogAlpha {
+    /// log α, shape [1].
+    pub value: Param<Tensor<1>>,
+}
+
+/// A squashed-Gaussian sample: (action = tanh u, log π).
+pub fn sample_squashed(actor: &Mlp, obs: Tensor<2>, noise: Tensor<2>, act_dim: usize) -> (Tensor<2>, Tensor<2>) {
+    let out = actor.forward(obs);
+    let mean = out.clone().narrow(1, 0, act_dim);
+    let log_std = out.narrow(1, act_dim, act_dim).clamp(LOG_STD_MIN, LOG_STD_MAX);
+    let u = mean.clone() + log_std.clone().exp() * noise;
+    let lp = squashed_log_prob(u.clone(), mean, log_std);
+    (u.tanh(), lp)
+}
+
+/// A ring buffer of transitions (raw observations; normalised when sampled).
+struct Replay {
+    cap: usize,
+    len: usize,
+    next: usize,
+    obs: Vec<f32>,
+    act: Vec<f32>,
+    rew: Vec<f32>,
+    next_obs: Vec<f32>,
+    term: Vec<f32>,
+}
+
+impl Replay {
+    fn new(cap: usize, od: usize, ad: usize) -> Self {
+        Replay {
+            cap,
+            len: 0,
+            next: 0,
+            obs: vec![0.0; cap * od],
+            act: vec![0.0; cap * ad],
+            rew: vec![0.0; cap],
+            next_obs: vec![0.0; cap * od],
+            term: vec![0.0; cap],
+        }
+    }
+}
+
+/// The SAC learner.
+pub struct Sac {
+    h: SacHyperparameters,
+    gamma: f64,
+    reward_scale: f64,
+    max_steps: u64,
+    obs_dim: usize,
+    act_dim: usize,
+    target_entropy: f64,
+    actor: Mlp,
+    critics: TwinQ,
+    targets: TwinQ,
+    log_alpha: LogAlpha,
+    actor_plain: Option<Mlp>,
+    actor_opt: ModuleOptimizer,
+    critic_opt: ModuleOptimizer,
+    alpha_opt: ModuleOptimizer,
+    norm: RunningNorm,
+    replay: Replay,
+    rng: ChaCha8Rng,
+    updates_done: u64,
+    start_step: Option<u64>,
+    last_obs: Vec<Vec<f32>>,
+    last_actions: Vec<Vec<f32>>,
+    behavior: Behavior,
+}
+
+impl Sac {
+    /// A fresh learner.
+    pub fn new(behavior: &Behavior, h: &SacHyperparameters, obs_dim: usize, act_dim: usize, seed: u64) -> Self {
+        let device = networks::train_device();
+        device.seed(seed);
+        let ns = &behavior.network_settings;
+        let (hu, nl, a) = (ns.hidden_units, ns.num_layers, ns.activation);
+        let actor = Mlp::new(obs_dim, hu, nl, 2 * act_dim, a, &device);
+        let critics = TwinQ {
+            q1: Mlp::new(obs_dim + act_dim, hu, nl, 1, a, &device),
+            q2: Mlp::new(obs_dim + act_dim, hu, nl, 1, a, &device),
+        };
+        let log_alpha = LogAlpha { value: Param::from_tensor(Tensor::<1>::full([1], h.init_entcoef.ln(), &device)) };
+        let norm = RunningNorm::new(obs_dim, ns.normalize);
+        Self::with_nets(behavior, h, actor, critics, None, log_alpha, norm, obs_dim, act_dim, seed)
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    fn with_nets(
+        behavior: &Behavior,
+        h: &SacHyperparameters,
+        actor: Mlp,
+        critics: TwinQ,
+        targets: Option<TwinQ>,
+        log_alpha: LogAlpha,
+        norm: RunningNorm,
+        obs_dim: usize,
+        act_dim: usize,
+        seed: u64,
+    ) -> Self {
+        let targets = targets.unwrap_or_else(|| critics.valid());
+        let adam = || AdamConfig::new().with_epsilon(ADAM_EPSILON).init();
+        Sac {
+            h: h.clone(),
+            gamma: behavior.reward_signals.extrinsic.gamma,
+            reward_scale: behavior.reward_signals.extrinsic.strength,
+            max_steps: behavior.max_steps,
+            obs_dim,
+            act_dim,
+            target_entropy: -(act_dim as f64),
+            actor,
+            critics,
+            targets,
+            log_alpha,
+            actor_plain: None,
+            actor_opt: adam(),
+            critic_opt: adam(),
+            alpha_opt: adam(),
+            norm,
+            replay: Replay::new(h.buffer_size, obs_dim, act_dim),
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5341_4300),
+            updates_done: 0,
+            start_step: None,
+            last_obs: Vec::new(),
+            last_actions: Vec::new(),
+            behavior: behavior.clone(),
+        }
+    }
+
+    /// Restores actor, critics, targets, α and normalisation (optimizer state and replay buffer
+    /// start empty; `buffer_init_steps` applies again from the resume point).
+    pub fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior, h: &SacHyperparameters, seed: u64) -> anyhow::Result<Self> {
+        let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
+        let d = networks::train_device();
+        let p = plain_device();
+        let act = behavior.network_settings.activation;
+        let actor = Mlp::import(&ck.get_layers("actor", o, 2 * a)?, act, &d);
+        let twin = |prefix: &str, dev| -> anyhow::Result<TwinQ> {
+            Ok(TwinQ {
+                q1: Mlp::import(&ck.get_layers(&format!("{prefix}1"), o + a, 1)?, act, dev),
+                q2: Mlp::import(&ck.get_layers(&format!("{prefix}2"), o + a, 1)?, act, dev),
+            })
+        };
+        let critics = twin("q", &d)?;
+        let targets = twin("q_target", &p)?;
+        let la = ck.get("log_alpha", &[1])?;
+        let log_alpha = LogAlpha { value: Param::from_tensor(Tensor::from_data(TensorData::new(la, [1]), &d)) };
+        Ok(Self::with_nets(behavior, h, actor, critics, Some(targets), log_alpha, ck.norm.clone(), o, a, seed))
+    }
+
+    fn plain_actor(&mut self) -> &Mlp {
+        if self.actor_plain.is_none() {
+            self.actor_plain = Some(self.actor.valid());
+        }
+        self.actor_plain.as_ref().expect("just set")
+    }
+
+    fn noise(&mut self, rows: usize) -> Vec<f32> {
+        (0..rows * self.act_dim).map(|_| StandardNormal.sample(&mut self.rng)).collect()
+    }
+
+    /// Current α.
+    pub fn alpha(&self) -> f64 {
+        scalar(self.log_alpha.value.val()).exp()
+    }
+
+    /// One gradient update on a sampled minibatch; public for the benchmark.
+    pub fn update_once(&mut self, step: u64) -> UpdateStats {
+        let (b, od, ad) = (self.h.batch_size, self.obs_dim, self.act_dim);
+        let idx: Vec<usize> = (0..b).map(|_| self.rng.random_range(0..self.replay.len)).collect();
+        let norm_rows = |src: &[f32], norm: &RunningNorm| -> Vec<f32> {
+            idx.iter().flat_map(|&i| norm.apply(&src[i * od..(i + 1) * od])).collect()
+        };
+        let obs = norm_rows(&self.replay.obs, &self.norm);
+        let next_obs = norm_rows(&self.replay.next_obs, &self.norm);
+        let act: Vec<f32> = idx.iter().flat_map(|&i| self.replay.act[i * ad..(i + 1) * ad].iter().copied()).collect();
+        let rew: Vec<f32> = idx.iter().map(|&i| self.replay.rew[i]).collect();
+        let not_term: Vec<f32> = idx.iter().map(|&i| 1.0 - self.replay.term[i]).collect();
+        let lr = self.learning_rate(step);
+        let alpha = self.alpha();
+        let p = plain_device();
+        let d = networks::train_device();
+
+        // Critic target on the plain device (no graph).
+        let noise_next = self.noise(b);
+        let actor_plain = self.plain_actor().clone();
+        let next_x = tensor2(next_obs, b, od, &p);
+        let (next_a, next_lp) = sample_squashed(&actor_plain, next_x.clone(), tensor2(noise_next, b, ad, &p), ad);
+        let (t1, t2) = self.targets.forward(Tensor::cat(vec![next_x, next_a], 1));
+        let soft_q = t1.min_pair(t2) - next_lp.mul_scalar(alpha);
+        let y = tensor2(rew, b, 1, &p) + tensor2(not_term, b, 1, &p) * soft_q.mul_scalar(self.gamma);
+        let y = Tensor::<2>::from_data(y.into_data(), &d);
+
+        // Critic step: ½ Σ_i MSE(Q_i, y).
+        let x = tensor2(obs, b, od, &d);
+        let sa = Tensor::cat(vec![x.clone(), tensor2(act, b, ad, &d)], 1);
+        let (q1, q2) = self.critics.forward(sa);
+        let critic_loss = ((q1 - y.clone()).powi_scalar(2).mean() + (q2 - y).powi_scalar(2).mean()).mul_scalar(0.5);
+        let grads = GradientsParams::from_grads(critic_loss.backward(), &self.critics);
+        let critics = std::mem::replace(&mut self.critics, empty_twin());
+        self.critics = self.critic_opt.step(lr, critics, grads);
+
+        // Actor and α steps from one sample of π(s).
+        let noise = self.noise(b);
+        let (a_pi, lp) = sample_squashed(&self.actor, x.clone(), tensor2(noise, b, ad, &d), ad);
+        let (qp1, qp2) = self.critics.forward(Tensor::cat(vec![x, a_pi], 1));
+        let actor_loss = (lp.clone().mul_scalar(alpha) - qp1.min_pair(qp2)).mean();
+        let lp_detached = lp.detach();
+        let alpha_loss = (self.log_alpha.value.val().unsqueeze::<2>().expand([b, 1]) * lp_detached.clone().add_scalar(self.target_entropy)).mean().neg();
+        let mut grads = (actor_loss.clone() + alpha_loss).backward();
+        let actor_grads = GradientsParams::from_module(&mut grads, &self.actor);
+        let alpha_grads = GradientsParams::from_module(&mut grads, &self.log_alpha);
+        let actor = std::mem::replace(&mut self.actor, Mlp { layers: Vec::new(), activation: Activation::Relu });
+        self.actor = self.actor_opt.step(lr, actor, actor_grads);
+        let la = std::mem::replace(&mut self.log_alpha, LogAlpha { value: Param::from_tensor(Tensor::zeros([1], &p)) });
+        self.log_alpha = self.alpha_opt.step(lr, la, alpha_grads);
+        self.actor_plain = None;
+
+        // Polyak update of the targets.
+        let online = self.critics.valid();
+        self.targets.q1.soft_update_from(&online.q1, self.h.tau);
+        self.targets.q2.soft_update_from(&online.q2, self.h.tau);
+        self.updates_done += 1;
+        UpdateStats {
+            policy_loss: scalar(actor_loss),
+            value_loss: scalar(critic_loss),
+            entropy: -scalar(lp_detached.mean()),
+        }
+    }
+
+    /// Fills the replay buffer with random transitions (for the benchmark).
+    pub fn fill_random(&mut self, n: usize) {
+        for _ in 0..n {
+            let o: Vec<f32> = (0..self.obs_dim).map(|_| self.rng.random_range(-1.0..1.0)).collect();
+            let a: Vec<f32> = (0..self.act_dim).map(|_| self.rng.random_range(-1.0..1.0)).collect();
+            let r = self.rng.random_range(-1.0..0.0);
+            self.push(&o, &a, r, &o.clone(), false);
+        }
+    }
+
+    fn push(&mut self, obs: &[f32], act: &[f32], rew: f32, next_obs: &[f32], terminated: bool) {
+        let (od, ad, i) = (self.obs_dim, self.act_dim, self.replay.next);
+        let r = &mut self.replay;
+        r.obs[i * od..(i + 1) * od].copy_from_slice(obs);
+        r.act[i * ad..(i + 1) * ad].copy_from_slice(act);
+        r.rew[i] = rew;
+        r.next_obs[i * od..(i + 1) * od].copy_from_slice(next_obs);
+        r.term[i] = if terminated { 1.0 } else { 0.0 };
+        r.next = (i + 1) % r.cap;
+        r.len = (r.len + 1).min(r.cap);
+    }
+}
+
+fn empty_twin() -> TwinQ {
+    TwinQ { q1: Mlp { layers: Vec::new(), activation: Activation::Relu }, q2: Mlp { layers: Vec::new(), activation: Activation::Relu } }
+}
+
+impl Algorithm for Sac {
+    fn act(&mut self, obs: &[Vec<f32>], total_steps: u64) -> Vec<Vec<f32>> {
+        let start = *self.start_step.get_or_insert(total_steps);
+        self.norm.update(obs);
+        let actions: Vec<Vec<f32>> = if total_steps < start + self.h.buffer_init_steps {
+            (0..obs.len()).map(|_| (0..self.act_dim).map(|_| self.rng.random_range(-1.0f32..1.0)).collect()).collect()
+        } else {
+            let n = obs.len();
+            let normed: Vec<f32> = obs.iter().flat_map(|o| self.norm.apply(o)).collect();
+            let noise = self.noise(n);
+            let p = plain_device();
+            let actor = self.plain_actor().clone();
+            let (a, _) = sample_squashed(&actor, tensor2(normed, n, self.obs_dim, &p), tensor2(noise, n, self.act_dim, &p), self.act_dim);
+            to_vec(a).chunks(self.act_dim).map(|c| c.to_vec()).collect()
+        };
+        self.last_obs = obs.to_vec();
+        self.last_actions = actions.clone();
+        actions
+    }
+
+    fn observe(&mut self, steps: &[BatchedStep], total_steps: u64) -> Option<UpdateStats> {
+        let obs = std::mem::take(&mut self.last_obs);
+        let acts = std::mem::take(&mut self.last_actions);
+        for (i, s) in steps.iter().enumerate() {
+            let next = s.final_obs.as_ref().unwrap_or(&s.step.obs);
+            let r = (f64::from(s.step.reward) * self.reward_scale) as f32;
+            self.push(&obs[i], &acts[i], r, next, s.step.terminated);
+        }
+        let start = self.start_step.unwrap_or(0);
+        let since = total_steps.saturating_sub(start);
+        if since < self.h.buffer_init_steps.max(1) || self.replay.len < self.h.batch_size.min(self.replay.cap) {
+            return None;
+        }
+        let due = ((since - self.h.buffer_init_steps) as f64 / self.h.steps_per_update).floor() as u64;
+        let (mut sum, mut k) = (UpdateStats::default(), 0u64);
+        while self.updates_done < due {
+            let s = self.update_once(total_steps);
+            sum.policy_loss += s.policy_loss;
+            sum.value_loss += s.value_loss;
+            sum.entropy += s.entropy;
+            k += 1;
+        }
+        (k > 0).then(|| UpdateStats {
+            policy_loss: sum.policy_loss / k as f64,
+            value_loss: sum.value_loss / k as f64,
+            entropy: sum.entropy / k as f64,
+        })
+    }
+
+    fn learning_rate(&self, step: u64) -> f64 {
+        self.h.learning_rate_schedule.value(self.h.learning_rate, LR_FLOOR, step, self.max_steps)
+    }
+
+    fn deterministic(&mut self, obs: &[Vec<f32>]) -> Vec<Vec<f32>> {
+        let n = obs.len();
+        let normed: Vec<f32> = obs.iter().flat_map(|o| self.norm.apply(o)).collect();
+        let actor = self.plain_actor().clone();
+        let out = to_vec(actor.forward(tensor2(normed, n, self.obs_dim, &plain_device())));
+        out.chunks(2 * self.act_dim).map(|c| c[..self.act_dim].iter().map(|m| m.tanh()).collect()).collect()
+    }
+
+    fn checkpoint(&self, mut meta: CheckpointMeta) -> Checkpoint {
+        meta.algo = "sac".into();
+        meta.behavior = self.behavior.clone();
+        let mut ck = Checkpoint::new(meta, self.norm.clone());
+        ck.put_layers("actor", &self.actor.valid().export());
+        let critics = self.critics.valid();
+        ck.put_layers("q1", &critics.q1.export());
+        ck.put_layers("q2", &critics.q2.export());
+        ck.put_layers("q_target1", &self.targets.q1.export());
+        ck.put_layers("q_target2", &self.targets.q2.export());
+        ck.put("log_alpha", vec![1], to_vec(self.log_alpha.value.val()));
+        ck
+    }
+}
+

@@ -1,0 +1,342 @@
+//! The training loop, generic over any [`Environment`]: batched stepping through [`VecEnv`], a
+//! progress bar, a CSV row every `summary_freq` steps, periodic and final checkpoints, resume, and
+//! Ctrl-C that saves a checkpoint before leaving.
+
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use indicatif::{ProgressBar, ProgressStyle};
+use sim_core::env::{Environment, VecEnv};
+
+use crate::checkpoint::{Checkpoint, CheckpointMeta};
+use crate::config::{Behavior, Trainer};
+use crate::ppo::Ppo;
+use crate::sac::Sac;
+use crate::{on_compute_thread, Algorithm, UpdateStats};
+
+/// CSV columns, in order (fixed names; other tools read them).
+pub const CSV_COLUMNS: [&str; 10] = [
+    "step",
+    "cumulative_reward",
+    "episode_length",
+    "policy_loss",
+    "value_loss",
+    "entropy",
+    "learning_rate",
+    "coverage_60",
+    "coverage_120",
+    "coverage_150",
+];
+
+/// Times (s) at which coverage is recorded per episode.
+pub const COVERAGE_TIMES_S: [f64; 3] = [60.0, 120.0, 150.0];
+
+/// File names inside the output directory.
+pub const CSV_FILE: &str = "progress.csv";
+/// Latest periodic (or Ctrl-C) checkpoint.
+pub const CHECKPOINT_FILE: &str = "checkpoint.safetensors";
+/// Final policy.
+pub const POLICY_FILE: &str = "policy.safetensors";
+
+/// How to run one training.
+#[derive(Clone, Debug)]
+pub struct TrainOptions {
+    /// Output directory (CSV, checkpoints, curves).
+    pub out_dir: PathBuf,
+    /// Checkpoint to continue from.
+    pub resume: Option<PathBuf>,
+    /// Environment kind written into checkpoints ("capsule", "pendulum").
+    pub env_kind: String,
+    /// Observation set name written into checkpoints.
+    pub obs_set: String,
+    /// Show the progress bar.
+    pub progress: bool,
+}
+
+/// What a training run did.
+#[derive(Clone, Debug)]
+pub struct TrainSummary {
+    /// Environment steps at the end (including resumed ones).
+    pub steps: u64,
+    /// Steps taken in this run.
+    pub steps_this_run: u64,
+    /// Wall time of this run, s.
+    pub wall_s: f64,
+    /// Environment steps per second in this run.
+    pub steps_per_s: f64,
+    /// The final policy file.
+    pub policy_path: PathBuf,
+    /// Stopped by Ctrl-C.
+    pub interrupted: bool,
+    /// Mean return of the episodes in the last summary window.
+    pub last_mean_return: Option<f64>,
+}
+
+static INTERRUPTED: AtomicBool = AtomicBool::new(false);
+
+fn install_ctrlc() {
+    static ONCE: std::sync::Once = std::sync::Once::new();
+    ONCE.call_once(|| {
+        // Another handler may already exist (embedding program); then Ctrl-C keeps its behaviour.
+        let _ = ctrlc::set_handler(|| INTERRUPTED.store(true, Ordering::SeqCst));
+    });
+}
+
+/// Per-window accumulators for the CSV.
+#[derive(Default)]
+struct Window {
+    returns: Vec<f64>,
+    lengths: Vec<f64>,
+    coverage: [Vec<f64>; 3],
+    stats: UpdateStats,
+    updates: u64,
+}
+
+fn mean(v: &[f64]) -> Option<f64> {
+    (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+}
+
+fn fmt(v: Option<f64>) -> String {
+    v.map(|x| format!("{x}")).unwrap_or_default()
+}
+
+/// Builds the learner for a behaviour, fresh or from a checkpoint.
+pub fn build_algorithm(
+    behavior: &Behavior,
+    obs_dim: usize,
+    act_dim: usize,
+    n_envs: usize,
+    resume: Option<&Checkpoint>,
+) -> anyhow::Result<Box<dyn Algorithm>> {
+    let seed = behavior.env_settings.seed;
+    if let Some(ck) = resume {
+        if ck.meta.algo != behavior.trainer.name() {
+            bail!("checkpoint was trained with {}, the config asks for {}", ck.meta.algo, behavior.trainer.name());
+        }
+        if ck.meta.obs_dim != obs_dim || ck.meta.action_dim != act_dim {
+            bail!(
+                "checkpoint has {} observations and {} actions, the environment {obs_dim} and {act_dim}",
+                ck.meta.obs_dim,
+                ck.meta.action_dim
+            );
+        }
+    }
+    Ok(match (&behavior.trainer, resume) {
+        (Trainer::Ppo(h), None) => Box::new(Ppo::new(behavior, h, obs_dim, act_dim, n_envs, seed)),
+        (Trainer::Ppo(h), Some(ck)) => Box::new(Ppo::from_checkpoint(ck, behavior, h, n_envs, seed)?),
+        (Trainer::Sac(h), None) => Box::new(Sac::new(behavior, h, obs_dim, act_dim, seed)),
+        (Trainer::Sac(h), Some(ck)) => Box::new(Sac::from_checkpoint(ck, behavior, h, seed)?),
+    })
+}
+
+/// Trains `behavior` on environments made by `make_env(i)`; see the module docs.
+pub fn train<E, F>(make_env: F, behavior: &Behavior, opts: &TrainOptions) -> anyhow::Result<TrainSummary>
+where
+    E: Environment + 'static,
+    F: Fn(usize) -> E + Send + Sync,
+{
+    on_compute_thread(|| train_on_this_thread(&make_env, behavior, opts))
+}
+
+fn train_on_this_thread<E: Environment + 'static>(
+    make_env: &(dyn Fn(usize) -> E + Send + Sync),
+    behavior: &Behavior,
+    opts: &TrainOptions,
+) -> anyhow::Result<TrainSummary> {
+    let out = &opts.out_dir;
+    let csv_path = out.join(CSV_FILE);
+    if opts.resume.is_none() && csv_path.exists() {
+        bail!("{} already holds a run; choose another --out or pass --resume", out.display());
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let resume = match &opts.resume {
+        Some(p) => Some(Checkpoint::load(p)?),
+        None => None,
+    };
+    let es = &behavior.env_settings;
+    let n_envs = es.num_envs;
+    let envs: Vec<E> = (0..n_envs).map(make_env).collect();
+    let start_step = resume.as_ref().map(|c| c.meta.step).unwrap_or(0);
+    // A resumed run continues with fresh episode seeds.
+    let mut venv = VecEnv::new(envs, es.seed.wrapping_add(start_step.wrapping_mul(7919)), es.num_threads);
+    let (obs_dim, act_dim) = (venv.obs_dim(), venv.action_dim());
+    let mut algo = build_algorithm(behavior, obs_dim, act_dim, n_envs, resume.as_ref())?;
+    let meta_at = |step: u64| CheckpointMeta {
+        algo: behavior.trainer.name().into(),
+        env_kind: opts.env_kind.clone(),
+        obs_set: opts.obs_set.clone(),
+        obs_dim,
+        action_dim: act_dim,
+        step,
+        behavior: behavior.clone(),
+    };
+
+    let append = csv_path.exists();
+    let mut csv = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&csv_path)
+        .with_context(|| format!("cannot write {}", csv_path.display()))?;
+    if !append {
+        writeln!(csv, "{}", CSV_COLUMNS.join(","))?;
+    }
+
+    install_ctrlc();
+    INTERRUPTED.store(false, Ordering::SeqCst);
+    let max_steps = behavior.max_steps;
+    let bar = if opts.progress { ProgressBar::new(max_steps) } else { ProgressBar::hidden() };
+    bar.set_style(
+        ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {per_sec} {msg}")
+            .expect("valid template"),
+    );
+    bar.set_prefix(format!("{} {}", behavior.trainer.name(), behavior.name));
+    bar.set_position(start_step);
+
+    let mut obs = venv.reset_all();
+    let mut step = start_step;
+    let mut ep_return = vec![0.0f64; n_envs];
+    let mut ep_len = vec![0u64; n_envs];
+    let mut ep_cov: Vec<[Option<f64>; 3]> = vec![[None; 3]; n_envs];
+    let mut window = Window::default();
+    let mut recent_cov: Option<f64> = None;
+    let mut last_mean_return = None;
+    let mut next_summary = (start_step / behavior.summary_freq + 1) * behavior.summary_freq;
+    let mut next_ckpt = (start_step / behavior.checkpoint_interval + 1) * behavior.checkpoint_interval;
+    let started = Instant::now();
+    let mut interrupted = false;
+
+    while step < max_steps {
+        if INTERRUPTED.load(Ordering::SeqCst) {
+            interrupted = true;
+            break;
+        }
+        let actions = algo.act(&obs, step);
+        let results = venv.step(&actions);
+        step += n_envs as u64;
+        for (i, r) in results.iter().enumerate() {
+            let s = &r.step;
+            ep_return[i] += f64::from(s.reward);
+            ep_len[i] += 1;
+            for (k, &t) in COVERAGE_TIMES_S.iter().enumerate() {
+                if ep_cov[i][k].is_none() && s.info.time_s >= t - 1e-6 {
+                    ep_cov[i][k] = Some(s.info.coverage_pct);
+                }
+            }
+            if s.terminated || s.truncated {
+                window.returns.push(ep_return[i]);
+                window.lengths.push(ep_len[i] as f64);
+                for k in 0..3 {
+                    // An episode that ended early keeps its final coverage for the later times.
+                    window.coverage[k].push(ep_cov[i][k].unwrap_or(s.info.coverage_pct));
+                }
+                recent_cov = Some(s.info.coverage_pct);
+                ep_return[i] = 0.0;
+                ep_len[i] = 0;
+                ep_cov[i] = [None; 3];
+            }
+        }
+        if let Some(u) = algo.observe(&results, step) {
+            window.stats.policy_loss += u.policy_loss;
+            window.stats.value_loss += u.value_loss;
+            window.stats.entropy += u.entropy;
+            window.updates += 1;
+        }
+        obs = results.into_iter().map(|r| r.step.obs).collect();
+
+        if step >= next_summary || step >= max_steps {
+            next_summary += behavior.summary_freq;
+            let k = window.updates.max(1) as f64;
+            let has = window.updates > 0;
+            let ret = mean(&window.returns);
+            if ret.is_some() {
+                last_mean_return = ret;
+            }
+            let row = [
+                step.to_string(),
+                fmt(ret),
+                fmt(mean(&window.lengths)),
+                fmt(has.then(|| window.stats.policy_loss / k)),
+                fmt(has.then(|| window.stats.value_loss / k)),
+                fmt(has.then(|| window.stats.entropy / k)),
+                format!("{}", algo.learning_rate(step)),
+                fmt(mean(&window.coverage[0])),
+                fmt(mean(&window.coverage[1])),
+                fmt(mean(&window.coverage[2])),
+            ];
+            writeln!(csv, "{}", row.join(","))?;
+            csv.flush()?;
+            window = Window::default();
+        }
+        if step >= next_ckpt {
+            next_ckpt += behavior.checkpoint_interval;
+            algo.checkpoint(meta_at(step)).save(&out.join(CHECKPOINT_FILE))?;
+        }
+        if step % (n_envs as u64 * 16) == 0 || step >= max_steps {
+            bar.set_position(step.min(max_steps));
+            let el = started.elapsed().as_secs_f64().max(1e-9);
+            bar.set_message(format!(
+                "{:.0} steps/s  return {}  coverage {}",
+                (step - start_step) as f64 / el,
+                last_mean_return.map(|r| format!("{r:.1}")).unwrap_or_else(|| "-".into()),
+                recent_cov.map(|c| format!("{c:.1}%")).unwrap_or_else(|| "-".into()),
+            ));
+        }
+    }
+    bar.finish_and_clear();
+    let wall_s = started.elapsed().as_secs_f64();
+    let ck = algo.checkpoint(meta_at(step));
+    ck.save(&out.join(CHECKPOINT_FILE))?;
+    let policy_path = out.join(POLICY_FILE);
+    if !interrupted {
+        ck.save(&policy_path)?;
+    }
+    if let Err(e) = crate::plots::plot_run(&csv_path, &out.join("curves")) {
+        eprintln!("warning: could not draw curves: {e:#}");
+    }
+    let steps_this_run = step - start_step;
+    Ok(TrainSummary {
+        steps: step,
+        steps_this_run,
+        wall_s,
+        steps_per_s: steps_this_run as f64 / wall_s.max(1e-9),
+        policy_path: if interrupted { out.join(CHECKPOINT_FILE) } else { policy_path },
+        interrupted,
+        last_mean_return,
+    })
+}
+
+/// Mean return of `policy` over `episodes` deterministic episodes (seeds `seed`, `seed + 1`, ...).
+pub fn evaluate<E: Environment>(env: &mut E, policy: &mut dyn sim_core::baselines::Policy, episodes: usize, seed: u64) -> Vec<f64> {
+    (0..episodes)
+        .map(|k| {
+            let s = seed + k as u64;
+            policy.reset(s);
+            let mut obs = env.reset(s);
+            let mut total = 0.0;
+            loop {
+                let a = policy.act(&obs);
+                let st = env.step(&a);
+                total += f64::from(st.reward);
+                obs = st.obs;
+                if st.terminated || st.truncated {
+                    break total;
+                }
+            }
+        })
+        .collect()
+}
+
+/// Reads a progress CSV into (header, rows of optional values).
+pub fn read_csv(path: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<Option<f64>>>)> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut lines = text.lines();
+    let header: Vec<String> = lines.next().unwrap_or_default().split(',').map(str::to_string).collect();
+    let rows = lines
+        .filter(|l| !l.trim().is_empty())
+        .map(|l| l.split(',').map(|c| c.trim().parse::<f64>().ok().filter(|v| v.is_finite())).collect())
+        .collect();
+    Ok((header, rows))
+}
