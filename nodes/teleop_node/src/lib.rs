@@ -1,0 +1,189 @@
+//! `teleop_node`: drives `/magnet/cmd_vel` from the keyboard with teleop_twist_keyboard's keys and
+//! speed steps, or replays a timed key script (`--keys FILE`). [`run`] is the node behind a
+//! [`TeleopIo`]; [`dds`] wires it to ROS 2 and the terminal.
+#![warn(missing_docs)]
+
+// pub mod dds;
+pub mod keys;
+
+use std::time::Duration;
+
+use serde::{Deserialize, Serialize};
+
+pub use keys::{parse_script, Teleop, TimedKey, TwistCmd};
+
+/// The node's name.
+pub const NODE_NAME: &str = "teleop_node";
+
+/// Parameters (`--ros-args -p speed:=0.01 ...`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct TeleopConfig {
+    /// Initial linear speed, m/s (teleop_twist_keyboard's `speed`; its 0.5 m/s default is far above
+    /// the magnet's limit, so ours starts at 0.01 m/s — the actuator clamps anyway).
+    pub speed: f64,
+    /// Initial angular speed, rad/s (published as angular.z; the magnet ignores it).
+    pub turn: f64,
+    /// Republish the current command at this rate, Hz (teleop_twist_keyboard's `repeat_rate`;
+    /// non-zero by default so the actuator's 200 ms watchdog does not stop a held direction).
+    pub repeat_rate_hz: f64,
+    /// Stop after this long without a key, s (teleop_twist_keyboard's `key_timeout`; 0 = never).
+    pub key_timeout_s: f64,
+}
+
+impl Default for TeleopConfig {
+    fn default() -> Self {
+        TeleopConfig { speed: 0.01, turn: 1.0, repeat_rate_hz: 10.0, key_timeout_s: 0.0 }
+    }
+}
+
+/// A keyboard event.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum KeyEvent {
+    /// A key press.
+    Key(char),
+    /// Ctrl-C / end of input.
+    Quit,
+}
+
+/// The transport and the terminal.
+pub trait TeleopIo {
+    /// The next key within `timeout`, if any.
+    fn next_key(&mut self, timeout: Duration) -> Option<KeyEvent>;
+    /// The node's clock, s (sim time from /clock over DDS).
+    fn now_s(&self) -> f64;
+    /// Publishes a command.
+    fn publish(&mut self, cmd: &TwistCmd);
+    /// Shows a status line.
+    fn status(&mut self, line: &str);
+}
+
+/// Interactive: keys from the terminal until Ctrl-C. Returns the number of commands published.
+pub fn run(config: &TeleopConfig, io: &mut impl TeleopIo) -> u64 {
+    let mut teleop = Teleop::new(config.speed, config.turn);
+    let period = if config.repeat_rate_hz > 0.0 { 1.0 / config.repeat_rate_hz } else { f64::INFINITY };
+    let mut published = 0u64;
+    let mut last_pub = io.now_s();
+    let mut last_key = io.now_s();
+    io.status(keys::HELP);
+    loop {
+        let wait = Duration::from_secs_f64(period.min(0.1));
+        match io.next_key(wait) {
+            Some(KeyEvent::Quit) => break,
+            Some(KeyEvent::Key(c)) => {
+                let cmd = teleop.key(c);
+                last_key = io.now_s();
+                if keys::speed_binding(c).is_some() {
+                    io.status(&format!("currently:\tspeed {:.5}\tturn {:.3}", teleop.speed, teleop.turn));
+                }
+                io.publish(&cmd);
+                published += 1;
+                last_pub = io.now_s();
+            }
+            None => {}
+        }
+        let now = io.now_s();
+        if config.key_timeout_s > 0.0 && now - last_key > config.key_timeout_s && teleop.twist() != TwistCmd::default() {
+            teleop.key('k');
+            io.publish(&teleop.twist());
+            published += 1;
+            last_pub = now;
+        }
+        if now - last_pub >= period {
+            io.publish(&teleop.twist());
+            published += 1;
+            last_pub = now;
+        }
+    }
+    io.publish(&TwistCmd::default());
+    published + 1
+}
+
+/// Replays `script` against the node's clock (key at `t_s` fires once `now_s() >= t_s`),
+/// republishing at the repeat rate in between; stops the magnet and returns after the last key.
+pub fn run_script(config: &TeleopConfig, script: &[TimedKey], io: &mut impl TeleopIo) -> u64 {
+    let mut teleop = Teleop::new(config.speed, config.turn);
+    let period = if config.repeat_rate_hz > 0.0 { 1.0 / config.repeat_rate_hz } else { f64::INFINITY };
+    let mut published = 0u64;
+    let mut next = 0usize;
+    let mut last_pub = f64::NEG_INFINITY;
+    while next < script.len() {
+        if let Some(KeyEvent::Quit) = io.next_key(Duration::from_millis(2)) {
+            break;
+        }
+        let now = io.now_s();
+        let mut fired = false;
+        while next < script.len() && script[next].t_s <= now {
+            teleop.key(script[next].key);
+            next += 1;
+            fired = true;
+        }
+        if fired || (now - last_pub >= period && last_pub.is_finite()) {
+            io.publish(&teleop.twist());
+            published += 1;
+            last_pub = now;
+        }
+    }
+    io.publish(&TwistCmd::default());
+    published + 1
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::cell::Cell;
+
+    /// Time advances 10 ms per `next_key` call; keys are queued by test time.
+    struct FakeIo {
+        t: Cell<f64>,
+        keys: Vec<(f64, KeyEvent)>,
+        sent: Vec<(f64, TwistCmd)>,
+    }
+
+    impl TeleopIo for FakeIo {
+        fn next_key(&mut self, _timeout: Duration) -> Option<KeyEvent> {
+            self.t.set(self.t.get() + 0.01);
+            if let Some(&(at, k)) = self.keys.first() {
+                if at <= self.t.get() {
+                    self.keys.remove(0);
+                    return Some(k);
+                }
+            }
+            None
+        }
+        fn now_s(&self) -> f64 {
+            self.t.get()
+        }
+        fn publish(&mut self, cmd: &TwistCmd) {
+            self.sent.push((self.t.get(), *cmd));
+        }
+        fn status(&mut self, _line: &str) {}
+    }
+
+    #[test]
+    fn interactive_publishes_on_keys_and_repeats_until_quit() {
+        let mut io = FakeIo {
+            t: Cell::new(0.0),
+            keys: vec![(0.1, KeyEvent::Key('I')), (0.6, KeyEvent::Key('k')), (1.0, KeyEvent::Quit)],
+            sent: vec![],
+        };
+        run(&TeleopConfig::default(), &mut io);
+        let moving: Vec<_> = io.sent.iter().filter(|(_, c)| c.linear[0] > 0.0).collect();
+        // Key at 0.1 s, repeats every 0.1 s until the stop key at 0.6 s.
+        assert!(moving.len() >= 5 && moving.len() <= 6, "{}", moving.len());
+        assert_eq!(io.sent.last().unwrap().1, TwistCmd::default());
+        assert!(io.sent.iter().filter(|(t, _)| *t > 0.61).all(|(_, c)| *c == TwistCmd::default()));
+    }
+
+    #[test]
+    fn script_replays_at_its_times_and_stops_at_the_end() {
+        let script = parse_script("0.2 I\n0.5 J\n0.8 k\n").unwrap();
+        let mut io = FakeIo { t: Cell::new(0.0), keys: vec![], sent: vec![] };
+        run_script(&TeleopConfig::default(), &script, &mut io);
+        let first_x = io.sent.iter().find(|(_, c)| c.linear[0] > 0.0).unwrap().0;
+        let first_y = io.sent.iter().find(|(_, c)| c.linear[1] > 0.0).unwrap().0;
+        assert!((first_x - 0.2).abs() < 0.011 && (first_y - 0.5).abs() < 0.011, "{first_x} {first_y}");
+        assert!(io.sent.iter().filter(|(t, _)| *t > 0.55 && *t < 0.79).all(|(_, c)| c.linear == [0.0, 0.01, 0.0]));
+        assert_eq!(io.sent.last().unwrap().1, TwistCmd::default());
+    }
+}
