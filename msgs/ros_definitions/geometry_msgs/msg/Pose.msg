@@ -1,0 +1,3 @@
+# A position and an orientation.
+Point position
+Quaternion orientation

@@ -1,0 +1,3 @@
+# A pose with a stamp and a reference frame.
+std_msgs/Header header
+Pose pose

@@ -1,0 +1,3 @@
+# A pose with its 6x6 row-major covariance (x, y, z, rot x, rot y, rot z).
+Pose pose
+float64[36] covariance

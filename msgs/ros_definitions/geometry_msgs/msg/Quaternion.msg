@@ -1,0 +1,5 @@
+# An orientation as a unit quaternion (x, y, z, w).
+float64 x 0
+float64 y 0
+float64 z 0
+float64 w 1

@@ -1,0 +1,3 @@
+# A rigid transform: translation (m) then rotation.
+Vector3 translation
+Quaternion rotation

@@ -1,0 +1,3 @@
+# Velocity: linear (m/s) and angular (rad/s).
+Vector3 linear
+Vector3 angular

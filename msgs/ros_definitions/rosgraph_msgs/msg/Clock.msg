@@ -1,0 +1,2 @@
+# The current simulation time, published on /clock.
+builtin_interfaces/Time clock

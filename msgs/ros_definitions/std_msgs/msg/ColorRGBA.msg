@@ -1,0 +1,5 @@
+# A colour, each channel in [0, 1].
+float32 r
+float32 g
+float32 b
+float32 a

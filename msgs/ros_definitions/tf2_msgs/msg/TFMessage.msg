@@ -1,0 +1,2 @@
+# A batch of transforms (/tf, /tf_static).
+geometry_msgs/TransformStamped[] transforms

@@ -1,0 +1,3 @@
+# A mesh file embedded in a message.
+string filename
+uint8[] data

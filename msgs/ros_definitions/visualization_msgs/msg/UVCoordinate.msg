@@ -1,0 +1,3 @@
+# A texture coordinate.
+float32 u
+float32 v
