@@ -92,3 +92,13 @@ mod tests {
         assert!(c.now_s() >= 0.5);
     }
 }
+
+/// How the node graph advances simulated time.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ClockMode {
+    /// The sim steps at wall time × a factor and uses the latest magnet pose it has.
+    Realtime,
+    /// The sim advances one control step only when the magnet pose for that step has arrived.
+    Lockstep,
+}

@@ -5,6 +5,7 @@
 
 pub mod args;
 pub mod clock;
+pub mod convert;
 pub mod net;
 pub mod node;
 pub mod params;
@@ -12,9 +13,9 @@ pub mod qos;
 pub mod stamp;
 
 pub use args::RosArgs;
-pub use clock::{Clock, ScaledWallClock, SetClock};
+pub use clock::{Clock, ClockMode, ScaledWallClock, SetClock};
 pub use net::{DiscoveryRange, NetworkConfig};
-pub use node::{drain, RosNode, TypeName, Waiter};
+pub use node::{drain, type_name_of, RosNode, TypeName, Waiter};
 
 /// Everything a node's `main` needs before it builds its node: the parsed ROS arguments, the node
 /// name and namespace, and its config with defaults overridden by `-p` / `--params-file`.

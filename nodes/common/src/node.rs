@@ -13,10 +13,19 @@ use ros2_client::{
 use serde::{de::DeserializeOwned, Serialize};
 
 use crate::args::RosArgs;
+use magscan_msgs::RosMessage;
 use crate::net::NetworkConfig;
 
 /// A ROS 2 message type name, e.g. `("nav_msgs", "Odometry")`.
 pub type TypeName = (&'static str, &'static str);
+
+/// `(package, Type)` of a message type named `package/msg/Type`.
+pub fn type_name_of<M: RosMessage>() -> TypeName {
+    let mut parts = M::TYPE_NAME.split('/');
+    let pkg = parts.next().unwrap_or("");
+    let name = parts.last().unwrap_or("");
+    (pkg, name)
+}
 
 /// A running ROS node (context + node + spinner thread).
 pub struct RosNode {
@@ -78,14 +87,24 @@ impl RosNode {
             .map_err(|e| format!("cannot create topic {remapped}: {e:?}"))
     }
 
-    /// A publisher on `topic` (remapped) with exactly `qos`.
-    pub fn publisher<M: Serialize>(&mut self, topic: &str, ty: TypeName, qos: QosProfile) -> Result<Publisher<M>, String> {
+    /// A publisher of `M` on `topic` (remapped) with exactly `qos`.
+    pub fn publisher<M: RosMessage>(&mut self, topic: &str, qos: QosProfile) -> Result<Publisher<M>, String> {
+        self.publisher_as(topic, type_name_of::<M>(), qos)
+    }
+
+    /// A subscription to `M` on `topic` (remapped) with exactly `qos`.
+    pub fn subscription<M: RosMessage + 'static>(&mut self, topic: &str, qos: QosProfile) -> Result<Subscription<M>, String> {
+        self.subscription_as(topic, type_name_of::<M>(), qos)
+    }
+
+    /// A publisher on `topic` (remapped) with exactly `qos`, under an explicit type name.
+    pub fn publisher_as<M: Serialize>(&mut self, topic: &str, ty: TypeName, qos: QosProfile) -> Result<Publisher<M>, String> {
         let t = self.topic(topic, ty, &qos)?;
         self.node.create_publisher(&t, Some(qos)).map_err(|e| format!("cannot publish {topic}: {e:?}"))
     }
 
-    /// A subscription on `topic` (remapped) with exactly `qos`.
-    pub fn subscription<M: DeserializeOwned + 'static>(
+    /// A subscription on `topic` (remapped) with exactly `qos`, under an explicit type name.
+    pub fn subscription_as<M: DeserializeOwned + 'static>(
         &mut self,
         topic: &str,
         ty: TypeName,

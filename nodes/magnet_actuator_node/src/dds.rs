@@ -1,0 +1,145 @@
+//! The ROS 2 transport of the actuator node: subscriptions to `/magnet/cmd_vel`, `/capsule/odom`,
+//! `/clock` and `/magnet/initial_pose`; publications of `/magnet/pose` and the world → magnet
+//! transform on `/tf`.
+
+use std::collections::VecDeque;
+use std::time::Duration;
+
+use magscan_msgs::geometry_msgs::{PoseStamped, Transform, TransformStamped, Twist};
+use magscan_msgs::nav_msgs::Odometry;
+use magscan_msgs::rosgraph_msgs::Clock;
+use magscan_msgs::tf2_msgs::TFMessage;
+use magscan_ros::{convert, drain, params, qos, RosNode, Waiter};
+use ros2_client::{log::LogLevel, Publisher, Subscription};
+use sim_core::UnitQuaternion;
+
+use crate::{run, ActuatorIo, ActuatorNodeConfig, Input, Output, NODE_NAME};
+
+/// Topic names (before remapping).
+pub mod topics {
+    /// Velocity commands in.
+    pub const CMD_VEL: &str = "/magnet/cmd_vel";
+    /// Capsule odometry in.
+    pub const ODOM: &str = "/capsule/odom";
+    /// Sim clock in.
+    pub const CLOCK: &str = "/clock";
+    /// Where the world placed the magnet at the episode start (sim → actuator, transient local).
+    pub const INITIAL_POSE: &str = "/magnet/initial_pose";
+    /// Magnet pose out.
+    pub const POSE: &str = "/magnet/pose";
+    /// Transforms out.
+    pub const TF: &str = "/tf";
+}
+
+/// The DDS side of [`ActuatorIo`].
+pub struct DdsIo {
+    node: RosNode,
+    cmd: Subscription<Twist>,
+    odom: Subscription<Odometry>,
+    clock: Subscription<Clock>,
+    initial: Subscription<PoseStamped>,
+    pose: Publisher<PoseStamped>,
+    tf: Publisher<TFMessage>,
+    waiter: Waiter,
+    pending: VecDeque<Input>,
+    frame: String,
+}
+
+impl DdsIo {
+    /// Creates every endpoint with the QoS of the design's table.
+    pub fn new(mut node: RosNode, frame: &str) -> Result<DdsIo, String> {
+        let mut cmd = node.subscription::<Twist>(topics::CMD_VEL, qos::CMD_VEL)?;
+        let mut odom = node.subscription::<Odometry>(topics::ODOM, qos::ODOM)?;
+        let mut clock = node.subscription::<Clock>(topics::CLOCK, qos::CLOCK)?;
+        let mut initial = node.subscription::<PoseStamped>(topics::INITIAL_POSE, qos::EPISODE)?;
+        let pose = node.publisher::<PoseStamped>(topics::POSE, qos::MAGNET_POSE)?;
+        let tf = node.publisher::<TFMessage>(topics::TF, qos::TF)?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut cmd)?;
+        waiter.register(&mut odom)?;
+        waiter.register(&mut clock)?;
+        waiter.register(&mut initial)?;
+        Ok(DdsIo { node, cmd, odom, clock, initial, pose, tf, waiter, pending: VecDeque::new(), frame: frame.to_string() })
+    }
+
+    fn fill(&mut self) {
+        for p in drain(&self.initial) {
+            self.pending.push_back(Input::EpisodeStart {
+                step: convert::time_step(&p.header.stamp),
+                magnet_position: convert::from_point(&p.pose.position),
+            });
+        }
+        for c in drain(&self.clock) {
+            self.pending.push_back(Input::Clock(c.clock.to_secs_f64()));
+        }
+        for o in drain(&self.odom) {
+            self.pending.push_back(Input::Odom {
+                step: convert::time_step(&o.header.stamp),
+                capsule_position: convert::from_point(&o.pose.pose.position),
+            });
+        }
+        for t in drain(&self.cmd) {
+            self.pending.push_back(Input::Cmd([t.linear.x, t.linear.y]));
+        }
+    }
+}
+
+impl ActuatorIo for DdsIo {
+    fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, ()> {
+        if self.pending.is_empty() {
+            self.fill();
+        }
+        if self.pending.is_empty() {
+            self.waiter.wait(timeout);
+            self.fill();
+        }
+        Ok(self.pending.pop_front())
+    }
+
+    fn emit(&mut self, output: &Output) {
+        match output {
+            Output::Pose { step, position } => {
+                let msg = convert::pose_stamped(*step, &self.frame, position, &UnitQuaternion::identity());
+                if let Err(e) = self.pose.publish(msg) {
+                    self.node.log(LogLevel::Error, &format!("cannot publish /magnet/pose: {e:?}"));
+                }
+                let tf = TFMessage {
+                    transforms: vec![TransformStamped {
+                        header: convert::header(*step, &self.frame),
+                        child_frame_id: "magnet".to_string(),
+                        transform: Transform { translation: convert::vector(position), rotation: Default::default() },
+                    }],
+                };
+                let _ = self.tf.publish(tf);
+            }
+            Output::Warn(w) => self.node.log(LogLevel::Warn, w),
+        }
+    }
+}
+
+/// The node's `main`: parse `--ros-args`, build the node, run until killed.
+pub fn main(argv: Vec<String>) -> Result<(), String> {
+    let s = magscan_ros::startup(NODE_NAME, argv, crate::default_config())?;
+    check(&s.config)?;
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let mut io = DdsIo::new(node, &s.config.frame_id)?;
+    io.node.log(LogLevel::Info, &format!("ready ({:?} mode, watchdog {} s)", s.config.mode, s.config.cmd_timeout_s));
+    run(s.config, &mut io);
+    Ok(())
+}
+
+fn check(c: &ActuatorNodeConfig) -> Result<(), String> {
+    if !(c.cmd_timeout_s.is_finite() && c.cmd_timeout_s > 0.0) {
+        return Err(format!("cmd_timeout_s must be a positive number of seconds, got {}", c.cmd_timeout_s));
+    }
+    if !(c.realtime_wait_s.is_finite() && c.realtime_wait_s >= 0.0) {
+        return Err(format!("realtime_wait_s must be a non-negative number of seconds, got {}", c.realtime_wait_s));
+    }
+    let a = &c.actuator;
+    for (n, v) in [("max_speed_mps", a.max_speed_mps), ("max_accel_mps2", a.max_accel_mps2), ("max_vertical_speed_mps", a.max_vertical_speed_mps)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("actuator.{n} must be a positive number, got {v}"));
+        }
+    }
+    Ok(())
+}
