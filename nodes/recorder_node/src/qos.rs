@@ -1,0 +1,189 @@
+//! QoS profiles as rosbag2 stores them in `offered_qos_profiles` (metadata.yaml and the MCAP
+//! channel metadata): a YAML list of profiles with the rmw enums as integers, the form that both
+//! Humble (which only knows integers) and Jazzy (which reads integers for bag versions below 9)
+//! read.
+
+use serde::{Deserialize, Serialize};
+
+/// `rmw_qos_history_policy_e`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum History {
+    /// RMW_QOS_POLICY_HISTORY_SYSTEM_DEFAULT = 0.
+    SystemDefault = 0,
+    /// RMW_QOS_POLICY_HISTORY_KEEP_LAST = 1.
+    KeepLast = 1,
+    /// RMW_QOS_POLICY_HISTORY_KEEP_ALL = 2.
+    KeepAll = 2,
+}
+
+/// `rmw_qos_reliability_policy_e`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Reliability {
+    /// RMW_QOS_POLICY_RELIABILITY_SYSTEM_DEFAULT = 0.
+    SystemDefault = 0,
+    /// RMW_QOS_POLICY_RELIABILITY_RELIABLE = 1.
+    Reliable = 1,
+    /// RMW_QOS_POLICY_RELIABILITY_BEST_EFFORT = 2.
+    BestEffort = 2,
+}
+
+/// `rmw_qos_durability_policy_e`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Durability {
+    /// RMW_QOS_POLICY_DURABILITY_SYSTEM_DEFAULT = 0.
+    SystemDefault = 0,
+    /// RMW_QOS_POLICY_DURABILITY_TRANSIENT_LOCAL = 1.
+    TransientLocal = 1,
+    /// RMW_QOS_POLICY_DURABILITY_VOLATILE = 2.
+    Volatile = 2,
+}
+
+/// `rmw_time_t` as rosbag2 writes it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub struct RmwTime {
+    /// Seconds (s).
+    pub sec: u64,
+    /// Nanoseconds (ns).
+    pub nsec: u64,
+}
+
+/// One offered QoS profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct QosProfile {
+    /// History kind.
+    pub history: History,
+    /// History depth (samples); 0 with KeepAll.
+    pub depth: u32,
+    /// Reliability.
+    pub reliability: Reliability,
+    /// Durability.
+    pub durability: Durability,
+}
+
+impl QosProfile {
+    /// Reliable, volatile, keep last `depth`.
+    pub fn reliable(depth: u32) -> QosProfile {
+        QosProfile { history: History::KeepLast, depth, reliability: Reliability::Reliable, durability: Durability::Volatile }
+    }
+    /// Best effort, volatile, keep last `depth`.
+    pub fn best_effort(depth: u32) -> QosProfile {
+        QosProfile { reliability: Reliability::BestEffort, ..QosProfile::reliable(depth) }
+    }
+    /// Reliable, transient local, keep last `depth` (latched topics: /stomach/mesh, /episode, /tf_static).
+    pub fn latched(depth: u32) -> QosProfile {
+        QosProfile { durability: Durability::TransientLocal, ..QosProfile::reliable(depth) }
+    }
+}
+
+/// The YAML record of one profile, field names and order as rosbag2 writes them.
+#[derive(Debug, Serialize, Deserialize)]
+struct QosYaml {
+    history: i64,
+    depth: u64,
+    reliability: i64,
+    durability: i64,
+    deadline: RmwTime,
+    lifespan: RmwTime,
+    liveliness: i64,
+    liveliness_lease_duration: RmwTime,
+    avoid_ros_namespace_conventions: bool,
+}
+
+/// RMW_QOS_POLICY_LIVELINESS_AUTOMATIC.
+const LIVELINESS_AUTOMATIC: i64 = 1;
+
+/// The `offered_qos_profiles` string for these profiles (durations 0 = the rmw default,
+/// i.e. unset deadline, lifespan and lease duration).
+pub fn offered_qos_profiles_yaml(profiles: &[QosProfile]) -> String {
+    let records: Vec<QosYaml> = profiles
+        .iter()
+        .map(|p| QosYaml {
+            history: p.history as i64,
+            depth: p.depth as u64,
+            reliability: p.reliability as i64,
+            durability: p.durability as i64,
+            deadline: RmwTime::default(),
+            lifespan: RmwTime::default(),
+            liveliness: LIVELINESS_AUTOMATIC,
+            liveliness_lease_duration: RmwTime::default(),
+            avoid_ros_namespace_conventions: false,
+        })
+        .collect();
+    if records.is_empty() {
+        return String::new();
+    }
+    serde_norway::to_string(&records).expect("QoS records serialize to YAML")
+}
+
+/// Parse an `offered_qos_profiles` string back (integers, or Jazzy's strings).
+pub fn parse_offered_qos_profiles(yaml: &str) -> Result<Vec<QosProfile>, String> {
+    if yaml.trim().is_empty() {
+        return Ok(Vec::new());
+    }
+    let values: Vec<serde_norway::Value> = serde_norway::from_str(yaml).map_err(|e| format!("offered_qos_profiles: {e}"))?;
+    let field = |v: &serde_norway::Value, key: &str, names: &[&str]| -> Result<i64, String> {
+        match &v[key] {
+            serde_norway::Value::Number(n) => n.as_i64().ok_or_else(|| format!("offered_qos_profiles: bad {key}")),
+            serde_norway::Value::String(s) => names
+                .iter()
+                .position(|n| n.eq_ignore_ascii_case(s))
+                .map(|i| i as i64)
+                .ok_or_else(|| format!("offered_qos_profiles: unknown {key} {s:?}")),
+            _ => Err(format!("offered_qos_profiles: missing {key}")),
+        }
+    };
+    values
+        .iter()
+        .map(|v| {
+            let history = match field(v, "history", &["system_default", "keep_last", "keep_all"])? {
+                1 => History::KeepLast,
+                2 => History::KeepAll,
+                _ => History::SystemDefault,
+            };
+            let reliability = match field(v, "reliability", &["system_default", "reliable", "best_effort"])? {
+                1 => Reliability::Reliable,
+                2 => Reliability::BestEffort,
+                _ => Reliability::SystemDefault,
+            };
+            let durability = match field(v, "durability", &["system_default", "transient_local", "volatile"])? {
+                1 => Durability::TransientLocal,
+                2 => Durability::Volatile,
+                _ => Durability::SystemDefault,
+            };
+            let depth = v["depth"].as_u64().unwrap_or(0) as u32;
+            Ok(QosProfile { history, depth, reliability, durability })
+        })
+        .collect()
+}
+
+/// The offered QoS of magscan's topics (DESIGN.md, "The node graph"); ROS defaults
+/// (reliable, volatile, keep last 10) for anything else.
+pub fn design_qos(topic: &str) -> QosProfile {
+    match topic {
+        "/clock" => QosProfile::best_effort(1),
+        "/coverage/map" => QosProfile::best_effort(1),
+        "/stomach/mesh" | "/episode" => QosProfile::latched(1),
+        "/tf_static" => QosProfile::latched(100),
+        "/tf" => QosProfile::reliable(100),
+        _ => QosProfile::reliable(10),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn yaml_uses_integers_in_rosbag2_field_order() {
+        let yaml = offered_qos_profiles_yaml(&[QosProfile::latched(1)]);
+        let expected = "- history: 1\n  depth: 1\n  reliability: 1\n  durability: 1\n  deadline:\n    sec: 0\n    nsec: 0\n  lifespan:\n    sec: 0\n    nsec: 0\n  liveliness: 1\n  liveliness_lease_duration:\n    sec: 0\n    nsec: 0\n  avoid_ros_namespace_conventions: false\n";
+        assert_eq!(yaml, expected);
+        assert_eq!(parse_offered_qos_profiles(&yaml).unwrap(), vec![QosProfile::latched(1)]);
+    }
+
+    #[test]
+    fn jazzy_string_form_parses() {
+        let yaml = "- history: keep_last\n  depth: 5\n  reliability: best_effort\n  durability: volatile\n";
+        assert_eq!(parse_offered_qos_profiles(yaml).unwrap(), vec![QosProfile::best_effort(5)]);
+    }
+}
