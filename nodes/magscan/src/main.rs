@@ -1,0 +1,44 @@
+//! `magscan`: the command line (see DESIGN.md's CLI contract).
+
+use clap::{Parser, Subcommand};
+
+mod learn_cmds;
+mod world_cmds;
+
+#[derive(Parser)]
+#[command(name = "magscan", version, about = "Magnetic capsule endoscope coverage: world, learning, bags")]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Build the stomach mesh in use and export it.
+    Stomach(world_cmds::StomachArgs),
+    /// Print the EPM field, force and torque on the capsule magnet.
+    Field(world_cmds::FieldArgs),
+    /// Evaluate a policy (checkpoint, random, lawnmower) on the capsule task or Pendulum.
+    Eval(world_cmds::EvalArgs),
+    /// Train PPO or SAC on the capsule task or Pendulum (progress bar, CSV + PNG, checkpoints).
+    Train(learn_cmds::TrainArgs),
+    /// The learning-rate study: one run per rate, overlay PNGs, PPO-vs-SAC comparison.
+    Sweep(learn_cmds::SweepArgs),
+    // bag subcommands (compare, play) are added by nodes/magscan/src/bag_cmds.rs
+}
+
+fn main() {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Stomach(a) => world_cmds::stomach(a),
+        Command::Field(a) => world_cmds::field(a),
+        Command::Eval(a) => world_cmds::eval(a),
+        Command::Train(a) => learn_cmds::train(a),
+        Command::Sweep(a) => learn_cmds::sweep(a),
+    };
+    if let Err(e) = result {
+        // One line naming the problem, never a panic.
+        eprintln!("magscan: error: {e:#}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,322 @@
+//! Exact camera coverage of the stomach's vertices (the paper's Algorithm 1, made exact).
+//!
+//! Vertex v is seen from optical centre c with axis a when |v − c| ≤ range, angle(v − c, a) ≤ FOV/2, and the
+//! segment c→v crosses no triangle except those touching v. Seen vertices stay seen.
+//!
+//! Work skipped per step: vertices already seen; vertices outside the 3×3×3 grid cells around c (cell
+//! size = range); vertices outside the sphere or the cone (cheap tests before any ray). The ray test uses
+//! parry's BVH of the mesh with a per-triangle callback that ignores the triangles touching v.
+
+use crate::camera::CameraModel;
+use crate::mesh::TriMesh;
+use crate::Vec3;
+use rapier3d::math::Vector;
+use rapier3d::parry::query::{Ray, RayCast};
+use rapier3d::parry::shape::TriMesh as ParryTriMesh;
+use std::collections::HashMap;
+use std::sync::Arc;
+
+/// The immutable geometry the coverage test needs (shared between environments).
+pub struct CoverageGeometry {
+    mesh: ParryTriMesh,
+    vertices: Vec<Vec3>,
+    /// CSR adjacency: triangles touching each vertex.
+    adjacency_start: Vec<u32>,
+    adjacency: Vec<u32>,
+    cell: f64,
+    origin: Vec3,
+    /// Grid cell -> vertex indices in that cell.
+    cells: HashMap<[i32; 3], Vec<u32>>,
+}
+
+impl CoverageGeometry {
+    /// Builds the BVH, adjacency and grid for `mesh`, with grid cells sized for `range_m`.
+    pub fn new(mesh: &TriMesh, range_m: f64) -> Arc<CoverageGeometry> {
+        let verts: Vec<Vector> = mesh.vertices.iter().map(|v| Vector::new(v.x as f32, v.y as f32, v.z as f32)).collect();
+        let parry = ParryTriMesh::new(verts, mesh.triangles.clone()).expect("a validated mesh builds a parry trimesh");
+        let n = mesh.vertices.len();
+        let mut counts = vec![0u32; n + 1];
+        for t in &mesh.triangles {
+            for &v in t {
+                counts[v as usize + 1] += 1;
+            }
+        }
+        for i in 0..n {
+            counts[i + 1] += counts[i];
+        }
+        let mut fill = counts.clone();
+        let mut adjacency = vec![0u32; counts[n] as usize];
+        for (ti, t) in mesh.triangles.iter().enumerate() {
+            for &v in t {
+                adjacency[fill[v as usize] as usize] = ti as u32;
+                fill[v as usize] += 1;
+            }
+        }
+        let (origin, _) = mesh.bounds();
+        let cell = range_m.max(1e-4);
+        let mut cells: HashMap<[i32; 3], Vec<u32>> = HashMap::new();
+        for (i, v) in mesh.vertices.iter().enumerate() {
+            cells.entry(cell_of(v, &origin, cell)).or_default().push(i as u32);
+        }
+        Arc::new(CoverageGeometry { mesh: parry, vertices: mesh.vertices.clone(), adjacency_start: counts, adjacency, cell, origin, cells })
+    }
+
+    /// Number of vertices.
+    pub fn len(&self) -> usize {
+        self.vertices.len()
+    }
+
+    /// True if the mesh has no vertices (never for a validated mesh).
+    pub fn is_empty(&self) -> bool {
+        self.vertices.is_empty()
+    }
+
+    /// Whether `p` is inside the closed mesh (ray parity: crossings of a fixed, oblique ray).
+    pub fn contains(&self, p: &Vec3) -> bool {
+        let dir = Vector::new(0.573_412, 0.577_713, 0.580_867).normalize();
+        let ray = Ray::new(Vector::new(p.x as f32, p.y as f32, p.z as f32), dir);
+        let crossings = std::cell::Cell::new(0u32);
+        self.mesh.bvh().cast_ray(&ray, f32::MAX, |tri, _| {
+            if self.mesh.triangle(tri).cast_local_ray(&ray, f32::MAX, false).is_some() {
+                crossings.set(crossings.get() + 1);
+            }
+            None
+        });
+        crossings.get() % 2 == 1
+    }
+
+    /// Distance from `p` to the mesh surface, m.
+    pub fn distance_to_wall(&self, p: &Vec3) -> f64 {
+        use rapier3d::parry::query::PointQuery;
+        self.mesh.distance_to_local_point(Vector::new(p.x as f32, p.y as f32, p.z as f32), false) as f64
+    }
+
+    /// Whether the segment from `c` to vertex `v` crosses no triangle other than those touching `v`.
+    pub fn line_of_sight(&self, c: &Vec3, v: u32) -> bool {
+        let target = self.vertices[v as usize];
+        let d = target - c;
+        let len = d.norm();
+        if len == 0.0 {
+            return true;
+        }
+        let dir = d / len;
+        let ray = Ray::new(Vector::new(c.x as f32, c.y as f32, c.z as f32), Vector::new(dir.x as f32, dir.y as f32, dir.z as f32));
+        let touching = &self.adjacency[self.adjacency_start[v as usize] as usize..self.adjacency_start[v as usize + 1] as usize];
+        let hit = self.mesh.bvh().cast_ray(&ray, len as f32, |tri, best| {
+            if touching.contains(&tri) {
+                return None;
+            }
+            self.mesh.triangle(tri).cast_local_ray(&ray, best, false)
+        });
+        hit.is_none()
+    }
+}
+
+fn cell_of(v: &Vec3, origin: &Vec3, cell: f64) -> [i32; 3] {
+    let r = (v - origin) / cell;
+    [r.x.floor() as i32, r.y.floor() as i32, r.z.floor() as i32]
+}
+
+/// The per-episode coverage state.
+#[derive(Clone)]
+pub struct Coverage {
+    geometry: Arc<CoverageGeometry>,
+    camera: CameraModel,
+    cos_half_fov: f64,
+    seen: Vec<bool>,
+    seen_count: usize,
+}
+
+impl Coverage {
+    /// Fresh (nothing seen) coverage for `geometry` and `camera`. The grid of `geometry` must have been
+    /// built for at least this camera's range.
+    pub fn new(geometry: Arc<CoverageGeometry>, camera: CameraModel) -> Coverage {
+        assert!(camera.range_m <= geometry.cell + 1e-12, "coverage grid built for a shorter range");
+        let n = geometry.len();
+        Coverage { geometry, camera, cos_half_fov: (camera.fov_rad / 2.0).cos(), seen: vec![false; n], seen_count: 0 }
+    }
+
+    /// Forgets everything seen.
+    pub fn reset(&mut self) {
+        self.seen.iter_mut().for_each(|s| *s = false);
+        self.seen_count = 0;
+    }
+
+    /// Marks what the camera at optical centre `c` with unit optical axis `axis` sees now; returns how many
+    /// vertices became seen.
+    pub fn observe(&mut self, c: &Vec3, axis: &Vec3) -> usize {
+        let g = &*self.geometry;
+        let range2 = self.camera.range_m * self.camera.range_m;
+        let base = cell_of(c, &g.origin, g.cell);
+        let mut newly = 0;
+        for dx in -1..=1 {
+            for dy in -1..=1 {
+                for dz in -1..=1 {
+                    let Some(list) = g.cells.get(&[base[0] + dx, base[1] + dy, base[2] + dz]) else { continue };
+                    for &v in list {
+                        if self.seen[v as usize] {
+                            continue;
+                        }
+                        let d = g.vertices[v as usize] - c;
+                        let d2 = d.norm_squared();
+                        if d2 > range2 {
+                            continue;
+                        }
+                        // angle(d, axis) <= fov/2  <=>  d·a >= |d| cos(fov/2)
+                        if d.dot(axis) < d2.sqrt() * self.cos_half_fov {
+                            continue;
+                        }
+                        if g.line_of_sight(c, v) {
+                            self.seen[v as usize] = true;
+                            newly += 1;
+                        }
+                    }
+                }
+            }
+        }
+        self.seen_count += newly;
+        newly
+    }
+
+    /// Seen flags, indexed like the mesh's vertices.
+    pub fn seen(&self) -> &[bool] {
+        &self.seen
+    }
+
+    /// Number of vertices seen.
+    pub fn seen_count(&self) -> usize {
+        self.seen_count
+    }
+
+    /// Number of vertices.
+    pub fn total(&self) -> usize {
+        self.seen.len()
+    }
+
+    /// Coverage in percent: 100 · seen / total.
+    pub fn percent(&self) -> f64 {
+        100.0 * self.seen_count as f64 / self.seen.len() as f64
+    }
+
+    /// The camera cone used.
+    pub fn camera(&self) -> CameraModel {
+        self.camera
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// A closed box (12 triangles) from `lo` to `hi`, plus extra closed parts given as meshes.
+    fn cube(lo: Vec3, hi: Vec3) -> TriMesh {
+        let v = |x: bool, y: bool, z: bool| Vec3::new(if x { hi.x } else { lo.x }, if y { hi.y } else { lo.y }, if z { hi.z } else { lo.z });
+        let vertices = vec![v(false, false, false), v(true, false, false), v(true, true, false), v(false, true, false), v(false, false, true), v(true, false, true), v(true, true, true), v(false, true, true)];
+        let triangles = vec![[0, 2, 1], [0, 3, 2], [4, 5, 6], [4, 6, 7], [0, 1, 5], [0, 5, 4], [2, 3, 7], [2, 7, 6], [1, 2, 6], [1, 6, 5], [0, 4, 7], [0, 7, 3]];
+        TriMesh { vertices, triangles }.validated().unwrap()
+    }
+
+    fn merge(a: TriMesh, b: TriMesh) -> TriMesh {
+        let off = a.vertices.len() as u32;
+        let mut m = a;
+        m.vertices.extend(b.vertices);
+        m.triangles.extend(b.triangles.into_iter().map(|t| t.map(|i| i + off)));
+        m
+    }
+
+    const CAM: CameraModel = CameraModel { fov_rad: std::f64::consts::FRAC_PI_2, range_m: 0.025 };
+
+    #[test]
+    fn vertex_in_cone_and_range_is_seen_and_one_outside_range_is_not() {
+        // A 40 mm box; the camera at the centre looking +x sees the +x face corners? They are 20√3 ≈ 34.6 mm
+        // away: out of range. A smaller box with corners 17.3 mm away is seen.
+        let small = cube(Vec3::repeat(-0.01), Vec3::repeat(0.01));
+        let g = CoverageGeometry::new(&small, CAM.range_m);
+        let mut cov = Coverage::new(g, CAM);
+        // Corner (0.01, 0.01, 0.01): angle to +x is 54.7° > 45°: not in a 90° cone. Use a 120° cone.
+        let wide = CameraModel { fov_rad: 120f64.to_radians(), range_m: 0.025 };
+        let mut cov_wide = Coverage::new(CoverageGeometry::new(&small, 0.025), wide);
+        assert_eq!(cov.observe(&Vec3::zeros(), &Vec3::x()), 0);
+        assert_eq!(cov_wide.observe(&Vec3::zeros(), &Vec3::x()), 4, "the four +x corners");
+        let big = cube(Vec3::repeat(-0.02), Vec3::repeat(0.02));
+        let mut far = Coverage::new(CoverageGeometry::new(&big, 0.025), wide);
+        assert_eq!(far.observe(&Vec3::zeros(), &Vec3::x()), 0, "corners 34.6 mm away are beyond the 25 mm range");
+    }
+
+    #[test]
+    fn vertex_just_inside_the_cone_is_seen_just_outside_is_not() {
+        // Camera at the origin of a box, looking at a corner direction, with the cone half angle just above
+        // and just below the corner's angle.
+        let m = cube(Vec3::new(-0.01, -0.01, -0.01), Vec3::new(0.01, 0.01, 0.01));
+        let axis = Vec3::new(1.0, 1.0, 0.0).normalize();
+        let corner = Vec3::new(0.01, 0.01, 0.01);
+        let angle = corner.angle(&axis);
+        let mut inside = Coverage::new(CoverageGeometry::new(&m, 0.025), CameraModel { fov_rad: 2.0 * angle + 1e-6, range_m: 0.025 });
+        inside.observe(&Vec3::zeros(), &axis);
+        assert!(inside.seen()[6], "corner (+,+,+) just inside the cone");
+        let mut outside = Coverage::new(CoverageGeometry::new(&m, 0.025), CameraModel { fov_rad: 2.0 * angle - 1e-6, range_m: 0.025 });
+        outside.observe(&Vec3::zeros(), &axis);
+        assert!(!outside.seen()[6], "corner (+,+,+) just outside the cone");
+    }
+
+    #[test]
+    fn vertex_just_inside_the_range_is_seen_just_outside_is_not() {
+        let m = cube(Vec3::repeat(-0.01), Vec3::repeat(0.01));
+        let corner = Vec3::repeat(0.01);
+        let axis = corner.normalize();
+        let r = corner.norm();
+        let mut yes = Coverage::new(CoverageGeometry::new(&m, 0.025), CameraModel { fov_rad: 0.2, range_m: r + 1e-9 });
+        yes.observe(&Vec3::zeros(), &axis);
+        assert!(yes.seen()[6]);
+        let mut no = Coverage::new(CoverageGeometry::new(&m, 0.025), CameraModel { fov_rad: 0.2, range_m: r - 1e-9 });
+        no.observe(&Vec3::zeros(), &axis);
+        assert!(!no.seen()[6]);
+    }
+
+    #[test]
+    fn vertex_behind_a_wall_is_not_seen() {
+        // Outer box; inside it a small closed box between the camera and the outer +x face.
+        let outer = cube(Vec3::new(-0.01, -0.01, -0.01), Vec3::new(0.01, 0.01, 0.01));
+        let wall = cube(Vec3::new(0.004, -0.002, -0.002), Vec3::new(0.005, 0.002, 0.002));
+        let m = merge(outer, wall);
+        let cam = CameraModel { fov_rad: 170f64.to_radians(), range_m: 0.025 };
+        let mut cov = Coverage::new(CoverageGeometry::new(&m, 0.025), cam);
+        // Camera on the axis at x = 0, looking +x: the outer corners at x=+0.01 are visible around the small
+        // box; the small box's far face (x = 0.005) is hidden behind its near face.
+        cov.observe(&Vec3::zeros(), &Vec3::x());
+        for i in [1usize, 2, 5, 6] {
+            assert!(cov.seen()[i], "outer +x corner {i} is seen past the small box");
+        }
+        // Small box vertices: 8..16; near face x = 0.004 = indices 8, 11, 12, 15; far face 9, 10, 13, 14.
+        for i in [8usize, 11, 12, 15] {
+            assert!(cov.seen()[i], "near-face vertex {i} is seen");
+        }
+        for i in [9usize, 10, 13, 14] {
+            assert!(!cov.seen()[i], "far-face vertex {i} is behind the near face");
+        }
+        // A vertex directly behind the small box: camera moved so that the outer corner (+,+,+) is hidden.
+        let mut hidden = Coverage::new(CoverageGeometry::new(&m, 0.025), cam);
+        let c = Vec3::new(0.0045, 0.0, 0.0) - (Vec3::repeat(0.01) - Vec3::new(0.0045, 0.0, 0.0)) * 0.2;
+        // c lies on the line from the small box's centre back away from corner 6; the box blocks it.
+        let axis = (Vec3::repeat(0.01) - c).normalize();
+        hidden.observe(&c, &axis);
+        assert!(!hidden.seen()[6], "corner 6 is occluded by the small box");
+    }
+
+    #[test]
+    fn coverage_never_decreases() {
+        let m = crate::stomach::procedural(None);
+        let g = CoverageGeometry::new(&m, 0.025);
+        let mut cov = Coverage::new(g, crate::camera::CameraPreset::Vrcaps.model());
+        let mut last = 0;
+        for k in 0..50 {
+            let t = k as f64 * 0.3;
+            let c = Vec3::new(-0.02 + 0.002 * k as f64, 0.0, 0.0);
+            let axis = Vec3::new(t.cos(), t.sin(), 0.3 * (2.0 * t).sin()).normalize();
+            cov.observe(&c, &axis);
+            assert!(cov.seen_count() >= last);
+            last = cov.seen_count();
+        }
+        assert!(last > 0);
+    }
+}

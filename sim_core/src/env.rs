@@ -1,0 +1,442 @@
+//! The RL environment API shared by the capsule task and any other task (e.g. Pendulum in the trainer).
+
+/// What one `step` returns (gymnasium's 5-tuple).
+#[derive(Clone, Debug, PartialEq)]
+pub struct Step {
+    /// Observation after the step.
+    pub obs: Vec<f32>,
+    /// Reward for the step.
+    pub reward: f32,
+    /// The episode ended by a terminal condition (out of bounds, goal).
+    pub terminated: bool,
+    /// The episode ended by the time limit.
+    pub truncated: bool,
+    /// Task-specific diagnostics.
+    pub info: StepInfo,
+}
+
+/// Diagnostics of one step.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct StepInfo {
+    /// Simulated time since reset, s.
+    pub time_s: f64,
+    /// Coverage so far, percent (0 for tasks without coverage).
+    pub coverage_pct: f64,
+    /// Why the episode ended, if it did ("time_limit", "capsule_speed", "capsule_bounds", "magnet_bounds").
+    pub reason: Option<String>,
+}
+
+/// A reinforcement-learning environment with continuous actions in [-1, 1]^action_dim.
+pub trait Environment: Send {
+    /// Length of the observation vector.
+    fn obs_dim(&self) -> usize;
+    /// Length of the action vector.
+    fn action_dim(&self) -> usize;
+    /// Starts a new episode; the same seed gives a bit-identical trajectory.
+    fn reset(&mut self, seed: u64) -> Vec<f32>;
+    /// Applies one action (each component in [-1, 1]; out-of-range values are clamped, NaN is rejected
+    /// by the caller) for one control step.
+    fn step(&mut self, action: &[f32]) -> Step;
+}
+
+/// One environment's result inside a batched step. When the episode ended, `step.obs` is the first
+/// observation of the next episode (auto-reset) and `final_obs` the last observation of the old one.
+#[derive(Clone, Debug)]
+pub struct BatchedStep {
+    /// The step (with `obs` already from the next episode when it ended).
+    pub step: Step,
+    /// Last observation of the episode that just ended (for bootstrapping a truncated episode).
+    pub final_obs: Option<Vec<f32>>,
+}
+
+/// Several environments stepped in parallel over a rayon pool, with automatic reset.
+///
+/// Episode `k` of environment `i` is reset with seed `base_seed + i + k * n_envs`, so a batch is
+/// reproducible whatever the thread count.
+pub struct VecEnv<E: Environment> {
+    envs: Vec<E>,
+    episode_counts: Vec<u64>,
+    base_seed: u64,
+    pool: rayon::ThreadPool,
+}
+
+impl<E: Environment> VecEnv<E> {
+    /// Wraps `envs`, stepping them on `threads` worker threads.
+    pub fn new(envs: Vec<E>, base_seed: u64, threads: usize) -> Self {
+        let pool = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads.max(1))
+            .build()
+            .expect("a rayon pool with a positive thread count always builds");
+        let n = envs.len();
+        VecEnv { envs, episode_counts: vec![0; n], base_seed, pool }
+    }
+
+    /// Number of environments.
+    pub fn len(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// True when there are no environments.
+    pub fn is_empty(&self) -> bool {
+        self.envs.is_empty()
+    }
+
+    /// Observation length.
+    pub fn obs_dim(&self) -> usize {
+        self.envs[0].obs_dim()
+    }
+
+    /// Action length.
+    pub fn action_dim(&self) -> usize {
+        self.envs[0].action_dim()
+    }
+
+    fn seed_for(&self, i: usize) -> u64 {
+        self.base_seed + i as u64 + self.episode_counts[i] * self.envs.len() as u64
+    }
+
+    /// Resets every environment; returns their observations.
+    pub fn reset_all(&mut self) -> Vec<Vec<f32>> {
+        let seeds: Vec<u64> = (0..self.envs.len()).map(|i| self.seed_for(i)).collect();
+        let envs = &mut self.envs;
+        self.pool.install(|| {
+            use rayon::prelude::*;
+            envs.par_iter_mut().zip(seeds).map(|(e, s)| e.reset(s)).collect()
+        })
+    }
+
+    /// Steps every environment with its action (`actions[i]` for env `i`), resetting finished ones.
+    pub fn step(&mut self, actions: &[Vec<f32>]) -> Vec<BatchedStep> {
+        assert_eq!(actions.len(), self.envs.len(), "one action per environment");
+        let n = self.envs.len() as u64;
+        let base = self.base_seed;
+        let counts = &mut self.episode_counts;
+        let envs = &mut self.envs;
+        self.pool.install(|| {
+            use rayon::prelude::*;
+            envs.par_iter_mut()
+                .zip(counts.par_iter_mut())
+                .zip(actions.par_iter())
+                .enumerate()
+                .map(|(i, ((env, count), action))| {
+                    let mut step = env.step(action);
+                    let mut final_obs = None;
+                    if step.terminated || step.truncated {
+                        *count += 1;
+                        let seed = base + i as u64 + *count * n;
+                        final_obs = Some(std::mem::replace(&mut step.obs, env.reset(seed)));
+                    }
+                    BatchedStep { step, final_obs }
+                })
+                .collect()
+        })
+    }
+}
+
+// ---------------------------------------------------------------------------------------------------------
+// The capsule coverage task.
+// ---------------------------------------------------------------------------------------------------------
+
+use crate::actuator::Actuator;
+use crate::physics::CapsuleState;
+use crate::world::{World, WorldConfig, WorldError, CONTROL_DT};
+use crate::Vec3;
+use serde::{Deserialize, Serialize};
+
+/// Which observation the policy gets.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ObsSet {
+    /// The paper's: capsule position (3), rotation quaternion x,y,z,w (4), velocity in the capsule frame (3),
+    /// EPM position (3). 13 values, SI.
+    Paper,
+    /// The paper's plus what a real system also knows: elapsed time fraction, coverage fraction, and the
+    /// seen fraction of each of [`COARSE_MAP_CELLS`] regions of the stomach (a 4 × 4 × 2 grid over its
+    /// bounding box).
+    Extended,
+}
+
+impl std::str::FromStr for ObsSet {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s {
+            "paper" => Ok(ObsSet::Paper),
+            "extended" => Ok(ObsSet::Extended),
+            o => Err(format!("unknown observation set '{o}' (use paper or extended)")),
+        }
+    }
+}
+
+/// Number of regions in the extended observation's coarse coverage map.
+pub const COARSE_MAP_CELLS: usize = 32;
+const COARSE_GRID: [usize; 3] = [4, 4, 2];
+
+impl ObsSet {
+    /// Observation length.
+    pub fn dim(self) -> usize {
+        match self {
+            ObsSet::Paper => 13,
+            ObsSet::Extended => 15 + COARSE_MAP_CELLS,
+        }
+    }
+}
+
+/// What an observation is made of (all available to a node from its subscriptions).
+#[derive(Clone, Debug)]
+pub struct ObsInputs<'a> {
+    /// The capsule state (position, orientation, world-frame velocity).
+    pub capsule: CapsuleState,
+    /// EPM position, m.
+    pub magnet: Vec3,
+    /// Simulated time since the episode started, s.
+    pub time_s: f64,
+    /// Episode length, s.
+    pub episode_s: f64,
+    /// Coverage, percent.
+    pub coverage_pct: f64,
+    /// Seen fraction per coarse region (len [`COARSE_MAP_CELLS`]); only used by `Extended`.
+    pub coarse_map: &'a [f32],
+}
+
+/// The capsule's velocity in its own frame (what `/capsule/odom` carries, as REP-105 wants the twist in
+/// the child frame).
+pub fn body_velocity(state: &CapsuleState) -> Vec3 {
+    state.orientation.inverse_transform_vector(&state.linvel)
+}
+
+/// Builds the observation vector exactly as the environment does.
+pub fn observe(inputs: &ObsInputs, set: ObsSet) -> Vec<f32> {
+    let s = &inputs.capsule;
+    let q = s.orientation.quaternion();
+    let v = body_velocity(s);
+    let mut obs: Vec<f32> = [s.position.x, s.position.y, s.position.z, q.i, q.j, q.k, q.w, v.x, v.y, v.z, inputs.magnet.x, inputs.magnet.y, inputs.magnet.z]
+        .iter()
+        .map(|&x| x as f32)
+        .collect();
+    if set == ObsSet::Extended {
+        obs.push((inputs.time_s / inputs.episode_s) as f32);
+        obs.push((inputs.coverage_pct / 100.0) as f32);
+        assert_eq!(inputs.coarse_map.len(), COARSE_MAP_CELLS, "coarse map length");
+        obs.extend_from_slice(inputs.coarse_map);
+    }
+    obs
+}
+
+/// Which coarse region each vertex belongs to (a 4 × 4 × 2 grid over the mesh's bounding box).
+pub fn coarse_regions(mesh: &crate::mesh::TriMesh) -> Vec<u8> {
+    let (lo, hi) = mesh.bounds();
+    mesh.vertices
+        .iter()
+        .map(|v| {
+            let mut idx = 0;
+            for a in 0..3 {
+                let f = ((v[a] - lo[a]) / (hi[a] - lo[a]).max(1e-12) * COARSE_GRID[a] as f64).floor() as usize;
+                idx = idx * COARSE_GRID[a] + f.min(COARSE_GRID[a] - 1);
+            }
+            idx as u8
+        })
+        .collect()
+}
+
+/// Seen fraction per coarse region.
+pub fn coarse_map(regions: &[u8], seen: &[bool]) -> Vec<f32> {
+    let mut seen_n = [0u32; COARSE_MAP_CELLS];
+    let mut total = [0u32; COARSE_MAP_CELLS];
+    for (&r, &s) in regions.iter().zip(seen) {
+        total[r as usize] += 1;
+        seen_n[r as usize] += s as u32;
+    }
+    (0..COARSE_MAP_CELLS).map(|i| if total[i] == 0 { 1.0 } else { seen_n[i] as f32 / total[i] as f32 }).collect()
+}
+
+/// Reward and termination (the paper's Algorithm 2; defaults = the paper's constants).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct RewardConfig {
+    /// Reward per percentage point of new coverage when the step's gain exceeds `gain_threshold_pct`.
+    pub gain_scale: f64,
+    /// Gain (percentage points) a step must exceed to be rewarded.
+    pub gain_threshold_pct: f64,
+    /// Reward of a step with too little gain.
+    pub idle_penalty: f64,
+    /// Reward of the step that leaves the bounds (and ends the episode).
+    pub out_of_bounds_penalty: f64,
+    /// Largest capsule speed, m/s, before the episode ends (a capsule this fast has escaped control).
+    pub max_capsule_speed_mps: f64,
+    /// The capsule's centre must stay within the stomach's bounding box grown by this margin, m, and inside the
+    /// stomach mesh.
+    pub capsule_bounds_margin_m: f64,
+    /// The EPM must stay within this horizontal distance of the stomach's centre on each axis, m.
+    pub magnet_bounds_m: f64,
+}
+
+impl Default for RewardConfig {
+    fn default() -> Self {
+        RewardConfig {
+            gain_scale: 0.1,
+            gain_threshold_pct: 0.02,
+            idle_penalty: -0.01,
+            out_of_bounds_penalty: -0.1,
+            max_capsule_speed_mps: 0.5,
+            capsule_bounds_margin_m: 0.002,
+            magnet_bounds_m: 0.15,
+        }
+    }
+}
+
+/// Environment settings: the world, the reward, the observation and the episode length.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct EnvConfig {
+    /// The world.
+    pub world: WorldConfig,
+    /// Reward and termination.
+    pub reward: RewardConfig,
+    /// Observation set.
+    pub observation: ObsSet,
+    /// Control steps per episode (1500 = 150 s).
+    pub max_steps: u64,
+}
+
+impl Default for EnvConfig {
+    fn default() -> Self {
+        EnvConfig { world: WorldConfig::default(), reward: RewardConfig::default(), observation: ObsSet::Paper, max_steps: 1500 }
+    }
+}
+
+/// The capsule coverage environment: world + actuator + reward.
+pub struct CapsuleEnv {
+    config: EnvConfig,
+    world: World,
+    actuator: Actuator,
+    regions: Vec<u8>,
+    centre: Vec3,
+    lo: Vec3,
+    hi: Vec3,
+}
+
+impl CapsuleEnv {
+    /// Builds the environment (the world's mesh is built or loaded here).
+    pub fn new(config: EnvConfig) -> Result<CapsuleEnv, WorldError> {
+        let world = World::new(&config.world)?;
+        Ok(Self::from_world(config, world))
+    }
+
+    /// Builds `n` environments sharing one mesh (for batching).
+    pub fn many(config: EnvConfig, n: usize) -> Result<Vec<CapsuleEnv>, WorldError> {
+        let first = World::new(&config.world)?;
+        let (mesh, collision) = (first.mesh().clone(), first.collision_mesh().clone());
+        let mut out = vec![Self::from_world(config.clone(), first)];
+        for _ in 1..n {
+            out.push(Self::from_world(config.clone(), World::with_meshes(&config.world, mesh.clone(), collision.clone())?));
+        }
+        Ok(out)
+    }
+
+    fn from_world(config: EnvConfig, world: World) -> CapsuleEnv {
+        let regions = coarse_regions(world.mesh());
+        let (lo, hi) = world.mesh().bounds();
+        let actuator = Actuator::new(config.world.actuator.clone(), world.magnet_position());
+        CapsuleEnv { config, world, actuator, regions, centre: (lo + hi) / 2.0, lo, hi }
+    }
+
+    /// The world (capsule, magnet, coverage).
+    pub fn world(&self) -> &World {
+        &self.world
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &EnvConfig {
+        &self.config
+    }
+
+    /// The current observation.
+    pub fn observation(&self) -> Vec<f32> {
+        let map = if self.config.observation == ObsSet::Extended { coarse_map(&self.regions, self.world.coverage().seen()) } else { Vec::new() };
+        observe(
+            &ObsInputs {
+                capsule: self.world.capsule_state(),
+                magnet: self.world.magnet_position(),
+                time_s: self.world.time_s(),
+                episode_s: self.config.max_steps as f64 * CONTROL_DT,
+                coverage_pct: self.world.coverage().percent(),
+                coarse_map: &map,
+            },
+            self.config.observation,
+        )
+    }
+
+    /// Maps an action in [-1, 1]² to the commanded horizontal magnet velocity, m/s. NaN components become 0
+    /// (callers reject NaN before; this keeps the world finite regardless).
+    pub fn action_to_velocity(&self, action: &[f32]) -> [f64; 2] {
+        let s = self.config.world.actuator.max_speed_mps;
+        let a = |i: usize| {
+            let x = action.get(i).copied().unwrap_or(0.0) as f64;
+            if x.is_finite() { x.clamp(-1.0, 1.0) * s } else { 0.0 }
+        };
+        [a(0), a(1)]
+    }
+
+    fn out_of_bounds(&self) -> Option<&'static str> {
+        let r = &self.config.reward;
+        let s = self.world.capsule_state();
+        if !(s.linvel.norm() <= r.max_capsule_speed_mps) {
+            return Some("capsule_speed");
+        }
+        let m = r.capsule_bounds_margin_m;
+        let p = s.position;
+        let in_box = (0..3).all(|a| p[a] >= self.lo[a] - m && p[a] <= self.hi[a] + m);
+        if !in_box || !self.world.contains(&p) {
+            return Some("capsule_bounds");
+        }
+        let g = self.world.magnet_position();
+        if (g.x - self.centre.x).abs() > r.magnet_bounds_m || (g.y - self.centre.y).abs() > r.magnet_bounds_m {
+            return Some("magnet_bounds");
+        }
+        None
+    }
+}
+
+impl Environment for CapsuleEnv {
+    fn obs_dim(&self) -> usize {
+        self.config.observation.dim()
+    }
+
+    fn action_dim(&self) -> usize {
+        2
+    }
+
+    fn reset(&mut self, seed: u64) -> Vec<f32> {
+        self.world.reset(seed);
+        self.actuator = Actuator::new(self.config.world.actuator.clone(), self.world.magnet_position());
+        self.observation()
+    }
+
+    fn step(&mut self, action: &[f32]) -> Step {
+        let cmd = self.action_to_velocity(action);
+        let capsule_z = self.world.capsule_state().position.z;
+        // The actuator only errs on non-finite commands, which action_to_velocity has already zeroed.
+        let _ = self.actuator.advance(cmd, capsule_z, CONTROL_DT);
+        let report = self.world.step_with_magnet(self.actuator.state.position);
+        let r = &self.config.reward;
+        let mut reward = if report.gain_pct > r.gain_threshold_pct { r.gain_scale * report.gain_pct } else { r.idle_penalty };
+        let mut reason = None;
+        let mut terminated = false;
+        if let Some(why) = self.out_of_bounds() {
+            reward = r.out_of_bounds_penalty;
+            terminated = true;
+            reason = Some(why.to_string());
+        }
+        let truncated = !terminated && self.world.steps() >= self.config.max_steps;
+        if truncated {
+            reason = Some("time_limit".into());
+        }
+        Step {
+            obs: self.observation(),
+            reward: reward as f32,
+            terminated,
+            truncated,
+            info: StepInfo { time_s: report.time_s, coverage_pct: report.coverage_pct, reason },
+        }
+    }
+}

@@ -1,0 +1,23 @@
+//! The magscan world: a stomach mesh, a magnetic capsule dragged by an external permanent magnet (EPM),
+//! the capsule camera's coverage of the stomach wall, and the reinforcement-learning environment.
+//!
+//! Units are SI everywhere (m, kg, s, rad, N, T, A·m²); world frame z up (REP-103), gravity (0, 0, −9.81).
+//! Internal math is `nalgebra` f64; rapier/parry (glam, f32) are only touched in [`physics`].
+#![warn(missing_docs)]
+
+pub mod actuator;
+pub mod baselines;
+pub mod camera;
+pub mod constants;
+pub mod coverage;
+pub mod env;
+pub mod magnetics;
+pub mod mesh;
+pub mod physics;
+pub mod stomach;
+pub mod world;
+
+pub use nalgebra::{UnitQuaternion, Vector3};
+
+/// A 3-vector in metres (or any SI quantity), f64.
+pub type Vec3 = Vector3<f64>;

@@ -1,0 +1,302 @@
+//! The world: stomach + capsule physics + EPM position + coverage, stepped one 0.1 s control step at a
+//! time. No actuator logic (see [`crate::actuator`]) and no reward (see [`crate::env`]).
+
+use crate::actuator::{Actuator, ActuatorConfig, HeightMode};
+use crate::camera::{CameraModel, CameraPreset};
+use crate::coverage::{Coverage, CoverageGeometry};
+use crate::mesh::TriMesh;
+use crate::physics::{CapsulePhysics, CapsuleState, PhysicsConfig};
+use crate::stomach::StomachSource;
+use crate::{magnetics, Vec3};
+use nalgebra::UnitQuaternion;
+use rand::{Rng, SeedableRng};
+use serde::{Deserialize, Serialize};
+use std::sync::Arc;
+
+/// Control step, s (10 Hz, the paper's decision rate).
+pub const CONTROL_DT: f64 = 0.1;
+
+/// Everything that defines a world. Serde form is what configs and checkpoints carry.
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct WorldConfig {
+    /// `builtin`, `builtin:SEED` or a mesh file.
+    pub stomach: String,
+    /// Scale applied to the stomach mesh (a file in millimetres needs 0.001).
+    pub stomach_scale: f64,
+    /// Camera preset.
+    pub camera: CameraPreset,
+    /// Capsule, fluid, wall and EPM physics.
+    pub physics: PhysicsConfig,
+    /// EPM actuator limits and height regulation.
+    pub actuator: ActuatorConfig,
+    /// Radius around the preferred start point within which the seeded start position is drawn, m.
+    pub start_jitter_m: f64,
+}
+
+impl Default for WorldConfig {
+    fn default() -> Self {
+        WorldConfig {
+            stomach: "builtin".into(),
+            stomach_scale: 1.0,
+            camera: CameraPreset::Vrcaps,
+            physics: PhysicsConfig::default(),
+            actuator: default_actuator(),
+            start_jitter_m: 0.01,
+        }
+    }
+}
+
+/// Default EPM actuator: a gantry moving ≤ 5 cm/s, ≤ 0.5 m/s², holding the configured gap above the capsule,
+/// within a 0.4 m × 0.4 m × 0.4 m workspace over the stomach.
+pub fn default_actuator() -> ActuatorConfig {
+    ActuatorConfig {
+        max_speed_mps: 0.05,
+        max_accel_mps2: 0.5,
+        height_mode: HeightMode::Gap,
+        gap_m: 0.13,
+        fixed_z_m: 0.15,
+        max_vertical_speed_mps: 0.05,
+        workspace_min: [-0.2, -0.2, 0.03],
+        workspace_max: [0.2, 0.2, 0.43],
+    }
+}
+
+/// Why a world could not be built.
+#[derive(Debug, thiserror::Error)]
+pub enum WorldError {
+    /// The stomach mesh was refused.
+    #[error("stomach: {0}")]
+    Mesh(#[from] crate::mesh::MeshError),
+    /// A configuration value is invalid.
+    #[error("{0}")]
+    Config(String),
+}
+
+/// What one control step did.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StepReport {
+    /// Vertices first seen during this step.
+    pub newly_seen: usize,
+    /// Coverage after the step, percent.
+    pub coverage_pct: f64,
+    /// Coverage gain of this step, percentage points.
+    pub gain_pct: f64,
+    /// Simulated time after the step, s.
+    pub time_s: f64,
+}
+
+/// The world.
+pub struct World {
+    config: WorldConfig,
+    mesh: Arc<TriMesh>,
+    collision: Arc<TriMesh>,
+    inside: Arc<CoverageGeometry>,
+    coverage: Coverage,
+    physics: CapsulePhysics,
+    magnet: Vec3,
+    time_s: f64,
+    steps: u64,
+    start_candidates: Arc<Vec<Vec3>>,
+}
+
+impl World {
+    /// Builds the world for `config` (loads or generates the stomach, builds BVHs).
+    pub fn new(config: &WorldConfig) -> Result<World, WorldError> {
+        let source: StomachSource = config.stomach.parse().map_err(WorldError::Config)?;
+        let (mesh, collision) = crate::stomach::build_with_collision(&source, config.stomach_scale)?;
+        let mesh = Arc::new(mesh);
+        let collision = collision.map(Arc::new).unwrap_or_else(|| mesh.clone());
+        World::with_meshes(config, mesh, collision)
+    }
+
+    /// Builds the world around an already built, validated coverage mesh and the collision surface (the same
+    /// mesh or a coarser one), shared between batched environments.
+    pub fn with_meshes(config: &WorldConfig, mesh: Arc<TriMesh>, collision: Arc<TriMesh>) -> Result<World, WorldError> {
+        config.physics.check().map_err(WorldError::Config)?;
+        check_actuator(&config.actuator).map_err(WorldError::Config)?;
+        if !(config.start_jitter_m.is_finite() && config.start_jitter_m >= 0.0) {
+            return Err(WorldError::Config(format!("start_jitter_m must be a non-negative number, got {}", config.start_jitter_m)));
+        }
+        let camera = config.camera.model();
+        let geometry = CoverageGeometry::new(&mesh, camera.range_m);
+        let clearance = config.physics.capsule_length_m / 2.0 + 0.001;
+        let start_candidates = Arc::new(start_candidates(&mesh, &geometry, clearance));
+        let inside = geometry.clone();
+        if start_candidates.is_empty() {
+            return Err(WorldError::Config(format!("the stomach has no room for the capsule (no interior point {:.1} mm from the wall)", clearance * 1e3)));
+        }
+        let start = CapsuleState { position: start_candidates[0], orientation: UnitQuaternion::identity(), linvel: Vec3::zeros(), angvel: Vec3::zeros() };
+        let physics = CapsulePhysics::new(config.physics.clone(), &collision, &start).map_err(WorldError::Config)?;
+        let mut world = World {
+            config: config.clone(),
+            coverage: Coverage::new(geometry, camera),
+            mesh,
+            collision,
+            inside,
+            physics,
+            magnet: Vec3::zeros(),
+            time_s: 0.0,
+            steps: 0,
+            start_candidates,
+        };
+        world.reset(0);
+        Ok(world)
+    }
+
+    /// Starts a new episode: the capsule at a seeded start point, at rest, aligned with the EPM's field; the
+    /// magnet above it at the configured gap (or fixed height). Coverage restarts from what is seen there.
+    pub fn reset(&mut self, seed: u64) {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let preferred = self.start_candidates[0];
+        let near: Vec<&Vec3> = self.start_candidates.iter().filter(|p| (*p - preferred).norm() <= self.config.start_jitter_m).collect();
+        let position = *near[rng.random_range(0..near.len())];
+        let a = &self.config.actuator;
+        let magnet_z = match a.height_mode {
+            HeightMode::Gap => position.z + a.gap_m,
+            HeightMode::Fixed => a.fixed_z_m,
+        };
+        self.magnet = Actuator::new(a.clone(), Vec3::new(position.x, position.y, magnet_z)).state.position;
+        // Align the capsule's moment with the field at its position.
+        let b = magnetics::field(&Vec3::from(self.config.physics.epm_moment_am2), &(position - self.magnet));
+        let moment_dir = if self.config.physics.capsule_moment_am2 >= 0.0 { b } else { -b };
+        let orientation = UnitQuaternion::rotation_between(&Vec3::z(), &moment_dir)
+            .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI));
+        self.physics.set_state(&CapsuleState { position, orientation, linvel: Vec3::zeros(), angvel: Vec3::zeros() });
+        self.time_s = 0.0;
+        self.steps = 0;
+        self.coverage.reset();
+        self.observe();
+    }
+
+    fn observe(&mut self) -> usize {
+        let state = self.physics.state();
+        let (c, _) = state.camera_pose();
+        self.coverage.observe(&c, &state.camera_axis())
+    }
+
+    /// Advances one control step while the magnet moves linearly to `next_magnet` (m); updates coverage.
+    pub fn step_with_magnet(&mut self, next_magnet: Vec3) -> StepReport {
+        self.step_with_push(next_magnet, Vec3::zeros())
+    }
+
+    /// Like [`World::step_with_magnet`] with an extra constant force on the capsule (N), for tests.
+    pub fn step_with_push(&mut self, next_magnet: Vec3, push: Vec3) -> StepReport {
+        let before = self.coverage.percent();
+        let from = self.magnet;
+        self.physics.step(&from, &next_magnet, &push);
+        self.magnet = next_magnet;
+        self.steps += 1;
+        self.time_s = self.steps as f64 * CONTROL_DT;
+        let newly_seen = self.observe();
+        let coverage_pct = self.coverage.percent();
+        StepReport { newly_seen, coverage_pct, gain_pct: coverage_pct - before, time_s: self.time_s }
+    }
+
+    /// The capsule's state.
+    pub fn capsule_state(&self) -> CapsuleState {
+        self.physics.state()
+    }
+
+    /// The magnet's position, m.
+    pub fn magnet_position(&self) -> Vec3 {
+        self.magnet
+    }
+
+    /// Optical centre and optical-frame orientation (+z = optical axis).
+    pub fn camera_pose(&self) -> (Vec3, UnitQuaternion<f64>) {
+        self.physics.state().camera_pose()
+    }
+
+    /// Coverage state.
+    pub fn coverage(&self) -> &Coverage {
+        &self.coverage
+    }
+
+    /// The stomach mesh in use (vertex order = coverage index order).
+    pub fn mesh(&self) -> &Arc<TriMesh> {
+        &self.mesh
+    }
+
+    /// The surface the capsule collides with.
+    pub fn collision_mesh(&self) -> &Arc<TriMesh> {
+        &self.collision
+    }
+
+    /// Simulated time since reset, s.
+    pub fn time_s(&self) -> f64 {
+        self.time_s
+    }
+
+    /// Control steps since reset.
+    pub fn steps(&self) -> u64 {
+        self.steps
+    }
+
+    /// The configuration.
+    pub fn config(&self) -> &WorldConfig {
+        &self.config
+    }
+
+    /// The camera cone.
+    pub fn camera(&self) -> CameraModel {
+        self.coverage.camera()
+    }
+
+    /// Whether a point is inside the stomach.
+    pub fn contains(&self, p: &Vec3) -> bool {
+        self.inside.contains(p)
+    }
+
+    /// The physics engine (for inspection).
+    pub fn physics(&self) -> &CapsulePhysics {
+        &self.physics
+    }
+}
+
+fn check_actuator(a: &ActuatorConfig) -> Result<(), String> {
+    let vals = [
+        ("max_speed_mps", a.max_speed_mps),
+        ("max_accel_mps2", a.max_accel_mps2),
+        ("max_vertical_speed_mps", a.max_vertical_speed_mps),
+    ];
+    for (n, v) in vals {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("actuator.{n} must be a positive number, got {v}"));
+        }
+    }
+    if !a.gap_m.is_finite() || !a.fixed_z_m.is_finite() {
+        return Err("actuator.gap_m and fixed_z_m must be finite".into());
+    }
+    for i in 0..3 {
+        if !(a.workspace_min[i].is_finite() && a.workspace_max[i].is_finite() && a.workspace_min[i] <= a.workspace_max[i]) {
+            return Err(format!("actuator workspace axis {i} is empty or not finite"));
+        }
+    }
+    Ok(())
+}
+
+/// Interior points with at least `clearance` to the wall, on a 4 mm grid, deepest first.
+fn start_candidates(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64) -> Vec<Vec3> {
+    let (lo, hi) = mesh.bounds();
+    let step = 0.004;
+    let mut out: Vec<(f64, Vec3)> = Vec::new();
+    let n = ((hi - lo) / step).map(|c| c.ceil() as usize);
+    for i in 0..=n.x {
+        for j in 0..=n.y {
+            for k in 0..=n.z {
+                let p = lo + Vec3::new(i as f64, j as f64, k as f64) * step;
+                if !inside.contains(&p) {
+                    continue;
+                }
+                let d = inside.distance_to_wall(&p);
+                if d >= clearance {
+                    out.push((d, p));
+                }
+            }
+        }
+    }
+    // Deepest first; ties broken by position so the order is deterministic.
+    out.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.x.total_cmp(&b.1.x)).then(a.1.y.total_cmp(&b.1.y)).then(a.1.z.total_cmp(&b.1.z)));
+    out.into_iter().map(|(_, p)| p).collect()
+}
