@@ -1,0 +1,145 @@
+//! The policy node's logic without DDS: collects odometry, magnet pose and coverage per control step,
+//! builds the observation exactly as the environment does, and emits one command per step.
+
+use magscan_ros::ClockMode;
+use sim_core::baselines::Policy;
+use sim_core::{UnitQuaternion, Vec3};
+
+/// The capsule's state at a step, from `/capsule/odom` (world-frame velocities).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CapsuleObs {
+    /// Control step.
+    pub step: u64,
+    /// Position, m.
+    pub position: Vec3,
+    /// Orientation.
+    pub orientation: UnitQuaternion<f64>,
+    /// Linear velocity (world), m/s.
+    pub linvel: Vec3,
+    /// Angular velocity (world), rad/s.
+    pub angvel: Vec3,
+}
+
+/// What the node receives.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Input {
+    /// `/capsule/odom`.
+    Odom(CapsuleObs),
+    /// `/magnet/pose` at `step`.
+    MagnetPose {
+        /// Control step.
+        step: u64,
+        /// Magnet centre, m.
+        position: Vec3,
+    },
+    /// `/coverage` at `step` (percent so far).
+    Coverage {
+        /// Control step.
+        step: u64,
+        /// Percent seen.
+        percent: f64,
+    },
+    /// `/episode` start at `step` with `seed`.
+    EpisodeStart {
+        /// Control step of the start.
+        step: u64,
+        /// Seed of the world reset.
+        seed: u64,
+    },
+}
+
+/// Builds the observation from the step's inputs (the environment's own function).
+pub type ObserveFn = Box<dyn Fn(&CapsuleObs, &Vec3, f64, u64) -> Vec<f32> + Send>;
+
+/// One step's command: (step, cmd m/s).
+pub type Command = (u64, [f64; 2]);
+
+/// The policy node's state machine.
+pub struct PolicyCore {
+    mode: ClockMode,
+    policy: Box<dyn Policy>,
+    observe: ObserveFn,
+    max_speed_mps: f64,
+    episode_start: u64,
+    odom: Option<CapsuleObs>,
+    magnet: Option<(u64, Vec3)>,
+    coverage_pct: f64,
+    last_acted: Option<u64>,
+    /// Commands issued.
+    pub commands: u64,
+}
+
+impl PolicyCore {
+    /// A core around `policy`; `observe` turns the inputs into the observation vector.
+    pub fn new(mode: ClockMode, policy: Box<dyn Policy>, observe: ObserveFn, max_speed_mps: f64) -> Self {
+        PolicyCore {
+            mode,
+            policy,
+            observe,
+            max_speed_mps,
+            episode_start: 0,
+            odom: None,
+            magnet: None,
+            coverage_pct: 0.0,
+            last_acted: None,
+            commands: 0,
+        }
+    }
+
+    /// Handles one input; returns the command to publish, if this input completed a step.
+    pub fn handle(&mut self, input: Input) -> Option<Command> {
+        match input {
+            Input::EpisodeStart { step, seed } => {
+                if self.episode_start != step || self.last_acted.is_none() {
+                    self.episode_start = step;
+                    self.policy.reset(seed);
+                    if self.last_acted.is_some_and(|k| k >= step) {
+                        self.last_acted = None;
+                    }
+                }
+            }
+            Input::Odom(o) => {
+                if self.odom.is_none_or(|p| o.step > p.step) {
+                    self.odom = Some(o);
+                }
+            }
+            Input::MagnetPose { step, position } => {
+                if self.magnet.is_none_or(|(s, _)| step >= s) {
+                    self.magnet = Some((step, position));
+                }
+            }
+            Input::Coverage { percent, .. } => self.coverage_pct = percent,
+        }
+        self.try_act()
+    }
+
+    fn try_act(&mut self) -> Option<Command> {
+        let odom = self.odom?;
+        let (pose_step, magnet) = self.magnet?;
+        if self.last_acted.is_some_and(|k| odom.step <= k) || odom.step < self.episode_start {
+            return None; // already acted on this step (a republished state)
+        }
+        let ready = match self.mode {
+            ClockMode::Lockstep => pose_step == odom.step,
+            ClockMode::Realtime => true,
+        };
+        if !ready {
+            return None;
+        }
+        let obs = (self.observe)(&odom, &magnet, self.coverage_pct, odom.step - self.episode_start);
+        let action = self.policy.act(&obs);
+        self.last_acted = Some(odom.step);
+        self.commands += 1;
+        Some((odom.step, action_to_command(&action, self.max_speed_mps)))
+    }
+}
+
+/// Action in [-1, 1]² → horizontal velocity command, m/s (the environment's mapping: clamp, then
+/// scale by the actuator's speed limit). A non-finite action becomes a stop.
+pub fn action_to_command(action: &[f32], max_speed_mps: f64) -> [f64; 2] {
+    let c = |i: usize| {
+        let a = action.get(i).copied().unwrap_or(0.0);
+        if a.is_finite() { a.clamp(-1.0, 1.0) as f64 * max_speed_mps } else { 0.0 }
+    };
+    [c(0), c(1)]
+}

@@ -1,0 +1,130 @@
+//! The ROS 2 transport of the policy node.
+
+use std::collections::VecDeque;
+use std::time::Duration;
+
+use magscan_msgs::geometry_msgs::{PoseStamped, Twist, Vector3};
+use magscan_msgs::nav_msgs::Odometry;
+use magscan_msgs::{Coverage, Episode};
+use magscan_ros::{convert, drain, params, qos, RosNode, Waiter};
+use ros2_client::{log::LogLevel, Publisher, Subscription};
+
+use crate::{make_policy, observer, run, CapsuleObs, Command, Input, PolicyCore, PolicyIo, PolicyNodeConfig, NODE_NAME};
+
+/// Topic names (before remapping).
+pub mod topics {
+    /// Capsule odometry in.
+    pub const ODOM: &str = "/capsule/odom";
+    /// Magnet pose in.
+    pub const MAGNET_POSE: &str = "/magnet/pose";
+    /// Coverage in.
+    pub const COVERAGE: &str = "/coverage";
+    /// Episodes in.
+    pub const EPISODE: &str = "/episode";
+    /// Commands out.
+    pub const CMD_VEL: &str = "/magnet/cmd_vel";
+}
+
+/// Capsule state from an Odometry (twist back to world frame, as the environment observes it).
+pub fn capsule_obs(o: &Odometry) -> CapsuleObs {
+    let orientation = convert::from_quaternion(&o.pose.pose.orientation);
+    CapsuleObs {
+        step: convert::time_step(&o.header.stamp),
+        position: convert::from_point(&o.pose.pose.position),
+        orientation,
+        linvel: orientation * convert::from_vector(&o.twist.twist.linear),
+        angvel: orientation * convert::from_vector(&o.twist.twist.angular),
+    }
+}
+
+/// Every endpoint of the policy node.
+pub struct DdsIo {
+    node: RosNode,
+    odom: Subscription<Odometry>,
+    pose: Subscription<PoseStamped>,
+    coverage: Subscription<Coverage>,
+    episode: Subscription<Episode>,
+    cmd: Publisher<Twist>,
+    waiter: Waiter,
+    pending: VecDeque<Input>,
+    matched: bool,
+}
+
+impl DdsIo {
+    /// Creates every endpoint with the design's QoS.
+    pub fn new(mut node: RosNode) -> Result<DdsIo, String> {
+        let mut odom = node.subscription::<Odometry>(topics::ODOM, qos::ODOM)?;
+        let mut pose = node.subscription::<PoseStamped>(topics::MAGNET_POSE, qos::MAGNET_POSE)?;
+        let mut coverage = node.subscription::<Coverage>(topics::COVERAGE, qos::COVERAGE)?;
+        let mut episode = node.subscription::<Episode>(topics::EPISODE, qos::EPISODE)?;
+        let cmd = node.publisher::<Twist>(topics::CMD_VEL, qos::CMD_VEL)?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut odom)?;
+        waiter.register(&mut pose)?;
+        waiter.register(&mut coverage)?;
+        waiter.register(&mut episode)?;
+        Ok(DdsIo { node, odom, pose, coverage, episode, cmd, waiter, pending: VecDeque::new(), matched: false })
+    }
+
+    fn fill(&mut self) {
+        for e in drain(&self.episode) {
+            if e.reason.is_empty() {
+                self.pending.push_back(Input::EpisodeStart { step: convert::time_step(&e.start), seed: e.seed });
+            }
+        }
+        for c in drain(&self.coverage) {
+            self.pending.push_back(Input::Coverage { step: convert::time_step(&c.header.stamp), percent: 100.0 * c.ratio });
+        }
+        for p in drain(&self.pose) {
+            self.pending.push_back(Input::MagnetPose { step: convert::time_step(&p.header.stamp), position: convert::from_point(&p.pose.position) });
+        }
+        for o in drain(&self.odom) {
+            self.pending.push_back(Input::Odom(capsule_obs(&o)));
+        }
+    }
+}
+
+impl PolicyIo for DdsIo {
+    fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, ()> {
+        if self.pending.is_empty() {
+            self.fill();
+        }
+        if self.pending.is_empty() {
+            self.waiter.wait(timeout);
+            self.fill();
+        }
+        Ok(self.pending.pop_front())
+    }
+
+    fn command_ready(&mut self) -> bool {
+        if !self.matched {
+            self.matched = self.cmd.get_subscription_count(self.node.inner()) > 0;
+        }
+        self.matched
+    }
+
+    fn publish(&mut self, cmd: &Command) {
+        let (_, [x, y]) = *cmd;
+        let twist = Twist { linear: Vector3 { x, y, z: 0.0 }, angular: Vector3::default() };
+        if let Err(e) = self.cmd.publish(twist) {
+            self.node.log(LogLevel::Error, &format!("cannot publish /magnet/cmd_vel: {e:?}"));
+        }
+    }
+}
+
+/// The node's `main`: a missing or corrupt checkpoint is a one-line error before any DDS traffic.
+pub fn main(argv: Vec<String>) -> Result<(), String> {
+    let s = magscan_ros::startup(NODE_NAME, argv, PolicyNodeConfig::default())?;
+    if !(s.config.max_speed_mps.is_finite() && s.config.max_speed_mps > 0.0) {
+        return Err(format!("max_speed_mps must be a positive speed, got {}", s.config.max_speed_mps));
+    }
+    let (policy, obs_set) = make_policy(&s.config.policy, &s.config.obs_set)?;
+    let observe = observer(&obs_set)?;
+    let name = policy.name();
+    let core = PolicyCore::new(s.config.mode, policy, observe, s.config.max_speed_mps);
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let mut io = DdsIo::new(node)?;
+    io.node.log(LogLevel::Info, &format!("policy {name} ({obs_set} observation), {:?} mode", s.config.mode));
+    run(core, &mut io);
+    Ok(())
+}

@@ -1,0 +1,165 @@
+//! The ROS 2 transport of the sim node.
+
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::Duration;
+
+use magscan_msgs::geometry_msgs::PoseStamped;
+use magscan_msgs::{Coverage, Episode};
+use magscan_msgs::nav_msgs::Odometry;
+use magscan_msgs::rosgraph_msgs::Clock;
+use magscan_msgs::sensor_msgs::PointCloud2;
+use magscan_msgs::tf2_msgs::TFMessage;
+use magscan_msgs::visualization_msgs::Marker;
+use magscan_ros::{convert, drain, params, qos, RosNode, Waiter};
+use ros2_client::{log::LogLevel, Publisher, Subscription};
+use sim_core::Vec3;
+
+use crate::{run, Published, SimIo, SimNodeConfig, NODE_NAME};
+
+/// Topic names (before remapping).
+pub mod topics {
+    /// Sim clock.
+    pub const CLOCK: &str = "/clock";
+    /// Capsule odometry.
+    pub const ODOM: &str = "/capsule/odom";
+    /// Camera optical-centre pose.
+    pub const CAMERA_POSE: &str = "/capsule/camera/pose";
+    /// Coverage.
+    pub const COVERAGE: &str = "/coverage";
+    /// Coverage point cloud.
+    pub const COVERAGE_MAP: &str = "/coverage/map";
+    /// Stomach mesh marker.
+    pub const MESH: &str = "/stomach/mesh";
+    /// Transforms.
+    pub const TF: &str = "/tf";
+    /// Static transforms.
+    pub const TF_STATIC: &str = "/tf_static";
+    /// Episode start/end.
+    pub const EPISODE: &str = "/episode";
+    /// Initial magnet pose of the episode.
+    pub const INITIAL_POSE: &str = "/magnet/initial_pose";
+    /// Magnet pose in.
+    pub const MAGNET_POSE: &str = "/magnet/pose";
+}
+
+/// Every endpoint of the sim node.
+pub struct DdsIo {
+    node: RosNode,
+    clock: Publisher<Clock>,
+    odom: Publisher<Odometry>,
+    camera: Publisher<PoseStamped>,
+    coverage: Publisher<Coverage>,
+    map: Publisher<PointCloud2>,
+    mesh: Publisher<Marker>,
+    tf: Publisher<TFMessage>,
+    tf_static: Publisher<TFMessage>,
+    episode: Publisher<Episode>,
+    initial: Publisher<PoseStamped>,
+    pose: Subscription<PoseStamped>,
+    waiter: Waiter,
+    stop: Arc<AtomicBool>,
+}
+
+impl DdsIo {
+    /// Creates every endpoint with the design's QoS.
+    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
+        let mut pose = node.subscription::<PoseStamped>(topics::MAGNET_POSE, qos::MAGNET_POSE)?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut pose)?;
+        Ok(DdsIo {
+            clock: node.publisher(topics::CLOCK, qos::CLOCK)?,
+            odom: node.publisher(topics::ODOM, qos::ODOM)?,
+            camera: node.publisher(topics::CAMERA_POSE, qos::CAMERA_POSE)?,
+            coverage: node.publisher(topics::COVERAGE, qos::COVERAGE)?,
+            map: node.publisher(topics::COVERAGE_MAP, qos::COVERAGE_MAP)?,
+            mesh: node.publisher(topics::MESH, qos::STOMACH_MESH)?,
+            tf: node.publisher(topics::TF, qos::TF)?,
+            tf_static: node.publisher(topics::TF_STATIC, qos::TF_STATIC)?,
+            episode: node.publisher(topics::EPISODE, qos::EPISODE)?,
+            initial: node.publisher(topics::INITIAL_POSE, qos::EPISODE)?,
+            pose,
+            waiter,
+            node,
+            stop,
+        })
+    }
+}
+
+fn report<E: std::fmt::Debug>(node: &RosNode, topic: &str, r: Result<(), E>) {
+    if let Err(e) = r {
+        node.log(LogLevel::Warn, &format!("cannot publish {topic}: {e:?}"));
+    }
+}
+
+impl SimIo for DdsIo {
+    fn publish(&mut self, m: Published) {
+        match m {
+            Published::Clock(c) => {
+                let _ = self.clock.publish(c); // best effort
+            }
+            Published::Odom(o) => report(&self.node, topics::ODOM, self.odom.publish(o).map_err(|e| format!("{e:?}"))),
+            Published::CameraPose(p) => report(&self.node, topics::CAMERA_POSE, self.camera.publish(p).map_err(|e| format!("{e:?}"))),
+            Published::Coverage(c) => report(&self.node, topics::COVERAGE, self.coverage.publish(c).map_err(|e| format!("{e:?}"))),
+            Published::CoverageMap(c) => {
+                let _ = self.map.publish(c); // best effort
+            }
+            Published::Mesh(m) => report(&self.node, topics::MESH, self.mesh.publish(*m).map_err(|e| format!("{e:?}"))),
+            Published::Tf(t) => report(&self.node, topics::TF, self.tf.publish(t).map_err(|e| format!("{e:?}"))),
+            Published::TfStatic(t) => report(&self.node, topics::TF_STATIC, self.tf_static.publish(t).map_err(|e| format!("{e:?}"))),
+            Published::Episode(e) => report(&self.node, topics::EPISODE, self.episode.publish(e).map_err(|e| format!("{e:?}"))),
+            Published::InitialPose(p) => report(&self.node, topics::INITIAL_POSE, self.initial.publish(p).map_err(|e| format!("{e:?}"))),
+        }
+    }
+
+    fn poll_poses(&mut self, timeout: Duration) -> Vec<(u64, Vec3)> {
+        let mut got: Vec<(u64, Vec3)> =
+            drain(&self.pose).iter().map(|p| (convert::time_step(&p.header.stamp), convert::from_point(&p.pose.position))).collect();
+        if got.is_empty() {
+            self.waiter.wait(timeout);
+            got = drain(&self.pose).iter().map(|p| (convert::time_step(&p.header.stamp), convert::from_point(&p.pose.position))).collect();
+        }
+        got
+    }
+
+    fn log(&mut self, warn: bool, msg: &str) {
+        self.node.log(if warn { LogLevel::Warn } else { LogLevel::Info }, msg);
+    }
+
+    fn stop_requested(&self) -> bool {
+        self.stop.load(Ordering::SeqCst)
+    }
+}
+
+/// The node's `main`.
+pub fn main(argv: Vec<String>) -> Result<(), String> {
+    let s = magscan_ros::startup(NODE_NAME, argv, SimNodeConfig::default())?;
+    check(&s.config)?;
+    let mut world = sim_core::world::World::new(&s.config.world).map_err(|e| format!("world: {e}"))?;
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)).map_err(|e| format!("signal handler: {e}"))?;
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let mut io = DdsIo::new(node, stop)?;
+    let stdout = std::io::stdout();
+    let mut out = stdout.lock();
+    run(&s.config, &mut world, &mut io, &mut out)?;
+    // Give reliable writers a moment to deliver the last samples before the participant goes.
+    std::thread::sleep(Duration::from_millis(200));
+    Ok(())
+}
+
+fn check(c: &SimNodeConfig) -> Result<(), String> {
+    if !(c.rate.is_finite() && c.rate > 0.0) {
+        return Err(format!("rate must be a positive real-time factor, got {}", c.rate));
+    }
+    for (n, v) in [("lockstep_timeout_s", c.lockstep_timeout_s), ("republish_period_s", c.republish_period_s), ("clock_period_s", c.clock_period_s)] {
+        if !(v.is_finite() && v > 0.0) {
+            return Err(format!("{n} must be a positive number of seconds, got {v}"));
+        }
+    }
+    if !(c.coverage_map_period_s.is_finite() && c.coverage_map_period_s >= 0.0) {
+        return Err(format!("coverage_map_period_s must be >= 0, got {}", c.coverage_map_period_s));
+    }
+    Ok(())
+}

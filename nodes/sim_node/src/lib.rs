@@ -1,0 +1,372 @@
+//! `sim_node`: steps the world (`sim_core::world::World`) with the magnet poses the actuator node
+//! publishes, and publishes every sim topic of DESIGN.md's node graph. [`run`] is the node behind a
+//! [`SimIo`] and an injected [`Clock`]; [`dds`] is the ROS 2 transport.
+//!
+//! Per control step k (global index; stamps are `k · 0.1 s`): publish /clock, /capsule/odom,
+//! /capsule/camera/pose, /coverage, /tf (and /coverage/map at a low rate), then obtain the magnet
+//! pose for step k+1 and call `World::step_with_magnet`.
+//! * lock-step: wait until `/magnet/pose` stamped k+1 arrives (republishing state k while waiting, so
+//!   late joiners catch up; subscribers deduplicate by stamp);
+//! * real time × `rate`: step when the clock reaches t_{k+1}, with the newest pose received.
+//!
+//! An episode starts with `/episode` (transient local) and `/magnet/initial_pose` (transient local:
+//! where `World::reset` put the magnet, so the actuator starts from exactly the same point), and the
+//! sim waits until the actuator answers with `pose_k0` before the first step.
+#![warn(missing_docs)]
+
+pub mod dds;
+pub mod msgs;
+
+use std::io::Write;
+use std::time::{Duration, Instant};
+
+use magscan_msgs::builtin_interfaces::Time;
+use magscan_msgs::geometry_msgs::PoseStamped;
+use magscan_msgs::{Coverage, Episode};
+use magscan_msgs::nav_msgs::Odometry;
+use magscan_msgs::rosgraph_msgs::Clock as ClockMsg;
+use magscan_msgs::sensor_msgs::PointCloud2;
+use magscan_msgs::tf2_msgs::TFMessage;
+use magscan_msgs::visualization_msgs::Marker;
+use magscan_ros::{convert, stamp::CONTROL_DT_S, Clock, ClockMode, ScaledWallClock, SetClock};
+use serde::{Deserialize, Serialize};
+use sim_core::world::{World, WorldConfig};
+use sim_core::{UnitQuaternion, Vec3};
+
+/// The node's name.
+pub const NODE_NAME: &str = "sim_node";
+
+/// Times at which coverage is reported (the paper's Table II), s.
+pub const REPORT_TIMES_S: [u64; 3] = [60, 120, 150];
+
+/// Parameters (`--ros-args -p seed:=3 -p world.stomach:=builtin:2 ...`).
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SimNodeConfig {
+    /// `realtime` (default) or `lockstep`.
+    pub mode: ClockMode,
+    /// Real-time factor (2 = twice as fast as the wall clock); real-time mode only.
+    pub rate: f64,
+    /// Seed of the first episode (episode i uses seed + i).
+    pub seed: u64,
+    /// Episodes to run before exiting (0 = forever).
+    pub episodes: u32,
+    /// Control steps per episode (1500 = 150 s, the paper's episode).
+    pub steps: u64,
+    /// Period of /coverage/map, s of sim time (0 = never).
+    pub coverage_map_period_s: f64,
+    /// Period of /clock in real-time mode, s of sim time.
+    pub clock_period_s: f64,
+    /// Lock-step: give up (error, non-zero exit) when the pose for a step has not come for this long,
+    /// s of wall time, once the loop is running.
+    pub lockstep_timeout_s: f64,
+    /// While waiting for a pose, republish the current state this often, s of wall time.
+    pub republish_period_s: f64,
+    /// Publish the stomach mesh on /stomach/mesh (transient local).
+    pub publish_mesh: bool,
+    /// Write one CSV row per control step here ("" = no trace).
+    pub trace: String,
+    /// The world.
+    pub world: WorldConfig,
+}
+
+impl Default for SimNodeConfig {
+    fn default() -> Self {
+        SimNodeConfig {
+            mode: ClockMode::Realtime,
+            rate: 1.0,
+            seed: 0,
+            episodes: 1,
+            steps: 1500,
+            coverage_map_period_s: 1.0,
+            clock_period_s: 0.01,
+            lockstep_timeout_s: 10.0,
+            republish_period_s: 0.2,
+            publish_mesh: true,
+            trace: String::new(),
+            world: WorldConfig::default(),
+        }
+    }
+}
+
+/// One published message.
+#[derive(Clone, Debug)]
+pub enum Published {
+    /// /clock
+    Clock(ClockMsg),
+    /// /capsule/odom
+    Odom(Odometry),
+    /// /capsule/camera/pose
+    CameraPose(PoseStamped),
+    /// /coverage
+    Coverage(Coverage),
+    /// /coverage/map
+    CoverageMap(PointCloud2),
+    /// /stomach/mesh
+    Mesh(Box<Marker>),
+    /// /tf
+    Tf(TFMessage),
+    /// /tf_static
+    TfStatic(TFMessage),
+    /// /episode
+    Episode(Episode),
+    /// /magnet/initial_pose
+    InitialPose(PoseStamped),
+}
+
+/// The transport.
+pub trait SimIo {
+    /// Publishes one message.
+    fn publish(&mut self, m: Published);
+    /// Magnet poses `(step, position)` received within `timeout` (may return early, possibly empty).
+    fn poll_poses(&mut self, timeout: Duration) -> Vec<(u64, Vec3)>;
+    /// Logs a line (stderr and /rosout).
+    fn log(&mut self, warn: bool, msg: &str);
+    /// True once the node should stop (Ctrl-C).
+    fn stop_requested(&self) -> bool {
+        false
+    }
+}
+
+/// How an episode went.
+#[derive(Clone, Debug, PartialEq)]
+pub struct EpisodeSummary {
+    /// Seed.
+    pub seed: u64,
+    /// Coverage after each control step, percent (index 0 = after reset).
+    pub coverage_trace: Vec<f64>,
+    /// Why it ended.
+    pub reason: String,
+}
+
+impl EpisodeSummary {
+    /// Coverage at `t_s` seconds (the last value if the episode ended earlier).
+    pub fn coverage_at(&self, t_s: u64) -> f64 {
+        let i = ((t_s as f64 / CONTROL_DT_S).round() as usize).min(self.coverage_trace.len().saturating_sub(1));
+        self.coverage_trace.get(i).copied().unwrap_or(0.0)
+    }
+
+    /// The JSON line the node prints at the end of an episode.
+    pub fn json(&self) -> String {
+        let at: Vec<String> = REPORT_TIMES_S.iter().map(|t| format!("\"{t}\":{}", self.coverage_at(*t))).collect();
+        format!(
+            "{{\"seed\":{},\"coverage_at\":{{{}}},\"final_coverage\":{},\"steps\":{},\"reason\":\"{}\"}}",
+            self.seed,
+            at.join(","),
+            self.coverage_trace.last().copied().unwrap_or(0.0),
+            self.coverage_trace.len().saturating_sub(1),
+            self.reason
+        )
+    }
+}
+
+/// Runs the configured episodes. Coverage lines and a JSON summary per episode go to `report`.
+pub fn run(config: &SimNodeConfig, world: &mut World, io: &mut impl SimIo, report: &mut dyn Write) -> Result<Vec<EpisodeSummary>, String> {
+    let mut trace = match config.trace.as_str() {
+        "" => None,
+        path => {
+            let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| format!("trace {path}: {e}"))?);
+            writeln!(f, "{TRACE_HEADER}").map_err(|e| format!("trace {path}: {e}"))?;
+            Some(f)
+        }
+    };
+    if config.publish_mesh {
+        io.publish(Published::Mesh(Box::new(msgs::mesh_marker(world.mesh()))));
+    }
+    io.publish(Published::TfStatic(msgs::tf_static()));
+    let mut summaries = Vec::new();
+    let mut k: u64 = 0;
+    let mut index = 0u32;
+    while config.episodes == 0 || index < config.episodes {
+        let seed = config.seed + index as u64;
+        let s = run_episode(config, world, io, report, trace.as_mut(), seed, index, &mut k)?;
+        summaries.push(s);
+        index += 1;
+        if io.stop_requested() {
+            break;
+        }
+    }
+    if let Some(t) = trace.as_mut() {
+        t.flush().map_err(|e| format!("trace: {e}"))?;
+    }
+    Ok(summaries)
+}
+
+/// Header of the per-step trace CSV (`trace` parameter). Values are printed in Rust's shortest
+/// round-trip form, so two traces compare bit for bit as text.
+pub const TRACE_HEADER: &str = "step,t,capsule_x,capsule_y,capsule_z,magnet_x,magnet_y,magnet_z,coverage";
+
+#[allow(clippy::too_many_arguments)]
+fn run_episode(
+    config: &SimNodeConfig,
+    world: &mut World,
+    io: &mut impl SimIo,
+    report: &mut dyn Write,
+    mut trace: Option<&mut std::io::BufWriter<std::fs::File>>,
+    seed: u64,
+    index: u32,
+    k: &mut u64,
+) -> Result<EpisodeSummary, String> {
+    world.reset(seed);
+    let k0 = *k;
+    let start = convert::step_time(k0);
+    io.publish(Published::Episode(msgs::episode(k0, index, seed, start, Time::default(), "")));
+    io.publish(Published::InitialPose(convert::pose_stamped(k0, msgs::WORLD_FRAME, &world.magnet_position(), &UnitQuaternion::identity())));
+    let mut coverage_trace = vec![world.coverage().percent()];
+    let mut last_map_t = f64::NEG_INFINITY;
+    publish_state(config, world, io, *k, 0.0, &mut last_map_t);
+    write_trace(&mut trace, *k, world);
+    // Handshake: the actuator answers the initial pose with pose_k0.
+    wait_for_pose(config, world, io, *k, *k, false, &mut last_map_t)?;
+    io.log(false, &format!("episode {index} (seed {seed}) running, {:?} mode", config.mode));
+    let wall_clock: Box<dyn Clock> = match config.mode {
+        ClockMode::Realtime => Box::new(OffsetClock { base: k0 as f64 * CONTROL_DT_S, inner: ScaledWallClock::new(config.rate) }),
+        ClockMode::Lockstep => Box::new(SetClock::at(k0 as f64 * CONTROL_DT_S)),
+    };
+    let mut latest: Option<(u64, Vec3)> = None;
+    let mut reason = "time_limit".to_string();
+    for i in 0..config.steps {
+        if io.stop_requested() {
+            reason = "shutdown".to_string();
+            break;
+        }
+        let next = match config.mode {
+            ClockMode::Lockstep => wait_for_pose(config, world, io, *k, *k + 1, i > 0, &mut last_map_t)?,
+            ClockMode::Realtime => realtime_wait(config, io, wall_clock.as_ref(), *k + 1, &mut latest).unwrap_or_else(|| world.magnet_position()),
+        };
+        let r = world.step_with_magnet(next);
+        *k += 1;
+        coverage_trace.push(r.coverage_pct);
+        publish_state(config, world, io, *k, r.gain_pct, &mut last_map_t);
+        write_trace(&mut trace, *k, world);
+        let t_episode = (i + 1) as f64 * CONTROL_DT_S;
+        for t in REPORT_TIMES_S {
+            if ((t as f64) - t_episode).abs() < 1e-9 {
+                let _ = writeln!(report, "coverage at {t} s: {:.2} %", r.coverage_pct);
+            }
+        }
+    }
+    // The step after the last one still gets its state published (done above); close the episode.
+    let end = convert::step_time(*k);
+    io.publish(Published::Episode(msgs::episode(*k, index, seed, start, end, &reason)));
+    let summary = EpisodeSummary { seed, coverage_trace, reason };
+    let _ = writeln!(report, "{}", summary.json());
+    let _ = report.flush();
+    Ok(summary)
+}
+
+fn write_trace(trace: &mut Option<&mut std::io::BufWriter<std::fs::File>>, k: u64, world: &World) {
+    if let Some(t) = trace.as_mut() {
+        let c = world.capsule_state().position;
+        let m = world.magnet_position();
+        let _ = writeln!(
+            t,
+            "{k},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
+            world.time_s(),
+            c.x,
+            c.y,
+            c.z,
+            m.x,
+            m.y,
+            m.z,
+            world.coverage().percent()
+        );
+    }
+}
+
+/// Publishes everything about step k.
+fn publish_state(config: &SimNodeConfig, world: &World, io: &mut impl SimIo, k: u64, gain_pct: f64, last_map_t: &mut f64) {
+    let s = world.capsule_state();
+    let (cam_p, cam_q) = world.camera_pose();
+    let cov = world.coverage();
+    io.publish(Published::Clock(ClockMsg { clock: convert::step_time(k) }));
+    io.publish(Published::Odom(msgs::odometry(k, &s)));
+    io.publish(Published::CameraPose(convert::pose_stamped(k, msgs::WORLD_FRAME, &cam_p, &cam_q)));
+    io.publish(Published::Coverage(msgs::coverage(k, cov.seen_count(), cov.total(), gain_pct)));
+    io.publish(Published::Tf(msgs::tf(k, &s)));
+    let t = k as f64 * CONTROL_DT_S;
+    if config.coverage_map_period_s > 0.0 && t - *last_map_t >= config.coverage_map_period_s - 1e-9 {
+        *last_map_t = t;
+        io.publish(Published::CoverageMap(msgs::coverage_map(k, world.mesh(), cov.seen())));
+    }
+}
+
+/// Lock-step (and the start handshake): waits for the pose stamped `want`, republishing state k.
+#[allow(clippy::too_many_arguments)]
+fn wait_for_pose(
+    config: &SimNodeConfig,
+    world: &World,
+    io: &mut impl SimIo,
+    k: u64,
+    want: u64,
+    running: bool,
+    last_map_t: &mut f64,
+) -> Result<Vec3, String> {
+    let started = Instant::now();
+    let mut last_pub = Instant::now();
+    let mut last_warn = Instant::now();
+    let republish = Duration::from_secs_f64(config.republish_period_s.max(0.001));
+    loop {
+        let poses = io.poll_poses(republish.saturating_sub(last_pub.elapsed()).max(Duration::from_micros(100)));
+        if let Some((_, p)) = poses.into_iter().rev().find(|(s, _)| *s == want) {
+            return Ok(p);
+        }
+        if io.stop_requested() {
+            return Err("stopped while waiting for /magnet/pose".to_string());
+        }
+        if last_pub.elapsed() >= republish {
+            publish_state(config, world, io, k, 0.0, last_map_t);
+            last_pub = Instant::now();
+        }
+        let waited = started.elapsed().as_secs_f64();
+        if running && waited > config.lockstep_timeout_s {
+            return Err(format!(
+                "lock-step: no /magnet/pose for step {want} within {} s (is magnet_actuator_node running, and a command source?)",
+                config.lockstep_timeout_s
+            ));
+        }
+        if last_warn.elapsed() >= Duration::from_secs(5) {
+            last_warn = Instant::now();
+            io.log(true, &format!("waiting for /magnet/pose stamped step {want} (magnet_actuator_node and a command source)"));
+        }
+    }
+}
+
+/// Real time: publishes /clock until t_{want}, collecting poses; returns the newest.
+fn realtime_wait(config: &SimNodeConfig, io: &mut impl SimIo, clock: &dyn Clock, want: u64, latest: &mut Option<(u64, Vec3)>) -> Option<Vec3> {
+    let t_next = want as f64 * CONTROL_DT_S;
+    let tick = config.clock_period_s.max(1e-4);
+    loop {
+        let now = clock.now_s();
+        if now >= t_next {
+            break;
+        }
+        let until = (((now / tick).floor() + 1.0) * tick).min(t_next);
+        let wall = ((until - now) / config.rate).max(0.0);
+        for (s, p) in io.poll_poses(Duration::from_secs_f64(wall)) {
+            if latest.is_none_or(|(ls, _)| s >= ls) {
+                *latest = Some((s, p));
+            }
+        }
+        let now = clock.now_s();
+        if now < t_next {
+            io.publish(Published::Clock(ClockMsg { clock: Time::from_secs_f64(now) }));
+        }
+    }
+    latest.map(|(_, p)| p)
+}
+
+/// A wall clock × factor starting at `base` s.
+struct OffsetClock {
+    base: f64,
+    inner: ScaledWallClock,
+}
+
+impl Clock for OffsetClock {
+    fn now_s(&self) -> f64 {
+        self.base + self.inner.now_s()
+    }
+    fn wait_until(&self, t_s: f64) {
+        self.inner.wait_until(t_s - self.base)
+    }
+}
