@@ -4,6 +4,7 @@
 #![warn(missing_docs)]
 
 pub mod checkpoint;
+pub mod commands;
 pub mod config;
 pub mod networks;
 pub mod pendulum;

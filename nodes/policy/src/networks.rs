@@ -103,7 +103,15 @@ impl Mlp {
         let layers = layers
             .iter()
             .map(|p| {
-                let w_t = tensor2(p.weight.clone(), p.d_out, p.d_in, device).transpose();
+                // [out, in] → [in, out] in plain Rust so the tensor is contiguous (a transposed view
+                // would multiply in another order and round differently).
+                let mut w = vec![0.0f32; p.weight.len()];
+                for o in 0..p.d_out {
+                    for i in 0..p.d_in {
+                        w[i * p.d_out + o] = p.weight[o * p.d_in + i];
+                    }
+                }
+                let w_t = tensor2(w, p.d_in, p.d_out, device);
                 let b = Tensor::<1>::from_data(TensorData::new(p.bias.clone(), [p.d_out]), device);
                 Linear { weight: Param::from_tensor(w_t), bias: Some(Param::from_tensor(b)) }
             })

@@ -29,7 +29,7 @@ use serde::{Deserialize, Serialize};
 use sim_core::env::BatchedStep;
 
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
-use crate::config::{Behavior, Schedule};
+use crate::config::{Behavior, Schedule, Trainer};
 use crate::networks::{self, clip_grad_norm, gaussian_log_prob, plain_device, scalar, tensor2, to_vec, Mlp, RunningNorm};
 use crate::{Algorithm, UpdateStats};
 
@@ -488,4 +488,41 @@ impl Algorithm for Ppo {
         ck.put_layers("critic", &plain.critic.export());
         ck
     }
+}
+
+/// Median wall time (ms) of one PPO minibatch (batch 512, Table I networks) — for `bench`.
+pub fn bench_minibatch(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> f64 {
+    use std::time::Instant;
+    let text = format!("behaviors:\n  b:\n    trainer_type: ppo\n    network_settings: {{activation: {activation}}}\n");
+    let behavior = crate::config::parse_config(&text, "bench").expect("valid");
+    let Trainer::Ppo(h) = &behavior.trainer else { unreachable!() };
+    let mut ppo = Ppo::new(&behavior, h, obs_dim, act_dim, 1, 0);
+    let b = h.batch_size;
+    let d = networks::train_device();
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut rand_vec = |n: usize| -> Vec<f32> { (0..n).map(|_| StandardNormal.sample(&mut rng)).collect() };
+    let data = (rand_vec(b * obs_dim), rand_vec(b * act_dim), rand_vec(b), rand_vec(b), rand_vec(b), rand_vec(b));
+    let mut times = Vec::new();
+    for k in 0..reps + 5 {
+        let t = Instant::now();
+        let (p, v, e) = ppo.losses(
+            tensor2(data.0.clone(), b, obs_dim, &d),
+            tensor2(data.1.clone(), b, act_dim, &d),
+            tensor2(data.2.clone(), b, 1, &d),
+            tensor2(data.3.clone(), b, 1, &d),
+            tensor2(data.4.clone(), b, 1, &d),
+            tensor2(data.5.clone(), b, 1, &d),
+            0.2,
+        );
+        let loss = p + v.mul_scalar(0.5) - e.mul_scalar(0.005);
+        let grads = GradientsParams::from_grads(loss.backward(), &ppo.nets);
+        let nets = std::mem::replace(&mut ppo.nets, placeholder_nets());
+        ppo.nets = ppo.optim.step(1e-4, nets, grads);
+        let _ = to_vec(ppo.nets.log_std.val());
+        if k >= 5 {
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    times.sort_by(|a, b| a.total_cmp(b));
+    times[times.len() / 2]
 }

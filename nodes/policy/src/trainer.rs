@@ -54,6 +54,8 @@ pub struct TrainOptions {
     pub obs_set: String,
     /// Show the progress bar.
     pub progress: bool,
+    /// Record coverage at 60/120/150 s (the capsule task); otherwise those CSV cells stay empty.
+    pub track_coverage: bool,
 }
 
 /// What a training run did.
@@ -232,7 +234,7 @@ fn train_on_this_thread<E: Environment + 'static>(
                     // An episode that ended early keeps its final coverage for the later times.
                     window.coverage[k].push(ep_cov[i][k].unwrap_or(s.info.coverage_pct));
                 }
-                recent_cov = Some(s.info.coverage_pct);
+                recent_cov = opts.track_coverage.then_some(s.info.coverage_pct);
                 ep_return[i] = 0.0;
                 ep_len[i] = 0;
                 ep_cov[i] = [None; 3];
@@ -262,9 +264,9 @@ fn train_on_this_thread<E: Environment + 'static>(
                 fmt(has.then(|| window.stats.value_loss / k)),
                 fmt(has.then(|| window.stats.entropy / k)),
                 format!("{}", algo.learning_rate(step)),
-                fmt(mean(&window.coverage[0])),
-                fmt(mean(&window.coverage[1])),
-                fmt(mean(&window.coverage[2])),
+                fmt(mean(&window.coverage[0]).filter(|_| opts.track_coverage)),
+                fmt(mean(&window.coverage[1]).filter(|_| opts.track_coverage)),
+                fmt(mean(&window.coverage[2]).filter(|_| opts.track_coverage)),
             ];
             writeln!(csv, "{}", row.join(","))?;
             csv.flush()?;

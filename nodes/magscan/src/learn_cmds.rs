@@ -1,0 +1,117 @@
+//! `magscan train` and `magscan sweep` (argument parsing only; the logic is in
+//! `magscan_policy::commands`), plus [`eval_pendulum`] for `magscan eval --env pendulum`.
+
+use std::path::PathBuf;
+
+use anyhow::bail;
+use clap::{Args, ValueEnum};
+use magscan_policy::commands::{self, EnvKind};
+
+pub use magscan_policy::commands::{eval_pendulum, PendulumEval};
+
+/// Environment to learn on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum LearnEnv {
+    /// The capsule coverage task.
+    Capsule,
+    /// Gymnasium's Pendulum-v1 (validation).
+    Pendulum,
+}
+
+impl From<LearnEnv> for EnvKind {
+    fn from(e: LearnEnv) -> Self {
+        match e {
+            LearnEnv::Capsule => EnvKind::Capsule,
+            LearnEnv::Pendulum => EnvKind::Pendulum,
+        }
+    }
+}
+
+/// Learning algorithm.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
+pub enum Algo {
+    /// Proximal policy optimisation.
+    Ppo,
+    /// Soft actor-critic.
+    Sac,
+}
+
+/// `magscan train`.
+#[derive(Args, Debug)]
+pub struct TrainArgs {
+    /// Environment.
+    #[arg(long, value_enum, default_value = "capsule")]
+    pub env: LearnEnv,
+    /// Trainer config (ML-Agents YAML shape), e.g. configs/ppo.yaml.
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Output directory (progress.csv, curves/, checkpoint.safetensors, policy.safetensors).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Continue from this checkpoint.
+    #[arg(long)]
+    pub resume: Option<PathBuf>,
+}
+
+/// `magscan sweep`.
+#[derive(Args, Debug)]
+pub struct SweepArgs {
+    /// Algorithm.
+    #[arg(long, value_enum)]
+    pub algo: Algo,
+    /// Learning rates, comma separated (paper: SAC 1e-3,5e-4,1e-4,5e-5; PPO 5e-3,1e-3,5e-4,1e-4).
+    #[arg(long, value_delimiter = ',', required = true)]
+    pub lr: Vec<f64>,
+    /// Output directory (one run per rate, overlay PNGs, ppo_vs_sac.png when both algorithms ran).
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Override max_steps of the config.
+    #[arg(long)]
+    pub max_steps: Option<u64>,
+    /// Environment.
+    #[arg(long, value_enum, default_value = "capsule")]
+    pub env: LearnEnv,
+    /// Config (default configs/{algo}.yaml, or configs/pendulum_{algo}.yaml for --env pendulum).
+    #[arg(long)]
+    pub config: Option<PathBuf>,
+}
+
+fn command_line() -> String {
+    std::env::args().collect::<Vec<_>>().join(" ")
+}
+
+/// Runs `magscan train`.
+pub fn train(a: TrainArgs) -> anyhow::Result<()> {
+    let s = commands::train_command(a.env.into(), &a.config, &a.out, a.resume.as_deref(), &command_line())?;
+    let status = if s.interrupted { "interrupted; checkpoint" } else { "done; policy" };
+    eprintln!(
+        "{} steps ({} this run) in {:.1} s, {:.0} env-steps/s; {status} {}",
+        s.steps,
+        s.steps_this_run,
+        s.wall_s,
+        s.steps_per_s,
+        s.policy_path.display()
+    );
+    Ok(())
+}
+
+/// Runs `magscan sweep`.
+pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
+    let algo = match a.algo {
+        Algo::Ppo => "ppo",
+        Algo::Sac => "sac",
+    };
+    let config = a.config.unwrap_or_else(|| match a.env {
+        LearnEnv::Capsule => PathBuf::from(format!("configs/{algo}.yaml")),
+        LearnEnv::Pendulum => PathBuf::from(format!("configs/pendulum_{algo}.yaml")),
+    });
+    let behavior = magscan_policy::config::load_config(&config)?;
+    if behavior.trainer.name() != algo {
+        bail!("{} is a {} config, --algo asks for {algo}", config.display(), behavior.trainer.name());
+    }
+    let results = commands::sweep_command(a.env.into(), &behavior, &a.lr, &a.out, a.max_steps, &command_line())?;
+    for (lr, s) in results {
+        println!("{algo} lr {lr:e}: {} steps, {:.0} env-steps/s, last mean return {:?}", s.steps, s.steps_per_s, s.last_mean_return);
+    }
+    Ok(())
+}

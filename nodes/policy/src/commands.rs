@@ -1,0 +1,241 @@
+//! The logic behind `magscan train`, `magscan sweep`, `magscan eval --env pendulum` and the
+//! learning benchmark; the `magscan` binary only parses arguments and calls these.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context};
+use serde::Serialize;
+use sim_core::env::Environment;
+
+use crate::config::{load_config, Behavior, Trainer};
+use crate::pendulum::Pendulum;
+use crate::trainer::{self, TrainOptions, TrainSummary, CSV_FILE};
+
+/// Which environment to train on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum EnvKind {
+    /// The magnetic capsule coverage task (`sim_core::env::CapsuleEnv`).
+    Capsule,
+    /// Gymnasium's Pendulum-v1.
+    Pendulum,
+}
+
+impl EnvKind {
+    /// "capsule" or "pendulum".
+    pub fn name(self) -> &'static str {
+        match self {
+            EnvKind::Capsule => "capsule",
+            EnvKind::Pendulum => "pendulum",
+        }
+    }
+
+    /// Parses "capsule" or "pendulum".
+    pub fn parse(s: &str) -> anyhow::Result<Self> {
+        match s {
+            "capsule" => Ok(EnvKind::Capsule),
+            "pendulum" => Ok(EnvKind::Pendulum),
+            other => bail!("unknown environment `{other}`, expected `capsule` or `pendulum`"),
+        }
+    }
+}
+
+/// Trains `behavior` on `env`; `config_text` (if any) and `command_line` are written beside the
+/// results so a run can be reproduced.
+pub fn train_env(
+    env: EnvKind,
+    behavior: &Behavior,
+    out: &Path,
+    resume: Option<&Path>,
+    progress: bool,
+    provenance: Option<(&str, &str)>,
+) -> anyhow::Result<TrainSummary> {
+    if resume.is_none() && out.join(CSV_FILE).exists() {
+        bail!("{} already holds a run; choose another --out or pass --resume", out.display());
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    if let Some((config_text, command_line)) = provenance {
+        let config_copy = out.join(if resume.is_some() { "config.resumed.yaml" } else { "config.yaml" });
+        std::fs::write(&config_copy, config_text).with_context(|| format!("cannot write {}", config_copy.display()))?;
+        let cmd = out.join("command.txt");
+        let mut text = std::fs::read_to_string(&cmd).unwrap_or_default();
+        text.push_str(command_line);
+        text.push('\n');
+        std::fs::write(&cmd, text).with_context(|| format!("cannot write {}", cmd.display()))?;
+    }
+    let opts = TrainOptions {
+        out_dir: out.to_path_buf(),
+        resume: resume.map(Path::to_path_buf),
+        env_kind: env.name().into(),
+        obs_set: "pendulum".into(),
+        progress,
+        track_coverage: env == EnvKind::Capsule,
+    };
+    match env {
+        EnvKind::Pendulum => trainer::train(|_| Pendulum::new(), behavior, &opts),
+        EnvKind::Capsule => bail!("the capsule environment is not available in this build yet (use --env pendulum)"),
+    }
+}
+
+/// `magscan train`: reads the config and trains.
+pub fn train_command(env: EnvKind, config: &Path, out: &Path, resume: Option<&Path>, command_line: &str) -> anyhow::Result<TrainSummary> {
+    let behavior = load_config(config)?;
+    let text = std::fs::read_to_string(config).with_context(|| format!("cannot read config {}", config.display()))?;
+    train_env(env, &behavior, out, resume, true, Some((&text, command_line)))
+}
+
+/// Pendulum evaluation result (`magscan eval --env pendulum --json`).
+#[derive(Clone, Debug, Serialize)]
+pub struct PendulumEval {
+    /// Mean of `returns`.
+    pub mean_return: f64,
+    /// Return of every episode.
+    pub returns: Vec<f64>,
+}
+
+/// Evaluates a Pendulum checkpoint over `episodes` deterministic episodes (seeds `seed`, `seed+1`, ...).
+pub fn eval_pendulum(ckpt: &Path, episodes: usize, seed: u64) -> anyhow::Result<PendulumEval> {
+    let mut policy = crate::load_policy(ckpt)?;
+    if policy.env_kind() != "pendulum" {
+        bail!("checkpoint {} was trained on `{}`, not pendulum", ckpt.display(), policy.env_kind());
+    }
+    let mut env = Pendulum::new();
+    policy.check_dims(env.obs_dim(), env.action_dim())?;
+    let returns = trainer::evaluate(&mut env, &mut policy, episodes, seed);
+    let mean_return = returns.iter().sum::<f64>() / returns.len().max(1) as f64;
+    Ok(PendulumEval { mean_return, returns })
+}
+
+/// Sets the learning rate of a behaviour.
+pub fn with_learning_rate(b: &Behavior, lr: f64) -> Behavior {
+    let mut b = b.clone();
+    match &mut b.trainer {
+        Trainer::Ppo(h) => h.learning_rate = lr,
+        Trainer::Sac(h) => h.learning_rate = lr,
+    }
+    b
+}
+
+/// `magscan sweep`: one run per learning rate into `out/{algo}_lr{lr}`, then one PNG per curve
+/// overlaying the rates (`out/{algo}_{curve}.png`), and, when `out` holds runs of both algorithms,
+/// `out/ppo_vs_sac.png` comparing each algorithm's run at its Table I rate (or its first rate).
+pub fn sweep_command(
+    env: EnvKind,
+    behavior: &Behavior,
+    lrs: &[f64],
+    out: &Path,
+    max_steps: Option<u64>,
+    command_line: &str,
+) -> anyhow::Result<Vec<(f64, TrainSummary)>> {
+    if lrs.is_empty() {
+        bail!("--lr needs at least one learning rate");
+    }
+    let algo = behavior.trainer.name();
+    let mut b = behavior.clone();
+    if let Some(m) = max_steps {
+        b.max_steps = m;
+        b.checkpoint_interval = b.checkpoint_interval.min(m).max(1);
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let mut results = Vec::new();
+    for &lr in lrs {
+        let run = out.join(format!("{algo}_lr{lr:e}"));
+        let cfg = serde_json::to_string_pretty(&with_learning_rate(&b, lr))?;
+        let started = Instant::now();
+        let s = train_env(env, &with_learning_rate(&b, lr), &run, None, true, Some((&cfg, command_line)))?;
+        eprintln!("{algo} lr {lr:e}: {} steps in {:.0} s ({:.0} steps/s)", s.steps, started.elapsed().as_secs_f64(), s.steps_per_s);
+        results.push((lr, s));
+    }
+    let runs: Vec<(String, PathBuf)> = lrs.iter().map(|lr| (format!("lr {lr:e}"), out.join(format!("{algo}_lr{lr:e}")).join(CSV_FILE))).collect();
+    crate::plots::plot_overlay(&runs, out, &format!("{algo}_"))?;
+    compare_if_both(out)?;
+    Ok(results)
+}
+
+/// Draws `out/ppo_vs_sac.png` when `out` holds sweep runs of both algorithms.
+pub fn compare_if_both(out: &Path) -> anyhow::Result<()> {
+    let pick = |algo: &str, preferred: f64| -> Option<(String, PathBuf)> {
+        let preferred = out.join(format!("{algo}_lr{preferred:e}")).join(CSV_FILE);
+        if preferred.exists() {
+            return Some((algo.to_uppercase(), preferred));
+        }
+        let mut dirs: Vec<PathBuf> = std::fs::read_dir(out)
+            .ok()?
+            .filter_map(|e| e.ok().map(|e| e.path()))
+            .filter(|p| p.file_name().and_then(|n| n.to_str()).is_some_and(|n| n.starts_with(&format!("{algo}_lr"))))
+            .map(|p| p.join(CSV_FILE))
+            .filter(|p| p.exists())
+            .collect();
+        dirs.sort();
+        dirs.into_iter().next().map(|p| (algo.to_uppercase(), p))
+    };
+    // Table I rates: PPO 1e-3, SAC 5e-4.
+    if let (Some(p), Some(s)) = (pick("ppo", 1e-3), pick("sac", 5e-4)) {
+        crate::plots::plot_comparison(&[p, s], &out.join("ppo_vs_sac.png"))?;
+    }
+    Ok(())
+}
+
+/// Benchmark results (medians over the timed repetitions), ms.
+#[derive(Clone, Debug, Serialize)]
+pub struct BenchResult {
+    /// Hidden activation used.
+    pub activation: String,
+    /// One SAC update (actor + twin critics + α, batch 512, 2×128), ms.
+    pub sac_update_ms: f64,
+    /// One PPO minibatch (forward + backward + Adam, batch 512, 2×128), ms.
+    pub ppo_minibatch_ms: f64,
+    /// One deterministic action of a loaded checkpoint (plain Rust), µs.
+    pub inference_us: f64,
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+/// Times one SAC update, one PPO minibatch and one inference on the compute thread.
+pub fn bench(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> BenchResult {
+    crate::on_compute_thread(|| {
+        let text = format!("behaviors:\n  b:\n    trainer_type: sac\n    network_settings: {{activation: {activation}}}\n");
+        let behavior = crate::config::parse_config(&text, "bench").expect("valid");
+        let Trainer::Sac(h) = &behavior.trainer else { unreachable!() };
+        let mut sac = crate::sac::Sac::new(&behavior, h, obs_dim, act_dim, 0);
+        sac.fill_random(4096);
+        for _ in 0..5 {
+            sac.update_once(0);
+        }
+        let sac_ms = median(
+            (0..reps)
+                .map(|_| {
+                    let t = Instant::now();
+                    sac.update_once(0);
+                    t.elapsed().as_secs_f64() * 1e3
+                })
+                .collect(),
+        );
+        let ppo_ms = crate::ppo::bench_minibatch(obs_dim, act_dim, reps, activation);
+        let ck = crate::Algorithm::checkpoint(
+            &sac,
+            crate::checkpoint::CheckpointMeta {
+                algo: String::new(),
+                env_kind: "bench".into(),
+                obs_set: "bench".into(),
+                obs_dim,
+                action_dim: act_dim,
+                step: 0,
+                behavior: behavior.clone(),
+            },
+        );
+        let policy = crate::LoadedPolicy::from_checkpoint(&ck).expect("own checkpoint");
+        let obs = vec![0.1f32; obs_dim];
+        let n = 20_000;
+        let t = Instant::now();
+        let mut acc = 0.0f32;
+        for _ in 0..n {
+            acc += policy.action(std::hint::black_box(&obs))[0];
+        }
+        std::hint::black_box(acc);
+        BenchResult { activation: activation.to_string(), sac_update_ms: sac_ms, ppo_minibatch_ms: ppo_ms, inference_us: t.elapsed().as_secs_f64() * 1e6 / n as f64 }
+    })
+}

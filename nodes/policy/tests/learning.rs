@@ -1,0 +1,224 @@
+//! Behaviour tests of the learning math, configs, checkpoints and a smoke training run.
+
+use std::path::{Path, PathBuf};
+
+use magscan_policy::checkpoint::{Checkpoint, CheckpointMeta};
+use magscan_policy::config::{parse_config, Activation, Schedule, Trainer};
+use magscan_policy::networks::{plain_device, squashed_log_prob, tensor2, to_vec, Mlp};
+use magscan_policy::pendulum::Pendulum;
+use magscan_policy::ppo::gae;
+use magscan_policy::sac::Sac;
+use magscan_policy::trainer::{self, TrainOptions};
+use magscan_policy::{load_policy, Algorithm};
+
+fn repo_root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
+}
+
+#[test]
+fn gae_matches_a_hand_computed_three_step_trajectory() {
+    // γ = 0.9, λ = 0.8, so γλ = 0.72.
+    let rewards = [1.0, 0.0, 2.0];
+    let values = [0.5, 0.4, 0.3];
+    let next_values = [0.4, 0.3, 0.6]; // the last is V(final obs) of a time-limit truncation
+    // δ0 = 1 + 0.9·0.4 − 0.5 = 0.86; δ1 = 0.9·0.3 − 0.4 = −0.13; δ2 = 2 + 0.9·0.6 − 0.3 = 2.24
+    // A2 = 2.24; A1 = −0.13 + 0.72·2.24 = 1.4828; A0 = 0.86 + 0.72·1.4828 = 1.927616
+    let (adv, ret) = gae(&rewards, &values, &next_values, &[false; 3], &[false, false, true], 0.9, 0.8);
+    let expected = [1.927616, 1.4828, 2.24];
+    for t in 0..3 {
+        assert!((adv[t] - expected[t]).abs() < 1e-5, "A{t} = {}", adv[t]);
+        assert!((ret[t] - (expected[t] + values[t])).abs() < 1e-5);
+    }
+    // Termination at t = 1: no bootstrap there and nothing flows back across it.
+    // δ1 = 0 − 0.4 = −0.4, A1 = −0.4, A0 = 0.86 + 0.72·(−0.4) = 0.572, A2 = 2.24.
+    let (adv, _) = gae(&rewards, &values, &next_values, &[false, true, false], &[false, true, true], 0.9, 0.8);
+    for (a, e) in adv.iter().zip([0.572, -0.4, 2.24]) {
+        assert!((a - e).abs() < 1e-5, "{adv:?}");
+    }
+}
+
+#[test]
+fn tanh_squashed_log_prob_matches_the_numerical_density() {
+    // a = tanh(u), u ~ N(μ, σ): P(A ≤ a) = Φ((atanh a − μ)/σ); density by central differences.
+    let (mu, log_std) = (0.3f64, -0.5f64);
+    let sigma = log_std.exp();
+    let cdf = |a: f64| 0.5 * (1.0 + erf((a.atanh() - mu) / (sigma * std::f64::consts::SQRT_2)));
+    let d = plain_device();
+    for a in [-0.9f64, -0.3, 0.0, 0.4, 0.8, 0.97] {
+        let h = 1e-5;
+        let numeric = (cdf(a + h) - cdf(a - h)) / (2.0 * h);
+        let u = a.atanh();
+        let lp = squashed_log_prob(
+            tensor2(vec![u as f32], 1, 1, &d),
+            tensor2(vec![mu as f32], 1, 1, &d),
+            tensor2(vec![log_std as f32], 1, 1, &d),
+        );
+        let analytic = f64::from(to_vec(lp)[0]).exp();
+        assert!((analytic - numeric).abs() / numeric < 1e-3, "a = {a}: {analytic} vs {numeric}");
+    }
+}
+
+/// Abramowitz-Stegun 7.1.26 is too coarse here; use a series/continued-fraction-free high-precision
+/// erf via the complementary error function's Chebyshev fit (Numerical Recipes erfc, |ε| < 1.2e-7).
+fn erf(x: f64) -> f64 {
+    let z = x.abs();
+    let t = 1.0 / (1.0 + 0.5 * z);
+    let r = t * (-z * z - 1.26551223
+        + t * (1.00002368
+            + t * (0.37409196
+                + t * (0.09678418
+                    + t * (-0.18628806
+                        + t * (0.27886807 + t * (-1.13520398 + t * (1.48851587 + t * (-0.82215223 + t * 0.17087277)))))))))
+        .exp();
+    if x >= 0.0 { 1.0 - r } else { r - 1.0 }
+}
+
+#[test]
+fn soft_target_update_is_polyak_averaging() {
+    let d = plain_device();
+    let online = Mlp::new(3, 4, 1, 2, Activation::Relu, &d);
+    let mut target = Mlp::new(3, 4, 1, 2, Activation::Relu, &d);
+    let (o0, t0) = (online.export(), target.export());
+    target.soft_update_from(&online, 0.25);
+    let t1 = target.export();
+    for ((o, t), n) in o0.iter().zip(&t0).zip(&t1) {
+        for k in 0..o.weight.len() {
+            assert!((n.weight[k] - (0.25 * o.weight[k] + 0.75 * t.weight[k])).abs() < 1e-6);
+        }
+        for k in 0..o.bias.len() {
+            assert!((n.bias[k] - (0.25 * o.bias[k] + 0.75 * t.bias[k])).abs() < 1e-6);
+        }
+    }
+    // τ = 1 copies.
+    target.soft_update_from(&online, 1.0);
+    assert_eq!(target.export(), online.export());
+}
+
+#[test]
+fn linear_schedule_decays_to_its_floor_at_max_steps() {
+    let s = Schedule::Linear;
+    assert!((s.value(1e-3, 1e-10, 0, 1000) - 1e-3).abs() < 1e-15);
+    assert!((s.value(1e-3, 1e-10, 500, 1000) - (0.5 * (1e-3 - 1e-10) + 1e-10)).abs() < 1e-15);
+    assert_eq!(s.value(1e-3, 1e-10, 1000, 1000), 1e-10);
+    assert_eq!(s.value(1e-3, 1e-10, 5000, 1000), 1e-10);
+    assert_eq!(Schedule::Constant.value(1e-3, 1e-10, 900, 1000), 1e-3);
+}
+
+#[test]
+fn config_errors_name_the_bad_key() {
+    let bad_hyper = "behaviors:\n  b:\n    trainer_type: ppo\n    hyperparameters:\n      batch_size: 64\n      lerning_rate: 0.1\n";
+    let e = parse_config(bad_hyper, "x.yaml").unwrap_err().to_string();
+    assert!(e.contains("lerning_rate") && e.contains("behaviors.b.hyperparameters"), "{e}");
+    assert!(!e.contains('\n'), "one line: {e}");
+
+    let bad_top = "behaviors:\n  b:\n    trainer_type: sac\n    max_step: 10\n";
+    let e = parse_config(bad_top, "x.yaml").unwrap_err().to_string();
+    assert!(e.contains("max_step"), "{e}");
+
+    let ppo_key_in_sac = "behaviors:\n  b:\n    trainer_type: sac\n    hyperparameters: {lambd: 0.9}\n";
+    let e = parse_config(ppo_key_in_sac, "x.yaml").unwrap_err().to_string();
+    assert!(e.contains("lambd"), "{e}");
+
+    let net = "behaviors:\n  b:\n    trainer_type: sac\n    network_settings: {hiden_units: 3}\n";
+    assert!(parse_config(net, "x.yaml").unwrap_err().to_string().contains("hiden_units"));
+
+    let algo = "behaviors:\n  b:\n    trainer_type: dqn\n";
+    assert!(parse_config(algo, "x.yaml").unwrap_err().to_string().contains("dqn"));
+}
+
+#[test]
+fn shipped_configs_parse_with_table_one_values() {
+    let root = repo_root().join("configs");
+    let ppo = magscan_policy::config::load_config(&root.join("ppo.yaml")).unwrap();
+    let Trainer::Ppo(h) = &ppo.trainer else { panic!("ppo.yaml is PPO") };
+    assert_eq!((h.batch_size, h.buffer_size, h.num_epoch), (512, 4096, 5));
+    assert_eq!((h.learning_rate, h.lambd, h.epsilon, h.beta), (1e-3, 0.95, 0.2, 5e-3));
+    assert_eq!((ppo.time_horizon, ppo.network_settings.hidden_units, ppo.network_settings.num_layers), (1024, 128, 2));
+    assert_eq!(ppo.reward_signals.extrinsic.gamma, 0.99);
+    let sac = magscan_policy::config::load_config(&root.join("sac.yaml")).unwrap();
+    let Trainer::Sac(h) = &sac.trainer else { panic!("sac.yaml is SAC") };
+    assert_eq!((h.batch_size, h.buffer_size, h.learning_rate, h.tau), (512, 512_000, 5e-4, 0.005));
+    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml"] {
+        magscan_policy::config::load_config(&root.join(f)).unwrap();
+    }
+}
+
+fn small_sac() -> (magscan_policy::config::Behavior, Sac) {
+    let text = "behaviors:\n  p:\n    trainer_type: sac\n    hyperparameters: {batch_size: 64, buffer_size: 10000, learning_rate: 1.0e-3, buffer_init_steps: 200}\n    network_settings: {hidden_units: 32, num_layers: 2, activation: relu}\n    max_steps: 3000\n";
+    let b = parse_config(text, "test").unwrap();
+    let Trainer::Sac(h) = &b.trainer else { unreachable!() };
+    let sac = Sac::new(&b, h, 3, 1, 7);
+    (b, sac)
+}
+
+fn meta(b: &magscan_policy::config::Behavior) -> CheckpointMeta {
+    CheckpointMeta { algo: String::new(), env_kind: "pendulum".into(), obs_set: "pendulum".into(), obs_dim: 3, action_dim: 1, step: 42, behavior: b.clone() }
+}
+
+#[test]
+fn checkpoint_round_trip_and_load_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let (b, mut sac) = small_sac();
+    sac.fill_random(256);
+    sac.update_once(0);
+    let path = dir.path().join("p.safetensors");
+    sac.checkpoint(meta(&b)).save(&path).unwrap();
+
+    let policy = load_policy(&path).unwrap();
+    assert_eq!((policy.env_kind(), policy.obs_set(), policy.algo()), ("pendulum", "pendulum", "sac"));
+    let obs = vec![vec![0.3f32, -0.7, 1.5], vec![-1.0, 0.1, -4.0]];
+    let expected = sac.deterministic(&obs);
+    for (o, e) in obs.iter().zip(&expected) {
+        let a = policy.action(o);
+        assert!((a[0] - e[0]).abs() < 1e-5, "{a:?} vs {e:?}");
+    }
+    // Resume restores the same actor.
+    let ck = Checkpoint::load(&path).unwrap();
+    assert_eq!(ck.meta.step, 42);
+    assert_eq!(ck.meta.behavior, b);
+    let Trainer::Sac(h) = &b.trainer else { unreachable!() };
+    let mut resumed = Sac::from_checkpoint(&ck, &b, h, 7).unwrap();
+    assert_eq!(resumed.deterministic(&obs), expected);
+
+    // Missing, corrupt, truncated and wrong-shape files give one-line errors naming the problem.
+    let e = load_policy(dir.path().join("nope.safetensors")).unwrap_err().to_string();
+    assert!(e.contains("cannot read checkpoint") && !e.contains('\n'), "{e}");
+    let corrupt = dir.path().join("corrupt.safetensors");
+    std::fs::write(&corrupt, b"this is not a checkpoint").unwrap();
+    let e = load_policy(&corrupt).unwrap_err().to_string();
+    assert!(e.contains("not a valid safetensors") && !e.contains('\n'), "{e}");
+    let bytes = std::fs::read(&path).unwrap();
+    let truncated = dir.path().join("truncated.safetensors");
+    std::fs::write(&truncated, &bytes[..bytes.len() / 2]).unwrap();
+    assert!(load_policy(&truncated).unwrap_err().to_string().contains("not a valid safetensors"));
+    let mut bad = Checkpoint::load(&path).unwrap();
+    bad.put("actor.layers.1.weight", vec![5, 7], vec![0.0; 35]);
+    let wrong = dir.path().join("wrong.safetensors");
+    bad.save(&wrong).unwrap();
+    let e = load_policy(&wrong).unwrap_err().to_string();
+    assert!(e.contains("actor.layers.1.weight") && e.contains("shape"), "{e}");
+    assert!(policy.check_dims(5, 1).is_err());
+}
+
+#[test]
+fn smoke_training_on_pendulum_improves_the_return() {
+    let (b, _) = small_sac();
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("run");
+    let opts = TrainOptions { out_dir: out.clone(), resume: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
+    // The untrained actor, evaluated on the same seeds.
+    let (_, fresh) = small_sac();
+    let ck = fresh.checkpoint(meta(&b));
+    let mut untrained = magscan_policy::LoadedPolicy::from_checkpoint(&ck).unwrap();
+    let before: f64 = trainer::evaluate(&mut Pendulum::new(), &mut untrained, 5, 500).iter().sum::<f64>() / 5.0;
+    let summary = trainer::train(|_| Pendulum::new(), &b, &opts).unwrap();
+    assert_eq!(summary.steps, 3000);
+    let mut trained = load_policy(&summary.policy_path).unwrap();
+    let after: f64 = trainer::evaluate(&mut Pendulum::new(), &mut trained, 5, 500).iter().sum::<f64>() / 5.0;
+    assert!(after > before + 150.0, "return before {before:.0}, after {after:.0}");
+    let csv = std::fs::read_to_string(out.join("progress.csv")).unwrap();
+    assert!(csv.starts_with(&trainer::CSV_COLUMNS.join(",")));
+    assert!(out.join("curves/cumulative_reward.png").exists());
+    // A second run into the same directory is refused rather than overwriting it.
+    assert!(trainer::train(|_| Pendulum::new(), &b, &opts).unwrap_err().to_string().contains("already holds a run"));
+}
