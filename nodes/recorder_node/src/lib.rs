@@ -7,7 +7,9 @@
 //! - [`qos`]: `offered_qos_profiles` in the integer form Humble and Jazzy read.
 #![warn(missing_docs)]
 
+pub mod compare;
 pub mod metadata;
+pub mod play;
 pub mod qos;
 pub mod reader;
 mod sink;

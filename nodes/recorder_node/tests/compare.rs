@@ -1,0 +1,149 @@
+//! `magscan compare` logic on synthetic bags whose coverage curves are known in closed form;
+//! every expected value below is worked out by hand from the curve.
+
+use std::path::Path;
+
+use magscan_msgs::builtin_interfaces::Time;
+use magscan_msgs::std_msgs::Header;
+use magscan_msgs::{Coverage, Episode, RosMessage};
+use recorder_node::compare::*;
+use recorder_node::qos::design_qos;
+use recorder_node::{BagOptions, BagWriter};
+
+const STEP_NS: i64 = 100_000_000; // control step 0.1 s
+const START_NS: i64 = 1_000_000_000_000; // episode starts at sim time 1000 s
+
+/// A bag with coverage ratio `ratio(k)` after control step k = 1..=steps, an Episode at the start
+/// and, if `end_step` is given, one marking the end there.
+fn write_bag(dir: &Path, steps: i64, ratio: impl Fn(i64) -> f64, with_episode: bool, end_step: Option<i64>) {
+    let mut bag = BagWriter::create(dir, BagOptions::default()).unwrap();
+    bag.add_topic(COVERAGE_TOPIC, Coverage::TYPE_NAME, Coverage::DEFINITION, &[design_qos(COVERAGE_TOPIC)]).unwrap();
+    bag.add_topic(EPISODE_TOPIC, Episode::TYPE_NAME, Episode::DEFINITION, &[design_qos(EPISODE_TOPIC)]).unwrap();
+    let episode = |end: Time| Episode {
+        header: Header::new(Time::from_nanos(START_NS), ""),
+        index: 0,
+        seed: 1,
+        start: Time::from_nanos(START_NS),
+        end,
+        reason: String::new(),
+    };
+    if with_episode {
+        bag.write(EPISODE_TOPIC, START_NS as u64, START_NS as u64, &episode(Time::default()).to_cdr()).unwrap();
+    }
+    for k in 1..=steps {
+        let stamp = START_NS + k * STEP_NS;
+        let c = Coverage { header: Header::new(Time::from_nanos(stamp), "world"), ratio: ratio(k), seen: 0, total: 0, step_gain: 0.0 };
+        bag.write(COVERAGE_TOPIC, stamp as u64, stamp as u64, &c.to_cdr()).unwrap();
+        if end_step == Some(k) {
+            bag.write(EPISODE_TOPIC, stamp as u64, stamp as u64, &episode(Time::from_nanos(stamp)).to_cdr()).unwrap();
+        }
+    }
+    bag.close().unwrap();
+}
+
+fn close(a: Option<f64>, b: f64) {
+    let a = a.expect("a value");
+    assert!((a - b).abs() < 1e-9, "{a} != {b}");
+}
+
+#[test]
+fn linear_curve_is_exact_on_and_between_steps() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("linear");
+    // ratio = k / 2000, i.e. coverage = t / 2 % at t = 0.1 k s.
+    write_bag(&dir, 1500, |k| k as f64 / 2000.0, true, None);
+    let curve = coverage_curve(&dir).unwrap();
+    assert_eq!(curve.name, "linear");
+    assert_eq!(curve.points.len(), 1500);
+    close(curve.at(60.0), 30.0);
+    close(curve.at(120.0), 60.0);
+    close(curve.at(150.0), 75.0);
+    close(curve.at(60.02), 30.01); // the paper's time: between steps 600 and 601
+    close(curve.at(0.1), 0.05);
+    assert_eq!(curve.at(0.05), None); // before the first step: not recorded
+    assert_eq!(curve.at(150.1), None); // the recording stops, the episode did not end
+}
+
+#[test]
+fn quadratic_curve_interpolates_linearly_between_steps() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("quadratic");
+    // ratio = (k / 1500)^2.
+    write_bag(&dir, 1500, |k| (k as f64 / 1500.0).powi(2), true, None);
+    let curve = coverage_curve(&dir).unwrap();
+    close(curve.at(60.0), 100.0 * 0.16); // k = 600: (600/1500)^2 = 0.16
+    // t = 60.05 s is halfway between k = 600 and 601: the mean of 600² and 601² over 1500².
+    close(curve.at(60.05), 100.0 * (600.0f64 * 600.0 + 601.0 * 601.0) / 2.0 / (1500.0 * 1500.0));
+    // t = 120.34 s: 40 % of the way from k = 1203 to 1204.
+    let (a, b) = (1203.0f64.powi(2), 1204.0f64.powi(2));
+    close(curve.at(120.34), 100.0 * (a + 0.4 * (b - a)) / 1500.0f64.powi(2));
+    close(curve.at(150.0), 100.0);
+}
+
+#[test]
+fn an_ended_episode_holds_its_final_coverage() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("ended");
+    // ratio = k / 2000 until the capsule left its bounds after step 1000 (t = 100 s).
+    write_bag(&dir, 1200, |k| k as f64 / 2000.0, true, Some(1000));
+    let curve = coverage_curve(&dir).unwrap();
+    assert!(curve.ended);
+    assert_eq!(curve.points.len(), 1000);
+    close(curve.at(60.0), 30.0);
+    close(curve.at(120.0), 50.0);
+    close(curve.at(150.0), 50.0);
+}
+
+#[test]
+fn without_episode_the_start_is_one_step_before_the_first_coverage() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("no_episode");
+    // ratio = k / 2000 for 1500 steps, then a reset (ratio drops) and a second episode.
+    write_bag(&dir, 1600, |k| if k <= 1500 { k as f64 / 2000.0 } else { (k - 1500) as f64 / 1e4 }, false, None);
+    let curve = coverage_curve(&dir).unwrap();
+    assert_eq!(curve.points.len(), 1500);
+    assert!(curve.ended); // the reset ended the first episode
+    close(curve.at(60.0), 30.0);
+    close(curve.at(150.0), 75.0);
+    close(curve.at(160.0), 75.0);
+}
+
+#[test]
+fn reports_have_the_cli_contract_shape() {
+    let curves = vec![
+        CoverageCurve { name: "drl".into(), points: vec![(0.1, 1.0), (60.0, 72.87), (120.0, 94.66), (150.0, 98.04)], ended: false },
+        CoverageCurve { name: "manual".into(), points: vec![(0.1, 1.0), (60.0, 58.84), (130.0, 80.0)], ended: false },
+    ];
+    let times = parse_times("60,120,150").unwrap();
+    let json = report_json(&times, &curves);
+    assert_eq!(json["times"], serde_json::json!([60.0, 120.0, 150.0]));
+    assert_eq!(json["bags"][0]["name"], "drl");
+    assert_eq!(json["bags"][0]["coverage_at"]["120"], 94.66);
+    assert_eq!(json["bags"][1]["coverage_at"]["150"], serde_json::Value::Null);
+    let table = report_table(&times, &curves);
+    let rows: Vec<Vec<&str>> = table.lines().map(|l| l.split("  ").map(str::trim).filter(|c| !c.is_empty()).collect()).collect();
+    assert_eq!(rows[0], ["bag", "60 s", "120 s", "150 s"]);
+    assert_eq!(rows[1], ["drl", "72.87 %", "94.66 %", "98.04 %"]);
+    // manual at 120 s: 58.84 + (80 − 58.84) · 60/70 = 76.977…
+    assert_eq!(rows[2], ["manual", "58.84 %", "76.98 %", "-"]);
+    assert!(parse_times("60,abc").unwrap_err().contains("\"abc\""));
+    assert!(parse_times("-1").is_err());
+}
+
+#[test]
+fn the_plot_is_a_png() {
+    let tmp = tempfile::tempdir().unwrap();
+    let png = tmp.path().join("cov.png");
+    let curves = vec![CoverageCurve { name: "a".into(), points: vec![(0.1, 0.0), (150.0, 90.0)], ended: false }];
+    plot_png(&png, &[60.0, 120.0, 150.0], &curves).unwrap();
+    assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
+}
+
+#[test]
+fn bags_without_coverage_are_a_clear_error() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("empty");
+    BagWriter::create(&dir, BagOptions::default()).unwrap().close().unwrap();
+    let err = coverage_curve(&dir).unwrap_err().to_string();
+    assert_eq!(err, "empty: no /coverage messages (magscan_msgs/msg/Coverage) in the bag");
+}
