@@ -10,3 +10,116 @@ pub trait Policy: Send {
     /// A short name for logs and JSON ("random", "lawnmower", "ppo", ...).
     fn name(&self) -> String;
 }
+
+use rand::{Rng, SeedableRng};
+
+/// Uniformly random actions in [-1, 1]², a fresh seeded stream per episode.
+pub struct RandomPolicy {
+    rng: rand_chacha::ChaCha8Rng,
+    dim: usize,
+}
+
+impl RandomPolicy {
+    /// A random policy for `dim`-dimensional actions.
+    pub fn new(dim: usize) -> Self {
+        RandomPolicy { rng: rand_chacha::ChaCha8Rng::seed_from_u64(0), dim }
+    }
+}
+
+impl Policy for RandomPolicy {
+    fn reset(&mut self, seed: u64) {
+        // Distinct from the environment's stream for the same seed.
+        self.rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed ^ 0x5eed_0f_4a4d_0001);
+    }
+    fn act(&mut self, _obs: &[f32]) -> Vec<f32> {
+        (0..self.dim).map(|_| self.rng.random_range(-1.0f32..=1.0)).collect()
+    }
+    fn name(&self) -> String {
+        "random".into()
+    }
+}
+
+/// Settings of the scripted sweep.
+#[derive(Clone, Debug, PartialEq)]
+pub struct LawnmowerConfig {
+    /// Horizontal footprint of the stomach to sweep: (x_min, y_min, x_max, y_max), m.
+    pub footprint: [f64; 4],
+    /// Distance between sweep lines, m.
+    pub line_spacing_m: f64,
+    /// Distance kept from the footprint's edge, m.
+    pub inset_m: f64,
+    /// Waypoint reached when the magnet is this close, m.
+    pub tolerance_m: f64,
+    /// Largest magnet speed (the action ±1 maps to it), m/s.
+    pub max_speed_mps: f64,
+}
+
+/// A scripted boustrophedon sweep of the magnet over the stomach's footprint: lines along y, then lines
+/// along x, repeated, each pass offset by half a line spacing. Reads the magnet position from the paper's
+/// observation (indices 10, 11).
+pub struct Lawnmower {
+    waypoints: Vec<[f64; 2]>,
+    next: usize,
+    config: LawnmowerConfig,
+}
+
+impl Lawnmower {
+    /// The sweep for `config`.
+    pub fn new(config: LawnmowerConfig) -> Self {
+        let [x0, y0, x1, y1] = config.footprint;
+        let (x0, y0, x1, y1) = (x0 + config.inset_m, y0 + config.inset_m, x1 - config.inset_m, y1 - config.inset_m);
+        let mut waypoints = Vec::new();
+        for pass in 0..4 {
+            let offset = if pass >= 2 { config.line_spacing_m / 2.0 } else { 0.0 };
+            let along_y = pass % 2 == 0;
+            let (a0, a1, b0, b1) = if along_y { (x0, x1, y0, y1) } else { (y0, y1, x0, x1) };
+            let mut a = a0 + offset;
+            let mut forward = true;
+            while a <= a1 + 1e-9 {
+                let (s, e) = if forward { (b0, b1) } else { (b1, b0) };
+                for b in [s, e] {
+                    waypoints.push(if along_y { [a, b] } else { [b, a] });
+                }
+                forward = !forward;
+                a += config.line_spacing_m;
+            }
+        }
+        Lawnmower { waypoints, next: 0, config }
+    }
+}
+
+impl Policy for Lawnmower {
+    fn reset(&mut self, _seed: u64) {
+        self.next = 0;
+    }
+    fn act(&mut self, obs: &[f32]) -> Vec<f32> {
+        let (mx, my) = (obs[10] as f64, obs[11] as f64);
+        loop {
+            let w = self.waypoints[self.next % self.waypoints.len()];
+            let (dx, dy) = (w[0] - mx, w[1] - my);
+            let d = (dx * dx + dy * dy).sqrt();
+            if d <= self.config.tolerance_m {
+                self.next += 1;
+                continue;
+            }
+            // Full speed towards the waypoint, slowing within one control step of it.
+            let speed = (d / 0.1).min(self.config.max_speed_mps);
+            return vec![(dx / d * speed / self.config.max_speed_mps) as f32, (dy / d * speed / self.config.max_speed_mps) as f32];
+        }
+    }
+    fn name(&self) -> String {
+        "lawnmower".into()
+    }
+}
+
+/// The lawnmower with default settings for an environment's stomach and actuator.
+pub fn lawnmower_for(env: &crate::env::CapsuleEnv) -> Lawnmower {
+    let (lo, hi) = env.world().mesh().bounds();
+    Lawnmower::new(LawnmowerConfig {
+        footprint: [lo.x, lo.y, hi.x, hi.y],
+        line_spacing_m: 0.012,
+        inset_m: 0.008,
+        tolerance_m: 0.001,
+        max_speed_mps: env.config().world.actuator.max_speed_mps,
+    })
+}

@@ -14,6 +14,7 @@ pub mod env;
 pub mod magnetics;
 pub mod mesh;
 pub mod physics;
+pub mod rollout;
 pub mod stomach;
 pub mod world;
 

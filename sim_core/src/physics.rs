@@ -262,10 +262,17 @@ impl CapsulePhysics {
     }
 
     /// Advances one control step (0.1 s) in `substeps` substeps while the magnet moves linearly from
-    /// `magnet_from` to `magnet_to`, or with an extra constant `push` force (N) for tests.
-    pub fn step(&mut self, magnet_from: &Vec3, magnet_to: &Vec3, push: &Vec3) {
+    /// `magnet_from` to `magnet_to`, with an extra constant `push` force (N) for tests.
+    ///
+    /// `inside` tells whether a point is inside the stomach. A zero-thickness wall can be crossed by the
+    /// contact solver when the capsule is wedged into a crease narrower than itself (real tissue would
+    /// deform); when a substep ends with the capsule's centre outside, the substep is undone and the
+    /// capsule stopped, so it can never leave the stomach. Returns how many substeps were undone.
+    pub fn step(&mut self, magnet_from: &Vec3, magnet_to: &Vec3, push: &Vec3, inside: &dyn Fn(&Vec3) -> bool) -> usize {
         let n = self.config.substeps;
+        let mut undone = 0;
         for i in 0..n {
+            let before = self.state();
             let f = (i as f64 + 0.5) / n as f64;
             let magnet = magnet_from + (magnet_to - magnet_from) * f;
             let state = self.state();
@@ -276,6 +283,11 @@ impl CapsulePhysics {
             body.add_force(to_glam(&(force + push)), true);
             body.add_torque(to_glam(&torque), true);
             self.world.step();
+            if !inside(&self.state().position) {
+                self.set_state(&CapsuleState { linvel: Vec3::zeros(), angvel: Vec3::zeros(), ..before });
+                undone += 1;
+            }
         }
+        undone
     }
 }

@@ -97,6 +97,7 @@ pub struct World {
     magnet: Vec3,
     time_s: f64,
     steps: u64,
+    wall_recoveries: u64,
     start_candidates: Arc<Vec<Vec3>>,
 }
 
@@ -138,6 +139,7 @@ impl World {
             magnet: Vec3::zeros(),
             time_s: 0.0,
             steps: 0,
+            wall_recoveries: 0,
             start_candidates,
         };
         world.reset(0);
@@ -184,7 +186,9 @@ impl World {
     pub fn step_with_push(&mut self, next_magnet: Vec3, push: Vec3) -> StepReport {
         let before = self.coverage.percent();
         let from = self.magnet;
-        self.physics.step(&from, &next_magnet, &push);
+        let inside = self.inside.clone();
+        let undone = self.physics.step(&from, &next_magnet, &push, &|p| inside.contains(p));
+        self.wall_recoveries += undone as u64;
         self.magnet = next_magnet;
         self.steps += 1;
         self.time_s = self.steps as f64 * CONTROL_DT;
@@ -226,6 +230,11 @@ impl World {
     /// Simulated time since reset, s.
     pub fn time_s(&self) -> f64 {
         self.time_s
+    }
+
+    /// Physics substeps undone since the world was built because the capsule would have crossed the wall.
+    pub fn wall_recoveries(&self) -> u64 {
+        self.wall_recoveries
     }
 
     /// Control steps since reset.

@@ -1,0 +1,267 @@
+//! World subcommands: `stomach`, `field`, `eval`.
+
+use anyhow::{bail, Context};
+use clap::Args;
+use sim_core::baselines::{lawnmower_for, Policy, RandomPolicy};
+use sim_core::camera::CameraPreset;
+use sim_core::env::{CapsuleEnv, EnvConfig, ObsSet};
+use sim_core::rollout::{mean_coverage_at, run_episode, TRACE_HEADER};
+use sim_core::world::WorldConfig;
+use sim_core::Vec3;
+use std::io::Write;
+use std::path::PathBuf;
+
+/// Options every world-building command takes.
+#[derive(Args, Clone, Debug)]
+pub struct WorldArgs {
+    /// `builtin`, `builtin:SEED` (a seeded shape variation) or a mesh file (.obj, .stl, .ply).
+    #[arg(long, default_value = "builtin")]
+    pub stomach: String,
+    /// Scale applied to a loaded mesh (0.001 for a mesh in millimetres).
+    #[arg(long, default_value_t = 1.0)]
+    pub stomach_scale: f64,
+    /// Camera preset: vrcaps (77°, 25 mm) or pillcam (140°, 30 mm).
+    #[arg(long, default_value = "vrcaps")]
+    pub camera: String,
+}
+
+impl WorldArgs {
+    /// The world configuration these options select (defaults for everything else).
+    pub fn world_config(&self) -> anyhow::Result<WorldConfig> {
+        let camera: CameraPreset = self.camera.parse().map_err(anyhow::Error::msg)?;
+        Ok(WorldConfig { stomach: self.stomach.clone(), stomach_scale: self.stomach_scale, camera, ..WorldConfig::default() })
+    }
+}
+
+/// `magscan stomach`.
+#[derive(Args, Debug)]
+pub struct StomachArgs {
+    #[command(flatten)]
+    world: WorldArgs,
+    /// Write the mesh in use (metres, vertex order = coverage index order) to this OBJ file.
+    #[arg(long)]
+    export: Option<PathBuf>,
+    /// Overwrite the export file if it exists.
+    #[arg(long)]
+    force: bool,
+}
+
+/// Builds the stomach, prints its size and optionally exports it.
+pub fn stomach(a: StomachArgs) -> anyhow::Result<()> {
+    let source = a.world.stomach.parse().map_err(anyhow::Error::msg)?;
+    let mesh = sim_core::stomach::build(&source, a.world.stomach_scale)?;
+    let (lo, hi) = mesh.bounds();
+    let size = hi - lo;
+    println!(
+        "stomach {}: {} vertices, {} triangles, {:.1} x {:.1} x {:.1} mm, {:.0} ml",
+        a.world.stomach,
+        mesh.vertices.len(),
+        mesh.triangles.len(),
+        size.x * 1e3,
+        size.y * 1e3,
+        size.z * 1e3,
+        mesh.signed_volume() * 1e6
+    );
+    if let Some(path) = a.export {
+        if path.exists() && !a.force {
+            bail!("{} exists; pass --force to overwrite it", path.display());
+        }
+        let mut f = std::io::BufWriter::new(std::fs::File::create(&path).with_context(|| format!("cannot create {}", path.display()))?);
+        mesh.write_obj(&mut f)?;
+        f.flush()?;
+        println!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
+fn parse_vec3(s: &str, what: &str) -> anyhow::Result<Vec3> {
+    let parts: Vec<f64> = s.split(',').map(|p| p.trim().parse::<f64>()).collect::<Result<_, _>>().with_context(|| format!("{what} must be X,Y,Z in metres, got '{s}'"))?;
+    if parts.len() != 3 || parts.iter().any(|p| !p.is_finite()) {
+        bail!("{what} must be three finite numbers X,Y,Z, got '{s}'");
+    }
+    Ok(Vec3::new(parts[0], parts[1], parts[2]))
+}
+
+/// `magscan field`.
+#[derive(Args, Debug)]
+pub struct FieldArgs {
+    /// EPM position X,Y,Z, m.
+    #[arg(long, allow_hyphen_values = true)]
+    epm: String,
+    /// Capsule magnet position X,Y,Z, m.
+    #[arg(long, allow_hyphen_values = true)]
+    at: String,
+    /// Direction of the capsule's magnetic moment X,Y,Z (normalised; default: aligned with the field).
+    #[arg(long, allow_hyphen_values = true)]
+    capsule_axis: Option<String>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Prints B, F and τ on the capsule magnet with the default magnets.
+pub fn field(a: FieldArgs) -> anyhow::Result<()> {
+    let physics = sim_core::physics::PhysicsConfig::default();
+    let epm = parse_vec3(&a.epm, "--epm")?;
+    let at = parse_vec3(&a.at, "--at")?;
+    if (at - epm).norm() < 1e-6 {
+        bail!("--at coincides with --epm: the dipole field is singular there");
+    }
+    let m_epm = Vec3::from(physics.epm_moment_am2);
+    let strength = physics.capsule_moment_am2.abs();
+    let axis = match &a.capsule_axis {
+        Some(s) => {
+            let v = parse_vec3(s, "--capsule-axis")?;
+            if v.norm() == 0.0 {
+                bail!("--capsule-axis must not be zero");
+            }
+            v.normalize()
+        }
+        None => sim_core::magnetics::field(&m_epm, &(at - epm)).normalize(),
+    };
+    let m_c = axis * strength;
+    let i = sim_core::magnetics::interaction(&m_epm, &epm, &m_c, &at);
+    let arr = |v: &Vec3| [v.x, v.y, v.z];
+    if a.json {
+        let out = serde_json::json!({
+            "epm_moment": arr(&m_epm), "capsule_moment": arr(&m_c),
+            "B": arr(&i.b), "F": arr(&i.force), "torque": arr(&i.torque),
+        });
+        println!("{out}");
+    } else {
+        println!("EPM moment      {:?} A·m²\ncapsule moment  {:?} A·m²\nB               {:?} T\nF               {:?} N\ntorque          {:?} N·m", arr(&m_epm), arr(&m_c), arr(&i.b), arr(&i.force), arr(&i.torque));
+    }
+    Ok(())
+}
+
+/// `magscan eval`.
+#[derive(Args, Debug)]
+pub struct EvalArgs {
+    /// capsule or pendulum.
+    #[arg(long, default_value = "capsule")]
+    env: String,
+    /// A checkpoint (.safetensors), `random` or `lawnmower`.
+    #[arg(long)]
+    policy: String,
+    /// Episodes to run.
+    #[arg(long, default_value_t = 5)]
+    episodes: usize,
+    /// Seed of the first episode (episode i uses seed + i).
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write episode 1's per-step trace to this CSV.
+    #[arg(long)]
+    trace: Option<PathBuf>,
+    /// Observation set for scripted policies (a checkpoint says its own): paper or extended.
+    #[arg(long, default_value = "paper")]
+    observation: String,
+    #[command(flatten)]
+    world: WorldArgs,
+}
+
+/// Runs the evaluation and prints the design's JSON.
+pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
+    if a.episodes == 0 {
+        bail!("--episodes must be at least 1");
+    }
+    match a.env.as_str() {
+        "pendulum" => {
+            if matches!(a.policy.as_str(), "random" | "lawnmower") {
+                bail!("pendulum evaluation needs a checkpoint, not '{}'", a.policy);
+            }
+            let r = magscan_policy::commands::eval_pendulum(std::path::Path::new(&a.policy), a.episodes, a.seed)?;
+            if a.json {
+                println!("{}", serde_json::to_string(&r)?);
+            } else {
+                println!("mean return {:.1} over {} episodes", r.mean_return, r.returns.len());
+            }
+            return Ok(());
+        }
+        "capsule" => {}
+        other => bail!("unknown --env '{other}' (use capsule or pendulum)"),
+    }
+    let mut observation: ObsSet = a.observation.parse().map_err(anyhow::Error::msg)?;
+    let mut checkpoint = None;
+    if !matches!(a.policy.as_str(), "random" | "lawnmower") {
+        let p = magscan_policy::load_policy(&a.policy)?;
+        if p.env_kind() != "capsule" {
+            bail!("checkpoint {} was trained on `{}`, not capsule", a.policy, p.env_kind());
+        }
+        observation = p.obs_set().parse().map_err(anyhow::Error::msg)?;
+        checkpoint = Some(p);
+    }
+    let config = EnvConfig { world: a.world.world_config()?, observation, ..EnvConfig::default() };
+    let mut env = CapsuleEnv::new(config)?;
+    let mut policy: Box<dyn Policy> = match (a.policy.as_str(), checkpoint) {
+        ("random", _) => Box::new(RandomPolicy::new(2)),
+        ("lawnmower", _) => Box::new(lawnmower_for(&env)),
+        (_, Some(p)) => {
+            p.check_dims(observation.dim(), 2)?;
+            Box::new(p)
+        }
+        _ => unreachable!("checkpoint loaded above"),
+    };
+    let mut trace = match &a.trace {
+        Some(path) => {
+            let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?);
+            writeln!(f, "{TRACE_HEADER}")?;
+            Some(f)
+        }
+        None => None,
+    };
+    let bar = if a.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(a.episodes as u64) };
+    let start = std::time::Instant::now();
+    let mut episodes = Vec::new();
+    let mut steps = 0u64;
+    for i in 0..a.episodes {
+        let mut write_err = None;
+        let r = run_episode(&mut env, policy.as_mut(), a.seed + i as u64, |row| {
+            if i == 0 {
+                if let Some(f) = trace.as_mut() {
+                    if let Err(e) = writeln!(f, "{}", row.csv()) {
+                        write_err.get_or_insert(e);
+                    }
+                }
+            }
+        });
+        if let Some(e) = write_err {
+            bail!("cannot write the trace: {e}");
+        }
+        steps += r.steps;
+        bar.inc(1);
+        episodes.push(r);
+    }
+    bar.finish_and_clear();
+    if let Some(mut f) = trace {
+        f.flush()?;
+    }
+    let secs = start.elapsed().as_secs_f64();
+    let camera = env.world().camera();
+    let mean = mean_coverage_at(&episodes);
+    let out = serde_json::json!({
+        "policy": policy.name(),
+        "episodes": episodes.iter().map(|e| serde_json::json!({
+            "coverage_at": e.coverage_at, "final_coverage": e.final_coverage, "steps": e.steps, "reason": e.reason,
+        })).collect::<Vec<_>>(),
+        "mean_coverage_at": mean,
+        "env_steps_per_s": steps as f64 / secs,
+        "camera": {"fov_deg": camera.fov_rad.to_degrees(), "range_m": camera.range_m},
+    });
+    if a.json {
+        println!("{out}");
+    } else {
+        println!(
+            "{}: coverage at 60/120/150 s = {:.2} / {:.2} / {:.2} % (mean of {} episodes), {:.0} env-steps/s",
+            policy.name(),
+            mean["60"],
+            mean["120"],
+            mean["150"],
+            a.episodes,
+            steps as f64 / secs
+        );
+    }
+    Ok(())
+}
