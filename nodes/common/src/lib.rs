@@ -34,12 +34,20 @@ pub fn startup<C>(default_name: &str, argv: Vec<String>, defaults: C) -> Result<
 where
     C: serde::Serialize + serde::de::DeserializeOwned,
 {
+    startup_with(default_name, argv, defaults, NetworkConfig::from_env()?)
+}
+
+/// Like [`startup`] with an explicit network (tests run several node graphs in one process, one
+/// domain each).
+pub fn startup_with<C>(default_name: &str, argv: Vec<String>, defaults: C, net: NetworkConfig) -> Result<Startup<C>, String>
+where
+    C: serde::Serialize + serde::de::DeserializeOwned,
+{
     let args = RosArgs::parse(argv).map_err(|e| e.to_string())?;
     let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
     let ns = args.namespace.clone().unwrap_or_else(|| "/".to_string());
     let overrides = args.collect_params(&name, &ns)?;
     let config = params::apply_params(&name, &defaults, &overrides)?;
-    let net = NetworkConfig::from_env()?;
     Ok(Startup { args, config, net })
 }
 
@@ -49,4 +57,19 @@ pub fn exit_on_error(program: &str, result: Result<(), String>) {
         eprintln!("{program}: error: {}", e.replace('\n', " "));
         std::process::exit(1);
     }
+}
+
+/// A stop flag set by Ctrl-C / SIGTERM (installed once per process; later calls share it).
+pub fn stop_on_signal() -> std::sync::Arc<std::sync::atomic::AtomicBool> {
+    use std::sync::{atomic::AtomicBool, Arc, OnceLock};
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let f = flag.clone();
+        if let Err(e) = ctrlc::set_handler(move || f.store(true, std::sync::atomic::Ordering::SeqCst)) {
+            log::warn!("no signal handler: {e}");
+        }
+        flag
+    })
+    .clone()
 }

@@ -27,6 +27,11 @@ pub struct NetworkConfig {
 pub const MAX_DOMAIN_ID: u16 = 232;
 
 impl NetworkConfig {
+    /// Loopback only, on `domain_id` (tests).
+    pub fn loopback(domain_id: u16) -> NetworkConfig {
+        NetworkConfig { domain_id, range: DiscoveryRange::Localhost }
+    }
+
     /// From the process environment.
     pub fn from_env() -> Result<NetworkConfig, String> {
         Self::from_lookup(|k| std::env::var(k).ok())

@@ -199,7 +199,11 @@ impl ActuatorCore {
             Input::Odom { step, capsule_position } => {
                 self.now_s = self.now_s.max(step as f64 * magscan_ros::stamp::CONTROL_DT_S);
                 if (self.actuator.is_some() && step < self.step) || self.odoms.iter().any(|(k, _)| *k == step) {
-                    // Odometry of a step we have already advanced past, or a duplicate: ignore.
+                    // A republished state (the sim is still waiting, e.g. for a late joiner): answer
+                    // with the newest pose again so nobody stalls on a sample lost to discovery.
+                    if let Some(a) = &self.actuator {
+                        out.push(Output::Pose { step: self.step, position: a.state.position });
+                    }
                     return out;
                 }
                 if self.config.mode == ClockMode::Realtime && self.actuator.is_some() {
@@ -451,5 +455,18 @@ mod tests {
         assert!(poses(&out).is_empty(), "the old episode's command must not be used");
         let out = core.handle(Input::Cmd([0.0, 0.0]));
         assert_eq!(poses(&out)[0].0, 1501);
+    }
+
+    #[test]
+    fn a_republished_state_is_answered_with_the_newest_pose_again() {
+        let mut core = ActuatorCore::new(config(ClockMode::Lockstep));
+        start(&mut core, 0.0);
+        core.handle(odom(0, 0.0));
+        // Waiting for cmd_0: a repeat of odom_0 gets pose_0 again.
+        assert_eq!(poses(&core.handle(odom(0, 0.0)))[0].0, 0);
+        let p1 = poses(&core.handle(Input::Cmd([0.01, 0.0])))[0];
+        // Advanced to pose_1 but the sim repeats odom_0 (it did not get pose_1): pose_1 again, no advance.
+        assert_eq!(poses(&core.handle(odom(0, 0.0))), vec![p1]);
+        assert_eq!(core.stats().poses, 2);
     }
 }

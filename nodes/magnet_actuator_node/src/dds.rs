@@ -3,6 +3,8 @@
 //! transform on `/tf`.
 
 use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use magscan_msgs::geometry_msgs::{PoseStamped, Transform, TransformStamped, Twist};
@@ -43,11 +45,12 @@ pub struct DdsIo {
     waiter: Waiter,
     pending: VecDeque<Input>,
     frame: String,
+    stop: Arc<AtomicBool>,
 }
 
 impl DdsIo {
     /// Creates every endpoint with the QoS of the design's table.
-    pub fn new(mut node: RosNode, frame: &str) -> Result<DdsIo, String> {
+    pub fn new(mut node: RosNode, frame: &str, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
         let mut cmd = node.subscription::<Twist>(topics::CMD_VEL, qos::CMD_VEL)?;
         let mut odom = node.subscription::<Odometry>(topics::ODOM, qos::ODOM)?;
         let mut clock = node.subscription::<Clock>(topics::CLOCK, qos::CLOCK)?;
@@ -59,7 +62,7 @@ impl DdsIo {
         waiter.register(&mut odom)?;
         waiter.register(&mut clock)?;
         waiter.register(&mut initial)?;
-        Ok(DdsIo { node, cmd, odom, clock, initial, pose, tf, waiter, pending: VecDeque::new(), frame: frame.to_string() })
+        Ok(DdsIo { node, cmd, odom, clock, initial, pose, tf, waiter, pending: VecDeque::new(), frame: frame.to_string(), stop })
     }
 
     fn fill(&mut self) {
@@ -86,6 +89,9 @@ impl DdsIo {
 
 impl ActuatorIo for DdsIo {
     fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, ()> {
+        if self.stop.load(Ordering::SeqCst) {
+            return Err(());
+        }
         if self.pending.is_empty() {
             self.fill();
         }
@@ -117,15 +123,24 @@ impl ActuatorIo for DdsIo {
     }
 }
 
-/// The node's `main`: parse `--ros-args`, build the node, run until killed.
+/// The node's `main`: parse `--ros-args`, build the node, run until Ctrl-C / SIGTERM.
 pub fn main(argv: Vec<String>) -> Result<(), String> {
-    let s = magscan_ros::startup(NODE_NAME, argv, crate::default_config())?;
+    run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
+}
+
+/// The whole node on network `net` until `stop` is set; returns the counters.
+pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<crate::Stats, String> {
+    let s = magscan_ros::startup_with(NODE_NAME, argv, crate::default_config(), net)?;
     check(&s.config)?;
     let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
-    let mut io = DdsIo::new(node, &s.config.frame_id)?;
+    let mut io = DdsIo::new(node, &s.config.frame_id, stop)?;
     io.node.log(LogLevel::Info, &format!("ready ({:?} mode, watchdog {} s)", s.config.mode, s.config.cmd_timeout_s));
-    run(s.config, &mut io);
-    Ok(())
+    let stats = run(s.config, &mut io);
+    io.node.log(
+        LogLevel::Info,
+        &format!("stopped: {} commands ({} rejected as non-finite), {} watchdog stops, {} poses", stats.commands, stats.rejected, stats.timeouts, stats.poses),
+    );
+    Ok(stats)
 }
 
 fn check(c: &ActuatorNodeConfig) -> Result<(), String> {

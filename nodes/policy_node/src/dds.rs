@@ -1,6 +1,8 @@
 //! The ROS 2 transport of the policy node.
 
 use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use magscan_msgs::geometry_msgs::{PoseStamped, Twist, Vector3};
@@ -48,11 +50,12 @@ pub struct DdsIo {
     waiter: Waiter,
     pending: VecDeque<Input>,
     matched: bool,
+    stop: Arc<AtomicBool>,
 }
 
 impl DdsIo {
     /// Creates every endpoint with the design's QoS.
-    pub fn new(mut node: RosNode) -> Result<DdsIo, String> {
+    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
         let mut odom = node.subscription::<Odometry>(topics::ODOM, qos::ODOM)?;
         let mut pose = node.subscription::<PoseStamped>(topics::MAGNET_POSE, qos::MAGNET_POSE)?;
         let mut coverage = node.subscription::<Coverage>(topics::COVERAGE, qos::COVERAGE)?;
@@ -63,7 +66,7 @@ impl DdsIo {
         waiter.register(&mut pose)?;
         waiter.register(&mut coverage)?;
         waiter.register(&mut episode)?;
-        Ok(DdsIo { node, odom, pose, coverage, episode, cmd, waiter, pending: VecDeque::new(), matched: false })
+        Ok(DdsIo { node, odom, pose, coverage, episode, cmd, waiter, pending: VecDeque::new(), matched: false, stop })
     }
 
     fn fill(&mut self) {
@@ -86,6 +89,9 @@ impl DdsIo {
 
 impl PolicyIo for DdsIo {
     fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, ()> {
+        if self.stop.load(Ordering::SeqCst) {
+            return Err(());
+        }
         if self.pending.is_empty() {
             self.fill();
         }
@@ -114,7 +120,12 @@ impl PolicyIo for DdsIo {
 
 /// The node's `main`: a missing or corrupt checkpoint is a one-line error before any DDS traffic.
 pub fn main(argv: Vec<String>) -> Result<(), String> {
-    let s = magscan_ros::startup(NODE_NAME, argv, PolicyNodeConfig::default())?;
+    run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
+}
+
+/// The whole node on network `net` until `stop` is set; returns the number of commands sent.
+pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<u64, String> {
+    let s = magscan_ros::startup_with(NODE_NAME, argv, PolicyNodeConfig::default(), net)?;
     if !(s.config.max_speed_mps.is_finite() && s.config.max_speed_mps > 0.0) {
         return Err(format!("max_speed_mps must be a positive speed, got {}", s.config.max_speed_mps));
     }
@@ -123,8 +134,7 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
     let name = policy.name();
     let core = PolicyCore::new(s.config.mode, policy, observe, s.config.max_speed_mps);
     let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
-    let mut io = DdsIo::new(node)?;
+    let mut io = DdsIo::new(node, stop)?;
     io.node.log(LogLevel::Info, &format!("policy {name} ({obs_set} observation), {:?} mode", s.config.mode));
-    run(core, &mut io);
-    Ok(())
+    Ok(run(core, &mut io))
 }

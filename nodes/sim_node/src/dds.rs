@@ -131,22 +131,29 @@ impl SimIo for DdsIo {
     }
 }
 
-/// The node's `main`.
+/// The node's `main`: coverage lines and a JSON summary per episode on stdout.
 pub fn main(argv: Vec<String>) -> Result<(), String> {
-    let s = magscan_ros::startup(NODE_NAME, argv, SimNodeConfig::default())?;
-    check(&s.config)?;
-    let mut world = sim_core::world::World::new(&s.config.world).map_err(|e| format!("world: {e}"))?;
-    let stop = Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst)).map_err(|e| format!("signal handler: {e}"))?;
-    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
-    let mut io = DdsIo::new(node, stop)?;
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
-    run(&s.config, &mut world, &mut io, &mut out)?;
+    run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal(), &mut out).map(|_| ())
+}
+
+/// The whole node on network `net` until its episodes are done or `stop` is set.
+pub fn run_node(
+    argv: Vec<String>,
+    net: magscan_ros::NetworkConfig,
+    stop: Arc<AtomicBool>,
+    out: &mut dyn std::io::Write,
+) -> Result<Vec<crate::EpisodeSummary>, String> {
+    let s = magscan_ros::startup_with(NODE_NAME, argv, SimNodeConfig::default(), net)?;
+    check(&s.config)?;
+    let mut world = sim_core::world::World::new(&s.config.world).map_err(|e| format!("world: {e}"))?;
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let mut io = DdsIo::new(node, stop)?;
+    let summaries = run(&s.config, &mut world, &mut io, out)?;
     // Give reliable writers a moment to deliver the last samples before the participant goes.
     std::thread::sleep(Duration::from_millis(200));
-    Ok(())
+    Ok(summaries)
 }
 
 fn check(c: &SimNodeConfig) -> Result<(), String> {
