@@ -1,1 +1,30 @@
-fn main(){}
+//! One control step of the capsule environment (physics substeps + exact coverage on 24,822 vertices),
+//! with the lawnmower driving, on one core.
+
+use criterion::{criterion_group, criterion_main, Criterion};
+use sim_core::baselines::{lawnmower_for, Policy};
+use sim_core::env::{CapsuleEnv, EnvConfig, Environment};
+
+fn env_step(c: &mut Criterion) {
+    let mut env = CapsuleEnv::new(EnvConfig::default()).unwrap();
+    let mut policy = lawnmower_for(&env);
+    let mut obs = env.reset(0);
+    policy.reset(0);
+    c.bench_function("capsule_env_step_lawnmower", |b| {
+        b.iter(|| {
+            let a = policy.act(&obs);
+            let s = env.step(&a);
+            obs = if s.terminated || s.truncated {
+                policy.reset(1);
+                env.reset(1)
+            } else {
+                s.obs
+            };
+        })
+    });
+    let mut world = sim_core::world::World::new(&Default::default()).unwrap();
+    c.bench_function("world_reset", |b| b.iter(|| world.reset(3)));
+}
+
+criterion_group!(benches, env_step);
+criterion_main!(benches);

@@ -33,7 +33,10 @@ pub struct PhysicsConfig {
     /// camera, so the camera looks along −B. A 6 mm × 6 mm N45 cylinder (Br ≈ 1.33 T, M = Br/μ0 ≈ 1.06e6 A/m,
     /// V = 1.7e-7 m³) carries ≈ 0.18 A·m²; the default 0.3 A·m² is a slightly larger magnet.
     pub capsule_moment_am2: f64,
-    /// EPM dipole moment, A·m² (world frame). A 50 mm N52 cube (M ≈ 1.15e6 A/m, V = 1.25e-4 m³) is ≈ 144 A·m².
+    /// EPM dipole moment, A·m² (world frame). A 50 mm N52 cube (M ≈ 1.15e6 A/m, V = 1.25e-4 m³) is ≈ 144 A·m²;
+    /// the default 2 A·m² (pointing down) is a 12 mm N52 cube held 7 cm above the capsule, chosen so the
+    /// capsule is nearly weightless on the stomach floor and tilts by tens of degrees when the magnet is a few
+    /// centimetres off-axis (a large EPM far away holds the capsule upright; see README "Physics defaults").
     pub epm_moment_am2: [f64; 3],
     /// Fluid density, kg/m³ (default: water at 37 °C).
     pub fluid_density_kg_m3: f64,
@@ -56,7 +59,7 @@ impl Default for PhysicsConfig {
             capsule_diameter_m: 0.011,
             capsule_mass_kg: 0.0037,
             capsule_moment_am2: -0.3,
-            epm_moment_am2: [0.0, 0.0, -100.0],
+            epm_moment_am2: [0.0, 0.0, -2.0],
             fluid_density_kg_m3: WATER_DENSITY_37C,
             fluid_viscosity_pa_s: WATER_VISCOSITY_37C,
             drag_coefficient: 1.0,

@@ -47,14 +47,14 @@ impl Default for WorldConfig {
     }
 }
 
-/// Default EPM actuator: a gantry moving ≤ 5 cm/s, ≤ 0.5 m/s², holding the configured gap above the capsule,
+/// Default EPM actuator: a gantry moving ≤ 10 cm/s, ≤ 0.5 m/s², holding the configured gap above the capsule,
 /// within a 0.4 m × 0.4 m × 0.4 m workspace over the stomach.
 pub fn default_actuator() -> ActuatorConfig {
     ActuatorConfig {
-        max_speed_mps: 0.05,
+        max_speed_mps: 0.1,
         max_accel_mps2: 0.5,
         height_mode: HeightMode::Gap,
-        gap_m: 0.13,
+        gap_m: 0.07,
         fixed_z_m: 0.15,
         max_vertical_speed_mps: 0.05,
         workspace_min: [-0.2, -0.2, 0.03],

@@ -14,22 +14,41 @@ use std::path::PathBuf;
 /// Options every world-building command takes.
 #[derive(Args, Clone, Debug)]
 pub struct WorldArgs {
-    /// `builtin`, `builtin:SEED` (a seeded shape variation) or a mesh file (.obj, .stl, .ply).
-    #[arg(long, default_value = "builtin")]
-    pub stomach: String,
-    /// Scale applied to a loaded mesh (0.001 for a mesh in millimetres).
-    #[arg(long, default_value_t = 1.0)]
-    pub stomach_scale: f64,
-    /// Camera preset: vrcaps (77°, 25 mm) or pillcam (140°, 30 mm).
-    #[arg(long, default_value = "vrcaps")]
-    pub camera: String,
+    /// `builtin` (default), `builtin:SEED` (a seeded shape variation) or a mesh file (.obj, .stl, .ply).
+    #[arg(long)]
+    pub stomach: Option<String>,
+    /// Scale applied to a loaded mesh (0.001 for a mesh in millimetres); default 1.
+    #[arg(long)]
+    pub stomach_scale: Option<f64>,
+    /// Camera preset: vrcaps (77°, 25 mm; default) or pillcam (140°, 30 mm).
+    #[arg(long)]
+    pub camera: Option<String>,
+    /// A YAML world configuration (physics, actuator, ...; see configs/world.yaml); the flags above
+    /// override it.
+    #[arg(long)]
+    pub world_config: Option<PathBuf>,
 }
 
 impl WorldArgs {
     /// The world configuration these options select (defaults for everything else).
     pub fn world_config(&self) -> anyhow::Result<WorldConfig> {
-        let camera: CameraPreset = self.camera.parse().map_err(anyhow::Error::msg)?;
-        Ok(WorldConfig { stomach: self.stomach.clone(), stomach_scale: self.stomach_scale, camera, ..WorldConfig::default() })
+        let mut config = match &self.world_config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+                serde_norway::from_str::<WorldConfig>(&text).map_err(|e| anyhow::anyhow!("{}: {}", path.display(), e.to_string().replace('\n', " ")))?
+            }
+            None => WorldConfig::default(),
+        };
+        if let Some(s) = &self.stomach {
+            config.stomach = s.clone();
+        }
+        if let Some(s) = self.stomach_scale {
+            config.stomach_scale = s;
+        }
+        if let Some(c) = &self.camera {
+            config.camera = c.parse::<CameraPreset>().map_err(anyhow::Error::msg)?;
+        }
+        Ok(config)
     }
 }
 
@@ -48,13 +67,14 @@ pub struct StomachArgs {
 
 /// Builds the stomach, prints its size and optionally exports it.
 pub fn stomach(a: StomachArgs) -> anyhow::Result<()> {
-    let source = a.world.stomach.parse().map_err(anyhow::Error::msg)?;
-    let mesh = sim_core::stomach::build(&source, a.world.stomach_scale)?;
+    let config = a.world.world_config()?;
+    let source: sim_core::stomach::StomachSource = config.stomach.parse().map_err(anyhow::Error::msg)?;
+    let mesh = sim_core::stomach::build(&source, config.stomach_scale)?;
     let (lo, hi) = mesh.bounds();
     let size = hi - lo;
     println!(
         "stomach {}: {} vertices, {} triangles, {:.1} x {:.1} x {:.1} mm, {:.0} ml",
-        a.world.stomach,
+        config.stomach,
         mesh.vertices.len(),
         mesh.triangles.len(),
         size.x * 1e3,

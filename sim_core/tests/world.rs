@@ -1,0 +1,333 @@
+//! World and environment behaviour: physics against analytic results, containment, following, determinism,
+//! reward rules, and coverage against an independent brute-force ray caster.
+
+use sim_core::baselines::{lawnmower_for, Policy};
+use sim_core::env::{BatchedStep, CapsuleEnv, EnvConfig, Environment, VecEnv};
+use sim_core::mesh::TriMesh;
+use sim_core::physics::CapsuleState;
+use sim_core::rollout::run_episode;
+use sim_core::world::{World, WorldConfig};
+use sim_core::{UnitQuaternion, Vec3};
+use std::sync::Arc;
+
+/// A closed box from `lo` to `hi`, subdivided so each face has (n+1)² vertices.
+fn box_mesh(lo: Vec3, hi: Vec3, n: usize) -> TriMesh {
+    let mut vertices = Vec::new();
+    let mut triangles = Vec::new();
+    let mut index = std::collections::HashMap::new();
+    let mut vid = |p: [i64; 3], vertices: &mut Vec<Vec3>| -> u32 {
+        *index.entry(p).or_insert_with(|| {
+            let f = |a: usize| lo[a] + (hi[a] - lo[a]) * p[a] as f64 / n as f64;
+            vertices.push(Vec3::new(f(0), f(1), f(2)));
+            (vertices.len() - 1) as u32
+        })
+    };
+    let n_i = n as i64;
+    for axis in 0..3 {
+        for side in [0i64, n_i] {
+            let (u, v) = ((axis + 1) % 3, (axis + 2) % 3);
+            for i in 0..n_i {
+                for j in 0..n_i {
+                    let corner = |di: i64, dj: i64| {
+                        let mut p = [0i64; 3];
+                        p[axis] = side;
+                        p[u] = i + di;
+                        p[v] = j + dj;
+                        p
+                    };
+                    let a = vid(corner(0, 0), &mut vertices);
+                    let b = vid(corner(1, 0), &mut vertices);
+                    let c = vid(corner(1, 1), &mut vertices);
+                    let d = vid(corner(0, 1), &mut vertices);
+                    if side == 0 {
+                        triangles.push([a, c, b]);
+                        triangles.push([a, d, c]);
+                    } else {
+                        triangles.push([a, b, c]);
+                        triangles.push([a, c, d]);
+                    }
+                }
+            }
+        }
+    }
+    TriMesh { vertices, triangles }.validated().unwrap()
+}
+
+fn world_in_box(config: &WorldConfig, half: f64) -> World {
+    let m = Arc::new(box_mesh(Vec3::repeat(-half), Vec3::repeat(half), 4));
+    World::with_meshes(config, m.clone(), m).unwrap()
+}
+
+fn rest(position: Vec3, orientation: UnitQuaternion<f64>) -> CapsuleState {
+    CapsuleState { position, orientation, linvel: Vec3::zeros(), angvel: Vec3::zeros() }
+}
+
+#[test]
+fn sinking_capsule_follows_gravity_buoyancy_and_drag_ode() {
+    // No magnet (zero moment), a 1 m box of fluid: the capsule sinks from rest. Compare its velocity after
+    // 0.5 s with the ODE m dv/dt = (m − ρV) g − c_lin v − c_quad v² integrated by RK4.
+    let mut config = WorldConfig::default();
+    config.physics.epm_moment_am2 = [0.0; 3];
+    config.actuator.height_mode = sim_core::actuator::HeightMode::Fixed;
+    config.actuator.workspace_max[2] = 0.6;
+    config.actuator.fixed_z_m = 0.6;
+    let mut w = world_in_box(&config, 0.5);
+    let p = &config.physics;
+    let m = p.capsule_mass_kg;
+    let rho = p.fluid_density_kg_m3;
+    let vol = p.capsule_volume();
+    let r = p.radius();
+    let r_eq = (3.0 * vol / (4.0 * std::f64::consts::PI)).cbrt();
+    let c_lin = 6.0 * std::f64::consts::PI * p.fluid_viscosity_pa_s * r_eq;
+    let c_quad = 0.5 * rho * p.drag_coefficient * std::f64::consts::PI * r * r;
+    let weight = (m - rho * vol) * 9.81;
+    w.physics().config();
+    let mut world_state = rest(Vec3::zeros(), UnitQuaternion::identity());
+    world_state.position.z = 0.3;
+    // teleport via reset to a known state
+    let mut physics_world = w;
+    let magnet = physics_world.magnet_position();
+    // Place the capsule by stepping a fresh world: World::reset puts it at the deepest point (the centre).
+    physics_world.reset(0);
+    let z0 = physics_world.capsule_state().position.z;
+    for _ in 0..5 {
+        physics_world.step_with_magnet(magnet);
+    }
+    let v_sim = -physics_world.capsule_state().linvel.z;
+    let f = |v: f64| (weight - c_lin * v - c_quad * v * v) / m;
+    let (mut v, dt) = (0.0, 1e-4);
+    for _ in 0..5000 {
+        let k1 = f(v);
+        let k2 = f(v + 0.5 * dt * k1);
+        let k3 = f(v + 0.5 * dt * k2);
+        let k4 = f(v + dt * k3);
+        v += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    assert!(physics_world.capsule_state().position.z < z0);
+    assert!((v_sim - v).abs() < 0.02 * v, "sim {v_sim} m/s vs ODE {v} m/s");
+    let _ = world_state;
+}
+
+#[test]
+fn magnetic_torque_aligns_the_capsule_with_the_field() {
+    let config = WorldConfig::default();
+    let mut w = world_in_box(&config, 0.05);
+    // reset aligns the capsule; the field direction there must match the capsule moment.
+    w.reset(0);
+    for _ in 0..30 {
+        let m = w.magnet_position();
+        w.step_with_magnet(m);
+    }
+    let s = w.capsule_state();
+    let b = sim_core::magnetics::field(&Vec3::from(config.physics.epm_moment_am2), &(s.position - w.magnet_position()));
+    let moment = w.physics().capsule_moment(&s.orientation);
+    assert!(moment.angle(&b).to_degrees() < 5.0, "moment {moment:?} vs B {b:?}");
+}
+
+#[test]
+fn capsule_ends_up_under_the_magnet_after_it_moves_5_cm_and_stops() {
+    let mut w = World::new(&WorldConfig::default()).unwrap();
+    w.reset(3);
+    let start = w.capsule_state().position;
+    let gap = w.config().actuator.gap_m;
+    let mut magnet = w.magnet_position();
+    // 5 cm along +y (towards the fundus) at 1 cm/s, then 10 s still.
+    for k in 0..150 {
+        if k < 50 {
+            magnet.y += 0.001;
+        }
+        magnet.z = w.capsule_state().position.z + gap;
+        w.step_with_magnet(magnet);
+    }
+    let end = w.capsule_state().position;
+    let horizontal = ((end.x - magnet.x).powi(2) + (end.y - magnet.y).powi(2)).sqrt();
+    assert!(end.y - start.y > 0.03, "capsule moved {} m", end.y - start.y);
+    assert!(horizontal < 0.01, "capsule is {horizontal} m from under the magnet");
+}
+
+#[test]
+fn capsule_never_tunnels_out_under_hard_pushes() {
+    let mut w = World::new(&WorldConfig::default()).unwrap();
+    let mut k = 0u64;
+    for seed in 0..6u64 {
+        w.reset(seed);
+        let m = w.magnet_position();
+        for _ in 0..40 {
+            k += 1;
+            let a = (k as f64 * 2.399_963) % std::f64::consts::TAU;
+            let b = ((k * 7919 % 1000) as f64 / 1000.0) * 2.0 - 1.0;
+            let dir = Vec3::new(a.cos() * (1.0 - b * b).sqrt(), a.sin() * (1.0 - b * b).sqrt(), b);
+            // 10 N is ~270 times the capsule's weight.
+            w.step_with_push(m, dir * 10.0);
+            let p = w.capsule_state().position;
+            assert!(w.contains(&p), "capsule left the stomach at {p:?} (seed {seed})");
+        }
+    }
+}
+
+fn trace(env: &mut CapsuleEnv, seed: u64) -> Vec<String> {
+    let mut policy = lawnmower_for(env);
+    let mut rows = Vec::new();
+    run_episode(env, &mut policy, seed, |r| rows.push(r.csv()));
+    rows
+}
+
+#[test]
+fn same_seed_gives_a_bit_identical_trajectory() {
+    let config = EnvConfig { max_steps: 200, ..EnvConfig::default() };
+    let mut a = CapsuleEnv::new(config.clone()).unwrap();
+    let mut b = CapsuleEnv::new(config).unwrap();
+    let ta = trace(&mut a, 11);
+    let tb = trace(&mut b, 11);
+    assert_eq!(ta, tb);
+    // Re-running on the same env after other episodes gives the same again.
+    trace(&mut a, 12);
+    assert_eq!(trace(&mut a, 11), ta);
+    assert_ne!(trace(&mut b, 12)[5], ta[5]);
+}
+
+#[test]
+fn batched_environments_match_sequential_ones() {
+    let config = EnvConfig { max_steps: 30, ..EnvConfig::default() };
+    let envs = CapsuleEnv::many(config.clone(), 2).unwrap();
+    let mut vec_env = VecEnv::new(envs, 100, 2);
+    let obs = vec_env.reset_all();
+    let mut solo = CapsuleEnv::new(config).unwrap();
+    assert_eq!(obs[1], solo.reset(101));
+    let actions = vec![vec![0.3f32, -0.2], vec![-0.5f32, 0.7]];
+    let mut last: Vec<BatchedStep> = Vec::new();
+    for _ in 0..30 {
+        last = vec_env.step(&actions);
+        let s = solo.step(&actions[1]);
+        let done = s.terminated || s.truncated;
+        assert_eq!(last[1].final_obs.is_some(), done);
+        if done {
+            assert_eq!(last[1].final_obs.as_ref().unwrap(), &s.obs);
+            assert_eq!((last[1].step.reward, last[1].step.terminated), (s.reward, s.terminated));
+            // The batch auto-resets with the next seed of this env's stream.
+            assert_eq!(last[1].step.obs, solo.reset(101 + 2));
+        } else {
+            assert_eq!(last[1].step, s);
+        }
+    }
+}
+
+#[test]
+fn reward_follows_algorithm_2_and_bounds_end_the_episode() {
+    let mut env = CapsuleEnv::new(EnvConfig::default()).unwrap();
+    env.reset(0);
+    let r = env.config().reward.clone();
+    let mut saw_gain = false;
+    let mut saw_idle = false;
+    for k in 0..2000 {
+        let before = env.world().coverage().percent();
+        // Hold still first (coverage saturates: idle steps), then drive out of the magnet bounds.
+        let s = env.step(if k < 50 { &[0.0, 0.0] } else { &[1.0, 0.0] });
+        let gain = s.info.coverage_pct - before;
+        if s.terminated {
+            assert_eq!(s.reward, r.out_of_bounds_penalty as f32);
+            assert_eq!(s.info.reason.as_deref(), Some("magnet_bounds"));
+            assert!(saw_idle);
+            let _ = saw_gain;
+            return;
+        }
+        if gain > r.gain_threshold_pct {
+            saw_gain = true;
+            assert!((s.reward as f64 - r.gain_scale * gain).abs() < 1e-6);
+        } else {
+            saw_idle = true;
+            assert_eq!(s.reward, r.idle_penalty as f32);
+        }
+    }
+    panic!("driving the magnet along +x at full speed must leave the magnet bounds");
+}
+
+#[test]
+fn nan_actions_keep_the_world_finite() {
+    let mut env = CapsuleEnv::new(EnvConfig::default()).unwrap();
+    env.reset(0);
+    let s = env.step(&[f32::NAN, f32::INFINITY]);
+    assert!(s.obs.iter().all(|x| x.is_finite()));
+}
+
+/// Möller–Trumbore in f64: distance along the ray to the triangle, if hit.
+fn ray_triangle(o: &Vec3, d: &Vec3, a: &Vec3, b: &Vec3, c: &Vec3) -> Option<f64> {
+    let e1 = b - a;
+    let e2 = c - a;
+    let p = d.cross(&e2);
+    let det = e1.dot(&p);
+    if det.abs() < 1e-18 {
+        return None;
+    }
+    let inv = 1.0 / det;
+    let t = o - a;
+    let u = t.dot(&p) * inv;
+    if !(0.0..=1.0).contains(&u) {
+        return None;
+    }
+    let q = t.cross(&e1);
+    let v = d.dot(&q) * inv;
+    if v < 0.0 || u + v > 1.0 {
+        return None;
+    }
+    Some(e2.dot(&q) * inv)
+}
+
+#[test]
+fn coverage_matches_an_independent_brute_force_ray_caster() {
+    // Run a short lawnmower episode, then recompute the seen set from the exported mesh and the traced
+    // camera poses with a brute-force caster (every triangle, f64) and compare.
+    let config = EnvConfig { max_steps: 60, ..EnvConfig::default() };
+    let mut env = CapsuleEnv::new(config).unwrap();
+    let mut rows = Vec::new();
+    let mut policy = lawnmower_for(&env);
+    let _ = policy.name();
+    run_episode(&mut env, &mut policy, 5, |r| rows.push(r.clone()));
+    let mut obj = Vec::new();
+    env.world().mesh().write_obj(&mut obj).unwrap();
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("stomach.obj");
+    std::fs::write(&path, obj).unwrap();
+    let mesh = TriMesh::load(&path, 1.0).unwrap();
+    let cam = env.world().camera();
+    let cos_half = (cam.fov_rad / 2.0).cos();
+    let mut seen = vec![false; mesh.vertices.len()];
+    // Include the pose at reset (the world observes there too).
+    let mut poses: Vec<(Vec3, Vec3)> = Vec::new();
+    env.reset(5);
+    let (c0, q0) = env.world().camera_pose();
+    poses.push((c0, q0 * Vec3::z()));
+    for r in &rows {
+        let q = UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(r.cam_q[3], r.cam_q[0], r.cam_q[1], r.cam_q[2]));
+        poses.push((Vec3::from(r.cam), q * Vec3::z()));
+    }
+    for (c, axis) in &poses {
+        for (vi, v) in mesh.vertices.iter().enumerate() {
+            if seen[vi] {
+                continue;
+            }
+            let d = v - c;
+            let len = d.norm();
+            if len > cam.range_m || d.dot(axis) < len * cos_half {
+                continue;
+            }
+            let dir = d / len;
+            let blocked = mesh.triangles.iter().any(|t| {
+                if t.contains(&(vi as u32)) {
+                    return false;
+                }
+                let [a, b, cc] = t.map(|i| mesh.vertices[i as usize]);
+                matches!(ray_triangle(c, &dir, &a, &b, &cc), Some(s) if s >= 0.0 && s <= len)
+            });
+            if !blocked {
+                seen[vi] = true;
+            }
+        }
+    }
+    let brute = seen.iter().filter(|s| **s).count();
+    let ours = (rows.last().unwrap().coverage / 100.0 * mesh.vertices.len() as f64).round() as usize;
+    // f32 ray casting vs f64 can disagree on grazing rays only.
+    let tolerance = (brute / 200).max(3);
+    assert!(brute > 0, "the camera saw something");
+    assert!(ours.abs_diff(brute) <= tolerance, "ours {ours} vs brute force {brute}");
+}

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Runs every test of the project: Rust unit/integration/end-to-end tests and the external-peer tests
+# (Python rosbags / mcap readers, Cyclone DDS). Installs what the tests need (a Python venv in .venv).
+#
+# DDS stays on loopback: when possible the whole run happens inside a private network namespace that has
+# only `lo` (unshare -n), so no discovery packet can leave the machine even by mistake.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+ROOT=$(pwd)
+
+if [ -z "${MAGSCAN_IN_NETNS:-}" ] && command -v unshare >/dev/null && unshare -n true 2>/dev/null; then
+  exec unshare -n env MAGSCAN_IN_NETNS=1 bash -c 'ip link set lo up 2>/dev/null || true; exec bash "$0" "$@"' "$0" "$@"
+fi
+
+# Cyclone DDS peers: localhost-only config from shared/ (beside the checkout).
+if [ -f "$ROOT/../shared/peers/cyclone_localhost.xml" ]; then
+  export CYCLONEDDS_URI="file://$(realpath "$ROOT/../shared/peers/cyclone_localhost.xml")"
+fi
+export ROS_LOCALHOST_ONLY=1
+unset ROS_AUTOMATIC_DISCOVERY_RANGE
+
+echo "== Python venv for the external-peer tests"
+if [ ! -x .venv/bin/python ]; then
+  python3 -m venv .venv
+fi
+.venv/bin/python -m pip install -q --disable-pip-version-check -r tests/python/requirements.txt pytest==8.3.4
+
+echo "== cargo build (release)"
+cargo build --release --workspace --bins --examples
+
+echo "== cargo test (release)"
+cargo test --release --workspace --no-fail-fast
+
+echo "== Python external-peer tests"
+set +e
+.venv/bin/python -m pytest -q tests/python
+status=$?
+set -e
+# pytest exits 5 when it collected no test: that is a failure here, the suite is not empty.
+exit $status
