@@ -65,7 +65,7 @@ impl Default for PhysicsConfig {
             drag_coefficient: 1.0,
             wall_friction: 0.3,
             wall_restitution: 0.0,
-            substeps: 20,
+            substeps: 10,
         }
     }
 }
