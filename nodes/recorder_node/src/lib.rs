@@ -8,10 +8,13 @@
 #![warn(missing_docs)]
 
 pub mod compare;
+pub mod dds;
 pub mod metadata;
 pub mod play;
 pub mod qos;
+pub mod raw;
 pub mod reader;
+pub mod record;
 mod sink;
 pub mod writer;
 

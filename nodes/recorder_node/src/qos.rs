@@ -156,14 +156,15 @@ pub fn parse_offered_qos_profiles(yaml: &str) -> Result<Vec<QosProfile>, String>
         .collect()
 }
 
-/// The offered QoS of magscan's topics (DESIGN.md, "The node graph"); ROS defaults
+/// The offered QoS of magscan's topics (DESIGN.md, "The node graph"; the same table as
+/// `magscan_ros::qos`); ROS defaults
 /// (reliable, volatile, keep last 10) for anything else.
 pub fn design_qos(topic: &str) -> QosProfile {
     match topic {
         "/clock" => QosProfile::best_effort(1),
         "/coverage/map" => QosProfile::best_effort(1),
-        "/stomach/mesh" | "/episode" => QosProfile::latched(1),
-        "/tf_static" => QosProfile::latched(100),
+        "/stomach/mesh" | "/tf_static" => QosProfile::latched(1),
+        "/episode" => QosProfile::latched(10),
         "/tf" => QosProfile::reliable(100),
         _ => QosProfile::reliable(10),
     }

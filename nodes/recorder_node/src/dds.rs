@@ -1,0 +1,161 @@
+//! DDS wiring (ros2-client via magscan_ros): the recorder node and the bag player.
+//!
+//! Recording subscribes with raw CDR passthrough ([`RawCdr`]): reliable (best effort for the
+//! best-effort topics of the design table, whose publishers offer nothing more), volatile or
+//! transient local as the topic's publishers offer, keep last `depth` (default 1000) so that a
+//! burst waits in the reader's cache until it is taken. Topics are those of DESIGN.md's table
+//! (subscribed at once) plus any discovered later whose type magscan_msgs knows.
+
+use std::collections::BTreeMap;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use magscan_ros::{params, RosNode, TypeName, Waiter};
+use ros2_client::log::LogLevel;
+use ros2_client::{Publisher, QosProfile, Subscription};
+
+use crate::qos::{design_qos, Durability, Reliability};
+use crate::raw::{ros_topic_from_dds, ros_type_from_dds, split_type_name, RawCdr};
+use crate::record::{check_config, default_bag_name, wall_ns, RecordStats, Recorder, RecorderConfig, TopicFilter, DESIGN_TOPICS};
+use crate::{BagReader, BagSummary};
+
+/// The node's name.
+pub const NODE_NAME: &str = "recorder_node";
+
+/// ros2-client QoS for a topic: the design table's reliability and durability, keep last `depth`.
+pub fn subscription_qos(topic: &str, depth: usize) -> QosProfile {
+    let design = design_qos(topic);
+    let base = match design.reliability {
+        Reliability::BestEffort => magscan_ros::qos::best_effort(depth),
+        _ => magscan_ros::qos::reliable(depth),
+    };
+    match design.durability {
+        Durability::TransientLocal => base.durability(ros2_client::qos::Durability::TransientLocal),
+        _ => base,
+    }
+}
+
+/// A type name with 'static parts, as ros2-client wants (a few per process: leaked once).
+fn static_type_name(type_name: &str) -> Option<TypeName> {
+    let (pkg, ty) = split_type_name(type_name)?;
+    Some((Box::leak(pkg.into_boxed_str()), Box::leak(ty.into_boxed_str())))
+}
+
+/// The node's `main`: parse `--ros-args`, record until Ctrl-C / SIGTERM, close the bag.
+pub fn main(argv: Vec<String>) -> Result<(), String> {
+    let (summary, stats, close_time) = run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal())?;
+    eprintln!(
+        "[INFO] [{NODE_NAME}]: closed {} in {:.3} s: {} messages on {} topics, {} bytes{}",
+        summary.dir.display(),
+        close_time.as_secs_f64(),
+        summary.message_count,
+        stats.topics,
+        summary.file_bytes,
+        if stats.skipped_topics.is_empty() { String::new() } else { format!(" (skipped, no definition: {})", stats.skipped_topics.join(", ")) }
+    );
+    Ok(())
+}
+
+/// Record on network `net` until `stop` is set; returns the bag summary, the counters and the
+/// time it took to close the bag.
+pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<(BagSummary, RecordStats, Duration), String> {
+    let s = magscan_ros::startup_with(NODE_NAME, argv, RecorderConfig::default(), net)?;
+    check_config(&s.config)?;
+    let config = s.config.clone();
+    let filter = TopicFilter::new(&config)?;
+    let dir = PathBuf::from(if config.bag.is_empty() { default_bag_name(wall_ns() / 1_000_000_000) } else { config.bag.clone() });
+    let mut recorder = Recorder::create(&dir, &config).map_err(|e| e.to_string())?;
+    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&config))?;
+    // A second participant only to read DDS discovery (RosNode does not expose its context).
+    let discovery = s.net.context()?;
+    let mut waiter = Waiter::new()?;
+    let mut subs: BTreeMap<String, Subscription<RawCdr>> = BTreeMap::new();
+    let depth = config.depth as usize;
+
+    let subscribe = |topic: &str, type_name: &str, node: &mut RosNode, recorder: &mut Recorder, subs: &mut BTreeMap<String, Subscription<RawCdr>>, waiter: &mut Waiter| -> Result<(), String> {
+        if subs.contains_key(topic) || !filter.matches(topic) {
+            return Ok(());
+        }
+        if !recorder.add_topic(topic, type_name).map_err(|e| e.to_string())? {
+            return Ok(());
+        }
+        let ty = static_type_name(type_name).ok_or_else(|| format!("bad type name {type_name}"))?;
+        let mut sub = node.subscription_as::<RawCdr>(topic, ty, subscription_qos(topic, depth))?;
+        waiter.register(&mut sub)?;
+        subs.insert(topic.to_string(), sub);
+        Ok(())
+    };
+    for (topic, type_name) in DESIGN_TOPICS {
+        subscribe(topic, type_name, &mut node, &mut recorder, &mut subs, &mut waiter)?;
+    }
+    node.log(LogLevel::Info, &format!("recording into {} ({} topics so far)", dir.display(), subs.len()));
+
+    let discovery_every = Duration::from_secs_f64(config.discovery_interval_s);
+    let mut last_discovery = Instant::now();
+    let write_error = |e: crate::BagError| e.to_string();
+    while !stop.load(Ordering::SeqCst) {
+        waiter.wait(Duration::from_millis(50));
+        take_all(&subs, &mut recorder).map_err(write_error)?;
+        recorder.tick().map_err(write_error)?;
+        if last_discovery.elapsed() >= discovery_every {
+            last_discovery = Instant::now();
+            for t in discovery.discovered_topics() {
+                if let (Some(topic), Some(type_name)) = (ros_topic_from_dds(&t.name), ros_type_from_dds(&t.type_name)) {
+                    subscribe(&topic, &type_name, &mut node, &mut recorder, &mut subs, &mut waiter)?;
+                }
+            }
+        }
+    }
+    take_all(&subs, &mut recorder).map_err(write_error)?;
+    let closing = Instant::now();
+    let (summary, stats) = recorder.close().map_err(write_error)?;
+    Ok((summary, stats, closing.elapsed()))
+}
+
+fn take_all(subs: &BTreeMap<String, Subscription<RawCdr>>, recorder: &mut Recorder) -> Result<(), crate::BagError> {
+    for (topic, sub) in subs {
+        loop {
+            match sub.take() {
+                Ok(Some((sample, info))) => {
+                    let received = info.received_timestamp().map_or_else(wall_ns, |t| t.to_nanos().max(0) as u64);
+                    let source = info.source_timestamp().map(|t| t.to_nanos().max(0) as u64);
+                    recorder.on_sample(topic, &sample, received, source)?;
+                }
+                Ok(None) => break,
+                Err(e) => log::warn!("{topic}: dropping an unreadable sample: {e:?}"),
+            }
+        }
+    }
+    Ok(())
+}
+
+/// `magscan play`: republish every message of the bag on its topic with its recorded type and
+/// QoS profile class, at the recorded timing × 1/`rate`, until done or `stop` is set.
+pub fn play_bag(path: &std::path::Path, rate: f64, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<crate::play::PlayStats, String> {
+    let rate = crate::play::check_rate(rate)?;
+    let reader = BagReader::open(path).map_err(|e| e.to_string())?;
+    let messages = reader.messages(None).map_err(|e| e.to_string())?;
+    let args = magscan_ros::RosArgs::parse(Vec::<String>::new()).map_err(|e| e.to_string())?;
+    let mut node = RosNode::new("magscan_player", &args, &net, Vec::new())?;
+    let mut publishers: BTreeMap<String, Publisher<RawCdr>> = BTreeMap::new();
+    for m in &messages {
+        if !publishers.contains_key(&m.topic) {
+            let ty = static_type_name(&m.type_name).ok_or_else(|| format!("{}: topic {} has no usable type name {:?}", reader.name(), m.topic, m.type_name))?;
+            let publisher = node.publisher_as::<RawCdr>(&m.topic, ty, subscription_qos(&m.topic, 10))?;
+            publishers.insert(m.topic.clone(), publisher);
+        }
+    }
+    // Give subscribers a moment to match before the first message.
+    std::thread::sleep(Duration::from_millis(500));
+    let mut clock = crate::play::WallClock::start();
+    crate::play::play(&messages, rate, &mut clock, |m| {
+        if stop.load(Ordering::SeqCst) {
+            return Err("stopped".to_string());
+        }
+        let raw = RawCdr::from_bag_bytes(&m.data).ok_or_else(|| format!("{}: a {} message is not little-endian CDR", m.topic, m.type_name))?;
+        publishers[&m.topic].publish(raw).map_err(|e| format!("cannot publish {}: {e:?}", m.topic))
+    })
+    .or_else(|e| if e == "stopped" { Ok(crate::play::PlayStats { published: 0, max_late: Duration::ZERO }) } else { Err(e) })
+}
