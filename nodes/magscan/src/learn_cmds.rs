@@ -1,13 +1,15 @@
 //! `magscan train` and `magscan sweep` (argument parsing only; the logic is in
-//! `magscan_policy::commands`), plus [`eval_pendulum`] for `magscan eval --env pendulum`.
+//! `magscan_policy::commands`; `magscan eval --env pendulum` calls
+//! `magscan_policy::commands::eval_pendulum`).
 
 use std::path::PathBuf;
 
 use anyhow::bail;
 use clap::{Args, ValueEnum};
-use magscan_policy::commands::{self, EnvKind};
+use magscan_policy::commands::{self, EnvSpec};
+use sim_core::env::{EnvConfig, ObsSet};
 
-pub use magscan_policy::commands::{eval_pendulum, PendulumEval};
+use crate::world_cmds::WorldArgs;
 
 /// Environment to learn on.
 #[derive(Clone, Copy, Debug, PartialEq, Eq, ValueEnum)]
@@ -18,13 +20,15 @@ pub enum LearnEnv {
     Pendulum,
 }
 
-impl From<LearnEnv> for EnvKind {
-    fn from(e: LearnEnv) -> Self {
-        match e {
-            LearnEnv::Capsule => EnvKind::Capsule,
-            LearnEnv::Pendulum => EnvKind::Pendulum,
+/// Builds the environment spec: the capsule world from the world options and observation set.
+fn env_spec(env: LearnEnv, world: &WorldArgs, observation: &str) -> anyhow::Result<EnvSpec> {
+    Ok(match env {
+        LearnEnv::Pendulum => EnvSpec::Pendulum,
+        LearnEnv::Capsule => {
+            let observation: ObsSet = observation.parse().map_err(anyhow::Error::msg)?;
+            EnvSpec::Capsule(EnvConfig { world: world.world_config()?, observation, ..EnvConfig::default() })
         }
-    }
+    })
 }
 
 /// Learning algorithm.
@@ -51,6 +55,11 @@ pub struct TrainArgs {
     /// Continue from this checkpoint.
     #[arg(long)]
     pub resume: Option<PathBuf>,
+    /// Observation set for the capsule task: paper or extended.
+    #[arg(long, default_value = "paper")]
+    pub observation: String,
+    #[command(flatten)]
+    world: WorldArgs,
 }
 
 /// `magscan sweep`.
@@ -74,6 +83,11 @@ pub struct SweepArgs {
     /// Config (default configs/{algo}.yaml, or configs/pendulum_{algo}.yaml for --env pendulum).
     #[arg(long)]
     pub config: Option<PathBuf>,
+    /// Observation set for the capsule task: paper or extended.
+    #[arg(long, default_value = "paper")]
+    pub observation: String,
+    #[command(flatten)]
+    world: WorldArgs,
 }
 
 fn command_line() -> String {
@@ -82,7 +96,8 @@ fn command_line() -> String {
 
 /// Runs `magscan train`.
 pub fn train(a: TrainArgs) -> anyhow::Result<()> {
-    let s = commands::train_command(a.env.into(), &a.config, &a.out, a.resume.as_deref(), &command_line())?;
+    let spec = env_spec(a.env, &a.world, &a.observation)?;
+    let s = commands::train_command(&spec, &a.config, &a.out, a.resume.as_deref(), &command_line())?;
     let status = if s.interrupted { "interrupted; checkpoint" } else { "done; policy" };
     eprintln!(
         "{} steps ({} this run) in {:.1} s, {:.0} env-steps/s; {status} {}",
@@ -109,7 +124,8 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     if behavior.trainer.name() != algo {
         bail!("{} is a {} config, --algo asks for {algo}", config.display(), behavior.trainer.name());
     }
-    let results = commands::sweep_command(a.env.into(), &behavior, &a.lr, &a.out, a.max_steps, &command_line())?;
+    let spec = env_spec(a.env, &a.world, &a.observation)?;
+    let results = commands::sweep_command(&spec, &behavior, &a.lr, &a.out, a.max_steps, &command_line())?;
     for (lr, s) in results {
         println!("{algo} lr {lr:e}: {} steps, {:.0} env-steps/s, last mean return {:?}", s.steps, s.steps_per_s, s.last_mean_return);
     }

@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Context};
 use serde::Serialize;
-use sim_core::env::Environment;
+use sim_core::env::{CapsuleEnv, EnvConfig, Environment};
 
 use crate::config::{load_config, Behavior, Trainer};
 use crate::pendulum::Pendulum;
@@ -40,10 +40,37 @@ impl EnvKind {
     }
 }
 
+/// What to train on.
+#[derive(Clone, Debug)]
+pub enum EnvSpec {
+    /// The capsule task with this environment config (world, reward, observation set).
+    Capsule(EnvConfig),
+    /// Pendulum-v1.
+    Pendulum,
+}
+
+impl EnvSpec {
+    /// The kind.
+    pub fn kind(&self) -> EnvKind {
+        match self {
+            EnvSpec::Capsule(_) => EnvKind::Capsule,
+            EnvSpec::Pendulum => EnvKind::Pendulum,
+        }
+    }
+
+    /// The observation set name written into checkpoints.
+    pub fn obs_set(&self) -> String {
+        match self {
+            EnvSpec::Capsule(c) => serde_json::to_value(c.observation).ok().and_then(|v| v.as_str().map(str::to_string)).unwrap_or_default(),
+            EnvSpec::Pendulum => "pendulum".into(),
+        }
+    }
+}
+
 /// Trains `behavior` on `env`; `config_text` (if any) and `command_line` are written beside the
 /// results so a run can be reproduced.
 pub fn train_env(
-    env: EnvKind,
+    env: &EnvSpec,
     behavior: &Behavior,
     out: &Path,
     resume: Option<&Path>,
@@ -66,19 +93,20 @@ pub fn train_env(
     let opts = TrainOptions {
         out_dir: out.to_path_buf(),
         resume: resume.map(Path::to_path_buf),
-        env_kind: env.name().into(),
-        obs_set: "pendulum".into(),
+        env_kind: env.kind().name().into(),
+        obs_set: env.obs_set(),
         progress,
-        track_coverage: env == EnvKind::Capsule,
+        track_coverage: env.kind() == EnvKind::Capsule,
     };
+    let n = behavior.env_settings.num_envs;
     match env {
-        EnvKind::Pendulum => trainer::train(|_| Pendulum::new(), behavior, &opts),
-        EnvKind::Capsule => bail!("the capsule environment is not available in this build yet (use --env pendulum)"),
+        EnvSpec::Pendulum => trainer::train(vec![Pendulum::new(); n], behavior, &opts),
+        EnvSpec::Capsule(c) => trainer::train(CapsuleEnv::many(c.clone(), n)?, behavior, &opts),
     }
 }
 
 /// `magscan train`: reads the config and trains.
-pub fn train_command(env: EnvKind, config: &Path, out: &Path, resume: Option<&Path>, command_line: &str) -> anyhow::Result<TrainSummary> {
+pub fn train_command(env: &EnvSpec, config: &Path, out: &Path, resume: Option<&Path>, command_line: &str) -> anyhow::Result<TrainSummary> {
     let behavior = load_config(config)?;
     let text = std::fs::read_to_string(config).with_context(|| format!("cannot read config {}", config.display()))?;
     train_env(env, &behavior, out, resume, true, Some((&text, command_line)))
@@ -120,7 +148,7 @@ pub fn with_learning_rate(b: &Behavior, lr: f64) -> Behavior {
 /// overlaying the rates (`out/{algo}_{curve}.png`), and, when `out` holds runs of both algorithms,
 /// `out/ppo_vs_sac.png` comparing each algorithm's run at its Table I rate (or its first rate).
 pub fn sweep_command(
-    env: EnvKind,
+    env: &EnvSpec,
     behavior: &Behavior,
     lrs: &[f64],
     out: &Path,

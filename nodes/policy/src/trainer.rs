@@ -134,20 +134,15 @@ pub fn build_algorithm(
     })
 }
 
-/// Trains `behavior` on environments made by `make_env(i)`; see the module docs.
-pub fn train<E, F>(make_env: F, behavior: &Behavior, opts: &TrainOptions) -> anyhow::Result<TrainSummary>
-where
-    E: Environment + 'static,
-    F: Fn(usize) -> E + Send + Sync,
-{
-    on_compute_thread(|| train_on_this_thread(&make_env, behavior, opts))
+/// Trains `behavior` on `envs` (as many as `env_settings.num_envs`); see the module docs.
+pub fn train<E: Environment + 'static>(envs: Vec<E>, behavior: &Behavior, opts: &TrainOptions) -> anyhow::Result<TrainSummary> {
+    on_compute_thread(move || train_on_this_thread(envs, behavior, opts))
 }
 
-fn train_on_this_thread<E: Environment + 'static>(
-    make_env: &(dyn Fn(usize) -> E + Send + Sync),
-    behavior: &Behavior,
-    opts: &TrainOptions,
-) -> anyhow::Result<TrainSummary> {
+fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behavior, opts: &TrainOptions) -> anyhow::Result<TrainSummary> {
+    if envs.len() != behavior.env_settings.num_envs || envs.is_empty() {
+        bail!("{} environments given, the config asks for env_settings.num_envs = {}", envs.len(), behavior.env_settings.num_envs);
+    }
     let out = &opts.out_dir;
     let csv_path = out.join(CSV_FILE);
     if opts.resume.is_none() && csv_path.exists() {
@@ -160,7 +155,6 @@ fn train_on_this_thread<E: Environment + 'static>(
     };
     let es = &behavior.env_settings;
     let n_envs = es.num_envs;
-    let envs: Vec<E> = (0..n_envs).map(make_env).collect();
     let start_step = resume.as_ref().map(|c| c.meta.step).unwrap_or(0);
     // A resumed run continues with fresh episode seeds.
     let mut venv = VecEnv::new(envs, es.seed.wrapping_add(start_step.wrapping_mul(7919)), es.num_threads);

@@ -211,7 +211,7 @@ fn smoke_training_on_pendulum_improves_the_return() {
     let ck = fresh.checkpoint(meta(&b));
     let mut untrained = magscan_policy::LoadedPolicy::from_checkpoint(&ck).unwrap();
     let before: f64 = trainer::evaluate(&mut Pendulum::new(), &mut untrained, 5, 500).iter().sum::<f64>() / 5.0;
-    let summary = trainer::train(|_| Pendulum::new(), &b, &opts).unwrap();
+    let summary = trainer::train(vec![Pendulum::new()], &b, &opts).unwrap();
     assert_eq!(summary.steps, 3000);
     let mut trained = load_policy(&summary.policy_path).unwrap();
     let after: f64 = trainer::evaluate(&mut Pendulum::new(), &mut trained, 5, 500).iter().sum::<f64>() / 5.0;
@@ -220,5 +220,5 @@ fn smoke_training_on_pendulum_improves_the_return() {
     assert!(csv.starts_with(&trainer::CSV_COLUMNS.join(",")));
     assert!(out.join("curves/cumulative_reward.png").exists());
     // A second run into the same directory is refused rather than overwriting it.
-    assert!(trainer::train(|_| Pendulum::new(), &b, &opts).unwrap_err().to_string().contains("already holds a run"));
+    assert!(trainer::train(vec![Pendulum::new()], &b, &opts).unwrap_err().to_string().contains("already holds a run"));
 }
