@@ -8,9 +8,9 @@ use std::thread::JoinHandle;
 use std::time::{Duration, Instant};
 
 use magscan_ros::NetworkConfig;
-use sim_core::actuator::Actuator;
 use sim_core::baselines::Policy;
-use sim_core::world::{World, WorldConfig};
+use sim_core::env::{CapsuleEnv, EnvConfig, Environment};
+use sim_core::world::WorldConfig;
 
 /// A node of the loop.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -104,32 +104,27 @@ pub fn actuator_stats(results: &[NodeResult]) -> magnet_actuator_node::Stats {
     panic!("no actuator in the graph")
 }
 
-/// One in-process control loop, exactly the contract the node graph follows in lock-step:
-/// the policy sees odom_k + magnet pose_k → cmd_k; the actuator advances once with the capsule z of
-/// odom_k → pose_{k+1}; the world steps with pose_{k+1}. Returns the coverage after every step
-/// (index 0 = after reset).
+/// The in-process rollout (`CapsuleEnv`, the environment training and `magscan eval` use) with the
+/// same seed and policy: the coverage after every step (index 0 = after reset), up to `steps` or the
+/// episode's end.
 pub fn in_process_rollout(world_config: &WorldConfig, seed: u64, steps: u64, policy_spec: &str) -> Vec<f64> {
-    let mut world = World::new(world_config).expect("world");
-    world.reset(seed);
-    let (mut policy, obs_set) = policy_node::make_policy(policy_spec, "paper").expect("policy");
+    let mut env = CapsuleEnv::new(EnvConfig { world: world_config.clone(), ..EnvConfig::default() }).expect("environment");
+    let mut policy = policy(policy_spec);
     policy.reset(seed);
-    let observe = policy_node::observer(&obs_set).expect("observer");
-    let max_speed = world_config.actuator.max_speed_mps;
-    let mut actuator = Actuator::new(world_config.actuator.clone(), world.magnet_position());
-    let mut trace = vec![world.coverage().percent()];
-    for k in 0..steps {
-        let s = world.capsule_state();
-        let obs_state = policy_node::CapsuleObs { step: k, position: s.position, orientation: s.orientation, linvel: s.linvel, angvel: s.angvel };
-        let obs = observe(&obs_state, &actuator.state.position, world.coverage().percent(), k);
-        let cmd = policy_node::action_to_command(&policy.act(&obs), max_speed);
-        let _ = actuator.advance(cmd, s.position.z, 0.1);
-        let r = world.step_with_magnet(actuator.state.position);
-        trace.push(r.coverage_pct);
+    let mut obs = env.reset(seed);
+    let mut trace = vec![env.world().coverage().percent()];
+    for _ in 0..steps {
+        let step = env.step(&policy.act(&obs));
+        trace.push(step.info.coverage_pct);
+        obs = step.obs;
+        if step.terminated || step.truncated {
+            break;
+        }
     }
     trace
 }
 
 /// A boxed policy, for tests that drive one directly.
 pub fn policy(spec: &str) -> Box<dyn Policy> {
-    policy_node::make_policy(spec, "paper").expect("policy").0
+    policy_node::make_policy(spec, "paper", &WorldConfig::default()).expect("policy").0
 }

@@ -18,6 +18,9 @@ pub struct CapsuleObs {
     pub linvel: Vec3,
     /// Angular velocity (world), rad/s.
     pub angvel: Vec3,
+    /// Linear velocity in the capsule frame, m/s, exactly as `/capsule/odom` carried it (the
+    /// environment's `body_velocity`, so the observation needs no second rotation).
+    pub body_linvel: Vec3,
 }
 
 /// What the node receives.
@@ -137,9 +140,10 @@ impl PolicyCore {
 /// Action in [-1, 1]² → horizontal velocity command, m/s (the environment's mapping: clamp, then
 /// scale by the actuator's speed limit). A non-finite action becomes a stop.
 pub fn action_to_command(action: &[f32], max_speed_mps: f64) -> [f64; 2] {
+    // Same expression as `CapsuleEnv::action_to_velocity`.
     let c = |i: usize| {
-        let a = action.get(i).copied().unwrap_or(0.0);
-        if a.is_finite() { a.clamp(-1.0, 1.0) as f64 * max_speed_mps } else { 0.0 }
+        let x = action.get(i).copied().unwrap_or(0.0) as f64;
+        if x.is_finite() { x.clamp(-1.0, 1.0) * max_speed_mps } else { 0.0 }
     };
     [c(0), c(1)]
 }

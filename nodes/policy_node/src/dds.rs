@@ -30,7 +30,9 @@ pub mod topics {
 /// Capsule state from an Odometry (twist back to world frame, as the environment observes it).
 pub fn capsule_obs(o: &Odometry) -> CapsuleObs {
     let orientation = convert::from_quaternion(&o.pose.pose.orientation);
+    let body_linvel = convert::from_vector(&o.twist.twist.linear);
     CapsuleObs {
+        body_linvel,
         step: convert::time_step(&o.header.stamp),
         position: convert::from_point(&o.pose.pose.position),
         orientation,
@@ -126,13 +128,14 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
 /// The whole node on network `net` until `stop` is set; returns the number of commands sent.
 pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<u64, String> {
     let s = magscan_ros::startup_with(NODE_NAME, argv, PolicyNodeConfig::default(), net)?;
-    if !(s.config.max_speed_mps.is_finite() && s.config.max_speed_mps > 0.0) {
-        return Err(format!("max_speed_mps must be a positive speed, got {}", s.config.max_speed_mps));
+    let max_speed = s.config.world.actuator.max_speed_mps;
+    if !(max_speed.is_finite() && max_speed > 0.0) {
+        return Err(format!("world.actuator.max_speed_mps must be a positive speed, got {max_speed}"));
     }
-    let (policy, obs_set) = make_policy(&s.config.policy, &s.config.obs_set)?;
+    let (policy, obs_set) = make_policy(&s.config.policy, &s.config.obs_set, &s.config.world)?;
     let observe = observer(&obs_set)?;
     let name = policy.name();
-    let core = PolicyCore::new(s.config.mode, policy, observe, s.config.max_speed_mps);
+    let core = PolicyCore::new(s.config.mode, policy, observe, max_speed);
     let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let mut io = DdsIo::new(node, stop)?;
     io.node.log(LogLevel::Info, &format!("policy {name} ({obs_set} observation), {:?} mode", s.config.mode));

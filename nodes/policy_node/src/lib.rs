@@ -13,6 +13,9 @@ use std::time::Duration;
 use magscan_ros::ClockMode;
 use serde::{Deserialize, Serialize};
 use sim_core::baselines::Policy;
+use sim_core::env::{observe, CapsuleEnv, EnvConfig, ObsInputs, ObsSet};
+use sim_core::physics::CapsuleState;
+use sim_core::world::WorldConfig;
 
 pub use crate::core::{action_to_command, CapsuleObs, Command, Input, ObserveFn, PolicyCore};
 
@@ -29,8 +32,9 @@ pub struct PolicyNodeConfig {
     pub mode: ClockMode,
     /// Observation set for the scripted baselines (`paper` or `extended`; a checkpoint carries its own).
     pub obs_set: String,
-    /// The actuator's speed limit, m/s: action ±1 maps to ±this (the environment's mapping).
-    pub max_speed_mps: f64,
+    /// The world the sim runs: `world.actuator.max_speed_mps` scales actions (±1 → ± that speed, the
+    /// environment's mapping) and the lawnmower needs the stomach's footprint.
+    pub world: WorldConfig,
 }
 
 impl Default for PolicyNodeConfig {
@@ -39,7 +43,7 @@ impl Default for PolicyNodeConfig {
             policy: "lawnmower".to_string(),
             mode: ClockMode::Realtime,
             obs_set: "paper".to_string(),
-            max_speed_mps: sim_core::world::default_actuator().max_speed_mps,
+            world: WorldConfig::default(),
         }
     }
 }
@@ -77,10 +81,14 @@ pub fn run(mut core: PolicyCore, io: &mut impl PolicyIo) -> u64 {
 }
 
 /// The policy named by `spec` and the name of its observation set.
-pub fn make_policy(spec: &str, obs_set: &str) -> Result<(Box<dyn Policy>, String), String> {
+pub fn make_policy(spec: &str, obs_set: &str, world: &WorldConfig) -> Result<(Box<dyn Policy>, String), String> {
     match spec {
-        // TODO(baselines): sim_core::baselines::{RandomPolicy, Lawnmower} once they land.
-        "random" | "lawnmower" => Err(format!("policy `{spec}`: sim_core's baselines are not available yet")),
+        "random" => Ok((Box::new(sim_core::baselines::RandomPolicy::new(2)), obs_set.to_string())),
+        "lawnmower" => {
+            // The lawnmower sweeps the stomach's footprint: build the same environment to get it.
+            let env = CapsuleEnv::new(EnvConfig { world: world.clone(), ..EnvConfig::default() }).map_err(|e| format!("world: {e}"))?;
+            Ok((Box::new(sim_core::baselines::lawnmower_for(&env)), obs_set.to_string()))
+        }
         s if s.starts_with("constant:") => Ok((Box::new(ConstantPolicy::parse(s)?), obs_set.to_string())),
         path => {
             let p = magscan_policy::load_policy(path).map_err(|e| format!("{e:#}"))?;
@@ -90,20 +98,32 @@ pub fn make_policy(spec: &str, obs_set: &str) -> Result<(Box<dyn Policy>, String
     }
 }
 
-/// The environment's observation function for `obs_set`.
+/// The environment's observation function for `obs_set`: `sim_core::env::observe` on the state
+/// from the subscriptions, with the body-frame velocity taken as transmitted (bit-identical to the
+/// environment's `body_velocity`).
 pub fn observer(obs_set: &str) -> Result<ObserveFn, String> {
-    match obs_set {
-        "paper" => Ok(Box::new(|c: &CapsuleObs, magnet: &sim_core::Vec3, _cov: f64, _k: u64| {
-            // TODO(env): replace with sim_core::env::observe once it lands.
-            let q = c.orientation.quaternion();
-            [c.position.x, c.position.y, c.position.z, q.i, q.j, q.k, q.w, c.linvel.x, c.linvel.y, c.linvel.z, magnet.x, magnet.y, magnet.z]
-                .iter()
-                .map(|v| *v as f32)
-                .collect()
+    match obs_set.parse::<ObsSet>()? {
+        ObsSet::Paper => Ok(Box::new(|c: &CapsuleObs, magnet: &sim_core::Vec3, coverage_pct: f64, k: u64| {
+            let inputs = ObsInputs {
+                capsule: CapsuleState { position: c.position, orientation: c.orientation, linvel: c.linvel, angvel: c.angvel },
+                magnet: *magnet,
+                time_s: k as f64 * sim_core::world::CONTROL_DT,
+                episode_s: 1500.0 * sim_core::world::CONTROL_DT,
+                coverage_pct,
+                coarse_map: &[],
+            };
+            let mut obs = observe(&inputs, ObsSet::Paper);
+            for (i, v) in [c.body_linvel.x, c.body_linvel.y, c.body_linvel.z].into_iter().enumerate() {
+                obs[PAPER_BODY_VELOCITY + i] = v as f32;
+            }
+            obs
         })),
-        other => Err(format!("unknown observation set `{other}` (paper or extended)")),
+        ObsSet::Extended => Err("observation set `extended` needs the per-region coverage every step, which no topic carries yet; policy_node supports `paper`".to_string()),
     }
 }
+
+/// Index of the body-frame velocity in the paper observation (position 3, quaternion 4, velocity 3, EPM 3).
+const PAPER_BODY_VELOCITY: usize = 7;
 
 /// `constant:AX,AY`: the same action every step (for demos and tests).
 #[derive(Clone, Debug, PartialEq)]

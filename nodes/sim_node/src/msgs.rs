@@ -23,7 +23,6 @@ pub const CAMERA_FRAME: &str = "capsule_camera_optical";
 /// `/capsule/odom` at step `k`: pose in `world`, twist in the `capsule` body frame (ROS convention:
 /// Odometry's twist is expressed in `child_frame_id`).
 pub fn odometry(k: u64, s: &CapsuleState) -> Odometry {
-    let inv = s.orientation.inverse();
     Odometry {
         header: convert::header(k, WORLD_FRAME),
         child_frame_id: CAPSULE_FRAME.to_string(),
@@ -32,7 +31,11 @@ pub fn odometry(k: u64, s: &CapsuleState) -> Odometry {
             covariance: [0.0; 36],
         },
         twist: TwistWithCovariance {
-            twist: Twist { linear: convert::vector(&(inv * s.linvel)), angular: convert::vector(&(inv * s.angvel)) },
+            // The environment's own body-frame velocity, so the policy node's observation is exact.
+            twist: Twist {
+                linear: convert::vector(&sim_core::env::body_velocity(s)),
+                angular: convert::vector(&s.orientation.inverse_transform_vector(&s.angvel)),
+            },
             covariance: [0.0; 36],
         },
     }
