@@ -3,7 +3,7 @@
 //! [`TeleopIo`]; [`dds`] wires it to ROS 2 and the terminal.
 #![warn(missing_docs)]
 
-// pub mod dds;
+pub mod dds;
 pub mod keys;
 
 use std::time::Duration;

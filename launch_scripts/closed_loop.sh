@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# The whole loop over DDS: sim_node + magnet_actuator_node + policy_node (+ recorder_node with --bag).
+# Prints the coverage at 60/120/150 s and a JSON summary line.
+#
+#   launch_scripts/closed_loop.sh [--policy CKPT|random|lawnmower] [--seed S] [--mode lockstep|realtime]
+#                                 [--rate F] [--bag DIR] [--steps N]
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+
+POLICY="lawnmower"
+[ -f "$REPO/nodes/policy/trained/ppo/policy.safetensors" ] && POLICY="$REPO/nodes/policy/trained/ppo/policy.safetensors"
+SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500
+usage() { sed -n 2,7p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --policy) POLICY="${2:?--policy needs a value}"; shift 2 ;;
+        --seed) SEED="${2:?--seed needs a value}"; shift 2 ;;
+        --mode) MODE="${2:?--mode needs a value}"; shift 2 ;;
+        --rate) RATE="${2:?--rate needs a value}"; shift 2 ;;
+        --bag) BAG="${2:?--bag needs a value}"; shift 2 ;;
+        --steps) STEPS="${2:?--steps needs a value}"; shift 2 ;;
+        -h|--help) usage ;;
+        *) echo "closed_loop.sh: unknown option $1" >&2; usage ;;
+    esac
+done
+case "$MODE" in lockstep|realtime) ;; *) echo "closed_loop.sh: --mode must be lockstep or realtime" >&2; exit 2 ;; esac
+if [ -n "$BAG" ] && [ -e "$BAG" ]; then echo "closed_loop.sh: $BAG exists; not overwriting it" >&2; exit 2; fi
+
+PKGS=(-p sim_node -p magnet_actuator_node -p policy_node)
+[ -n "$BAG" ] && PKGS+=(-p recorder_node)
+build_nodes "${PKGS[@]}"
+
+# Fail before starting anything when the checkpoint is missing or corrupt (one-line error).
+case "$POLICY" in random|lawnmower|constant:*) ;; *) [ -f "$POLICY" ] || { echo "closed_loop.sh: policy checkpoint $POLICY not found" >&2; exit 1; } ;; esac
+
+if [ -n "$BAG" ]; then
+    start_node recorder_node "$BIN/recorder_node" --ros-args -p "output:=$BAG"
+fi
+start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p "mode:=$MODE"
+start_node policy_node "$BIN/policy_node" --ros-args -p "mode:=$MODE" -p "policy:=$POLICY"
+start_node sim_node "$BIN/sim_node" --ros-args -p "mode:=$MODE" -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS"
+# Echo the sim's coverage lines as they come.
+tail -n +1 -f "$LOG_DIR/sim_node.out" --pid "${PIDS[-1]}" &
+TAIL=$!
+rc=0
+wait_for sim_node || rc=$?
+wait "$TAIL" 2>/dev/null || true
+[ "$rc" -eq 0 ] || { echo "closed_loop.sh: sim_node failed (exit $rc):" >&2; tail -n 3 "$LOG_DIR/sim_node.err" >&2; exit "$rc"; }

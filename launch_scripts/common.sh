@@ -1,0 +1,66 @@
+# Shared by the launch scripts: build/locate the node binaries, start nodes in the background, clean
+# up on exit or Ctrl-C, and fail loudly when a node dies. Source it; do not run it.
+set -euo pipefail
+
+REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+PROFILE="${MAGSCAN_PROFILE:-release}"
+BIN="$REPO/target/$PROFILE"
+LOG_DIR="${MAGSCAN_LOG_DIR:-$REPO/runs/launch/$(date +%Y%m%d-%H%M%S)}"
+mkdir -p "$LOG_DIR"
+# Loopback only unless the user opted in (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET); our nodes default to it.
+export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST}"
+
+PIDS=()
+NAMES=()
+
+build_nodes() {
+    local flag=()
+    [ "$PROFILE" = release ] && flag=(--release)
+    if [ "${MAGSCAN_NO_BUILD:-0}" != 1 ]; then
+        (cd "$REPO" && cargo build -q "${flag[@]}" "$@") || { echo "launch: build failed" >&2; exit 1; }
+    fi
+}
+
+start_node() { # name, then the command
+    local name="$1"; shift
+    "$@" >"$LOG_DIR/$name.out" 2>"$LOG_DIR/$name.err" &
+    PIDS+=("$!")
+    NAMES+=("$name")
+    echo "launch: started $name (pid $!, logs $LOG_DIR/$name.{out,err})" >&2
+}
+
+cleanup() {
+    local rc=$?
+    trap - EXIT INT TERM
+    for pid in "${PIDS[@]}"; do kill "$pid" 2>/dev/null || true; done
+    for pid in "${PIDS[@]}"; do wait "$pid" 2>/dev/null || true; done
+    exit "$rc"
+}
+trap cleanup EXIT
+trap 'echo "launch: interrupted" >&2; exit 130' INT TERM
+
+# Returns when the node named $1 exits (its status), or fails loudly as soon as any other node dies.
+wait_for() {
+    local main="$1" i
+    while :; do
+        for i in "${!PIDS[@]}"; do
+            [ "${NAMES[$i]}" = done ] && continue
+            if ! kill -0 "${PIDS[$i]}" 2>/dev/null; then
+                local rc=0
+                wait "${PIDS[$i]}" || rc=$?
+                if [ "${NAMES[$i]}" = "$main" ]; then
+                    return "$rc"
+                fi
+                if [ "$rc" -eq 0 ]; then # finished its work (e.g. a key script)
+                    echo "launch: ${NAMES[$i]} finished" >&2
+                    NAMES[$i]=done
+                    continue
+                fi
+                echo "launch: ERROR: ${NAMES[$i]} died (exit $rc); last lines of its log:" >&2
+                tail -n 5 "$LOG_DIR/${NAMES[$i]}.err" >&2 || true
+                exit 1
+            fi
+        done
+        sleep 0.2
+    done
+}

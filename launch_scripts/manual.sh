@@ -1,0 +1,46 @@
+#!/usr/bin/env bash
+# Manual control: sim_node (real time) + magnet_actuator_node + teleop_node (+ recorder_node with --bag).
+#
+#   launch_scripts/manual.sh [--keys FILE] [--bag DIR] [--seed S] [--rate F] [--steps N]
+#
+# Without --keys the terminal drives the magnet with teleop_twist_keyboard's keys (Shift+U/I/O/J/L/M/</>
+# strafe in x/y); with --keys the timed key script is replayed. teleop_twist_keyboard itself works too:
+#   ros2 run teleop_twist_keyboard teleop_twist_keyboard --ros-args -r cmd_vel:=/magnet/cmd_vel
+source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
+
+KEYS=""; BAG=""; SEED=0; RATE=1.0; STEPS=1500
+usage() { sed -n 2,8p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+while [ $# -gt 0 ]; do
+    case "$1" in
+        --keys) KEYS="${2:?--keys needs a file}"; shift 2 ;;
+        --bag) BAG="${2:?--bag needs a value}"; shift 2 ;;
+        --seed) SEED="${2:?--seed needs a value}"; shift 2 ;;
+        --rate) RATE="${2:?--rate needs a value}"; shift 2 ;;
+        --steps) STEPS="${2:?--steps needs a value}"; shift 2 ;;
+        -h|--help) usage ;;
+        *) echo "manual.sh: unknown option $1" >&2; usage ;;
+    esac
+done
+if [ -n "$KEYS" ] && [ ! -f "$KEYS" ]; then echo "manual.sh: key script $KEYS not found" >&2; exit 1; fi
+if [ -n "$BAG" ] && [ -e "$BAG" ]; then echo "manual.sh: $BAG exists; not overwriting it" >&2; exit 2; fi
+
+PKGS=(-p sim_node -p magnet_actuator_node -p teleop_node)
+[ -n "$BAG" ] && PKGS+=(-p recorder_node)
+build_nodes "${PKGS[@]}"
+
+if [ -n "$BAG" ]; then
+    start_node recorder_node "$BIN/recorder_node" --ros-args -p "output:=$BAG"
+fi
+start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p mode:=realtime
+start_node sim_node "$BIN/sim_node" --ros-args -p mode:=realtime -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS"
+SIM_PID="${PIDS[-1]}"
+if [ -n "$KEYS" ]; then
+    start_node teleop_node "$BIN/teleop_node" --keys "$KEYS"
+    tail -n +1 -f "$LOG_DIR/sim_node.out" --pid "$SIM_PID" &
+    wait_for sim_node
+else
+    # Interactive: teleop owns the terminal; the sim's coverage lines go to its log.
+    echo "manual.sh: coverage lines in $LOG_DIR/sim_node.out" >&2
+    "$BIN/teleop_node" || true
+    cat "$LOG_DIR/sim_node.out"
+fi
