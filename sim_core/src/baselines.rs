@@ -46,7 +46,7 @@ pub struct LawnmowerConfig {
     pub footprint: [f64; 4],
     /// Distance between sweep lines, m.
     pub line_spacing_m: f64,
-    /// Distance kept from the footprint's edge, m.
+    /// Distance kept inside the footprint's edge, m (negative: the sweep runs beyond the edge).
     pub inset_m: f64,
     /// Waypoint reached when the magnet is this close, m.
     pub tolerance_m: f64,
@@ -117,8 +117,11 @@ pub fn lawnmower_for(env: &crate::env::CapsuleEnv) -> Lawnmower {
     let (lo, hi) = env.world().mesh().bounds();
     Lawnmower::new(LawnmowerConfig {
         footprint: [lo.x, lo.y, hi.x, hi.y],
-        line_spacing_m: 0.012,
-        inset_m: 0.008,
+        // Chosen by `cargo run --release -p sim_core --example lawnmower_scan` (seeds 0-4): lines 8 mm apart,
+        // running 3 cm beyond the stomach's footprint so the magnet pulls the capsule against the side
+        // walls and tilts it, which is what shows the walls.
+        line_spacing_m: 0.008,
+        inset_m: -0.03,
         tolerance_m: 0.001,
         max_speed_mps: env.config().world.actuator.max_speed_mps,
     })
