@@ -137,6 +137,8 @@ pub struct EpisodeSummary {
     pub coverage_trace: Vec<f64>,
     /// Why it ended.
     pub reason: String,
+    /// Wall time of the stepping loop (after the start handshake), s.
+    pub loop_wall_s: f64,
 }
 
 impl EpisodeSummary {
@@ -223,6 +225,7 @@ fn run_episode(
         ClockMode::Realtime => Box::new(OffsetClock { base: k0 as f64 * CONTROL_DT_S, inner: ScaledWallClock::new(config.rate) }),
         ClockMode::Lockstep => Box::new(SetClock::at(k0 as f64 * CONTROL_DT_S)),
     };
+    let loop_start = Instant::now();
     let mut latest: Option<(u64, Vec3)> = None;
     let mut reason = "time_limit".to_string();
     for i in 0..config.steps {
@@ -249,7 +252,7 @@ fn run_episode(
     // The step after the last one still gets its state published (done above); close the episode.
     let end = convert::step_time(*k);
     io.publish(Published::Episode(msgs::episode(*k, index, seed, start, end, &reason)));
-    let summary = EpisodeSummary { seed, coverage_trace, reason };
+    let summary = EpisodeSummary { seed, coverage_trace, reason, loop_wall_s: loop_start.elapsed().as_secs_f64() };
     let _ = writeln!(report, "{}", summary.json());
     let _ = report.flush();
     Ok(summary)

@@ -1,1 +1,131 @@
-fn main() {}
+//! `cargo run --release -p magscan_e2e --bin magscan_dds_bench` — the node suite's figures, over DDS on
+//! loopback (each node its own participant, in threads of this process):
+//! 1. lock-step closed-loop episode (1500 steps, sim + actuator + policy): wall time, median of 3;
+//! 2. command-to-pose latency in real-time mode (probe = policy): median and p99;
+//! 3. time to the first command for each of the 6 start orders of sim, actuator, policy.
+
+use std::collections::HashMap;
+use std::time::{Duration, Instant};
+
+use magscan_e2e::{sim_summaries, Graph, NodeKind};
+use magscan_msgs::geometry_msgs::{PoseStamped, Twist, Vector3};
+use magscan_msgs::nav_msgs::Odometry;
+use magscan_ros::{convert, drain, qos, RosArgs, RosNode, Waiter};
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[v.len() / 2]
+}
+
+fn percentile(v: &mut [f64], p: f64) -> f64 {
+    v.sort_by(|a, b| a.total_cmp(b));
+    v[((v.len() as f64 - 1.0) * p).round() as usize]
+}
+
+fn lockstep_episode(domain: u16, policy: &str) -> (f64, f64, f64) {
+    let t0 = Instant::now();
+    let mut g = Graph::new(domain);
+    g.start(NodeKind::Actuator, &["mode:=lockstep".into()]);
+    g.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={policy}")]);
+    g.start(NodeKind::Sim, &["mode:=lockstep".into(), "steps:=1500".into()]);
+    let r = g.finish(Duration::from_secs(300));
+    let s = sim_summaries(&r);
+    (s[0].loop_wall_s, t0.elapsed().as_secs_f64(), *s[0].coverage_trace.last().unwrap())
+}
+
+fn realtime_latency(domain: u16, steps: u64) -> Vec<f64> {
+    let mut g = Graph::new(domain);
+    g.start(NodeKind::Actuator, &["mode:=realtime".into()]);
+    let mut node = RosNode::new("latency_probe", &RosArgs::default(), &g.net, vec![]).unwrap();
+    let mut odom = node.subscription::<Odometry>("/capsule/odom", qos::ODOM).unwrap();
+    let mut pose = node.subscription::<PoseStamped>("/magnet/pose", qos::MAGNET_POSE).unwrap();
+    let cmd = node.publisher::<Twist>("/magnet/cmd_vel", qos::CMD_VEL).unwrap();
+    let mut w = Waiter::new().unwrap();
+    w.register(&mut odom).unwrap();
+    w.register(&mut pose).unwrap();
+    while cmd.get_subscription_count(node.inner()) == 0 {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    g.start(NodeKind::Sim, &["mode:=realtime".into(), format!("steps:={steps}"), "publish_mesh:=false".into()]);
+    let mut sent: HashMap<u64, Instant> = HashMap::new();
+    let mut lat = Vec::new();
+    let t0 = Instant::now();
+    while t0.elapsed() < Duration::from_secs_f64(steps as f64 * 0.1 + 20.0) && lat.len() < steps as usize - 1 {
+        w.wait(Duration::from_millis(5));
+        for o in drain(&odom) {
+            let k = convert::time_step(&o.header.stamp);
+            if let std::collections::hash_map::Entry::Vacant(e) = sent.entry(k) {
+                e.insert(Instant::now());
+                let x = if k % 20 < 10 { 0.02 } else { -0.02 };
+                cmd.publish(Twist { linear: Vector3 { x, y: 0.0, z: 0.0 }, angular: Vector3::default() }).unwrap();
+            }
+        }
+        for p in drain(&pose) {
+            let k = convert::time_step(&p.header.stamp);
+            if k > 0 {
+                if let Some(t) = sent.remove(&(k - 1)) {
+                    lat.push(t.elapsed().as_secs_f64());
+                }
+            }
+        }
+    }
+    let _ = g.finish(Duration::from_secs(30));
+    lat
+}
+
+fn first_command(domain: u16, order: [NodeKind; 3]) -> (f64, f64) {
+    let mut g = Graph::new(domain);
+    let mut node = RosNode::new("order_probe", &RosArgs::default(), &g.net, vec![]).unwrap();
+    let mut sub = node.subscription::<Twist>("/magnet/cmd_vel", qos::CMD_VEL).unwrap();
+    let mut w = Waiter::new().unwrap();
+    w.register(&mut sub).unwrap();
+    let t_first = Instant::now();
+    let mut t_last = Instant::now();
+    for k in order {
+        let p: Vec<String> = match k {
+            NodeKind::Sim => vec!["mode:=lockstep".into(), "steps:=20".into(), "publish_mesh:=false".into()],
+            NodeKind::Actuator => vec!["mode:=lockstep".into()],
+            NodeKind::Policy => vec!["mode:=lockstep".into(), "policy:=lawnmower".into()],
+        };
+        t_last = Instant::now();
+        g.start(k, &p);
+        std::thread::sleep(Duration::from_millis(500));
+    }
+    let got = loop {
+        if !drain(&sub).is_empty() {
+            break Instant::now();
+        }
+        w.wait(Duration::from_millis(5));
+        assert!(t_first.elapsed() < Duration::from_secs(60), "no command for order {order:?}");
+    };
+    let r = g.finish(Duration::from_secs(60));
+    assert_eq!(sim_summaries(&r)[0].coverage_trace.len(), 21);
+    ((got - t_last).as_secs_f64(), (got - t_first).as_secs_f64())
+}
+
+fn main() {
+    let policy = std::env::args().nth(1).unwrap_or_else(|| "lawnmower".to_string());
+    println!("# magscan DDS figures (loopback, one participant per node, policy {policy})");
+    let mut loops = Vec::new();
+    let mut totals = Vec::new();
+    for i in 0..3 {
+        let (l, t, c) = lockstep_episode(150 + i, &policy);
+        println!("lock-step episode {i}: loop {l:.3} s, with startup {t:.3} s, final coverage {c:.2} %");
+        loops.push(l);
+        totals.push(t);
+    }
+    println!("lock-step 1500-step episode wall time: median {:.3} s (loop), {:.3} s (incl. node startup)", median(&mut loops), median(&mut totals));
+    let mut lat = realtime_latency(160, 150);
+    println!(
+        "real-time command-to-pose latency ({} samples): median {:.3} ms, p99 {:.3} ms",
+        lat.len(),
+        1e3 * median(&mut lat.clone()),
+        1e3 * percentile(&mut lat, 0.99)
+    );
+    use NodeKind::*;
+    let orders = [[Sim, Actuator, Policy], [Sim, Policy, Actuator], [Actuator, Sim, Policy], [Actuator, Policy, Sim], [Policy, Sim, Actuator], [Policy, Actuator, Sim]];
+    for (i, o) in orders.iter().enumerate() {
+        let (from_last, from_first) = first_command(170 + i as u16, *o);
+        println!("start order {o:?}: first command {:.0} ms after the last node started ({:.0} ms after the first)", 1e3 * from_last, 1e3 * from_first);
+    }
+}

@@ -1,0 +1,217 @@
+"""Interop with a real DDS peer: Cyclone DDS (the `cyclonedds` wheel bundles the C library) subscribes
+to /capsule/odom, /coverage and /magnet/pose from our sim_node + magnet_actuator_node and publishes
+/magnet/cmd_vel that moves our actuator. Values are asserted, not just arrival. Both start orders.
+
+Loopback only: our nodes default to 127.0.0.1; Cyclone gets CYCLONEDDS_URI = shared/peers/cyclone_localhost.xml.
+Binaries: $MAGSCAN_BIN_DIR, else target/release or target/debug of this repo (built by tests/run_all.sh).
+"""
+
+
+import math
+import os
+import subprocess
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pytest
+
+REPO = Path(__file__).resolve().parents[2]
+PEERS = REPO.parent / "shared" / "peers" / "cyclone_localhost.xml"
+os.environ.setdefault("CYCLONEDDS_URI", PEERS.resolve().as_uri())
+
+from cyclonedds.core import Qos, Policy  # noqa: E402
+from cyclonedds.domain import DomainParticipant  # noqa: E402
+from cyclonedds.idl import IdlStruct  # noqa: E402
+from cyclonedds.idl.types import array, float64, int32, uint32  # noqa: E402
+from cyclonedds.pub import DataWriter  # noqa: E402
+from cyclonedds.sub import DataReader  # noqa: E402
+from cyclonedds.topic import Topic  # noqa: E402
+from cyclonedds.util import duration  # noqa: E402
+
+# ROS 2 types as DDS sees them (rosidl's `pkg::msg::dds_::Type_` names, final structs, plain CDR).
+
+
+@dataclass
+class Time(IdlStruct, typename="builtin_interfaces::msg::dds_::Time_"):
+    sec: int32 = 0
+    nanosec: uint32 = 0
+
+
+@dataclass
+class Header(IdlStruct, typename="std_msgs::msg::dds_::Header_"):
+    stamp: Time = field(default_factory=Time)
+    frame_id: str = ""
+
+
+@dataclass
+class Point(IdlStruct, typename="geometry_msgs::msg::dds_::Point_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+class Quaternion(IdlStruct, typename="geometry_msgs::msg::dds_::Quaternion_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+    w: float64 = 1.0
+
+
+@dataclass
+class Vector3(IdlStruct, typename="geometry_msgs::msg::dds_::Vector3_"):
+    x: float64 = 0.0
+    y: float64 = 0.0
+    z: float64 = 0.0
+
+
+@dataclass
+class Pose(IdlStruct, typename="geometry_msgs::msg::dds_::Pose_"):
+    position: Point = field(default_factory=Point)
+    orientation: Quaternion = field(default_factory=Quaternion)
+
+
+@dataclass
+class PoseStamped(IdlStruct, typename="geometry_msgs::msg::dds_::PoseStamped_"):
+    header: Header = field(default_factory=Header)
+    pose: Pose = field(default_factory=Pose)
+
+
+@dataclass
+class Twist(IdlStruct, typename="geometry_msgs::msg::dds_::Twist_"):
+    linear: Vector3 = field(default_factory=Vector3)
+    angular: Vector3 = field(default_factory=Vector3)
+
+
+@dataclass
+class PoseWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::PoseWithCovariance_"):
+    pose: Pose = field(default_factory=Pose)
+    covariance: array[float64, 36] = field(default_factory=lambda: [0.0] * 36)
+
+
+@dataclass
+class TwistWithCovariance(IdlStruct, typename="geometry_msgs::msg::dds_::TwistWithCovariance_"):
+    twist: Twist = field(default_factory=Twist)
+    covariance: array[float64, 36] = field(default_factory=lambda: [0.0] * 36)
+
+
+@dataclass
+class Odometry(IdlStruct, typename="nav_msgs::msg::dds_::Odometry_"):
+    header: Header = field(default_factory=Header)
+    child_frame_id: str = ""
+    pose: PoseWithCovariance = field(default_factory=PoseWithCovariance)
+    twist: TwistWithCovariance = field(default_factory=TwistWithCovariance)
+
+
+@dataclass
+class Coverage(IdlStruct, typename="magscan_msgs::msg::dds_::Coverage_"):
+    header: Header = field(default_factory=Header)
+    ratio: float64 = 0.0
+    seen: uint32 = 0
+    total: uint32 = 0
+    step_gain: float64 = 0.0
+
+
+MAX_SPEED = 0.05  # m/s, sim_core::world::default_actuator
+RELIABLE = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)), Policy.History.KeepLast(10), Policy.Durability.Volatile)
+
+
+def binary(name: str) -> str:
+    for d in [os.environ.get("MAGSCAN_BIN_DIR"), REPO / "target" / "release", REPO / "target" / "debug"]:
+        if d and (Path(d) / name).exists():
+            return str(Path(d) / name)
+    pytest.fail(f"{name} not built (cargo build -p {name})")
+
+
+def start_ours(domain, log_dir):
+    env = dict(os.environ, ROS_DOMAIN_ID=str(domain))
+    env.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)  # our default: localhost only
+    procs = []
+    for name, args in [
+        ("magnet_actuator_node", ["-p", "mode:=realtime"]),
+        ("sim_node", ["-p", "mode:=realtime", "-p", "rate:=2.0", "-p", "steps:=400", "-p", "publish_mesh:=false", "-p", "coverage_map_period_s:=0.0"]),
+    ]:
+        out = open(log_dir / f"{name}.log", "w")
+        procs.append(subprocess.Popen([binary(name), "--ros-args", *args], env=env, stdout=out, stderr=subprocess.STDOUT))
+    return procs
+
+
+def run_peer(domain, seconds):
+    dp = DomainParticipant(domain)
+    odom_r = DataReader(dp, Topic(dp, "rt/capsule/odom", Odometry, qos=RELIABLE), qos=RELIABLE)
+    cov_r = DataReader(dp, Topic(dp, "rt/coverage", Coverage, qos=RELIABLE), qos=RELIABLE)
+    pose_r = DataReader(dp, Topic(dp, "rt/magnet/pose", PoseStamped, qos=RELIABLE), qos=RELIABLE)
+    cmd_w = DataWriter(dp, Topic(dp, "rt/magnet/cmd_vel", Twist, qos=RELIABLE), qos=RELIABLE)
+    got = {"odom": [], "cov": [], "pose": []}
+    t0 = time.monotonic()
+    while time.monotonic() - t0 < seconds:
+        # +x at the speed limit and a bit more: the actuator must clamp it.
+        cmd_w.write(Twist(linear=Vector3(x=2 * MAX_SPEED, y=0.0, z=0.0)))
+        got["odom"] += odom_r.take(N=100)
+        got["cov"] += cov_r.take(N=100)
+        got["pose"] += pose_r.take(N=100)
+        time.sleep(0.02)
+    return got
+
+
+def stamp(h: Header) -> float:
+    return h.stamp.sec + h.stamp.nanosec * 1e-9
+
+
+def check(got: dict) -> None:
+    odom, cov, pose = got["odom"], got["cov"], got["pose"]
+    assert len(odom) >= 20 and len(cov) >= 20 and len(pose) >= 20, {k: len(v) for k, v in got.items()}
+    for o in odom:
+        assert o.header.frame_id == "world" and o.child_frame_id == "capsule"
+        q = o.pose.pose.orientation
+        assert abs(math.sqrt(q.x**2 + q.y**2 + q.z**2 + q.w**2) - 1.0) < 1e-6
+        p = o.pose.pose.position
+        assert all(math.isfinite(v) and abs(v) < 0.2 for v in (p.x, p.y, p.z))
+        # Control-step stamps: multiples of 0.1 s.
+        assert o.header.stamp.nanosec % 100_000_000 == 0
+    ts = [stamp(o.header) for o in odom]
+    assert ts == sorted(ts)
+    for c in cov:
+        assert c.total == 24822  # DESIGN.md: the built-in stomach's vertex count
+        assert c.ratio == c.seen / c.total
+        assert 0.0 < c.ratio <= 1.0
+    ratios = [c.ratio for c in cov]
+    assert ratios == sorted(ratios), "coverage never decreases within an episode"
+    # Our Twist moved the actuator: +x at the clamped speed (5 cm/s) once accelerated.
+    xs = [(stamp(p.header), p.pose.position.x) for p in pose]
+    (t_a, x_a), (t_b, x_b) = xs[len(xs) // 2], xs[-1]
+    assert t_b > t_a
+    v = (x_b - x_a) / (t_b - t_a)
+    at_wall = x_b >= 0.2 - 1e-12  # workspace edge
+    assert at_wall or abs(v - MAX_SPEED) < 1e-6, f"magnet x velocity {v} m/s"
+    assert x_b > xs[0][1]
+
+
+@pytest.mark.parametrize("peer_first", [False, True], ids=["ours_first", "cyclone_first"])
+def test_cyclone_peer_reads_our_sim_and_drives_our_actuator(tmp_path, peer_first):
+    domain = 41 if peer_first else 42
+    procs = []
+    try:
+        if peer_first:
+            import threading
+
+            result = {}
+            t = threading.Thread(target=lambda: result.update(run_peer(domain, 12.0)))
+            t.start()
+            time.sleep(1.0)
+            procs = start_ours(domain, tmp_path)
+            t.join()
+            got = result
+        else:
+            procs = start_ours(domain, tmp_path)
+            time.sleep(1.0)
+            got = run_peer(domain, 12.0)
+        for p in procs:
+            assert p.poll() is None, f"{p.args[0]} died: {(tmp_path / (Path(p.args[0]).name + '.log')).read_text()}"
+        check(got)
+    finally:
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            p.wait(timeout=10)
