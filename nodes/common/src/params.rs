@@ -25,12 +25,12 @@ pub fn apply_params<C: Serialize + DeserializeOwned>(
             continue;
         }
         let slot = lookup_mut(&mut tree, name).ok_or_else(|| {
-            format!("{node_name}: unknown parameter `{name}` (known: {})", known.join(", "))
+            format!("unknown parameter `{name}` for {node_name} (known: {})", known.join(", "))
         })?;
         *slot = coerce(slot, value.clone());
     }
     serde_json::from_value(tree.clone()).map_err(|e| {
-        format!("{node_name}: bad parameter value: {e} (given: {})", describe(overrides))
+        format!("bad parameter value for {node_name}: {e} (given: {})", describe(overrides))
     })
 }
 
@@ -127,7 +127,7 @@ mod tests {
     fn unknown_parameter_is_one_line_error_listing_known() {
         let o = BTreeMap::from([("sede".to_string(), json!(2))]);
         let e = apply_params("sim_node", &cfg(), &o).unwrap_err();
-        assert!(e.starts_with("sim_node: unknown parameter `sede`"), "{e}");
+        assert!(e.starts_with("unknown parameter `sede` for sim_node"), "{e}");
         assert!(e.contains("inner.gap_m") && !e.contains('\n'), "{e}");
         let o = BTreeMap::from([("inner".to_string(), json!(2))]);
         assert!(apply_params("n", &cfg(), &o).unwrap_err().contains("unknown parameter `inner`"));

@@ -147,3 +147,64 @@ pub fn action_to_command(action: &[f32], max_speed_mps: f64) -> [f64; 2] {
     };
     [c(0), c(1)]
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    struct Echo;
+    impl Policy for Echo {
+        fn act(&mut self, obs: &[f32]) -> Vec<f32> {
+            vec![obs[0], 2.0]
+        }
+        fn name(&self) -> String {
+            "echo".into()
+        }
+    }
+
+    fn core(mode: ClockMode) -> PolicyCore {
+        let observe: ObserveFn = Box::new(|c: &CapsuleObs, _m: &Vec3, _cov: f64, _k: u64| vec![c.step as f32 / 10.0]);
+        PolicyCore::new(mode, Box::new(Echo), observe, 0.05)
+    }
+
+    fn odom(step: u64) -> Input {
+        let z = Vec3::zeros();
+        Input::Odom(CapsuleObs { step, position: z, orientation: UnitQuaternion::identity(), linvel: z, angvel: z, body_linvel: z })
+    }
+
+    fn pose(step: u64) -> Input {
+        Input::MagnetPose { step, position: Vec3::zeros() }
+    }
+
+    #[test]
+    fn lockstep_acts_once_per_step_when_odometry_and_pose_of_that_step_are_in() {
+        let mut c = core(ClockMode::Lockstep);
+        assert_eq!(c.handle(odom(0)), None);
+        assert_eq!(c.handle(pose(0)), Some((0, [0.0, 0.05])));
+        // Republished state (the sim waits for a late joiner): no second command.
+        assert_eq!(c.handle(odom(0)), None);
+        assert_eq!(c.handle(pose(0)), None);
+        // Odometry of step 1 before its pose: wait for pose_1.
+        assert_eq!(c.handle(odom(1)), None);
+        let (k, cmd) = c.handle(pose(1)).unwrap();
+        assert_eq!(k, 1);
+        assert!((cmd[0] - 0.1f32 as f64 * 0.05).abs() < 1e-12, "action clamped to 1 → max speed: {cmd:?}");
+        assert_eq!(c.commands, 2);
+    }
+
+    #[test]
+    fn realtime_acts_on_each_new_odometry_with_the_newest_pose() {
+        let mut c = core(ClockMode::Realtime);
+        c.handle(pose(0));
+        assert!(c.handle(odom(0)).is_some());
+        assert!(c.handle(odom(1)).is_some(), "does not wait for pose_1");
+        assert!(c.handle(odom(1)).is_none());
+    }
+
+    #[test]
+    fn actions_map_like_the_environment() {
+        assert_eq!(action_to_command(&[0.5, -2.0], 0.05), [0.025, -0.05]);
+        assert_eq!(action_to_command(&[f32::NAN, f32::INFINITY], 0.05), [0.0, 0.0]);
+        assert_eq!(action_to_command(&[], 0.05), [0.0, 0.0]);
+    }
+}

@@ -149,3 +149,45 @@ impl Policy for ConstantPolicy {
         "constant".to_string()
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn missing_or_corrupt_checkpoints_are_one_line_errors() {
+        let w = WorldConfig::default();
+        let e = make_policy("/nonexistent/policy.safetensors", "paper", &w).err().unwrap();
+        assert!(e.contains("/nonexistent/policy.safetensors") && !e.contains('\n'), "{e}");
+        let dir = std::env::temp_dir().join(format!("magscan_policy_node_{}", std::process::id()));
+        std::fs::create_dir_all(&dir).unwrap();
+        let bad = dir.join("bad.safetensors");
+        std::fs::write(&bad, b"not a checkpoint").unwrap();
+        let e = make_policy(bad.to_str().unwrap(), "paper", &w).err().unwrap();
+        assert!(e.contains("bad.safetensors") && !e.contains('\n'), "{e}");
+        let _ = std::fs::remove_dir_all(&dir);
+        assert!(make_policy("constant:1", "paper", &w).is_err());
+        assert!(observer("extended").is_err());
+    }
+
+    #[test]
+    fn observation_equals_the_environments() {
+        let mut env = CapsuleEnv::new(EnvConfig::default()).unwrap();
+        use sim_core::env::Environment;
+        env.reset(3);
+        for _ in 0..5 {
+            env.step(&[0.7, -0.2]);
+        }
+        let s = env.world().capsule_state();
+        let c = CapsuleObs {
+            step: 5,
+            position: s.position,
+            orientation: s.orientation,
+            linvel: s.linvel,
+            angvel: s.angvel,
+            body_linvel: sim_core::env::body_velocity(&s),
+        };
+        let obs = observer("paper").unwrap()(&c, &env.world().magnet_position(), env.world().coverage().percent(), 5);
+        assert_eq!(obs, env.observation());
+    }
+}
