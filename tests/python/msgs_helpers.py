@@ -24,7 +24,8 @@ NUMPY_DTYPES = {
 
 def cargo_run(package: str, example: str, *args: str) -> str:
     """Run a Rust example of the workspace and return its stdout."""
-    cmd = ["cargo", "run", "-q", "-p", package, "--example", example, "--", *args]
+    # Release, like tests/run_all.sh's build, so nothing is compiled twice.
+    cmd = ["cargo", "run", "-q", "--release", "-p", package, "--example", example, "--", *args]
     out = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True,
                          env={**os.environ, "CARGO_TERM_COLOR": "never"})
     return out.stdout

@@ -76,8 +76,8 @@ def test_mcap_ros2_decodes_every_message(sample_bag):
 def test_sigkill_leaves_a_readable_bag(tmp_path):
     """Kill a writer that streams 1000 msg/s, flushing every 200 ms: the bag opens in both
     readers and holds, in order, at least every message flushed before the kill."""
-    subprocess.run(["cargo", "build", "-q", "-p", "recorder_node", "--example", "crash_writer"], cwd=REPO, check=True)
-    exe = REPO / "target" / "debug" / "examples" / "crash_writer"
+    subprocess.run(["cargo", "build", "-q", "--release", "-p", "recorder_node", "--example", "crash_writer"], cwd=REPO, check=True)
+    exe = REPO / "target" / "release" / "examples" / "crash_writer"
     bag = tmp_path / "killed"
     proc = subprocess.Popen([str(exe), str(bag), "1000", "200"], stdout=subprocess.PIPE, text=True)
     flushed = 0

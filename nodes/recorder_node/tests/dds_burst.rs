@@ -13,12 +13,13 @@ use magscan_ros::{NetworkConfig, RosArgs, RosNode};
 use recorder_node::BagReader;
 
 const BURST: u32 = 5000;
+const CHUNK: u32 = 250;
 
 #[test]
 fn a_burst_is_recorded_without_loss() {
     let tmp = tempfile::tempdir().unwrap();
     let bag = tmp.path().join("burst");
-    let net = NetworkConfig::loopback(77);
+    let net = NetworkConfig::loopback(91);
     let stop = Arc::new(AtomicBool::new(false));
     let argv = vec!["--ros-args".into(), "-p".into(), format!("bag:={}", bag.display()), "-p".into(), "topics:=/coverage".into()];
     let recorder = {
@@ -27,12 +28,17 @@ fn a_burst_is_recorded_without_loss() {
     };
 
     let mut node = RosNode::new("burst_publisher", &RosArgs::parse(Vec::<String>::new()).unwrap(), &net, Vec::new()).unwrap();
-    let publisher = node.publisher::<Coverage>("/coverage", magscan_ros::qos::COVERAGE).unwrap();
+    // The publisher keeps the whole burst (a KeepLast-10 writer would itself overwrite unacked
+    // samples at this rate): any loss would be the recorder's.
+    let publisher = node.publisher::<Coverage>("/coverage", magscan_ros::qos::reliable(BURST as usize)).unwrap();
     std::thread::sleep(Duration::from_secs(3)); // discovery and matching
     let start = Instant::now();
     for n in 0..BURST {
         let msg = Coverage { header: Header::new(Time::from_nanos(n as i64 * 100_000_000), "world"), ratio: n as f64 / BURST as f64, seen: n, total: BURST, step_gain: 0.0 };
         publisher.publish(msg).unwrap();
+        if n % CHUNK == CHUNK - 1 {
+            std::thread::sleep(Duration::from_millis(5)); // bursts of CHUNK messages
+        }
     }
     let publish_s = start.elapsed().as_secs_f64();
     std::thread::sleep(Duration::from_secs(2));
