@@ -33,7 +33,8 @@ build_nodes "${PKGS[@]}"
 case "$POLICY" in random|lawnmower|constant:*) ;; *) [ -f "$POLICY" ] || { echo "closed_loop.sh: policy checkpoint $POLICY not found" >&2; exit 1; } ;; esac
 
 if [ -n "$BAG" ]; then
-    start_node recorder_node "$BIN/recorder_node" --ros-args -p "output:=$BAG"
+    start_node recorder_node "$BIN/recorder_node" --ros-args -p "bag:=$BAG"
+    sleep 1 # let it discover the graph before the first samples
 fi
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p "mode:=$MODE"
 start_node policy_node "$BIN/policy_node" --ros-args -p "mode:=$MODE" -p "policy:=$POLICY"

@@ -29,7 +29,8 @@ PKGS=(-p sim_node -p magnet_actuator_node -p teleop_node)
 build_nodes "${PKGS[@]}"
 
 if [ -n "$BAG" ]; then
-    start_node recorder_node "$BIN/recorder_node" --ros-args -p "output:=$BAG"
+    start_node recorder_node "$BIN/recorder_node" --ros-args -p "bag:=$BAG"
+    sleep 1 # let it discover the graph before the first samples
 fi
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p mode:=realtime
 start_node sim_node "$BIN/sim_node" --ros-args -p mode:=realtime -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS"
