@@ -2,6 +2,7 @@
 
 use clap::{Parser, Subcommand};
 
+mod bag_cmds;
 mod learn_cmds;
 mod world_cmds;
 
@@ -24,7 +25,10 @@ enum Command {
     Train(learn_cmds::TrainArgs),
     /// The learning-rate study: one run per rate, overlay PNGs, PPO-vs-SAC comparison.
     Sweep(learn_cmds::SweepArgs),
-    // bag subcommands (compare, play) are added by nodes/magscan/src/bag_cmds.rs
+    /// Coverage at given times from bags (the paper's Table II), as a table or JSON, and a PNG.
+    Compare(bag_cmds::CompareArgs),
+    /// Republish a bag over DDS at its recorded timing (x rate).
+    Play(bag_cmds::PlayArgs),
 }
 
 fn main() {
@@ -35,6 +39,8 @@ fn main() {
         Command::Eval(a) => world_cmds::eval(a),
         Command::Train(a) => learn_cmds::train(a),
         Command::Sweep(a) => learn_cmds::sweep(a),
+        Command::Compare(a) => bag_cmds::compare(a),
+        Command::Play(a) => bag_cmds::play(a),
     };
     if let Err(e) = result {
         // One line naming the problem, never a panic.
