@@ -1,4 +1,4 @@
-# PPO, Table I hyperparameters, 1M steps (the budget of the shipped policy on the 2-core machine).
+# PPO with the paper's Table I hyperparameters, 500k steps: the budget of the shipped policy (2-core machine).
 behaviors:
   capsule:
     trainer_type: ppo
@@ -20,7 +20,7 @@ behaviors:
       extrinsic:
         gamma: 0.99
         strength: 1.0
-    max_steps: 1000000
+    max_steps: 500000
     time_horizon: 1024
     summary_freq: 16384
     checkpoint_interval: 100000
