@@ -8,8 +8,17 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 ROOT=$(pwd)
 
-if [ -z "${MAGSCAN_IN_NETNS:-}" ] && command -v unshare >/dev/null && unshare -n true 2>/dev/null; then
-  exec unshare -n env MAGSCAN_IN_NETNS=1 bash -c 'ip link set lo up 2>/dev/null || true; exec bash "$0" "$@"' "$0" "$@"
+if [ -z "${MAGSCAN_IN_NETNS:-}" ]; then
+  # Set-up needs the package registries, so it runs before entering the private namespace.
+  echo "== Python venv for the external-peer tests"
+  [ -x .venv/bin/python ] || python3 -m venv .venv
+  .venv/bin/python -m pip install -q --disable-pip-version-check -r tests/python/requirements.txt pytest==8.3.4
+  echo "== cargo fetch"
+  cargo fetch
+  if command -v unshare >/dev/null && unshare -n true 2>/dev/null; then
+    exec unshare -n env MAGSCAN_IN_NETNS=1 CARGO_NET_OFFLINE=true bash -c 'ip link set lo up 2>/dev/null || true; exec bash "$0" "$@"' "$0" "$@"
+  fi
+  export MAGSCAN_IN_NETNS=outside
 fi
 
 # Cyclone DDS peers: localhost-only config from shared/ (beside the checkout).
@@ -18,12 +27,6 @@ if [ -f "$ROOT/../shared/peers/cyclone_localhost.xml" ]; then
 fi
 export ROS_LOCALHOST_ONLY=1
 unset ROS_AUTOMATIC_DISCOVERY_RANGE
-
-echo "== Python venv for the external-peer tests"
-if [ ! -x .venv/bin/python ]; then
-  python3 -m venv .venv
-fi
-.venv/bin/python -m pip install -q --disable-pip-version-check -r tests/python/requirements.txt pytest==8.3.4
 
 echo "== cargo build (release)"
 cargo build --release --workspace --bins --examples
