@@ -1,0 +1,272 @@
+rosbag2_bagfile_information:
+  version: 5
+  storage_identifier: mcap
+  duration:
+    nanoseconds: 149997372909
+  starting_time:
+    nanoseconds_since_epoch: 1797230979227826478
+  message_count: 27143
+  topics_with_message_count:
+  - topic_metadata:
+      name: /capsule/camera/pose
+      type: geometry_msgs/msg/PoseStamped
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 1500
+  - topic_metadata:
+      name: /capsule/odom
+      type: nav_msgs/msg/Odometry
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 1500
+  - topic_metadata:
+      name: /clock
+      type: rosgraph_msgs/msg/Clock
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 1
+          reliability: 2
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 16475
+  - topic_metadata:
+      name: /coverage
+      type: magscan_msgs/msg/Coverage
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 1500
+  - topic_metadata:
+      name: /coverage/map
+      type: sensor_msgs/msg/PointCloud2
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 1
+          reliability: 2
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 150
+  - topic_metadata:
+      name: /episode
+      type: magscan_msgs/msg/Episode
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 1
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 2
+  - topic_metadata:
+      name: /magnet/cmd_vel
+      type: geometry_msgs/msg/Twist
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 1513
+  - topic_metadata:
+      name: /magnet/initial_pose
+      type: geometry_msgs/msg/PoseStamped
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 1
+  - topic_metadata:
+      name: /magnet/pose
+      type: geometry_msgs/msg/PoseStamped
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 1500
+  - topic_metadata:
+      name: /stomach/mesh
+      type: visualization_msgs/msg/Marker
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 1
+          reliability: 1
+          durability: 1
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 1
+  - topic_metadata:
+      name: /tf
+      type: tf2_msgs/msg/TFMessage
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 100
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 3000
+  - topic_metadata:
+      name: /tf_static
+      type: tf2_msgs/msg/TFMessage
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 1
+          reliability: 1
+          durability: 1
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 1
+  compression_format: ''
+  compression_mode: ''
+  relative_file_paths:
+  - manual_person_0.mcap
+  files:
+  - path: manual_person_0.mcap
+    starting_time:
+      nanoseconds_since_epoch: 1797230979227826478
+    duration:
+      nanoseconds: 149997372909
+    message_count: 27143
