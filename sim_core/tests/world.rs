@@ -4,7 +4,6 @@
 use sim_core::baselines::{lawnmower_for, Policy};
 use sim_core::env::{BatchedStep, CapsuleEnv, EnvConfig, Environment, VecEnv};
 use sim_core::mesh::TriMesh;
-use sim_core::physics::CapsuleState;
 use sim_core::rollout::run_episode;
 use sim_core::world::{World, WorldConfig};
 use sim_core::{UnitQuaternion, Vec3};
@@ -58,10 +57,6 @@ fn world_in_box(config: &WorldConfig, half: f64) -> World {
     World::with_meshes(config, m.clone(), m).unwrap()
 }
 
-fn rest(position: Vec3, orientation: UnitQuaternion<f64>) -> CapsuleState {
-    CapsuleState { position, orientation, linvel: Vec3::zeros(), angvel: Vec3::zeros() }
-}
-
 #[test]
 fn sinking_capsule_follows_gravity_buoyancy_and_drag_ode() {
     // No magnet (zero moment), a 1 m box of fluid: the capsule sinks from rest. Compare its velocity after
@@ -81,18 +76,14 @@ fn sinking_capsule_follows_gravity_buoyancy_and_drag_ode() {
     let c_lin = 6.0 * std::f64::consts::PI * p.fluid_viscosity_pa_s * r_eq;
     let c_quad = 0.5 * rho * p.drag_coefficient * std::f64::consts::PI * r * r;
     let weight = (m - rho * vol) * 9.81;
-    w.physics().config();
-    let mut world_state = rest(Vec3::zeros(), UnitQuaternion::identity());
-    world_state.position.z = 0.3;
-    // teleport via reset to a known state
-    let mut physics_world = w;
-    let magnet = physics_world.magnet_position();
-    // Place the capsule by stepping a fresh world: World::reset puts it at the deepest point (the centre).
-    physics_world.reset(0);
-    let z0 = physics_world.capsule_state().position.z;
+    // World::reset puts the capsule at rest at the deepest interior point (the box's centre).
+    w.reset(0);
+    let z0 = w.capsule_state().position.z;
+    let magnet = w.magnet_position();
     for _ in 0..5 {
-        physics_world.step_with_magnet(magnet);
+        w.step_with_magnet(magnet);
     }
+    let physics_world = w;
     let v_sim = -physics_world.capsule_state().linvel.z;
     let f = |v: f64| (weight - c_lin * v - c_quad * v * v) / m;
     let (mut v, dt) = (0.0, 1e-4);
@@ -104,8 +95,8 @@ fn sinking_capsule_follows_gravity_buoyancy_and_drag_ode() {
         v += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     }
     assert!(physics_world.capsule_state().position.z < z0);
+    // Fluid added mass is not modelled, so the ODE above has none either.
     assert!((v_sim - v).abs() < 0.02 * v, "sim {v_sim} m/s vs ODE {v} m/s");
-    let _ = world_state;
 }
 
 #[test]
@@ -195,9 +186,8 @@ fn batched_environments_match_sequential_ones() {
     let mut solo = CapsuleEnv::new(config).unwrap();
     assert_eq!(obs[1], solo.reset(101));
     let actions = vec![vec![0.3f32, -0.2], vec![-0.5f32, 0.7]];
-    let mut last: Vec<BatchedStep> = Vec::new();
     for _ in 0..30 {
-        last = vec_env.step(&actions);
+        let last: Vec<BatchedStep> = vec_env.step(&actions);
         let s = solo.step(&actions[1]);
         let done = s.terminated || s.truncated;
         assert_eq!(last[1].final_obs.is_some(), done);
