@@ -77,7 +77,9 @@ def test_sigkill_leaves_a_readable_bag(tmp_path):
     """Kill a writer that streams 1000 msg/s, flushing every 200 ms: the bag opens in both
     readers and holds, in order, at least every message flushed before the kill."""
     subprocess.run(["cargo", "build", "-q", "--release", "-p", "recorder_node", "--example", "crash_writer"], cwd=REPO, check=True)
-    exe = REPO / "target" / "release" / "examples" / "crash_writer"
+    # Honour CARGO_TARGET_DIR like cargo does (tests/run_all.sh builds the examples first).
+    target = Path(os.environ["CARGO_TARGET_DIR"]) if os.environ.get("CARGO_TARGET_DIR") else REPO / "target"
+    exe = target / "release" / "examples" / "crash_writer"
     bag = tmp_path / "killed"
     proc = subprocess.Popen([str(exe), str(bag), "1000", "200"], stdout=subprocess.PIPE, text=True)
     flushed = 0
