@@ -75,7 +75,7 @@ impl TeleopIo for DdsIo {
     }
 }
 
-/// `teleop_node [--keys FILE] [--ros-args -p speed:=0.01 ...]`.
+/// `teleop_node [--keys FILE] [--ros-args -p speed:=0.05 ...]`.
 pub fn main(argv: Vec<String>) -> Result<(), String> {
     let s = magscan_ros::startup(NODE_NAME, argv, TeleopConfig::default())?;
     let script = match s.args.user_args.as_slice() {

@@ -115,7 +115,7 @@ impl Teleop {
 /// One timed keystroke of a script.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct TimedKey {
-    /// Sim time of the keystroke, s since the node saw the first /clock.
+    /// Sim time of the keystroke (the /clock the sim publishes; an episode starts at 0), s.
     pub t_s: f64,
     /// The key.
     pub key: char,

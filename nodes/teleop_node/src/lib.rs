@@ -15,12 +15,18 @@ pub use keys::{parse_script, Teleop, TimedKey, TwistCmd};
 /// The node's name.
 pub const NODE_NAME: &str = "teleop_node";
 
-/// Parameters (`--ros-args -p speed:=0.01 ...`).
+/// The magnet's top speed with the default actuator limits (`sim_core::world::default_actuator`'s
+/// `max_speed_mps`), m/s: teleop's initial speed, so a held key drives the magnet as fast as it goes
+/// and the speed keys (z/x: −10 %) slow it from there.
+pub const MAGNET_TOP_SPEED_MPS: f64 = 0.1;
+
+/// Parameters (`--ros-args -p speed:=0.05 ...`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct TeleopConfig {
-    /// Initial linear speed, m/s (teleop_twist_keyboard's `speed`; its 0.5 m/s default is far above
-    /// the magnet's limit, so ours starts at 0.01 m/s — the actuator clamps anyway).
+    /// Initial linear speed, m/s (teleop_twist_keyboard's `speed`). Its 0.5 m/s default is clamped
+    /// to the magnet's 0.1 m/s by the actuator, so the first 16 presses of z (−10 % each) would change
+    /// nothing; ours starts at the magnet's top speed instead ([`MAGNET_TOP_SPEED_MPS`]).
     pub speed: f64,
     /// Initial angular speed, rad/s (published as angular.z; the magnet ignores it).
     pub turn: f64,
@@ -33,7 +39,7 @@ pub struct TeleopConfig {
 
 impl Default for TeleopConfig {
     fn default() -> Self {
-        TeleopConfig { speed: 0.01, turn: 1.0, repeat_rate_hz: 10.0, key_timeout_s: 0.0 }
+        TeleopConfig { speed: MAGNET_TOP_SPEED_MPS, turn: 1.0, repeat_rate_hz: 10.0, key_timeout_s: 0.0 }
     }
 }
 
@@ -183,7 +189,28 @@ mod tests {
         let first_x = io.sent.iter().find(|(_, c)| c.linear[0] > 0.0).unwrap().0;
         let first_y = io.sent.iter().find(|(_, c)| c.linear[1] > 0.0).unwrap().0;
         assert!((first_x - 0.2).abs() < 0.011 && (first_y - 0.5).abs() < 0.011, "{first_x} {first_y}");
-        assert!(io.sent.iter().filter(|(t, _)| *t > 0.55 && *t < 0.79).all(|(_, c)| c.linear == [0.0, 0.01, 0.0]));
+        assert!(io.sent.iter().filter(|(t, _)| *t > 0.55 && *t < 0.79).all(|(_, c)| c.linear == [0.0, MAGNET_TOP_SPEED_MPS, 0.0]));
         assert_eq!(io.sent.last().unwrap().1, TwistCmd::default());
+    }
+
+    /// Regression (the shipped manual bag reached 4 % coverage): teleop started at 0.01 m/s, a tenth
+    /// of the magnet's top speed, so a key held for 1.2 s moved the magnet 12 mm in a 140 mm stomach.
+    /// A held key must command the magnet's top speed, in every strafe direction, until the next key.
+    #[test]
+    fn regression_held_key_commands_the_magnets_top_speed_not_a_tenth_of_it() {
+        assert_eq!(TeleopConfig::default().speed, MAGNET_TOP_SPEED_MPS);
+        let script = parse_script("0.1 J\n1.3 <\n2.5 k\n").unwrap();
+        let mut io = FakeIo { t: Cell::new(0.0), keys: vec![], sent: vec![] };
+        run_script(&TeleopConfig::default(), &script, &mut io);
+        // Distance the commands ask for (velocity × time until the next command).
+        let mut travel = [0.0f64; 2];
+        for w in io.sent.windows(2) {
+            let dt = w[1].0 - w[0].0;
+            travel[0] += w[0].1.linear[0] * dt;
+            travel[1] += w[0].1.linear[1] * dt;
+        }
+        assert!((travel[1] - 0.12).abs() < 0.002 && (travel[0] + 0.12).abs() < 0.002, "{travel:?}");
+        // Republished often enough for the actuator's 200 ms watchdog.
+        assert!(io.sent.windows(2).all(|w| w[1].0 - w[0].0 < 0.2 - 0.05));
     }
 }

@@ -1,4 +1,4 @@
-//! `teleop_node [--keys FILE] [--ros-args -p speed:=0.01 -p repeat_rate_hz:=10.0 ...]`
+//! `teleop_node [--keys FILE] [--ros-args -p speed:=0.05 -p repeat_rate_hz:=10.0 ...]`
 
 fn main() {
     let argv: Vec<String> = std::env::args().skip(1).collect();
