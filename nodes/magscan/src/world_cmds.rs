@@ -178,6 +178,10 @@ pub struct EvalArgs {
     /// Observation set for scripted policies (a checkpoint says its own): paper or extended.
     #[arg(long, default_value = "paper")]
     observation: String,
+    /// How a checkpoint acts: `mean` (deterministic) or `sample[:SEED]` (ML-Agents' default inference: a
+    /// sample from the policy, reseeded each episode from SEED and the episode's seed).
+    #[arg(long, default_value = "mean")]
+    action_mode: magscan_policy::ActionMode,
     #[command(flatten)]
     world: WorldArgs,
 }
@@ -205,6 +209,9 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
     }
     let mut observation: ObsSet = a.observation.parse().map_err(anyhow::Error::msg)?;
     let mut checkpoint = None;
+    if matches!(a.policy.as_str(), "random" | "lawnmower") && a.action_mode != magscan_policy::ActionMode::Mean {
+        bail!("--action-mode applies to checkpoints, not to the scripted policy `{}`", a.policy);
+    }
     if !matches!(a.policy.as_str(), "random" | "lawnmower") {
         let p = magscan_policy::load_policy(&a.policy)?;
         if p.env_kind() != "capsule" {
@@ -220,7 +227,7 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
         ("lawnmower", _) => Box::new(lawnmower_for(&env)),
         (_, Some(p)) => {
             p.check_dims(observation.dim(), 2)?;
-            Box::new(p)
+            Box::new(p.with_mode(a.action_mode))
         }
         _ => unreachable!("checkpoint loaded above"),
     };

@@ -100,8 +100,17 @@ pub fn train_env(
     };
     let n = behavior.env_settings.num_envs;
     match env {
+        EnvSpec::Pendulum if behavior.env_settings.reward.is_some() => {
+            bail!("env_settings.reward applies to the capsule task only, not to pendulum")
+        }
         EnvSpec::Pendulum => trainer::train(vec![Pendulum::new(); n], behavior, &opts),
-        EnvSpec::Capsule(c) => trainer::train(CapsuleEnv::many(c.clone(), n)?, behavior, &opts),
+        EnvSpec::Capsule(c) => {
+            let mut c = c.clone();
+            if let Some(reward) = &behavior.env_settings.reward {
+                c.reward = reward.clone();
+            }
+            trainer::train(CapsuleEnv::many(c, n)?, behavior, &opts)
+        }
     }
 }
 

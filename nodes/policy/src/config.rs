@@ -24,6 +24,7 @@ use std::path::Path;
 
 use anyhow::{anyhow, bail, Context};
 use serde::{Deserialize, Serialize};
+use sim_core::env::RewardConfig;
 
 use crate::ppo::PpoHyperparameters;
 use crate::sac::SacHyperparameters;
@@ -144,11 +145,14 @@ pub struct EnvSettings {
     pub seed: u64,
     /// Threads that step the environments (extension; the networks always get one thread).
     pub num_threads: usize,
+    /// Capsule reward and termination rules (extension; absent = the paper's Algorithm 2 constants).
+    /// Saved with the config in every checkpoint, so the run can be told apart from a paper-reward run.
+    pub reward: Option<RewardConfig>,
 }
 
 impl Default for EnvSettings {
     fn default() -> Self {
-        EnvSettings { num_envs: 1, seed: 0, num_threads: 1 }
+        EnvSettings { num_envs: 1, seed: 0, num_threads: 1, reward: None }
     }
 }
 

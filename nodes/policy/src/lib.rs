@@ -14,7 +14,7 @@ pub mod ppo;
 pub mod sac;
 pub mod trainer;
 
-pub use policy::{load_policy, LoadedPolicy};
+pub use policy::{load_policy, ActionMode, LoadedPolicy};
 
 use sim_core::env::BatchedStep;
 

@@ -1,14 +1,49 @@
-//! A trained checkpoint as a controller: deterministic actions computed in plain Rust (no tensor
-//! library, a few µs per action, no thread pool), identical math to the training networks.
+//! A trained checkpoint as a controller, in plain Rust (no tensor library, a few µs per action, no
+//! thread pool), identical math to the training networks.
+//!
+//! Two ways to act ([`ActionMode`]): the distribution's mode (`Mean`, deterministic) or a sample from
+//! it (`Sample`, seeded, so a run is still reproducible). ML-Agents, the paper's toolkit, samples at
+//! inference unless `deterministic_inference` is set, so `Sample` is how the paper's policy ran; a
+//! policy without memory (the paper's observation has no clock and no coverage) can loop forever on
+//! its mean, and the noise is what moves it on.
 
 use std::path::Path;
 
 use anyhow::bail;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
 use sim_core::baselines::Policy;
 
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
 use crate::config::Activation;
 use crate::networks::{plain_mlp_forward, PlainLinear, RunningNorm};
+
+/// How a loaded policy turns its action distribution into an action.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+pub enum ActionMode {
+    /// The distribution's mean (PPO clip(mean, ±1), SAC tanh(mean)): deterministic.
+    #[default]
+    Mean,
+    /// A sample (PPO clip(mean + σ·z, ±1), SAC tanh(mean + σ·z)) from a ChaCha8 stream seeded with this value.
+    Sample(u64),
+}
+
+impl std::str::FromStr for ActionMode {
+    type Err = String;
+
+    /// `mean`, or `sample` (seed 0), or `sample:SEED`.
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.split_once(':') {
+            None if s == "mean" => Ok(ActionMode::Mean),
+            None if s == "sample" => Ok(ActionMode::Sample(0)),
+            Some(("sample", seed)) => {
+                seed.parse().map(ActionMode::Sample).map_err(|_| format!("action mode `{s}`: seed `{seed}` is not an unsigned integer"))
+            }
+            _ => Err(format!("unknown action mode `{s}`, expected `mean`, `sample` or `sample:SEED`")),
+        }
+    }
+}
 
 /// A checkpoint's actor, ready to act.
 #[derive(Clone, Debug)]
@@ -17,6 +52,11 @@ pub struct LoadedPolicy {
     norm: RunningNorm,
     actor: Vec<PlainLinear>,
     activation: Activation,
+    /// PPO's state-independent log σ (empty for SAC, whose actor outputs it).
+    ppo_log_std: Vec<f32>,
+    mode: ActionMode,
+    /// `Some` in `ActionMode::Sample`.
+    rng: Option<ChaCha8Rng>,
 }
 
 /// Loads a checkpoint written by `magscan train`; errors are one line naming the file and problem.
@@ -36,7 +76,28 @@ impl LoadedPolicy {
             other => bail!("unknown algorithm `{other}`"),
         };
         let actor = ck.get_layers("actor", m.obs_dim, outputs)?;
-        Ok(LoadedPolicy { meta: m.clone(), norm: ck.norm.clone(), actor, activation: ck.activation() })
+        let ppo_log_std = if m.algo == "ppo" { ck.get("actor.log_std", &[m.action_dim])? } else { Vec::new() };
+        Ok(LoadedPolicy { meta: m.clone(), norm: ck.norm.clone(), actor, activation: ck.activation(), ppo_log_std, mode: ActionMode::Mean, rng: None })
+    }
+
+    /// The same policy acting in `mode` (a `Sample` mode restarts its random stream from the seed).
+    pub fn with_mode(mut self, mode: ActionMode) -> Self {
+        self.set_mode(mode);
+        self
+    }
+
+    /// Switches to `mode` (a `Sample` mode restarts its random stream from the seed).
+    pub fn set_mode(&mut self, mode: ActionMode) {
+        self.mode = mode;
+        self.rng = match mode {
+            ActionMode::Mean => None,
+            ActionMode::Sample(seed) => Some(ChaCha8Rng::seed_from_u64(seed)),
+        };
+    }
+
+    /// How it acts.
+    pub fn mode(&self) -> ActionMode {
+        self.mode
     }
 
     /// Environment kind it was trained on ("capsule", "pendulum").
@@ -83,23 +144,62 @@ impl LoadedPolicy {
 
     /// The deterministic action: PPO clip(mean, ±1), SAC tanh(mean).
     pub fn action(&self, obs: &[f32]) -> Vec<f32> {
+        let (mean, _) = self.distribution(obs);
+        self.squash(mean)
+    }
+
+    /// The action in the policy's mode: `action` in `Mean`, one sample in `Sample`.
+    pub fn next_action(&mut self, obs: &[f32]) -> Vec<f32> {
+        let (mut u, log_std) = self.distribution(obs);
+        if let Some(rng) = &mut self.rng {
+            for (u, ls) in u.iter_mut().zip(&log_std) {
+                let z: f32 = StandardNormal.sample(rng);
+                *u += ls.exp() * z;
+            }
+        }
+        self.squash(u)
+    }
+
+    /// The Gaussian's mean and log σ before squashing (SAC's log σ clamped as in training).
+    pub fn distribution(&self, obs: &[f32]) -> (Vec<f32>, Vec<f32>) {
         let x = self.norm.apply(obs);
         let out = plain_mlp_forward(&self.actor, self.activation, &x);
         let n = self.meta.action_dim;
         if self.meta.algo == "sac" {
-            out[..n].iter().map(|m| m.tanh()).collect()
+            let log_std = out[n..2 * n].iter().map(|v| v.clamp(crate::sac::LOG_STD_MIN as f32, crate::sac::LOG_STD_MAX as f32)).collect();
+            (out[..n].to_vec(), log_std)
         } else {
-            out[..n].iter().map(|m| m.clamp(-1.0, 1.0)).collect()
+            (out[..n].to_vec(), self.ppo_log_std.clone())
+        }
+    }
+
+    fn squash(&self, u: Vec<f32>) -> Vec<f32> {
+        if self.meta.algo == "sac" {
+            u.into_iter().map(f32::tanh).collect()
+        } else {
+            u.into_iter().map(|v| v.clamp(-1.0, 1.0)).collect()
         }
     }
 }
 
 impl Policy for LoadedPolicy {
+    /// In `Sample` mode, restarts the noise from (mode seed, episode seed), so an episode's actions do not
+    /// depend on which episodes ran before it.
+    fn reset(&mut self, episode_seed: u64) {
+        if let ActionMode::Sample(seed) = self.mode {
+            // Odd multiplier (golden ratio) spreads nearby episode seeds; distinct from the env's stream.
+            self.rng = Some(ChaCha8Rng::seed_from_u64(seed ^ episode_seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)));
+        }
+    }
+
     fn act(&mut self, obs: &[f32]) -> Vec<f32> {
-        self.action(obs)
+        self.next_action(obs)
     }
 
     fn name(&self) -> String {
-        self.meta.algo.clone()
+        match self.mode {
+            ActionMode::Mean => self.meta.algo.clone(),
+            ActionMode::Sample(_) => format!("{}-sample", self.meta.algo),
+        }
     }
 }

@@ -9,7 +9,8 @@ use magscan_policy::pendulum::Pendulum;
 use magscan_policy::ppo::gae;
 use magscan_policy::sac::Sac;
 use magscan_policy::trainer::{self, TrainOptions};
-use magscan_policy::{load_policy, Algorithm};
+use magscan_policy::{load_policy, ActionMode, Algorithm};
+use sim_core::baselines::Policy;
 
 fn repo_root() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
@@ -138,7 +139,7 @@ fn shipped_configs_parse_with_table_one_values() {
     let sac = magscan_policy::config::load_config(&root.join("sac.yaml")).unwrap();
     let Trainer::Sac(h) = &sac.trainer else { panic!("sac.yaml is SAC") };
     assert_eq!((h.batch_size, h.buffer_size, h.learning_rate, h.tau), (512, 512_000, 5e-4, 0.005));
-    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml"] {
+    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_sac_500k.yaml"] {
         magscan_policy::config::load_config(&root.join(f)).unwrap();
     }
 }
@@ -221,4 +222,62 @@ fn smoke_training_on_pendulum_improves_the_return() {
     assert!(out.join("curves/cumulative_reward.png").exists());
     // A second run into the same directory is refused rather than overwriting it.
     assert!(trainer::train(vec![Pendulum::new()], &b, &opts).unwrap_err().to_string().contains("already holds a run"));
+}
+
+#[test]
+fn sampled_actions_follow_the_policy_distribution_and_replay_per_episode() {
+    assert_eq!("mean".parse::<ActionMode>(), Ok(ActionMode::Mean));
+    assert_eq!("sample".parse::<ActionMode>(), Ok(ActionMode::Sample(0)));
+    assert_eq!("sample:42".parse::<ActionMode>(), Ok(ActionMode::Sample(42)));
+    for bad in ["sample:-1", "noisy", "mean:3"] {
+        let e = bad.parse::<ActionMode>().unwrap_err();
+        assert!(e.contains(bad) && !e.contains('\n'), "{e}");
+    }
+
+    let dir = tempfile::tempdir().unwrap();
+    let (b, mut sac) = small_sac();
+    sac.fill_random(256);
+    sac.update_once(0);
+    let path = dir.path().join("p.safetensors");
+    sac.checkpoint(meta(&b)).save(&path).unwrap();
+    let obs = [0.3f32, -0.7, 1.5];
+
+    let mut mean_policy = load_policy(&path).unwrap();
+    assert_eq!(mean_policy.act(&obs), mean_policy.action(&obs), "mean mode is the deterministic action");
+
+    // SAC samples tanh(u), u ~ N(mean, σ): atanh(a) standardised has mean 0 and variance 1.
+    let mut p = load_policy(&path).unwrap().with_mode(ActionMode::Sample(3));
+    let (mean, log_std) = p.distribution(&obs);
+    let n = 4000;
+    let z: Vec<f64> = (0..n)
+        .map(|_| {
+            let a = f64::from(p.act(&obs)[0]).clamp(-1.0 + 1e-7, 1.0 - 1e-7);
+            (a.atanh() - f64::from(mean[0])) / f64::from(log_std[0]).exp()
+        })
+        .collect();
+    let m = z.iter().sum::<f64>() / n as f64;
+    let var = z.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / n as f64;
+    assert!(m.abs() < 0.08 && (var - 1.0).abs() < 0.1, "standardised samples: mean {m}, variance {var}");
+
+    // Reset with the same episode seed replays the same actions; another episode seed gives others.
+    p.reset(11);
+    let first: Vec<Vec<f32>> = (0..5).map(|_| p.act(&obs)).collect();
+    p.reset(12);
+    let other: Vec<Vec<f32>> = (0..5).map(|_| p.act(&obs)).collect();
+    p.reset(11);
+    let again: Vec<Vec<f32>> = (0..5).map(|_| p.act(&obs)).collect();
+    assert_eq!(first, again);
+    assert_ne!(first, other);
+}
+
+#[test]
+fn env_settings_reward_overrides_the_paper_constants_and_names_bad_keys() {
+    let text = "behaviors:\n  b:\n    trainer_type: ppo\nenv_settings:\n  reward: {out_of_bounds_penalty: -2.0}\n";
+    let b = parse_config(text, "x.yaml").unwrap();
+    let reward = b.env_settings.reward.expect("reward section read");
+    assert_eq!(reward.out_of_bounds_penalty, -2.0);
+    assert_eq!(reward.idle_penalty, sim_core::env::RewardConfig::default().idle_penalty, "other constants stay the paper's");
+    let bad = "behaviors:\n  b:\n    trainer_type: ppo\nenv_settings:\n  reward: {out_of_bound_penalty: -2.0}\n";
+    let e = parse_config(bad, "x.yaml").unwrap_err().to_string();
+    assert!(e.contains("out_of_bound_penalty") && !e.contains('\n'), "{e}");
 }
