@@ -29,7 +29,8 @@ export ROS_LOCALHOST_ONLY=1
 unset ROS_AUTOMATIC_DISCOVERY_RANGE
 
 echo "== cargo build (release)"
-cargo build --release --workspace --bins --examples
+# --benches: compile-checks the criterion benches (they are run by hand: `cargo bench -p ...`).
+cargo build --release --workspace --bins --examples --benches
 
 echo "== cargo test (release)"
 cargo test --release --workspace --no-fail-fast

@@ -1,0 +1,47 @@
+#!/usr/bin/env bash
+# Re-measures the shipped capsule policies (the figures in nodes/policy/README.md and the README):
+# 20 episodes from seeds 1000000.. (training used seeds from 0), for each policy in both action modes
+# (mean = deterministic; sample = ML-Agents' default inference), on the default stomach and on unseen
+# seeded shapes (builtin:1..5, 4 episodes each = 20). Writes eval_*.json beside each policy.
+# Usage: bash nodes/policy/trained/evaluate.sh [POLICY_DIR...]   (default: ppo ppo_extended sac)
+set -euo pipefail
+HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
+REPO="$(cd "$HERE/../../.." && pwd)"
+MAGSCAN="${MAGSCAN:-$REPO/target/release/magscan}"
+[ -x "$MAGSCAN" ] || (cd "$REPO" && cargo build -q --release -p magscan)
+SEED=1000000
+EPISODES="${EPISODES:-20}"  # a multiple of the number of shapes
+SHAPES=(1 2 3 4 5)
+summary() { python3 -c 'import json,sys; m=json.load(open(sys.argv[1]))["mean_coverage_at"]; print("%6.2f %6.2f %6.2f" % (m["60"], m["120"], m["150"]))' "$1"; }
+dirs=("$@")
+[ ${#dirs[@]} -gt 0 ] || dirs=(ppo ppo_extended sac)
+printf '%-14s %-7s %-8s %6s %6s %6s\n' policy mode stomach 60s 120s 150s
+for d in "${dirs[@]}"; do
+    dir="$HERE/$d"
+    for mode in mean sample; do
+        am="$mode"; [ "$mode" = sample ] && am="sample:0"
+        out="$dir/eval_${mode}_seed$SEED.json"
+        "$MAGSCAN" eval --policy "$dir/policy.safetensors" --episodes $EPISODES --seed $SEED --action-mode "$am" --json >"$out"
+        printf '%-14s %-7s %-8s %s\n' "$d" "$mode" default "$(summary "$out")"
+        # Unseen shapes: one JSON per shape, then the mean over all 20 episodes.
+        parts=()
+        for s in "${SHAPES[@]}"; do
+            part="$dir/.unseen_${mode}_$s.json"
+            "$MAGSCAN" eval --policy "$dir/policy.safetensors" --episodes $((EPISODES / ${#SHAPES[@]})) --seed $((SEED + 100 * s)) \
+                --stomach "builtin:$s" --action-mode "$am" --json >"$part"
+            parts+=("$part")
+        done
+        out="$dir/eval_${mode}_unseen_builtin1-5.json"
+        python3 - "$out" "${parts[@]}" <<'PY'
+import json, sys
+out, parts = sys.argv[1], sys.argv[2:]
+runs = [json.load(open(p)) for p in parts]
+eps = [e for r in runs for e in r["episodes"]]
+mean = {t: sum(e["coverage_at"][t] for e in eps) / len(eps) for t in ("60", "120", "150")}
+json.dump({"policy": runs[0]["policy"], "stomachs": [f"builtin:{i + 1}" for i in range(len(runs))],
+           "episodes": eps, "mean_coverage_at": mean}, open(out, "w"))
+PY
+        rm -f "${parts[@]}"
+        printf '%-14s %-7s %-8s %s\n' "$d" "$mode" unseen "$(summary "$out")"
+    done
+done
