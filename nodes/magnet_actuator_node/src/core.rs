@@ -9,7 +9,10 @@
 //!   each pair advances the actuator once with the capsule z of `odom_k` and publishes `pose_{k+1}`.
 //! * Real time: after `odom_k`, the actuator advances for step k as soon as a command arrives, or
 //!   when the clock passes `t_k + realtime_wait_s`, whichever is first, using the newest command
-//!   unless it is older than `cmd_timeout_s` (then the magnet is commanded to stop).
+//!   unless it is older than `cmd_timeout_s` (then the magnet is commanded to stop). A command that
+//!   overtakes its odometry (the policy answered `odom_k` before this node's copy of it arrived:
+//!   another command arrived after step k-1 was released by its own command) releases step k as
+//!   soon as `odom_k` arrives, instead of waiting for the deadline.
 //! * A NaN/inf command is rejected (counted, logged); the actuator decelerates to a stop instead.
 
 use std::collections::VecDeque;
@@ -113,6 +116,10 @@ pub struct ActuatorCore {
     cmds: VecDeque<[f64; 2]>,
     /// Odometry (step, capsule z) waiting for a command (lock-step) or for the deadline (real time).
     odoms: VecDeque<(u64, f64)>,
+    /// Real time: a command arrived since the last advance.
+    unused_cmd: bool,
+    /// Real time: the last advance was released by a fresh command (not by the deadline).
+    last_by_cmd: bool,
     stale_reported: bool,
     stats: Stats,
 }
@@ -129,6 +136,8 @@ impl ActuatorCore {
             latest_cmd: None,
             cmds: VecDeque::new(),
             odoms: VecDeque::new(),
+            unused_cmd: false,
+            last_by_cmd: false,
             stale_reported: false,
             stats: Stats::default(),
         }
@@ -161,6 +170,7 @@ impl ActuatorCore {
                 self.cmds.clear();
                 self.odoms.retain(|(k, _)| *k >= step);
                 self.latest_cmd = None;
+                self.last_by_cmd = false;
                 self.pump(&mut out);
             }
             Input::Clock(t) => {
@@ -187,10 +197,12 @@ impl ActuatorCore {
                     ClockMode::Realtime => {
                         self.latest_cmd = Some((cmd, self.now_s));
                         self.stale_reported = false;
+                        self.unused_cmd = true;
                         // A fresh command releases the pending step at once.
                         if self.actuator.is_some() {
                             if let Some((k, z)) = self.odoms.pop_front() {
                                 self.advance(k, cmd, z, &mut out);
+                                self.last_by_cmd = true;
                             }
                         }
                     }
@@ -211,6 +223,13 @@ impl ActuatorCore {
                     while let Some((k, z)) = self.odoms.pop_front() {
                         let cmd = self.current_cmd(&mut out);
                         self.advance(k, cmd, z, &mut out);
+                        self.last_by_cmd = false;
+                    }
+                    if self.unused_cmd && self.last_by_cmd {
+                        // This step's command overtook its odometry: release the step now.
+                        let cmd = self.current_cmd(&mut out);
+                        self.advance(step, cmd, capsule_position.z, &mut out);
+                        return out;
                     }
                 }
                 self.odoms.push_back((step, capsule_position.z));
@@ -251,6 +270,7 @@ impl ActuatorCore {
             self.odoms.pop_front();
             let cmd = self.current_cmd(out);
             self.advance(k, cmd, z, out);
+            self.last_by_cmd = false;
         }
     }
 
@@ -276,6 +296,7 @@ impl ActuatorCore {
         let Some(a) = self.actuator.as_mut() else { return };
         // A non-finite command makes `advance` decelerate to a stop; it was already counted.
         let _ = a.advance(cmd, capsule_z, magscan_ros::stamp::CONTROL_DT_S);
+        self.unused_cmd = false;
         self.step = k + 1;
         self.stats.poses += 1;
         out.push(Output::Pose { step: k + 1, position: a.state.position });
@@ -412,6 +433,26 @@ mod tests {
         let out = core.handle(Input::Clock(0.15));
         assert_eq!(poses(&out)[0].0, 2);
         assert!(core.actuator.as_ref().unwrap().state.velocity.x > 0.0);
+    }
+
+    #[test]
+    fn realtime_a_command_overtaking_its_odometry_releases_the_step_on_arrival() {
+        let mut core = ActuatorCore::new(config(ClockMode::Realtime));
+        start(&mut core, 0.0);
+        core.handle(odom(0, 0.0));
+        assert_eq!(poses(&core.handle(Input::Cmd([0.01, 0.0])))[0].0, 1, "step 0 released by its command");
+        // cmd_1 arrives before this node's copy of odom_1: step 1 goes at once, with cmd_1.
+        assert!(poses(&core.handle(Input::Cmd([0.02, 0.0]))).is_empty());
+        let out = core.handle(odom(1, 0.0));
+        assert_eq!(poses(&out)[0].0, 2);
+        assert_eq!(core.actuator.as_ref().unwrap().state.velocity.x, 0.02);
+        // A step released by the deadline: a command after it is late (for that step), so the next
+        // step waits for its own command as usual.
+        core.handle(odom(2, 0.0));
+        assert_eq!(poses(&core.handle(Input::Clock(0.25)))[0].0, 3);
+        core.handle(Input::Cmd([0.0, 0.0]));
+        assert!(poses(&core.handle(odom(3, 0.0))).is_empty(), "waits for cmd_3 or the deadline");
+        assert_eq!(poses(&core.handle(Input::Cmd([0.01, 0.0])))[0].0, 4);
     }
 
     #[test]

@@ -1,4 +1,5 @@
-//! `cargo run --release -p magscan_e2e --bin magscan_dds_bench` — the node suite's figures, over DDS on
+//! `cargo run --release -p magscan_e2e --bin magscan_dds_bench [POLICY] [--runs N] [--latency-steps N]
+//! [--only lockstep|latency|orders]` — the node suite's figures, over DDS on
 //! loopback (each node its own participant, in threads of this process):
 //! 1. lock-step closed-loop episode (1500 steps, sim + actuator + policy): wall time, median of 3;
 //! 2. command-to-pose latency in real-time mode (probe = policy): median and p99;
@@ -80,8 +81,18 @@ fn first_command(domain: u16, order: [NodeKind; 3]) -> (f64, f64) {
     let mut w = Waiter::new().unwrap();
     w.register(&mut sub).unwrap();
     let t_first = Instant::now();
-    let mut t_last = Instant::now();
-    for k in order {
+    let mut t_last = t_first;
+    let mut got = None;
+    // Watches /magnet/cmd_vel until `until` (or the first command).
+    let mut watch = |until: Instant, got: &mut Option<Instant>| {
+        while got.is_none() && Instant::now() < until {
+            w.wait(Duration::from_millis(1));
+            if !drain(&sub).is_empty() {
+                *got = Some(Instant::now());
+            }
+        }
+    };
+    for (i, k) in order.into_iter().enumerate() {
         let p: Vec<String> = match k {
             NodeKind::Sim => vec!["mode:=lockstep".into(), "steps:=20".into(), "publish_mesh:=false".into()],
             NodeKind::Actuator => vec!["mode:=lockstep".into()],
@@ -89,43 +100,89 @@ fn first_command(domain: u16, order: [NodeKind; 3]) -> (f64, f64) {
         };
         t_last = Instant::now();
         g.start(k, &p);
-        std::thread::sleep(Duration::from_millis(500));
-    }
-    let got = loop {
-        if !drain(&sub).is_empty() {
-            break Instant::now();
+        if i < 2 {
+            watch(t_last + Duration::from_millis(500), &mut got);
         }
-        w.wait(Duration::from_millis(5));
-        assert!(t_first.elapsed() < Duration::from_secs(60), "no command for order {order:?}");
-    };
+    }
+    watch(t_first + Duration::from_secs(60), &mut got);
+    let got = got.unwrap_or_else(|| panic!("no command for order {order:?}"));
     let r = g.finish(Duration::from_secs(60));
     assert_eq!(sim_summaries(&r)[0].coverage_trace.len(), 21);
     ((got - t_last).as_secs_f64(), (got - t_first).as_secs_f64())
 }
 
-fn main() {
-    let policy = std::env::args().nth(1).unwrap_or_else(|| "lawnmower".to_string());
-    println!("# magscan DDS figures (loopback, one participant per node, policy {policy})");
-    let mut loops = Vec::new();
-    let mut totals = Vec::new();
-    for i in 0..3 {
-        let (l, t, c) = lockstep_episode(150 + i, &policy);
-        println!("lock-step episode {i}: loop {l:.3} s, with startup {t:.3} s, final coverage {c:.2} %");
-        loops.push(l);
-        totals.push(t);
+/// `[POLICY] [--runs N] [--latency-steps N] [--only lockstep|latency|orders]`
+struct Opts {
+    policy: String,
+    runs: u16,
+    latency_steps: u64,
+    only: Option<String>,
+}
+
+fn opts() -> Result<Opts, String> {
+    let mut o = Opts { policy: "lawnmower".to_string(), runs: 3, latency_steps: 150, only: None };
+    let mut args = std::env::args().skip(1);
+    while let Some(a) = args.next() {
+        let mut value = |name: &str| args.next().ok_or_else(|| format!("{name} needs a value"));
+        match a.as_str() {
+            "--runs" => o.runs = value("--runs")?.parse().map_err(|e| format!("--runs: {e}"))?,
+            "--latency-steps" => o.latency_steps = value("--latency-steps")?.parse().map_err(|e| format!("--latency-steps: {e}"))?,
+            "--only" => o.only = Some(value("--only")?),
+            s if s.starts_with("--") => return Err(format!("unknown option {s}")),
+            s => o.policy = s.to_string(),
+        }
     }
-    println!("lock-step 1500-step episode wall time: median {:.3} s (loop), {:.3} s (incl. node startup)", median(&mut loops), median(&mut totals));
-    let mut lat = realtime_latency(160, 150);
-    println!(
-        "real-time command-to-pose latency ({} samples): median {:.3} ms, p99 {:.3} ms",
-        lat.len(),
-        1e3 * median(&mut lat.clone()),
-        1e3 * percentile(&mut lat, 0.99)
-    );
-    use NodeKind::*;
-    let orders = [[Sim, Actuator, Policy], [Sim, Policy, Actuator], [Actuator, Sim, Policy], [Actuator, Policy, Sim], [Policy, Sim, Actuator], [Policy, Actuator, Sim]];
-    for (i, o) in orders.iter().enumerate() {
-        let (from_last, from_first) = first_command(170 + i as u16, *o);
-        println!("start order {o:?}: first command {:.0} ms after the last node started ({:.0} ms after the first)", 1e3 * from_last, 1e3 * from_first);
+    if o.runs == 0 || o.latency_steps < 10 {
+        return Err("--runs must be >= 1 and --latency-steps >= 10".to_string());
+    }
+    Ok(o)
+}
+
+fn main() {
+    let o = opts().unwrap_or_else(|e| {
+        eprintln!("magscan_dds_bench: error: {e}");
+        std::process::exit(2)
+    });
+    let run = |what: &str| o.only.as_deref().is_none_or(|x| x == what);
+    println!("# magscan DDS figures (loopback, one participant per node, policy {})", o.policy);
+    if run("lockstep") {
+        let mut loops = Vec::new();
+        let mut totals = Vec::new();
+        for i in 0..o.runs {
+            let (l, t, c) = lockstep_episode(150 + i, &o.policy);
+            println!("lock-step episode {i}: loop {l:.3} s, with startup {t:.3} s, final coverage {c:.2} %");
+            loops.push(l);
+            totals.push(t);
+        }
+        println!(
+            "lock-step 1500-step episode wall time, median of {}: {:.3} s (loop alone), {:.3} s (incl. node start and world build)",
+            o.runs,
+            median(&mut loops),
+            median(&mut totals)
+        );
+    }
+    if run("latency") {
+        let mut lat = realtime_latency(140, o.latency_steps);
+        let n = lat.len();
+        let slow = lat.iter().filter(|l| **l > 0.010).count();
+        println!(
+            "real-time command-to-pose latency ({n} samples): median {:.3} ms, p90 {:.3} ms, p99 {:.3} ms, max {:.3} ms, {slow} above 10 ms",
+            1e3 * median(&mut lat),
+            1e3 * percentile(&mut lat, 0.90),
+            1e3 * percentile(&mut lat, 0.99),
+            1e3 * percentile(&mut lat, 1.0)
+        );
+    }
+    if run("orders") {
+        use NodeKind::*;
+        let orders = [[Sim, Actuator, Policy], [Sim, Policy, Actuator], [Actuator, Sim, Policy], [Actuator, Policy, Sim], [Policy, Sim, Actuator], [Policy, Actuator, Sim]];
+        for (i, o) in orders.iter().enumerate() {
+            let (from_last, from_first) = first_command(170 + i as u16, *o);
+            println!(
+                "start order {o:?}: first command {:.0} ms after the last node started ({:.0} ms after the first; starts 500 ms apart)",
+                1e3 * from_last,
+                1e3 * from_first
+            );
+        }
     }
 }
