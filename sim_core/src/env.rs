@@ -310,7 +310,6 @@ pub struct CapsuleEnv {
     world: World,
     actuator: Actuator,
     regions: Vec<u8>,
-    centre: Vec3,
     lo: Vec3,
     hi: Vec3,
 }
@@ -337,7 +336,7 @@ impl CapsuleEnv {
         let regions = coarse_regions(world.mesh());
         let (lo, hi) = world.mesh().bounds();
         let actuator = Actuator::new(config.world.actuator.clone(), world.magnet_position());
-        CapsuleEnv { config, world, actuator, regions, centre: (lo + hi) / 2.0, lo, hi }
+        CapsuleEnv { config, world, actuator, regions, lo, hi }
     }
 
     /// The world (capsule, magnet, coverage).
@@ -378,23 +377,33 @@ impl CapsuleEnv {
     }
 
     fn out_of_bounds(&self) -> Option<&'static str> {
-        let r = &self.config.reward;
-        let s = self.world.capsule_state();
-        if !(s.linvel.norm() <= r.max_capsule_speed_mps) {
-            return Some("capsule_speed");
-        }
-        let m = r.capsule_bounds_margin_m;
-        let p = s.position;
-        let in_box = (0..3).all(|a| p[a] >= self.lo[a] - m && p[a] <= self.hi[a] + m);
-        if !in_box || !self.world.contains(&p) {
-            return Some("capsule_bounds");
-        }
-        let g = self.world.magnet_position();
-        if (g.x - self.centre.x).abs() > r.magnet_bounds_m || (g.y - self.centre.y).abs() > r.magnet_bounds_m {
-            return Some("magnet_bounds");
-        }
-        None
+        out_of_bounds(&self.world, &self.config.reward, &self.lo, &self.hi)
     }
+}
+
+/// The bounds rules that end an episode (Algorithm 2's "out of bounds"), exactly as [`CapsuleEnv`]
+/// applies them after each step: `capsule_speed` (faster than `rules.max_capsule_speed_mps`),
+/// `capsule_bounds` (centre outside the stomach's bounding box `lo`..`hi` grown by
+/// `rules.capsule_bounds_margin_m`, or outside the stomach mesh), `magnet_bounds` (EPM farther than
+/// `rules.magnet_bounds_m` from the box's centre on x or y); `None` while inside. `lo`, `hi` are the
+/// mesh's bounds (`world.mesh().bounds()`).
+pub fn out_of_bounds(world: &World, rules: &RewardConfig, lo: &Vec3, hi: &Vec3) -> Option<&'static str> {
+    let s = world.capsule_state();
+    if !(s.linvel.norm() <= rules.max_capsule_speed_mps) {
+        return Some("capsule_speed");
+    }
+    let m = rules.capsule_bounds_margin_m;
+    let p = s.position;
+    let in_box = (0..3).all(|a| p[a] >= lo[a] - m && p[a] <= hi[a] + m);
+    if !in_box || !world.contains(&p) {
+        return Some("capsule_bounds");
+    }
+    let centre = (lo + hi) / 2.0;
+    let g = world.magnet_position();
+    if (g.x - centre.x).abs() > rules.magnet_bounds_m || (g.y - centre.y).abs() > rules.magnet_bounds_m {
+        return Some("magnet_bounds");
+    }
+    None
 }
 
 impl Environment for CapsuleEnv {

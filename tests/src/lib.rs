@@ -104,27 +104,77 @@ pub fn actuator_stats(results: &[NodeResult]) -> magnet_actuator_node::Stats {
     panic!("no actuator in the graph")
 }
 
-/// The in-process rollout (`CapsuleEnv`, the environment training and `magscan eval` use) with the
-/// same seed and policy: the coverage after every step (index 0 = after reset), up to `steps` or the
-/// episode's end.
-pub fn in_process_rollout(world_config: &WorldConfig, seed: u64, steps: u64, policy_spec: &str) -> Vec<f64> {
-    let mut env = CapsuleEnv::new(EnvConfig { world: world_config.clone(), ..EnvConfig::default() }).expect("environment");
-    let mut policy = policy(policy_spec);
-    policy.reset(seed);
+/// An in-process episode: the coverage after every step (index 0 = after reset) and why it ended.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Rollout {
+    /// Coverage after each step, percent.
+    pub coverage_trace: Vec<f64>,
+    /// `time_limit`, `capsule_speed`, `capsule_bounds`, `magnet_bounds`, or `""` when cut at `steps`.
+    pub reason: String,
+}
+
+/// The in-process rollout (`CapsuleEnv`, the environment training and `magscan eval` use, stepped as
+/// `sim_core::rollout::run_episode` steps it) with the same seed and policy, for up to `steps` steps
+/// or until the environment ends the episode.
+pub fn in_process_rollout(world_config: &WorldConfig, seed: u64, steps: u64, policy_spec: &str) -> Rollout {
+    in_process_rollout_with(EnvConfig { world: world_config.clone(), ..EnvConfig::default() }, seed, steps, policy(policy_spec))
+}
+
+/// [`in_process_rollout`] with an explicit environment config and policy.
+pub fn in_process_rollout_with(config: EnvConfig, seed: u64, steps: u64, mut policy: Box<dyn Policy>) -> Rollout {
+    let mut env = CapsuleEnv::new(config).expect("environment");
     let mut obs = env.reset(seed);
-    let mut trace = vec![env.world().coverage().percent()];
+    policy.reset(seed);
+    let mut coverage_trace = vec![env.world().coverage().percent()];
+    let mut reason = String::new();
     for _ in 0..steps {
         let step = env.step(&policy.act(&obs));
-        trace.push(step.info.coverage_pct);
+        coverage_trace.push(step.info.coverage_pct);
         obs = step.obs;
         if step.terminated || step.truncated {
+            reason = step.info.reason.unwrap_or_default();
             break;
         }
     }
-    trace
+    Rollout { coverage_trace, reason }
 }
 
 /// A boxed policy, for tests that drive one directly.
 pub fn policy(spec: &str) -> Box<dyn Policy> {
-    policy_node::make_policy(spec, "paper", &WorldConfig::default()).expect("policy").0
+    policy_with_mode(spec, "mean")
+}
+
+/// A boxed policy in `action_mode` (`mean`, `sample:SEED`), as policy_node builds it.
+pub fn policy_with_mode(spec: &str, action_mode: &str) -> Box<dyn Policy> {
+    policy_node::make_policy(spec, "paper", action_mode, &WorldConfig::default()).expect("policy").0
+}
+
+/// A shipped checkpoint, `nodes/policy/trained/NAME/policy.safetensors`.
+pub fn shipped_policy(name: &str) -> String {
+    format!("{}/../nodes/policy/trained/{name}/policy.safetensors", env!("CARGO_MANIFEST_DIR"))
+}
+
+/// Every `/episode` message a probe on `net` receives until one with a non-empty reason has come
+/// (or `timeout`); start it before the sim (the topic is transient local, so later also works).
+pub fn episode_probe(net: NetworkConfig, timeout: Duration) -> JoinHandle<Vec<magscan_msgs::Episode>> {
+    let ready = Arc::new(AtomicBool::new(false));
+    let r = ready.clone();
+    let h = std::thread::spawn(move || {
+        let mut node = magscan_ros::RosNode::new("episode_probe", &magscan_ros::RosArgs::default(), &net, vec![]).expect("probe node");
+        let mut sub = node.subscription::<magscan_msgs::Episode>("/episode", magscan_ros::qos::EPISODE).expect("probe subscription");
+        let mut w = magscan_ros::Waiter::new().expect("waiter");
+        w.register(&mut sub).expect("register");
+        r.store(true, Ordering::SeqCst);
+        let t0 = Instant::now();
+        let mut got = Vec::new();
+        while t0.elapsed() < timeout && !got.iter().any(|e: &magscan_msgs::Episode| !e.reason.is_empty()) {
+            w.wait(Duration::from_millis(20));
+            got.extend(magscan_ros::drain(&sub));
+        }
+        got
+    });
+    while !ready.load(Ordering::SeqCst) {
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    h
 }

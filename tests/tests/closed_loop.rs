@@ -3,7 +3,8 @@
 
 use std::time::Duration;
 
-use magscan_e2e::{in_process_rollout, sim_summaries, Graph, NodeKind};
+use magscan_e2e::{episode_probe, in_process_rollout, in_process_rollout_with, policy_with_mode, shipped_policy, sim_summaries, Graph, NodeKind};
+use sim_core::env::EnvConfig;
 use sim_core::world::WorldConfig;
 
 const POLICY: &str = "lawnmower";
@@ -28,12 +29,61 @@ fn lockstep_over_dds_reproduces_the_in_process_rollout_bit_for_bit() {
     let dds = sim_summaries(&results);
     assert_eq!(dds.len(), 1);
     let reference = in_process_rollout(&WorldConfig::default(), 7, steps, POLICY);
-    // The sim runs the full step count; the environment may end the episode earlier (bounds).
-    assert!(reference.len() > 100, "the reference episode ended after {} steps", reference.len());
-    for (k, (a, b)) in dds[0].coverage_trace.iter().zip(&reference).enumerate() {
+    assert!(reference.coverage_trace.len() > 100, "the reference episode ended after {} steps", reference.coverage_trace.len());
+    assert_same_trace(&dds[0].coverage_trace, &reference.coverage_trace);
+    assert_eq!(dds[0].reason, reference.reason);
+    let trace = &reference.coverage_trace;
+    assert!(trace.last().unwrap() > &trace[0], "the capsule should have seen more of the wall");
+}
+
+fn assert_same_trace(dds: &[f64], reference: &[f64]) {
+    for (k, (a, b)) in dds.iter().zip(reference).enumerate() {
         assert_eq!(a.to_bits(), b.to_bits(), "coverage differs at step {k}: DDS {a} vs in-process {b}");
     }
-    assert!(reference.last().unwrap() > &reference[0], "the capsule should have seen more of the wall");
+    assert_eq!(dds.len(), reference.len(), "the DDS episode and the in-process one end at different steps");
+}
+
+#[test]
+fn lockstep_with_a_sampling_checkpoint_equals_the_in_process_sampled_rollout() {
+    // `magscan eval --action-mode sample:5 --seed 7`: the policy is reseeded from (5, episode seed 7).
+    let (ckpt, mode, steps) = (shipped_policy("ppo"), "sample:5", 300);
+    let (sim, act, _) = lockstep_params(steps);
+    let mut g = Graph::new(63);
+    g.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={ckpt}"), format!("action_mode:={mode}")]);
+    g.start(NodeKind::Actuator, &act);
+    g.start(NodeKind::Sim, &sim);
+    let results = g.finish(Duration::from_secs(120));
+    let dds = &sim_summaries(&results)[0];
+    let reference = in_process_rollout_with(EnvConfig::default(), 7, steps, policy_with_mode(&ckpt, mode));
+    assert_same_trace(&dds.coverage_trace, &reference.coverage_trace);
+    assert_eq!(dds.reason, if reference.reason.is_empty() { "time_limit" } else { reference.reason.as_str() });
+    // Sampling is not the mean: the deterministic policy's episode differs.
+    let mean = in_process_rollout_with(EnvConfig::default(), 7, steps, policy_with_mode(&ckpt, "mean"));
+    assert_ne!(mean.coverage_trace, reference.coverage_trace);
+}
+
+#[test]
+fn the_sim_ends_the_episode_on_the_environments_bounds_and_says_why_on_episode() {
+    // Full speed in +x: the magnet leaves ±0.15 m of the stomach's centre within two seconds.
+    let policy = "constant:1,0";
+    let (sim, act, _) = lockstep_params(300);
+    let mut g = Graph::new(62);
+    let probe = episode_probe(g.net, Duration::from_secs(60));
+    g.start(NodeKind::Actuator, &act);
+    g.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={policy}")]);
+    g.start(NodeKind::Sim, &sim);
+    let results = g.finish(Duration::from_secs(60));
+    let episodes = probe.join().unwrap();
+    let dds = &sim_summaries(&results)[0];
+    let reference = in_process_rollout(&WorldConfig::default(), 7, 300, policy);
+    assert_eq!(reference.reason, "magnet_bounds");
+    assert!(reference.coverage_trace.len() < 40, "{} steps", reference.coverage_trace.len());
+    assert_eq!(dds.reason, "magnet_bounds");
+    assert_same_trace(&dds.coverage_trace, &reference.coverage_trace);
+    let end = episodes.iter().find(|e| !e.reason.is_empty()).expect("an /episode end message");
+    assert_eq!(end.reason, "magnet_bounds");
+    assert_eq!(end.seed, 7);
+    assert_eq!(magscan_ros::convert::time_step(&end.end) as usize, reference.coverage_trace.len() - 1);
 }
 
 #[test]

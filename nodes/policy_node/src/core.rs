@@ -63,7 +63,9 @@ pub struct PolicyCore {
     policy: Box<dyn Policy>,
     observe: ObserveFn,
     max_speed_mps: f64,
-    episode_start: u64,
+    /// The running episode's first step, once `/episode` announced it (the policy acts only then:
+    /// its `reset(seed)` and the observation's episode time need it).
+    episode_start: Option<u64>,
     odom: Option<CapsuleObs>,
     magnet: Option<(u64, Vec3)>,
     coverage_pct: f64,
@@ -80,7 +82,7 @@ impl PolicyCore {
             policy,
             observe,
             max_speed_mps,
-            episode_start: 0,
+            episode_start: None,
             odom: None,
             magnet: None,
             coverage_pct: 0.0,
@@ -93,8 +95,9 @@ impl PolicyCore {
     pub fn handle(&mut self, input: Input) -> Option<Command> {
         match input {
             Input::EpisodeStart { step, seed } => {
-                if self.episode_start != step || self.last_acted.is_none() {
-                    self.episode_start = step;
+                if self.episode_start != Some(step) || self.last_acted.is_none() {
+                    self.episode_start = Some(step);
+                    // As `run_episode` does after `env.reset(seed)`: a sampling policy reseeds here.
                     self.policy.reset(seed);
                     if self.last_acted.is_some_and(|k| k >= step) {
                         self.last_acted = None;
@@ -119,7 +122,8 @@ impl PolicyCore {
     fn try_act(&mut self) -> Option<Command> {
         let odom = self.odom?;
         let (pose_step, magnet) = self.magnet?;
-        if self.last_acted.is_some_and(|k| odom.step <= k) || odom.step < self.episode_start {
+        let episode_start = self.episode_start?;
+        if self.last_acted.is_some_and(|k| odom.step <= k) || odom.step < episode_start {
             return None; // already acted on this step (a republished state)
         }
         let ready = match self.mode {
@@ -129,7 +133,7 @@ impl PolicyCore {
         if !ready {
             return None;
         }
-        let obs = (self.observe)(&odom, &magnet, self.coverage_pct, odom.step - self.episode_start);
+        let obs = (self.observe)(&odom, &magnet, self.coverage_pct, odom.step - episode_start);
         let action = self.policy.act(&obs);
         self.last_acted = Some(odom.step);
         self.commands += 1;
@@ -152,8 +156,12 @@ pub fn action_to_command(action: &[f32], max_speed_mps: f64) -> [f64; 2] {
 mod tests {
     use super::*;
 
-    struct Echo;
+    /// Acts obs[0] and 2 (clamped to 1) and records the seeds it was reset with.
+    struct Echo(std::sync::Arc<std::sync::Mutex<Vec<u64>>>);
     impl Policy for Echo {
+        fn reset(&mut self, seed: u64) {
+            self.0.lock().unwrap().push(seed);
+        }
         fn act(&mut self, obs: &[f32]) -> Vec<f32> {
             vec![obs[0], 2.0]
         }
@@ -162,9 +170,32 @@ mod tests {
         }
     }
 
-    fn core(mode: ClockMode) -> PolicyCore {
+    fn bare_core(mode: ClockMode) -> (PolicyCore, std::sync::Arc<std::sync::Mutex<Vec<u64>>>) {
         let observe: ObserveFn = Box::new(|c: &CapsuleObs, _m: &Vec3, _cov: f64, _k: u64| vec![c.step as f32 / 10.0]);
-        PolicyCore::new(mode, Box::new(Echo), observe, 0.05)
+        let seeds = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        (PolicyCore::new(mode, Box::new(Echo(seeds.clone())), observe, 0.05), seeds)
+    }
+
+    /// A core whose episode (step 0, seed 0) has started.
+    fn core(mode: ClockMode) -> PolicyCore {
+        let (mut c, _) = bare_core(mode);
+        assert_eq!(c.handle(Input::EpisodeStart { step: 0, seed: 0 }), None);
+        c
+    }
+
+    #[test]
+    fn it_acts_only_once_the_episode_started_and_resets_the_policy_with_its_seed() {
+        let (mut c, seeds) = bare_core(ClockMode::Lockstep);
+        // The state of step 0 overtook /episode (late joiner, transient local): wait for the start.
+        assert_eq!(c.handle(odom(0)), None);
+        assert_eq!(c.handle(pose(0)), None);
+        assert_eq!(c.handle(Input::EpisodeStart { step: 0, seed: 42 }), Some((0, [0.0, 0.05])));
+        assert_eq!(*seeds.lock().unwrap(), vec![42]);
+        // The next episode starts where the last one ended (step 30), with its own seed.
+        assert_eq!(c.handle(Input::EpisodeStart { step: 30, seed: 43 }), None);
+        assert_eq!(*seeds.lock().unwrap(), vec![42, 43]);
+        assert_eq!(c.handle(odom(30)), None);
+        assert_eq!(c.handle(pose(30)), Some((30, [0.05, 0.05])));
     }
 
     fn odom(step: u64) -> Input {

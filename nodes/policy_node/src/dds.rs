@@ -132,12 +132,12 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
     if !(max_speed.is_finite() && max_speed > 0.0) {
         return Err(format!("world.actuator.max_speed_mps must be a positive speed, got {max_speed}"));
     }
-    let (policy, obs_set) = make_policy(&s.config.policy, &s.config.obs_set, &s.config.world)?;
+    let (policy, obs_set) = make_policy(&s.config.policy, &s.config.obs_set, &s.config.action_mode, &s.config.world)?;
     let observe = observer(&obs_set)?;
     let name = policy.name();
     let core = PolicyCore::new(s.config.mode, policy, observe, max_speed);
     let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let mut io = DdsIo::new(node, stop)?;
-    io.node.log(LogLevel::Info, &format!("policy {name} ({obs_set} observation), {:?} mode", s.config.mode));
+    io.node.log(LogLevel::Info, &format!("policy {name} ({obs_set} observation, action mode {}), {:?} mode", s.config.action_mode, s.config.mode));
     Ok(run(core, &mut io))
 }

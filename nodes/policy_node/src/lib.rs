@@ -10,6 +10,7 @@ pub mod dds;
 
 use std::time::Duration;
 
+use magscan_policy::ActionMode;
 use magscan_ros::ClockMode;
 use serde::{Deserialize, Serialize};
 use sim_core::baselines::Policy;
@@ -28,6 +29,10 @@ pub const NODE_NAME: &str = "policy_node";
 pub struct PolicyNodeConfig {
     /// A checkpoint file, or `random` / `lawnmower`.
     pub policy: String,
+    /// How a checkpoint acts: `mean` (deterministic), `sample` or `sample:SEED` (a seeded sample
+    /// from the policy's distribution, reseeded every episode from SEED and the episode's seed on
+    /// /episode, as `magscan eval --action-mode` does). Scripted policies take `mean` only.
+    pub action_mode: String,
     /// `realtime` or `lockstep` (lock-step waits for the magnet pose of the same step).
     pub mode: ClockMode,
     /// Observation set for the scripted baselines (`paper` or `extended`; a checkpoint carries its own).
@@ -41,6 +46,7 @@ impl Default for PolicyNodeConfig {
     fn default() -> Self {
         PolicyNodeConfig {
             policy: "lawnmower".to_string(),
+            action_mode: "mean".to_string(),
             mode: ClockMode::Realtime,
             obs_set: "paper".to_string(),
             world: WorldConfig::default(),
@@ -80,8 +86,14 @@ pub fn run(mut core: PolicyCore, io: &mut impl PolicyIo) -> u64 {
     core.commands
 }
 
-/// The policy named by `spec` and the name of its observation set.
-pub fn make_policy(spec: &str, obs_set: &str, world: &WorldConfig) -> Result<(Box<dyn Policy>, String), String> {
+/// The policy named by `spec` acting in `action_mode` (`mean`, `sample`, `sample:SEED`), and the
+/// name of its observation set (a checkpoint's own; `obs_set` for the scripted ones).
+pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldConfig) -> Result<(Box<dyn Policy>, String), String> {
+    let mode: ActionMode = action_mode.parse()?;
+    let scripted = matches!(spec, "random" | "lawnmower") || spec.starts_with("constant:");
+    if scripted && mode != ActionMode::Mean {
+        return Err(format!("action_mode `{action_mode}` applies to checkpoints, not to the scripted policy `{spec}`"));
+    }
     match spec {
         "random" => Ok((Box::new(sim_core::baselines::RandomPolicy::new(2)), obs_set.to_string())),
         "lawnmower" => {
@@ -92,8 +104,13 @@ pub fn make_policy(spec: &str, obs_set: &str, world: &WorldConfig) -> Result<(Bo
         s if s.starts_with("constant:") => Ok((Box::new(ConstantPolicy::parse(s)?), obs_set.to_string())),
         path => {
             let p = magscan_policy::load_policy(path).map_err(|e| format!("{e:#}"))?;
+            if p.env_kind() != "capsule" {
+                return Err(format!("{path}: a `{}` policy, not one for the capsule task", p.env_kind()));
+            }
             let obs = p.obs_set().to_string();
-            Ok((Box::new(p), obs))
+            let set: ObsSet = obs.parse().map_err(|e| format!("{path}: {e}"))?;
+            p.check_dims(set.dim(), 2).map_err(|e| format!("{path}: {e:#}"))?;
+            Ok((Box::new(p.with_mode(mode)), obs))
         }
     }
 }
@@ -157,17 +174,51 @@ mod tests {
     #[test]
     fn missing_or_corrupt_checkpoints_are_one_line_errors() {
         let w = WorldConfig::default();
-        let e = make_policy("/nonexistent/policy.safetensors", "paper", &w).err().unwrap();
+        let e = make_policy("/nonexistent/policy.safetensors", "paper", "mean", &w).err().unwrap();
         assert!(e.contains("/nonexistent/policy.safetensors") && !e.contains('\n'), "{e}");
         let dir = std::env::temp_dir().join(format!("magscan_policy_node_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let bad = dir.join("bad.safetensors");
         std::fs::write(&bad, b"not a checkpoint").unwrap();
-        let e = make_policy(bad.to_str().unwrap(), "paper", &w).err().unwrap();
+        let e = make_policy(bad.to_str().unwrap(), "paper", "mean", &w).err().unwrap();
         assert!(e.contains("bad.safetensors") && !e.contains('\n'), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
-        assert!(make_policy("constant:1", "paper", &w).is_err());
+        assert!(make_policy("constant:1", "paper", "mean", &w).is_err());
         assert!(observer("extended").is_err());
+    }
+
+    fn shipped(name: &str) -> String {
+        format!("{}/../policy/trained/{name}/policy.safetensors", env!("CARGO_MANIFEST_DIR"))
+    }
+
+    #[test]
+    fn action_modes_are_parsed_and_refused_for_scripted_policies() {
+        let w = WorldConfig::default();
+        for bad in ["sample:x", "median", "sample:-1"] {
+            let e = make_policy(&shipped("ppo"), "paper", bad, &w).err().unwrap();
+            assert!(e.contains(bad) && !e.contains('\n'), "{e}");
+        }
+        let e = make_policy("lawnmower", "paper", "sample:3", &w).err().unwrap();
+        assert!(e.contains("lawnmower") && e.contains("checkpoints"), "{e}");
+        assert!(make_policy("lawnmower", "paper", "mean", &w).is_ok());
+        // A sampling policy: reseeded per episode, so the same episode seed gives the same actions.
+        let (mut p, obs) = make_policy(&shipped("ppo"), "ignored", "sample:5", &w).unwrap();
+        assert_eq!(obs, "paper");
+        assert_eq!(p.name(), "ppo-sample");
+        let mut env = CapsuleEnv::new(EnvConfig::default()).unwrap();
+        use sim_core::env::Environment;
+        let o = env.reset(3);
+        let act = |p: &mut Box<dyn Policy>, seed| {
+            p.reset(seed);
+            (0..5).map(|_| p.act(&o)).collect::<Vec<_>>()
+        };
+        let a = act(&mut p, 7);
+        assert_eq!(act(&mut p, 7), a);
+        assert_ne!(act(&mut p, 8), a);
+        let (mut m, _) = make_policy(&shipped("ppo"), "paper", "mean", &w).unwrap();
+        let mean = act(&mut m, 7);
+        assert!(mean.windows(2).all(|w| w[0] == w[1]), "mean is deterministic");
+        assert!(a.windows(2).any(|w| w[0] != w[1]), "samples vary: {a:?}");
     }
 
     #[test]

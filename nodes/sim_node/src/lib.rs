@@ -9,6 +9,11 @@
 //!   late joiners catch up; subscribers deduplicate by stamp);
 //! * real time × `rate`: step when the clock reaches t_{k+1}, with the newest pose received.
 //!
+//! An episode ends after `steps` control steps (`time_limit`) or, as in the in-process environment,
+//! as soon as a step leaves the environment's bounds (`sim_core::env::out_of_bounds` with the
+//! `reward.*` parameters: `capsule_speed`, `capsule_bounds`, `magnet_bounds`); `/episode` carries
+//! the reason.
+//!
 //! An episode starts with `/episode` (transient local) and `/magnet/initial_pose` (transient local:
 //! where `World::reset` put the magnet, so the actuator starts from exactly the same point), and the
 //! sim waits until the actuator answers with `pose_k0` before the first step.
@@ -30,6 +35,7 @@ use magscan_msgs::tf2_msgs::TFMessage;
 use magscan_msgs::visualization_msgs::Marker;
 use magscan_ros::{convert, stamp::CONTROL_DT_S, Clock, ClockMode, ScaledWallClock, SetClock};
 use serde::{Deserialize, Serialize};
+use sim_core::env::{out_of_bounds, RewardConfig};
 use sim_core::world::{World, WorldConfig};
 use sim_core::{UnitQuaternion, Vec3};
 
@@ -66,6 +72,12 @@ pub struct SimNodeConfig {
     pub publish_mesh: bool,
     /// Write one CSV row per control step here ("" = no trace).
     pub trace: String,
+    /// End the episode when a step leaves the environment's bounds (as `CapsuleEnv` does).
+    pub end_on_bounds: bool,
+    /// The environment's reward/termination settings: the sim applies their bounds rules
+    /// (`max_capsule_speed_mps`, `capsule_bounds_margin_m`, `magnet_bounds_m`); the reward values are
+    /// not used here.
+    pub reward: RewardConfig,
     /// The world.
     pub world: WorldConfig,
 }
@@ -84,6 +96,8 @@ impl Default for SimNodeConfig {
             republish_period_s: 0.2,
             publish_mesh: true,
             trace: String::new(),
+            end_on_bounds: true,
+            reward: RewardConfig::default(),
             world: WorldConfig::default(),
         }
     }
@@ -210,6 +224,7 @@ fn run_episode(
     k: &mut u64,
 ) -> Result<EpisodeSummary, String> {
     world.reset(seed);
+    let (lo, hi) = world.mesh().bounds();
     let k0 = *k;
     let start = convert::step_time(k0);
     io.publish(Published::Episode(msgs::episode(k0, index, seed, start, Time::default(), "")));
@@ -248,11 +263,24 @@ fn run_episode(
                 let _ = writeln!(report, "coverage at {t} s: {:.2} %", r.coverage_pct);
             }
         }
+        if config.end_on_bounds {
+            if let Some(why) = out_of_bounds(world, &config.reward, &lo, &hi) {
+                reason = why.to_string();
+                // The later report times get the final coverage (as `magscan eval` reports them).
+                for t in REPORT_TIMES_S.iter().filter(|t| (**t as f64) > t_episode + 1e-9) {
+                    let _ = writeln!(report, "coverage at {t} s: {:.2} % (episode ended at {t_episode:.1} s: {why})", r.coverage_pct);
+                }
+                break;
+            }
+        }
     }
+    let loop_wall_s = loop_start.elapsed().as_secs_f64();
     // The step after the last one still gets its state published (done above); close the episode.
     let end = convert::step_time(*k);
     io.publish(Published::Episode(msgs::episode(*k, index, seed, start, end, &reason)));
-    let summary = EpisodeSummary { seed, coverage_trace, reason, loop_wall_s: loop_start.elapsed().as_secs_f64() };
+    let steps = coverage_trace.len() - 1;
+    io.log(false, &format!("episode {index} (seed {seed}) ended: {reason} after {steps} steps; stepping loop {loop_wall_s:.3} s wall"));
+    let summary = EpisodeSummary { seed, coverage_trace, reason, loop_wall_s };
     let _ = writeln!(report, "{}", summary.json());
     let _ = report.flush();
     Ok(summary)
@@ -371,5 +399,71 @@ impl Clock for OffsetClock {
     }
     fn wait_until(&self, t_s: f64) {
         self.inner.wait_until(t_s - self.base)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Answers every odometry of step k with the magnet pose `path(k + 1)` (the handshake gets the
+    /// initial pose back), and keeps what was published.
+    struct FakeIo {
+        path: Box<dyn Fn(u64) -> Vec3>,
+        initial: Option<Vec3>,
+        pending: Vec<(u64, Vec3)>,
+        episodes: Vec<Episode>,
+    }
+
+    impl SimIo for FakeIo {
+        fn publish(&mut self, m: Published) {
+            match m {
+                Published::InitialPose(p) => self.initial = Some(convert::from_point(&p.pose.position)),
+                Published::Odom(o) => {
+                    let k = convert::time_step(&o.header.stamp);
+                    if let Some(p0) = self.initial.take() {
+                        self.pending.push((k, p0));
+                    }
+                    self.pending.push((k + 1, (self.path)(k + 1)));
+                }
+                Published::Episode(e) => self.episodes.push(e),
+                _ => {}
+            }
+        }
+        fn poll_poses(&mut self, _timeout: Duration) -> Vec<(u64, Vec3)> {
+            self.pending.clone() // the sim picks the step it waits for
+        }
+        fn log(&mut self, _warn: bool, _msg: &str) {}
+    }
+
+    fn run_with_magnet_path(end_on_bounds: bool, steps: u64, path: Box<dyn Fn(u64) -> Vec3>) -> (EpisodeSummary, Vec<Episode>, String) {
+        let config = SimNodeConfig { mode: ClockMode::Lockstep, steps, end_on_bounds, publish_mesh: false, ..SimNodeConfig::default() };
+        let mut world = World::new(&config.world).unwrap();
+        let mut io = FakeIo { path, initial: None, pending: Vec::new(), episodes: Vec::new() };
+        let mut report = Vec::new();
+        let s = run(&config, &mut world, &mut io, &mut report).unwrap();
+        (s[0].clone(), io.episodes, String::from_utf8(report).unwrap())
+    }
+
+    #[test]
+    fn an_episode_ends_when_the_magnet_leaves_the_environments_bounds() {
+        let world = World::new(&WorldConfig::default()).unwrap();
+        let (lo, hi) = world.mesh().bounds();
+        let c = (lo + hi) / 2.0;
+        // 1 cm further in +x every step, high above the stomach: past 0.15 m from the centre at step 16.
+        let path = move |k: u64| Vec3::new(c.x + 0.01 * k as f64, c.y, 0.3);
+        let (s, episodes, report) = run_with_magnet_path(true, 100, Box::new(path));
+        assert_eq!(s.reason, "magnet_bounds");
+        assert_eq!(s.coverage_trace.len(), 17, "ended right after step 16");
+        assert_eq!(episodes.len(), 2);
+        assert_eq!(episodes[0].reason, "");
+        assert_eq!(episodes[1].reason, "magnet_bounds");
+        assert_eq!(convert::time_step(&episodes[1].end), 16);
+        assert!(report.contains("coverage at 150 s:") && report.contains("episode ended at 1.6 s: magnet_bounds"), "{report}");
+        assert!(report.contains("\"reason\":\"magnet_bounds\""), "{report}");
+        // The rule switched off: the episode runs to its time limit.
+        let (s, episodes, _) = run_with_magnet_path(false, 30, Box::new(path));
+        assert_eq!((s.reason.as_str(), s.coverage_trace.len()), ("time_limit", 31));
+        assert_eq!(episodes[1].reason, "time_limit");
     }
 }
