@@ -3,13 +3,13 @@
 # Prints the coverage at 60/120/150 s and a JSON summary line.
 #
 #   launch_scripts/closed_loop.sh [--policy CKPT|random|lawnmower] [--seed S] [--mode lockstep|realtime]
-#                                 [--rate F] [--bag DIR] [--steps N]
+#                                 [--rate F] [--bag DIR] [--steps N] [--action-mode mean|sample[:SEED]]
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 POLICY="lawnmower"
 [ -f "$REPO/nodes/policy/trained/ppo/policy.safetensors" ] && POLICY="$REPO/nodes/policy/trained/ppo/policy.safetensors"
-SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500
-usage() { sed -n 2,7p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=mean
+usage() { sed -n 2,6p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [ $# -gt 0 ]; do
     case "$1" in
         --policy) POLICY="${2:?--policy needs a value}"; shift 2 ;;
@@ -18,6 +18,7 @@ while [ $# -gt 0 ]; do
         --rate) RATE="${2:?--rate needs a value}"; shift 2 ;;
         --bag) BAG="${2:?--bag needs a value}"; shift 2 ;;
         --steps) STEPS="${2:?--steps needs a value}"; shift 2 ;;
+        --action-mode) ACTION_MODE="${2:?--action-mode needs a value}"; shift 2 ;;
         -h|--help) usage ;;
         *) echo "closed_loop.sh: unknown option $1" >&2; usage ;;
     esac
@@ -37,7 +38,7 @@ if [ -n "$BAG" ]; then
     sleep 1 # let it discover the graph before the first samples
 fi
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p "mode:=$MODE"
-start_node policy_node "$BIN/policy_node" --ros-args -p "mode:=$MODE" -p "policy:=$POLICY"
+start_node policy_node "$BIN/policy_node" --ros-args -p "mode:=$MODE" -p "policy:=$POLICY" -p "action_mode:=$ACTION_MODE"
 start_node sim_node "$BIN/sim_node" --ros-args -p "mode:=$MODE" -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS"
 # Echo the sim's coverage lines as they come.
 tail -n +1 -f "$LOG_DIR/sim_node.out" --pid "${PIDS[-1]}" &
