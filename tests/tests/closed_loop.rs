@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use magscan_e2e::{episode_probe, in_process_rollout, in_process_rollout_with, policy_with_mode, shipped_policy, sim_summaries, Graph, NodeKind};
-use sim_core::env::EnvConfig;
+use sim_core::env::{EnvConfig, ObsSet};
 use sim_core::world::WorldConfig;
 
 const POLICY: &str = "lawnmower";
@@ -60,6 +60,23 @@ fn lockstep_with_a_sampling_checkpoint_equals_the_in_process_sampled_rollout() {
     // Sampling is not the mean: the deterministic policy's episode differs.
     let mean = in_process_rollout_with(EnvConfig::default(), 7, steps, policy_with_mode(&ckpt, "mean"));
     assert_ne!(mean.coverage_trace, reference.coverage_trace);
+}
+
+#[test]
+fn lockstep_with_an_extended_observation_checkpoint_equals_the_in_process_rollout() {
+    // The extended observation: paper + episode time + coverage + the 32-region map (/coverage/regions).
+    let (ckpt, steps) = (shipped_policy("ppo_extended"), 400);
+    let (sim, act, _) = lockstep_params(steps);
+    let mut g = Graph::new(64);
+    g.start(NodeKind::Sim, &sim);
+    g.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={ckpt}")]);
+    g.start(NodeKind::Actuator, &act);
+    let results = g.finish(Duration::from_secs(120));
+    let dds = &sim_summaries(&results)[0];
+    let config = EnvConfig { observation: ObsSet::Extended, ..EnvConfig::default() };
+    let reference = in_process_rollout_with(config, 7, steps, policy_with_mode(&ckpt, "mean"));
+    assert!(reference.coverage_trace.len() > 100, "{} steps", reference.coverage_trace.len());
+    assert_same_trace(&dds.coverage_trace, &reference.coverage_trace);
 }
 
 #[test]

@@ -10,6 +10,7 @@ pub mod net;
 pub mod node;
 pub mod params;
 pub mod qos;
+pub mod regions;
 pub mod stamp;
 
 pub use args::RosArgs;

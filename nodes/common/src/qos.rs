@@ -39,6 +39,9 @@ pub const ODOM: QosProfile = reliable(10);
 pub const CAMERA_POSE: QosProfile = reliable(10);
 /// /coverage: reliable, 10.
 pub const COVERAGE: QosProfile = reliable(10);
+/// /coverage/regions (per-region seen fractions, every step; the extended observation needs each
+/// step's): reliable, 10, as /coverage.
+pub const COVERAGE_REGIONS: QosProfile = reliable(10);
 /// /coverage/map: best effort, low rate (depth 1).
 pub const COVERAGE_MAP: QosProfile = best_effort(1);
 /// /stomach/mesh: reliable, transient local.
@@ -62,7 +65,7 @@ mod tests {
     fn table_matches_design() {
         assert_eq!(CLOCK.reliability, Reliability::BestEffort);
         assert_eq!(CLOCK.history, History::KeepLast { depth: 1 });
-        for q in [ODOM, CAMERA_POSE, COVERAGE, CMD_VEL, MAGNET_POSE] {
+        for q in [ODOM, CAMERA_POSE, COVERAGE, COVERAGE_REGIONS, CMD_VEL, MAGNET_POSE] {
             assert!(matches!(q.reliability, Reliability::Reliable { .. }));
             assert_eq!(q.durability, Durability::Volatile);
             assert_eq!(q.history, History::KeepLast { depth: 10 });

@@ -35,12 +35,19 @@ pub enum Input {
         /// Magnet centre, m.
         position: Vec3,
     },
-    /// `/coverage` at `step` (percent so far).
+    /// `/coverage` at `step` (percent so far, [`coverage_percent`] of its counts).
     Coverage {
         /// Control step.
         step: u64,
         /// Percent seen.
         percent: f64,
+    },
+    /// `/coverage/regions` at `step`: seen fraction per coarse region.
+    Regions {
+        /// Control step.
+        step: u64,
+        /// Seen fraction of each region (`sim_core::env::COARSE_MAP_CELLS` values).
+        fractions: Vec<f32>,
     },
     /// `/episode` start at `step` with `seed`.
     EpisodeStart {
@@ -51,8 +58,29 @@ pub enum Input {
     },
 }
 
+/// Coverage in percent from `/coverage`'s counts, the same expression as
+/// `sim_core::coverage::Coverage::percent` (so the observation's coverage is bit-identical).
+pub fn coverage_percent(seen: u32, total: u32) -> f64 {
+    100.0 * seen as f64 / total as f64
+}
+
+/// Everything the observation of one step is built from.
+#[derive(Clone, Copy, Debug)]
+pub struct StepInputs<'a> {
+    /// The capsule's state.
+    pub capsule: &'a CapsuleObs,
+    /// The magnet's position, m.
+    pub magnet: &'a Vec3,
+    /// Coverage, percent.
+    pub coverage_pct: f64,
+    /// Seen fraction per coarse region (empty unless the observation needs it).
+    pub regions: &'a [f32],
+    /// Control steps since the episode started.
+    pub episode_step: u64,
+}
+
 /// Builds the observation from the step's inputs (the environment's own function).
-pub type ObserveFn = Box<dyn Fn(&CapsuleObs, &Vec3, f64, u64) -> Vec<f32> + Send>;
+pub type ObserveFn = Box<dyn Fn(&StepInputs) -> Vec<f32> + Send>;
 
 /// One step's command: (step, cmd m/s).
 pub type Command = (u64, [f64; 2]);
@@ -62,30 +90,37 @@ pub struct PolicyCore {
     mode: ClockMode,
     policy: Box<dyn Policy>,
     observe: ObserveFn,
+    /// The observation uses coverage and the region map (the `extended` set): lock-step waits for
+    /// those of the step too.
+    needs_coverage: bool,
     max_speed_mps: f64,
-    /// The running episode's first step, once `/episode` announced it (the policy acts only then:
-    /// its `reset(seed)` and the observation's episode time need it).
-    episode_start: Option<u64>,
+    /// The running episode (first step, seed), once `/episode` announced it (the policy acts only
+    /// then: its `reset(seed)` and the observation's episode time need it).
+    episode: Option<(u64, u64)>,
     odom: Option<CapsuleObs>,
     magnet: Option<(u64, Vec3)>,
-    coverage_pct: f64,
+    coverage: Option<(u64, f64)>,
+    regions: Option<(u64, Vec<f32>)>,
     last_acted: Option<u64>,
     /// Commands issued.
     pub commands: u64,
 }
 
 impl PolicyCore {
-    /// A core around `policy`; `observe` turns the inputs into the observation vector.
-    pub fn new(mode: ClockMode, policy: Box<dyn Policy>, observe: ObserveFn, max_speed_mps: f64) -> Self {
+    /// A core around `policy`; `observe` turns the inputs into the observation vector, which uses
+    /// the coverage and the region map when `needs_coverage`.
+    pub fn new(mode: ClockMode, policy: Box<dyn Policy>, observe: ObserveFn, needs_coverage: bool, max_speed_mps: f64) -> Self {
         PolicyCore {
             mode,
             policy,
             observe,
+            needs_coverage,
             max_speed_mps,
-            episode_start: None,
+            episode: None,
             odom: None,
             magnet: None,
-            coverage_pct: 0.0,
+            coverage: None,
+            regions: None,
             last_acted: None,
             commands: 0,
         }
@@ -95,13 +130,19 @@ impl PolicyCore {
     pub fn handle(&mut self, input: Input) -> Option<Command> {
         match input {
             Input::EpisodeStart { step, seed } => {
-                if self.episode_start != Some(step) || self.last_acted.is_none() {
-                    self.episode_start = Some(step);
+                if self.episode != Some((step, seed)) {
+                    self.episode = Some((step, seed));
                     // As `run_episode` does after `env.reset(seed)`: a sampling policy reseeds here.
                     self.policy.reset(seed);
                     if self.last_acted.is_some_and(|k| k >= step) {
                         self.last_acted = None;
                     }
+                    // The new episode's first state has the step of the last one's final state:
+                    // forget what came before (the sim republishes the state while it waits).
+                    self.odom = None;
+                    self.magnet = None;
+                    self.coverage = None;
+                    self.regions = None;
                 }
             }
             Input::Odom(o) => {
@@ -114,7 +155,16 @@ impl PolicyCore {
                     self.magnet = Some((step, position));
                 }
             }
-            Input::Coverage { percent, .. } => self.coverage_pct = percent,
+            Input::Coverage { step, percent } => {
+                if self.coverage.is_none_or(|(s, _)| step >= s) {
+                    self.coverage = Some((step, percent));
+                }
+            }
+            Input::Regions { step, fractions } => {
+                if self.regions.as_ref().is_none_or(|(s, _)| step >= *s) {
+                    self.regions = Some((step, fractions));
+                }
+            }
         }
         self.try_act()
     }
@@ -122,18 +172,29 @@ impl PolicyCore {
     fn try_act(&mut self) -> Option<Command> {
         let odom = self.odom?;
         let (pose_step, magnet) = self.magnet?;
-        let episode_start = self.episode_start?;
+        let (episode_start, _) = self.episode?;
         if self.last_acted.is_some_and(|k| odom.step <= k) || odom.step < episode_start {
             return None; // already acted on this step (a republished state)
         }
+        let step_of = |s: Option<u64>| s == Some(odom.step);
         let ready = match self.mode {
-            ClockMode::Lockstep => pose_step == odom.step,
-            ClockMode::Realtime => true,
+            ClockMode::Lockstep => {
+                pose_step == odom.step
+                    && (!self.needs_coverage || (step_of(self.coverage.map(|c| c.0)) && step_of(self.regions.as_ref().map(|r| r.0))))
+            }
+            ClockMode::Realtime => !self.needs_coverage || (self.coverage.is_some() && self.regions.is_some()),
         };
         if !ready {
             return None;
         }
-        let obs = (self.observe)(&odom, &magnet, self.coverage_pct, odom.step - episode_start);
+        let inputs = StepInputs {
+            capsule: &odom,
+            magnet: &magnet,
+            coverage_pct: self.coverage.map_or(0.0, |c| c.1),
+            regions: self.regions.as_ref().map_or(&[][..], |r| r.1.as_slice()),
+            episode_step: odom.step - episode_start,
+        };
+        let obs = (self.observe)(&inputs);
         let action = self.policy.act(&obs);
         self.last_acted = Some(odom.step);
         self.commands += 1;
@@ -171,9 +232,9 @@ mod tests {
     }
 
     fn bare_core(mode: ClockMode) -> (PolicyCore, std::sync::Arc<std::sync::Mutex<Vec<u64>>>) {
-        let observe: ObserveFn = Box::new(|c: &CapsuleObs, _m: &Vec3, _cov: f64, _k: u64| vec![c.step as f32 / 10.0]);
+        let observe: ObserveFn = Box::new(|i: &StepInputs| vec![i.capsule.step as f32 / 10.0]);
         let seeds = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
-        (PolicyCore::new(mode, Box::new(Echo(seeds.clone())), observe, 0.05), seeds)
+        (PolicyCore::new(mode, Box::new(Echo(seeds.clone())), observe, false, 0.05), seeds)
     }
 
     /// A core whose episode (step 0, seed 0) has started.
@@ -186,16 +247,59 @@ mod tests {
     #[test]
     fn it_acts_only_once_the_episode_started_and_resets_the_policy_with_its_seed() {
         let (mut c, seeds) = bare_core(ClockMode::Lockstep);
-        // The state of step 0 overtook /episode (late joiner, transient local): wait for the start.
+        // The state of step 0 overtook /episode (late joiner, transient local): wait for the start
+        // and the state's next republication.
         assert_eq!(c.handle(odom(0)), None);
         assert_eq!(c.handle(pose(0)), None);
-        assert_eq!(c.handle(Input::EpisodeStart { step: 0, seed: 42 }), Some((0, [0.0, 0.05])));
+        assert_eq!(c.handle(Input::EpisodeStart { step: 0, seed: 42 }), None);
         assert_eq!(*seeds.lock().unwrap(), vec![42]);
-        // The next episode starts where the last one ended (step 30), with its own seed.
+        assert_eq!(c.handle(odom(0)), None);
+        assert_eq!(c.handle(pose(0)), Some((0, [0.0, 0.05])));
+        // A replay of the same start changes nothing.
+        assert_eq!(c.handle(Input::EpisodeStart { step: 0, seed: 42 }), None);
+        assert_eq!(c.handle(odom(0)), None);
+        assert_eq!(*seeds.lock().unwrap(), vec![42]);
+        // The last state of the episode (step 30), then the next episode starting there with its
+        // own seed: the old state is not used for the new episode's first command.
+        assert!(c.handle(odom(30)).is_none());
+        assert!(c.handle(pose(30)).is_some());
         assert_eq!(c.handle(Input::EpisodeStart { step: 30, seed: 43 }), None);
         assert_eq!(*seeds.lock().unwrap(), vec![42, 43]);
         assert_eq!(c.handle(odom(30)), None);
         assert_eq!(c.handle(pose(30)), Some((30, [0.05, 0.05])));
+    }
+
+    #[test]
+    fn an_extended_observation_waits_in_lockstep_for_the_coverage_and_regions_of_the_step() {
+        let observe: ObserveFn = Box::new(|i: &StepInputs| {
+            let mut o = vec![i.coverage_pct as f32, i.episode_step as f32];
+            o.extend_from_slice(i.regions);
+            o
+        });
+        let seen = std::sync::Arc::new(std::sync::Mutex::new(Vec::new()));
+        struct Record(std::sync::Arc<std::sync::Mutex<Vec<Vec<f32>>>>);
+        impl Policy for Record {
+            fn act(&mut self, obs: &[f32]) -> Vec<f32> {
+                self.0.lock().unwrap().push(obs.to_vec());
+                vec![0.0, 0.0]
+            }
+            fn name(&self) -> String {
+                "record".into()
+            }
+        }
+        let mut c = PolicyCore::new(ClockMode::Lockstep, Box::new(Record(seen.clone())), observe, true, 0.05);
+        c.handle(Input::EpisodeStart { step: 10, seed: 1 });
+        c.handle(Input::Coverage { step: 10, percent: 1.5 });
+        c.handle(Input::Regions { step: 10, fractions: vec![0.25, 0.5] });
+        assert!(c.handle(odom(10)).is_none());
+        assert!(c.handle(pose(10)).is_some());
+        // Step 11: odometry and pose first; the command waits for coverage and regions of step 11.
+        assert!(c.handle(odom(11)).is_none());
+        assert!(c.handle(pose(11)).is_none());
+        assert!(c.handle(Input::Regions { step: 11, fractions: vec![0.5, 0.75] }).is_none());
+        assert!(c.handle(Input::Coverage { step: 11, percent: 2.5 }).is_some());
+        assert_eq!(*seen.lock().unwrap(), vec![vec![1.5, 0.0, 0.25, 0.5], vec![2.5, 1.0, 0.5, 0.75]]);
+        assert_eq!(coverage_percent(18088, 24822), 100.0 * 18088.0 / 24822.0);
     }
 
     fn odom(step: u64) -> Input {

@@ -7,11 +7,12 @@ use std::time::Duration;
 
 use magscan_msgs::geometry_msgs::{PoseStamped, Twist, Vector3};
 use magscan_msgs::nav_msgs::Odometry;
+use magscan_msgs::sensor_msgs::PointCloud2;
 use magscan_msgs::{Coverage, Episode};
 use magscan_ros::{convert, drain, params, qos, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 
-use crate::{make_policy, observer, run, CapsuleObs, Command, Input, PolicyCore, PolicyIo, PolicyNodeConfig, NODE_NAME};
+use crate::{coverage_percent, make_policy, observer, run, CapsuleObs, Command, Input, PolicyCore, PolicyIo, PolicyNodeConfig, NODE_NAME};
 
 /// Topic names (before remapping).
 pub mod topics {
@@ -21,6 +22,8 @@ pub mod topics {
     pub const MAGNET_POSE: &str = "/magnet/pose";
     /// Coverage in.
     pub const COVERAGE: &str = "/coverage";
+    /// Seen fraction per coarse region in (the extended observation's map).
+    pub const COVERAGE_REGIONS: &str = "/coverage/regions";
     /// Episodes in.
     pub const EPISODE: &str = "/episode";
     /// Commands out.
@@ -47,6 +50,7 @@ pub struct DdsIo {
     odom: Subscription<Odometry>,
     pose: Subscription<PoseStamped>,
     coverage: Subscription<Coverage>,
+    regions: Option<Subscription<PointCloud2>>,
     episode: Subscription<Episode>,
     cmd: Publisher<Twist>,
     waiter: Waiter,
@@ -56,8 +60,9 @@ pub struct DdsIo {
 }
 
 impl DdsIo {
-    /// Creates every endpoint with the design's QoS.
-    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
+    /// Creates every endpoint with the design's QoS (/coverage/regions only when the observation
+    /// needs it).
+    pub fn new(mut node: RosNode, needs_regions: bool, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
         let mut odom = node.subscription::<Odometry>(topics::ODOM, qos::ODOM)?;
         let mut pose = node.subscription::<PoseStamped>(topics::MAGNET_POSE, qos::MAGNET_POSE)?;
         let mut coverage = node.subscription::<Coverage>(topics::COVERAGE, qos::COVERAGE)?;
@@ -68,7 +73,15 @@ impl DdsIo {
         waiter.register(&mut pose)?;
         waiter.register(&mut coverage)?;
         waiter.register(&mut episode)?;
-        Ok(DdsIo { node, odom, pose, coverage, episode, cmd, waiter, pending: VecDeque::new(), matched: false, stop })
+        let regions = match needs_regions {
+            true => {
+                let mut r = node.subscription::<PointCloud2>(topics::COVERAGE_REGIONS, qos::COVERAGE_REGIONS)?;
+                waiter.register(&mut r)?;
+                Some(r)
+            }
+            false => None,
+        };
+        Ok(DdsIo { node, odom, pose, coverage, regions, episode, cmd, waiter, pending: VecDeque::new(), matched: false, stop })
     }
 
     fn fill(&mut self) {
@@ -78,7 +91,13 @@ impl DdsIo {
             }
         }
         for c in drain(&self.coverage) {
-            self.pending.push_back(Input::Coverage { step: convert::time_step(&c.header.stamp), percent: 100.0 * c.ratio });
+            self.pending.push_back(Input::Coverage { step: convert::time_step(&c.header.stamp), percent: coverage_percent(c.seen, c.total) });
+        }
+        for c in self.regions.as_ref().map(drain).unwrap_or_default() {
+            match magscan_ros::regions::fractions_from_cloud(&c, sim_core::env::COARSE_MAP_CELLS) {
+                Ok(fractions) => self.pending.push_back(Input::Regions { step: convert::time_step(&c.header.stamp), fractions }),
+                Err(e) => self.node.log(LogLevel::Warn, &format!("dropped a sample: {e}")),
+            }
         }
         for p in drain(&self.pose) {
             self.pending.push_back(Input::MagnetPose { step: convert::time_step(&p.header.stamp), position: convert::from_point(&p.pose.position) });
@@ -133,11 +152,11 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
         return Err(format!("world.actuator.max_speed_mps must be a positive speed, got {max_speed}"));
     }
     let (policy, obs_set) = make_policy(&s.config.policy, &s.config.obs_set, &s.config.action_mode, &s.config.world)?;
-    let observe = observer(&obs_set)?;
+    let (observe, needs_coverage) = observer(&obs_set)?;
     let name = policy.name();
-    let core = PolicyCore::new(s.config.mode, policy, observe, max_speed);
+    let core = PolicyCore::new(s.config.mode, policy, observe, needs_coverage, max_speed);
     let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
-    let mut io = DdsIo::new(node, stop)?;
+    let mut io = DdsIo::new(node, needs_coverage, stop)?;
     io.node.log(LogLevel::Info, &format!("policy {name} ({obs_set} observation, action mode {}), {:?} mode", s.config.action_mode, s.config.mode));
     Ok(run(core, &mut io))
 }

@@ -1,5 +1,6 @@
 //! `policy_node`: closes the loop. Subscribes `/capsule/odom`, `/magnet/pose`, `/coverage` and
-//! `/episode`, builds the observation exactly as the in-process environment does, and publishes one
+//! `/episode` (and `/coverage/regions` for the `extended` observation), builds the observation
+//! exactly as the in-process environment does, and publishes one
 //! `/magnet/cmd_vel` per control step from a checkpoint (`magscan_policy::load_policy`) or a
 //! scripted baseline (`random`, `lawnmower`). [`run`] is the node behind a [`PolicyIo`]; [`dds`] is
 //! the ROS 2 transport.
@@ -18,7 +19,7 @@ use sim_core::env::{observe, CapsuleEnv, EnvConfig, ObsInputs, ObsSet};
 use sim_core::physics::CapsuleState;
 use sim_core::world::WorldConfig;
 
-pub use crate::core::{action_to_command, CapsuleObs, Command, Input, ObserveFn, PolicyCore};
+pub use crate::core::{action_to_command, coverage_percent, CapsuleObs, Command, Input, ObserveFn, PolicyCore, StepInputs};
 
 /// The node's name.
 pub const NODE_NAME: &str = "policy_node";
@@ -115,28 +116,31 @@ pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldCo
     }
 }
 
-/// The environment's observation function for `obs_set`: `sim_core::env::observe` on the state
-/// from the subscriptions, with the body-frame velocity taken as transmitted (bit-identical to the
-/// environment's `body_velocity`).
-pub fn observer(obs_set: &str) -> Result<ObserveFn, String> {
-    match obs_set.parse::<ObsSet>()? {
-        ObsSet::Paper => Ok(Box::new(|c: &CapsuleObs, magnet: &sim_core::Vec3, coverage_pct: f64, k: u64| {
-            let inputs = ObsInputs {
-                capsule: CapsuleState { position: c.position, orientation: c.orientation, linvel: c.linvel, angvel: c.angvel },
-                magnet: *magnet,
-                time_s: k as f64 * sim_core::world::CONTROL_DT,
-                episode_s: 1500.0 * sim_core::world::CONTROL_DT,
-                coverage_pct,
-                coarse_map: &[],
-            };
-            let mut obs = observe(&inputs, ObsSet::Paper);
-            for (i, v) in [c.body_linvel.x, c.body_linvel.y, c.body_linvel.z].into_iter().enumerate() {
-                obs[PAPER_BODY_VELOCITY + i] = v as f32;
-            }
-            obs
-        })),
-        ObsSet::Extended => Err("observation set `extended` needs the per-region coverage every step, which no topic carries yet; policy_node supports `paper`".to_string()),
-    }
+/// The environment's observation function for `obs_set` and whether it needs the coverage and the
+/// region map (`extended`): `sim_core::env::observe` on the state from the subscriptions, with the
+/// body-frame velocity taken as transmitted (bit-identical to the environment's `body_velocity`),
+/// the episode time from `/episode`'s start, the coverage from `/coverage`'s counts and the map from
+/// `/coverage/regions`.
+pub fn observer(obs_set: &str) -> Result<(ObserveFn, bool), String> {
+    let set: ObsSet = obs_set.parse()?;
+    let episode_s = EnvConfig::default().max_steps as f64 * sim_core::world::CONTROL_DT;
+    let f: ObserveFn = Box::new(move |i: &StepInputs| {
+        let c = i.capsule;
+        let inputs = ObsInputs {
+            capsule: CapsuleState { position: c.position, orientation: c.orientation, linvel: c.linvel, angvel: c.angvel },
+            magnet: *i.magnet,
+            time_s: i.episode_step as f64 * sim_core::world::CONTROL_DT,
+            episode_s,
+            coverage_pct: i.coverage_pct,
+            coarse_map: i.regions,
+        };
+        let mut obs = observe(&inputs, set);
+        for (k, v) in [c.body_linvel.x, c.body_linvel.y, c.body_linvel.z].into_iter().enumerate() {
+            obs[PAPER_BODY_VELOCITY + k] = v as f32;
+        }
+        obs
+    });
+    Ok((f, set == ObsSet::Extended))
 }
 
 /// Index of the body-frame velocity in the paper observation (position 3, quaternion 4, velocity 3, EPM 3).
@@ -184,7 +188,7 @@ mod tests {
         assert!(e.contains("bad.safetensors") && !e.contains('\n'), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
         assert!(make_policy("constant:1", "paper", "mean", &w).is_err());
-        assert!(observer("extended").is_err());
+        assert!(observer("full").is_err());
     }
 
     fn shipped(name: &str) -> String {
@@ -223,22 +227,39 @@ mod tests {
 
     #[test]
     fn observation_equals_the_environments() {
-        let mut env = CapsuleEnv::new(EnvConfig::default()).unwrap();
-        use sim_core::env::Environment;
-        env.reset(3);
-        for _ in 0..5 {
-            env.step(&[0.7, -0.2]);
+        use sim_core::env::{coarse_map, coarse_regions, Environment};
+        for (name, set) in [("paper", ObsSet::Paper), ("extended", ObsSet::Extended)] {
+            let mut env = CapsuleEnv::new(EnvConfig { observation: set, ..EnvConfig::default() }).unwrap();
+            env.reset(3);
+            for _ in 0..5 {
+                env.step(&[0.7, -0.2]);
+            }
+            let w = env.world();
+            let s = w.capsule_state();
+            let c = CapsuleObs {
+                step: 25,
+                position: s.position,
+                orientation: s.orientation,
+                linvel: s.linvel,
+                angvel: s.angvel,
+                body_linvel: sim_core::env::body_velocity(&s),
+            };
+            let cov = w.coverage();
+            // What sim_node publishes on /coverage/regions, through the message.
+            let cloud = magscan_ros::regions::regions_cloud(25, "world", &[[0.0; 3]; 32], &coarse_map(&coarse_regions(w.mesh()), cov.seen()));
+            let regions = magscan_ros::regions::fractions_from_cloud(&cloud, sim_core::env::COARSE_MAP_CELLS).unwrap();
+            let (f, needs_coverage) = observer(name).unwrap();
+            assert_eq!(needs_coverage, set == ObsSet::Extended);
+            let inputs = StepInputs {
+                capsule: &c,
+                magnet: &w.magnet_position(),
+                coverage_pct: coverage_percent(cov.seen_count() as u32, cov.total() as u32),
+                regions: if needs_coverage { &regions } else { &[] },
+                episode_step: 5,
+            };
+            let obs = f(&inputs);
+            assert_eq!(obs.len(), set.dim());
+            assert_eq!(obs.iter().map(|v| v.to_bits()).collect::<Vec<_>>(), env.observation().iter().map(|v| v.to_bits()).collect::<Vec<_>>(), "{set:?}");
         }
-        let s = env.world().capsule_state();
-        let c = CapsuleObs {
-            step: 5,
-            position: s.position,
-            orientation: s.orientation,
-            linvel: s.linvel,
-            angvel: s.angvel,
-            body_linvel: sim_core::env::body_velocity(&s),
-        };
-        let obs = observer("paper").unwrap()(&c, &env.world().magnet_position(), env.world().coverage().percent(), 5);
-        assert_eq!(obs, env.observation());
     }
 }

@@ -29,6 +29,8 @@ pub mod topics {
     pub const COVERAGE: &str = "/coverage";
     /// Coverage point cloud.
     pub const COVERAGE_MAP: &str = "/coverage/map";
+    /// Seen fraction per coarse region, every step.
+    pub const COVERAGE_REGIONS: &str = "/coverage/regions";
     /// Stomach mesh marker.
     pub const MESH: &str = "/stomach/mesh";
     /// Transforms.
@@ -51,6 +53,7 @@ pub struct DdsIo {
     camera: Publisher<PoseStamped>,
     coverage: Publisher<Coverage>,
     map: Publisher<PointCloud2>,
+    regions: Publisher<PointCloud2>,
     mesh: Publisher<Marker>,
     tf: Publisher<TFMessage>,
     tf_static: Publisher<TFMessage>,
@@ -73,6 +76,7 @@ impl DdsIo {
             camera: node.publisher(topics::CAMERA_POSE, qos::CAMERA_POSE)?,
             coverage: node.publisher(topics::COVERAGE, qos::COVERAGE)?,
             map: node.publisher(topics::COVERAGE_MAP, qos::COVERAGE_MAP)?,
+            regions: node.publisher(topics::COVERAGE_REGIONS, qos::COVERAGE_REGIONS)?,
             mesh: node.publisher(topics::MESH, qos::STOMACH_MESH)?,
             tf: node.publisher(topics::TF, qos::TF)?,
             tf_static: node.publisher(topics::TF_STATIC, qos::TF_STATIC)?,
@@ -103,6 +107,9 @@ impl SimIo for DdsIo {
             Published::Coverage(c) => report(&self.node, topics::COVERAGE, self.coverage.publish(c).map_err(|e| format!("{e:?}"))),
             Published::CoverageMap(c) => {
                 let _ = self.map.publish(c); // best effort
+            }
+            Published::CoverageRegions(c) => {
+                report(&self.node, topics::COVERAGE_REGIONS, self.regions.publish(c).map_err(|e| format!("{e:?}")))
             }
             Published::Mesh(m) => report(&self.node, topics::MESH, self.mesh.publish(*m).map_err(|e| format!("{e:?}"))),
             Published::Tf(t) => report(&self.node, topics::TF, self.tf.publish(t).map_err(|e| format!("{e:?}"))),

@@ -3,7 +3,8 @@
 //! [`SimIo`] and an injected [`Clock`]; [`dds`] is the ROS 2 transport.
 //!
 //! Per control step k (global index; stamps are `k · 0.1 s`): publish /clock, /capsule/odom,
-//! /capsule/camera/pose, /coverage, /tf (and /coverage/map at a low rate), then obtain the magnet
+//! /capsule/camera/pose, /coverage, /coverage/regions (the extended observation's per-region map,
+//! `magscan_ros::regions`), /tf (and /coverage/map at a low rate), then obtain the magnet
 //! pose for step k+1 and call `World::step_with_magnet`.
 //! * lock-step: wait until `/magnet/pose` stamped k+1 arrives (republishing state k while waiting, so
 //!   late joiners catch up; subscribers deduplicate by stamp);
@@ -116,6 +117,8 @@ pub enum Published {
     Coverage(Coverage),
     /// /coverage/map
     CoverageMap(PointCloud2),
+    /// /coverage/regions
+    CoverageRegions(PointCloud2),
     /// /stomach/mesh
     Mesh(Box<Marker>),
     /// /tf
@@ -190,12 +193,13 @@ pub fn run(config: &SimNodeConfig, world: &mut World, io: &mut impl SimIo, repor
         io.publish(Published::Mesh(Box::new(msgs::mesh_marker(world.mesh()))));
     }
     io.publish(Published::TfStatic(msgs::tf_static()));
+    let regions = msgs::Regions::of(world.mesh());
     let mut summaries = Vec::new();
     let mut k: u64 = 0;
     let mut index = 0u32;
     while config.episodes == 0 || index < config.episodes {
         let seed = config.seed + index as u64;
-        let s = run_episode(config, world, io, report, trace.as_mut(), seed, index, &mut k)?;
+        let s = run_episode(config, world, &regions, io, report, trace.as_mut(), seed, index, &mut k)?;
         summaries.push(s);
         index += 1;
         if io.stop_requested() {
@@ -216,6 +220,7 @@ pub const TRACE_HEADER: &str = "step,t,capsule_x,capsule_y,capsule_z,magnet_x,ma
 fn run_episode(
     config: &SimNodeConfig,
     world: &mut World,
+    regions: &msgs::Regions,
     io: &mut impl SimIo,
     report: &mut dyn Write,
     mut trace: Option<&mut std::io::BufWriter<std::fs::File>>,
@@ -231,10 +236,10 @@ fn run_episode(
     io.publish(Published::InitialPose(convert::pose_stamped(k0, msgs::WORLD_FRAME, &world.magnet_position(), &UnitQuaternion::identity())));
     let mut coverage_trace = vec![world.coverage().percent()];
     let mut last_map_t = f64::NEG_INFINITY;
-    publish_state(config, world, io, *k, 0.0, &mut last_map_t);
+    publish_state(config, world, regions, io, *k, 0.0, &mut last_map_t);
     write_trace(&mut trace, *k, world);
     // Handshake: the actuator answers the initial pose with pose_k0.
-    wait_for_pose(config, world, io, *k, *k, false, &mut last_map_t)?;
+    wait_for_pose(config, world, regions, io, *k, *k, false, &mut last_map_t)?;
     io.log(false, &format!("episode {index} (seed {seed}) running, {:?} mode", config.mode));
     let wall_clock: Box<dyn Clock> = match config.mode {
         ClockMode::Realtime => Box::new(OffsetClock { base: k0 as f64 * CONTROL_DT_S, inner: ScaledWallClock::new(config.rate) }),
@@ -249,13 +254,13 @@ fn run_episode(
             break;
         }
         let next = match config.mode {
-            ClockMode::Lockstep => wait_for_pose(config, world, io, *k, *k + 1, i > 0, &mut last_map_t)?,
+            ClockMode::Lockstep => wait_for_pose(config, world, regions, io, *k, *k + 1, i > 0, &mut last_map_t)?,
             ClockMode::Realtime => realtime_wait(config, io, wall_clock.as_ref(), *k + 1, &mut latest).unwrap_or_else(|| world.magnet_position()),
         };
         let r = world.step_with_magnet(next);
         *k += 1;
         coverage_trace.push(r.coverage_pct);
-        publish_state(config, world, io, *k, r.gain_pct, &mut last_map_t);
+        publish_state(config, world, regions, io, *k, r.gain_pct, &mut last_map_t);
         write_trace(&mut trace, *k, world);
         let t_episode = (i + 1) as f64 * CONTROL_DT_S;
         for t in REPORT_TIMES_S {
@@ -306,7 +311,7 @@ fn write_trace(trace: &mut Option<&mut std::io::BufWriter<std::fs::File>>, k: u6
 }
 
 /// Publishes everything about step k.
-fn publish_state(config: &SimNodeConfig, world: &World, io: &mut impl SimIo, k: u64, gain_pct: f64, last_map_t: &mut f64) {
+fn publish_state(config: &SimNodeConfig, world: &World, regions: &msgs::Regions, io: &mut impl SimIo, k: u64, gain_pct: f64, last_map_t: &mut f64) {
     let s = world.capsule_state();
     let (cam_p, cam_q) = world.camera_pose();
     let cov = world.coverage();
@@ -314,6 +319,7 @@ fn publish_state(config: &SimNodeConfig, world: &World, io: &mut impl SimIo, k: 
     io.publish(Published::Odom(msgs::odometry(k, &s)));
     io.publish(Published::CameraPose(convert::pose_stamped(k, msgs::WORLD_FRAME, &cam_p, &cam_q)));
     io.publish(Published::Coverage(msgs::coverage(k, cov.seen_count(), cov.total(), gain_pct)));
+    io.publish(Published::CoverageRegions(regions.cloud(k, cov.seen())));
     io.publish(Published::Tf(msgs::tf(k, &s)));
     let t = k as f64 * CONTROL_DT_S;
     if config.coverage_map_period_s > 0.0 && t - *last_map_t >= config.coverage_map_period_s - 1e-9 {
@@ -327,6 +333,7 @@ fn publish_state(config: &SimNodeConfig, world: &World, io: &mut impl SimIo, k: 
 fn wait_for_pose(
     config: &SimNodeConfig,
     world: &World,
+    regions: &msgs::Regions,
     io: &mut impl SimIo,
     k: u64,
     want: u64,
@@ -346,7 +353,7 @@ fn wait_for_pose(
             return Err("stopped while waiting for /magnet/pose".to_string());
         }
         if last_pub.elapsed() >= republish {
-            publish_state(config, world, io, k, 0.0, last_map_t);
+            publish_state(config, world, regions, io, k, 0.0, last_map_t);
             last_pub = Instant::now();
         }
         let waited = started.elapsed().as_secs_f64();

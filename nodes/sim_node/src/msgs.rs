@@ -135,9 +135,61 @@ pub fn coverage_map(k: u64, mesh: &TriMesh, seen: &[bool]) -> PointCloud2 {
     }
 }
 
+/// Cells of the environment's coarse map per axis (`sim_core::env`'s 4 × 4 × 2 grid over the mesh's
+/// bounding box; region index = (ix · 4 + iy) · 2 + iz). The test below checks it against
+/// `sim_core::env::coarse_regions`.
+const REGION_GRID: [usize; 3] = [4, 4, 2];
+
+/// The mesh's coarse regions (the extended observation's map) and their cells' centres.
+#[derive(Clone, Debug)]
+pub struct Regions {
+    /// Region of each vertex (`sim_core::env::coarse_regions`).
+    pub of_vertex: Vec<u8>,
+    /// Centre of each region's cell, m.
+    pub centres: Vec<[f64; 3]>,
+}
+
+impl Regions {
+    /// The regions of `mesh`.
+    pub fn of(mesh: &TriMesh) -> Regions {
+        let (lo, hi) = mesh.bounds();
+        let n = sim_core::env::COARSE_MAP_CELLS;
+        let centres = (0..n)
+            .map(|i| {
+                let idx = [i / (REGION_GRID[1] * REGION_GRID[2]), (i / REGION_GRID[2]) % REGION_GRID[1], i % REGION_GRID[2]];
+                std::array::from_fn(|a| lo[a] + (idx[a] as f64 + 0.5) * (hi[a] - lo[a]) / REGION_GRID[a] as f64)
+            })
+            .collect();
+        Regions { of_vertex: sim_core::env::coarse_regions(mesh), centres }
+    }
+
+    /// `/coverage/regions` at step `k`: the environment's `coarse_map` of `seen`.
+    pub fn cloud(&self, k: u64, seen: &[bool]) -> PointCloud2 {
+        magscan_ros::regions::regions_cloud(k, WORLD_FRAME, &self.centres, &sim_core::env::coarse_map(&self.of_vertex, seen))
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn region_centres_are_the_cells_of_the_environments_coarse_map() {
+        let world = sim_core::world::World::new(&sim_core::world::WorldConfig::default()).unwrap();
+        let mesh = world.mesh();
+        let r = Regions::of(mesh);
+        let (lo, hi) = mesh.bounds();
+        for (v, &i) in mesh.vertices.iter().zip(&r.of_vertex) {
+            let c = r.centres[i as usize];
+            for a in 0..3 {
+                let half = (hi[a] - lo[a]) / REGION_GRID[a] as f64 / 2.0;
+                assert!((v[a] - c[a]).abs() <= half * (1.0 + 1e-9), "vertex {v:?} of region {i} is outside its cell around {c:?}");
+            }
+        }
+        let seen: Vec<bool> = (0..mesh.vertices.len()).map(|i| i % 3 == 0).collect();
+        let got = magscan_ros::regions::fractions_from_cloud(&r.cloud(4, &seen), sim_core::env::COARSE_MAP_CELLS).unwrap();
+        assert_eq!(got, sim_core::env::coarse_map(&r.of_vertex, &seen));
+    }
 
     #[test]
     fn odometry_twist_is_body_frame_and_converts_back() {
