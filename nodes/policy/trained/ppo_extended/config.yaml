@@ -2,7 +2,7 @@
 # and one change to the reward (env_settings.reward): leaving the bounds costs -2 instead of Algorithm 2's
 # -0.1. With -0.1, ten idle steps (-0.01 each) cost as much as ending the episode, so once coverage stops
 # growing the optimal policy drives the magnet out of bounds; a policy that knows the time (extended
-# observation) learned exactly that (14 of 20 evaluation episodes ended on magnet_bounds). -2 exceeds the
+# observation) learned exactly that (11 of 20 evaluation episodes ended on magnet_bounds). -2 exceeds the
 # discounted cost of idling to the time limit, 0.01 / (1 - 0.99) = 1.
 # The shipped trained/ppo (paper observation) and trained/ppo_extended (extended observation) use this file.
 behaviors:
