@@ -172,6 +172,8 @@ pub fn sweep_command(
     if let Some(m) = max_steps {
         b.max_steps = m;
         b.checkpoint_interval = b.checkpoint_interval.min(m).max(1);
+        // At least 20 points per curve: a short study with the full run's summary_freq draws 3 points.
+        b.summary_freq = b.summary_freq.min(m / 20).max(1);
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     let mut results = Vec::new();
