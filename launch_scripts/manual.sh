@@ -1,15 +1,16 @@
 #!/usr/bin/env bash
 # Manual control: sim_node (real time) + magnet_actuator_node + teleop_node (+ recorder_node with --bag).
 #
-#   launch_scripts/manual.sh [--keys FILE] [--bag DIR] [--seed S] [--rate F] [--steps N]
+#   launch_scripts/manual.sh [--keys FILE] [--bag DIR] [--seed S] [--rate F] [--steps N] [--map-period S]
 #
 # Without --keys the terminal drives the magnet with teleop_twist_keyboard's keys (Shift+U/I/O/J/L/M/</>
-# strafe in x/y); with --keys the timed key script is replayed. teleop_twist_keyboard itself works too:
+# strafe in x/y); with --keys the timed key script is replayed. --map-period: /coverage/map every S s of
+# sim time (the sim's default 1 s; a bag's size is mostly this topic). teleop_twist_keyboard works too:
 #   ros2 run teleop_twist_keyboard teleop_twist_keyboard --ros-args -r cmd_vel:=/magnet/cmd_vel
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-KEYS=""; BAG=""; SEED=0; RATE=1.0; STEPS=1500
-usage() { sed -n 2,8p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+KEYS=""; BAG=""; SEED=0; RATE=1.0; STEPS=1500; MAP_PERIOD=""
+usage() { sed -n 2,9p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [ $# -gt 0 ]; do
     case "$1" in
         --keys) KEYS="${2:?--keys needs a file}"; shift 2 ;;
@@ -17,6 +18,7 @@ while [ $# -gt 0 ]; do
         --seed) SEED="${2:?--seed needs a value}"; shift 2 ;;
         --rate) RATE="${2:?--rate needs a value}"; shift 2 ;;
         --steps) STEPS="${2:?--steps needs a value}"; shift 2 ;;
+        --map-period) MAP_PERIOD="${2:?--map-period needs a value}"; shift 2 ;;
         -h|--help) usage ;;
         *) echo "manual.sh: unknown option $1" >&2; usage ;;
     esac
@@ -33,7 +35,9 @@ if [ -n "$BAG" ]; then
     sleep 1 # let it discover the graph before the first samples
 fi
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p mode:=realtime
-start_node sim_node "$BIN/sim_node" --ros-args -p mode:=realtime -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS"
+SIM_PARAMS=(-p mode:=realtime -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS")
+[ -n "$MAP_PERIOD" ] && SIM_PARAMS+=(-p "coverage_map_period_s:=$MAP_PERIOD")
+start_node sim_node "$BIN/sim_node" --ros-args "${SIM_PARAMS[@]}"
 SIM_PID="${PIDS[-1]}"
 if [ -n "$KEYS" ]; then
     start_node teleop_node "$BIN/teleop_node" --keys "$KEYS"

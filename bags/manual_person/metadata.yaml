@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 5
   storage_identifier: mcap
   duration:
-    nanoseconds: 149997372909
+    nanoseconds: 150000574824
   starting_time:
-    nanoseconds_since_epoch: 1797230979227826478
-  message_count: 27143
+    nanoseconds_since_epoch: 1797439547946746904
+  message_count: 28477
   topics_with_message_count:
   - topic_metadata:
       name: /capsule/camera/pose
@@ -69,7 +69,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 16475
+    message_count: 16497
   - topic_metadata:
       name: /coverage
       type: magscan_msgs/msg/Coverage
@@ -111,7 +111,28 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 150
+    message_count: 15
+  - topic_metadata:
+      name: /coverage/regions
+      type: sensor_msgs/msg/PointCloud2
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 1500
   - topic_metadata:
       name: /episode
       type: magscan_msgs/msg/Episode
@@ -153,7 +174,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 1513
+    message_count: 1460
   - topic_metadata:
       name: /magnet/initial_pose
       type: geometry_msgs/msg/PoseStamped
@@ -266,7 +287,7 @@ rosbag2_bagfile_information:
   files:
   - path: manual_person_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797230979227826478
+      nanoseconds_since_epoch: 1797439547946746904
     duration:
-      nanoseconds: 149997372909
-    message_count: 27143
+      nanoseconds: 150000574824
+    message_count: 28477

@@ -17,6 +17,7 @@ pub const DESIGN_TOPICS: &[(&str, &str)] = &[
     ("/capsule/camera/pose", "geometry_msgs/msg/PoseStamped"),
     ("/coverage", "magscan_msgs/msg/Coverage"),
     ("/coverage/map", "sensor_msgs/msg/PointCloud2"),
+    ("/coverage/regions", "sensor_msgs/msg/PointCloud2"),
     ("/stomach/mesh", "visualization_msgs/msg/Marker"),
     ("/magnet/cmd_vel", "geometry_msgs/msg/Twist"),
     ("/magnet/pose", "geometry_msgs/msg/PoseStamped"),
