@@ -51,7 +51,7 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `magscan play BAG [--rate F]`
+/// `magscan play BAG [--rate F] [--delay S]`
 #[derive(Args, Debug)]
 pub struct PlayArgs {
     /// Bag directory (or .mcap file) to republish.
@@ -59,13 +59,21 @@ pub struct PlayArgs {
     /// Replay speed: 2 = twice as fast as recorded.
     #[arg(long, default_value_t = 1.0)]
     pub rate: f64,
+    /// Wait this long (s of wall time) after creating the publishers before the first message, so
+    /// that subscribers match and miss nothing (as `ros2 bag play --delay`).
+    #[arg(long, default_value_t = 0.5)]
+    pub delay: f64,
 }
 
 /// Run `magscan play`: every message on its recorded topic, at the recorded timing / rate, over
 /// DDS (ROS_DOMAIN_ID honoured; localhost only unless ROS_AUTOMATIC_DISCOVERY_RANGE says otherwise).
 pub fn play(args: PlayArgs) -> anyhow::Result<()> {
+    if !(args.delay.is_finite() && args.delay >= 0.0) {
+        bail!("--delay {}: must be a finite number of seconds >= 0", args.delay);
+    }
     let net = magscan_ros::NetworkConfig::from_env().map_err(anyhow::Error::msg)?;
-    let stats = recorder_node::dds::play_bag(&args.bag, args.rate, net, magscan_ros::stop_on_signal())
+    let delay = std::time::Duration::from_secs_f64(args.delay);
+    let stats = recorder_node::dds::play_bag(&args.bag, args.rate, delay, net, magscan_ros::stop_on_signal())
         .map_err(anyhow::Error::msg)
         .with_context(|| format!("playing {}", args.bag.display()))?;
     eprintln!("played {} messages (latest {:.1} ms behind schedule)", stats.published, stats.max_late.as_secs_f64() * 1e3);

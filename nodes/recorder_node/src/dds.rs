@@ -132,8 +132,16 @@ fn take_all(subs: &BTreeMap<String, Subscription<RawCdr>>, recorder: &mut Record
 }
 
 /// `magscan play`: republish every message of the bag on its topic with its recorded type and
-/// QoS profile class, at the recorded timing × 1/`rate`, until done or `stop` is set.
-pub fn play_bag(path: &std::path::Path, rate: f64, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<crate::play::PlayStats, String> {
+/// QoS profile class, at the recorded timing × 1/`rate`, until done or `stop` is set. The first
+/// message goes out `delay` after the publishers exist (time for subscribers to match, as
+/// `ros2 bag play --delay`).
+pub fn play_bag(
+    path: &std::path::Path,
+    rate: f64,
+    delay: Duration,
+    net: magscan_ros::NetworkConfig,
+    stop: Arc<AtomicBool>,
+) -> Result<crate::play::PlayStats, String> {
     let rate = crate::play::check_rate(rate)?;
     let reader = BagReader::open(path).map_err(|e| e.to_string())?;
     let messages = reader.messages(None).map_err(|e| e.to_string())?;
@@ -147,15 +155,27 @@ pub fn play_bag(path: &std::path::Path, rate: f64, net: magscan_ros::NetworkConf
             publishers.insert(m.topic.clone(), publisher);
         }
     }
-    // Give subscribers a moment to match before the first message.
-    std::thread::sleep(Duration::from_millis(500));
+    let pause = |d: Duration| {
+        let start = Instant::now();
+        while start.elapsed() < d && !stop.load(Ordering::SeqCst) {
+            std::thread::sleep(d.saturating_sub(start.elapsed()).min(Duration::from_millis(50)));
+        }
+    };
+    // Give subscribers time to match before the first message.
+    pause(delay);
     let mut clock = crate::play::WallClock::start();
-    crate::play::play(&messages, rate, &mut clock, |m| {
+    let result = crate::play::play(&messages, rate, &mut clock, |m| {
         if stop.load(Ordering::SeqCst) {
             return Err("stopped".to_string());
         }
         let raw = RawCdr::from_bag_bytes(&m.data).ok_or_else(|| format!("{}: a {} message is not little-endian CDR", m.topic, m.type_name))?;
         publishers[&m.topic].publish(raw).map_err(|e| format!("cannot publish {}: {e:?}", m.topic))
     })
-    .or_else(|e| if e == "stopped" { Ok(crate::play::PlayStats { published: 0, max_late: Duration::ZERO }) } else { Err(e) })
+    .or_else(|e| if e == "stopped" { Ok(crate::play::PlayStats { published: 0, max_late: Duration::ZERO }) } else { Err(e) })?;
+    // Keep the writers a moment so that reliable subscribers can repair the last samples.
+    pause(LINGER);
+    Ok(result)
 }
+
+/// How long `play_bag` keeps its publishers after the last message.
+pub const LINGER: Duration = Duration::from_millis(500);
