@@ -2,7 +2,9 @@
 //! actuator and a policy run in threads with recorder_node recording every topic into BAG_DIR.
 //! Prints one JSON line: {"bag": BAG_DIR, "coverage_trace": [...] (%, what the sim published,
 //! index 0 = after reset), "recorded": N}. Read by tests/python/test_bags_closed_loop.py.
-//! Usage: closed_loop_bag BAG_DIR [STEPS] [SEED] [POLICY] [DOMAIN]
+//! The episode runs all STEPS whatever the policy does (`end_on_bounds:=false`): a bag of known
+//! length, not a test of the policy.
+//! Usage: closed_loop_bag BAG_DIR [STEPS] [SEED] [POLICY (lawnmower)] [DOMAIN]
 
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
@@ -15,7 +17,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let bag = args.next().ok_or("usage: closed_loop_bag BAG_DIR [STEPS] [SEED] [POLICY] [DOMAIN]")?;
     let steps: u64 = args.next().map_or(Ok(300), |s| s.parse())?;
     let seed: u64 = args.next().map_or(Ok(7), |s| s.parse())?;
-    let policy = args.next().unwrap_or_else(|| "constant:0.6,-0.35".into());
+    let policy = args.next().unwrap_or_else(|| "lawnmower".into());
     let domain: u16 = args.next().map_or(Ok(93), |s| s.parse())?;
 
     let mut graph = Graph::new(domain);
@@ -28,7 +30,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     std::thread::sleep(Duration::from_secs(1)); // the recorder subscribes before the loop starts
     graph.start(
         NodeKind::Sim,
-        &["mode:=lockstep".into(), format!("steps:={steps}"), format!("seed:={seed}"), "episodes:=1".into(), "coverage_map_period_s:=1.0".into()],
+        &["mode:=lockstep".into(), format!("steps:={steps}"), format!("seed:={seed}"), "episodes:=1".into(), "coverage_map_period_s:=1.0".into(), "end_on_bounds:=false".into()],
     );
     graph.start(NodeKind::Actuator, &["mode:=lockstep".into()]);
     graph.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={policy}")]);
