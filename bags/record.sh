@@ -6,7 +6,8 @@
 #   bags/record.sh [OUT_DIR]        (default: bags/ of this checkout; takes about 3 minutes)
 #
 # Environment: DRL_POLICY (default nodes/policy/trained/ppo/policy.safetensors), DRL_SEED (4242),
-# DRL_ARGS (extra closed_loop.sh options, e.g. DRL_ARGS="--action-mode stochastic"), MANUAL_SEED (4242),
+# DRL_ARGS (extra closed_loop.sh options, e.g. DRL_ARGS="--action-mode sample:1"), DRL_NAME (drl_ppo_seed$DRL_SEED),
+# MANUAL_SEED (4242),
 # MANUAL_KEYS (bags/manual_person.keys), MAP_PERIOD (/coverage/map every S s of sim time, 10), and
 # MAGSCAN_NO_BUILD=1 to skip the build, MAGSCAN_LOG_DIR for the node logs (runs/record/DATE). Each bag is
 # recorded into a staging directory and replaces the old one only when both runs succeeded. DDS runs inside
@@ -14,7 +15,7 @@
 set -euo pipefail
 SELF="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/$(basename "${BASH_SOURCE[0]}")"
 REPO="$(cd "$(dirname "$SELF")/.." && pwd)"
-if [ "${1:-}" = -h ] || [ "${1:-}" = --help ]; then sed -n 2,13p "$SELF" | sed 's/^# \{0,1\}//'; exit 0; fi
+if [ "${1:-}" = -h ] || [ "${1:-}" = --help ]; then sed -n 2,14p "$SELF" | sed 's/^# \{0,1\}//'; exit 0; fi
 [ $# -le 1 ] || { echo "record.sh: at most one argument (OUT_DIR)" >&2; exit 2; }
 OUT="$(mkdir -p "${1:-$REPO/bags}" && cd "${1:-$REPO/bags}" && pwd)"
 cd "$REPO"
@@ -24,7 +25,7 @@ MANUAL_SEED="${MANUAL_SEED:-4242}"
 MANUAL_KEYS="${MANUAL_KEYS:-$REPO/bags/manual_person.keys}"
 MAP_PERIOD="${MAP_PERIOD:-10}"
 read -r -a DRL_EXTRA <<<"${DRL_ARGS:-}"
-DRL_NAME="drl_ppo_seed$DRL_SEED"
+DRL_NAME="${DRL_NAME:-drl_ppo_seed$DRL_SEED}"
 MANUAL_NAME="manual_person"
 STEPS=1500 # 150 s, the paper's episode
 
@@ -48,7 +49,7 @@ trap 'rm -rf "$STAGE"' EXIT
 LOGS="${MAGSCAN_LOG_DIR:-$REPO/runs/record/$(date +%Y%m%d-%H%M%S)}"
 
 MAP_ARGS=()
-if grep -q -- '--map-period)' "$REPO/launch_scripts/closed_loop.sh"; then
+if grep -q -- '--map-period' "$REPO/launch_scripts/closed_loop.sh"; then
     MAP_ARGS=(--map-period "$MAP_PERIOD")
 else
     echo "record.sh: closed_loop.sh has no --map-period; the DRL bag keeps the sim's default /coverage/map rate" >&2
