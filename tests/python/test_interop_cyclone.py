@@ -113,7 +113,7 @@ class Coverage(IdlStruct, typename="magscan_msgs::msg::dds_::Coverage_"):
     step_gain: float64 = 0.0
 
 
-MAX_SPEED = 0.05  # m/s, sim_core::world::default_actuator
+MAX_SPEED = 0.1  # m/s, sim_core::world::default_actuator
 RELIABLE = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)), Policy.History.KeepLast(10), Policy.Durability.Volatile)
 
 
@@ -130,7 +130,9 @@ def start_ours(domain, log_dir):
     procs = []
     for name, args in [
         ("magnet_actuator_node", ["-p", "mode:=realtime"]),
-        ("sim_node", ["-p", "mode:=realtime", "-p", "rate:=2.0", "-p", "steps:=400", "-p", "publish_mesh:=false", "-p", "coverage_map_period_s:=0.0"]),
+        ("sim_node", ["-p", "mode:=realtime", "-p", "rate:=2.0", "-p", "steps:=400", "-p", "publish_mesh:=false", "-p", "coverage_map_period_s:=0.0",
+                      # The peer drives the magnet straight out of the env's bounds (0.15 m): keep the episode going.
+                      "-p", "end_on_bounds:=false"]),
     ]:
         out = open(log_dir / f"{name}.log", "w")
         procs.append(subprocess.Popen([binary(name), "--ros-args", *args], env=env, stdout=out, stderr=subprocess.STDOUT))
@@ -178,13 +180,17 @@ def check(got: dict) -> None:
         assert 0.0 < c.ratio <= 1.0
     ratios = [c.ratio for c in cov]
     assert ratios == sorted(ratios), "coverage never decreases within an episode"
-    # Our Twist moved the actuator: +x at the clamped speed (5 cm/s) once accelerated.
+    # Our Twist moved the actuator: +x at the clamped speed once accelerated (0.5 m/s^2: 10 mm to reach
+    # 0.1 m/s), until the workspace edge (0.2 m) stops it.
     xs = [(stamp(p.header), p.pose.position.x) for p in pose]
-    (t_a, x_a), (t_b, x_b) = xs[len(xs) // 2], xs[-1]
-    assert t_b > t_a
-    v = (x_b - x_a) / (t_b - t_a)
-    at_wall = x_b >= 0.2 - 1e-12  # workspace edge
-    assert at_wall or abs(v - MAX_SPEED) < 1e-6, f"magnet x velocity {v} m/s"
+    cruise = [(t, x) for t, x in xs if xs[0][1] + 0.02 < x < 0.19]
+    x_b = xs[-1][1]
+    if len(cruise) >= 2:
+        (t_a, x_a), (t_c, x_c) = cruise[0], cruise[-1]
+        v = (x_c - x_a) / (t_c - t_a)
+        assert abs(v - MAX_SPEED) < 1e-6, f"magnet x velocity {v} m/s"
+    else:
+        assert x_b >= 0.2 - 1e-12, "no cruise samples, so the magnet must be at the workspace edge"
     assert x_b > xs[0][1]
 
 
