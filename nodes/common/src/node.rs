@@ -3,6 +3,9 @@
 //! thread, so `ros2 param list/get` work), rosout logging, topic remapping, explicit QoS, and a
 //! [`Waiter`] that blocks until any registered subscription has data.
 
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
 use std::time::Duration;
 
 use ros2_client::{
@@ -164,6 +167,38 @@ impl Waiter {
     }
 }
 
+/// A node's inputs from its subscriptions, handed to its `run` loop one at a time (the `recv` of
+/// every node's transport): `fill` queues what the subscriptions hold; when nothing is queued the
+/// inbox waits up to the timeout for data on any subscription registered with its [`Waiter`].
+pub struct Inbox<T> {
+    pending: VecDeque<T>,
+    waiter: Waiter,
+    stop: Arc<AtomicBool>,
+}
+
+impl<T> Inbox<T> {
+    /// An inbox woken by `waiter` (with every subscription registered) that stops once `stop` is set.
+    pub fn new(waiter: Waiter, stop: Arc<AtomicBool>) -> Self {
+        Inbox { pending: VecDeque::new(), waiter, stop }
+    }
+
+    /// The next input (`Ok(None)` when nothing came within `timeout`); `Err(())` once stopped.
+    #[allow(clippy::result_unit_err)]
+    pub fn recv(&mut self, timeout: Duration, mut fill: impl FnMut(&mut VecDeque<T>)) -> Result<Option<T>, ()> {
+        if self.stop.load(Ordering::SeqCst) {
+            return Err(());
+        }
+        if self.pending.is_empty() {
+            fill(&mut self.pending);
+        }
+        if self.pending.is_empty() {
+            self.waiter.wait(timeout);
+            fill(&mut self.pending);
+        }
+        Ok(self.pending.pop_front())
+    }
+}
+
 /// Takes every pending sample from `sub` (logging, not failing, on a deserialization error).
 pub fn drain<M: DeserializeOwned + 'static>(sub: &Subscription<M>) -> Vec<M> {
     let mut out = Vec::new();
@@ -177,4 +212,30 @@ pub fn drain<M: DeserializeOwned + 'static>(sub: &Subscription<M>) -> Vec<M> {
         }
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn inbox_hands_out_queued_inputs_in_order_then_waits_then_stops() {
+        let stop = Arc::new(AtomicBool::new(false));
+        let mut inbox = Inbox::new(Waiter::new().unwrap(), stop.clone());
+        let mut fills = 0;
+        let mut fill = |q: &mut VecDeque<u32>| {
+            fills += 1;
+            if fills == 1 {
+                q.extend([1, 2]);
+            }
+        };
+        assert_eq!(inbox.recv(Duration::from_millis(1), &mut fill), Ok(Some(1)));
+        assert_eq!(inbox.recv(Duration::from_millis(1), &mut fill), Ok(Some(2)), "queued inputs first, no refill");
+        let t0 = std::time::Instant::now();
+        assert_eq!(inbox.recv(Duration::from_millis(30), &mut fill), Ok(None));
+        assert!(t0.elapsed() >= Duration::from_millis(25), "waited for data");
+        assert_eq!(fills, 3, "filled before and after the wait");
+        stop.store(true, Ordering::SeqCst);
+        assert_eq!(inbox.recv(Duration::from_millis(1), |_| panic!("no fill once stopped")), Err(()));
+    }
 }

@@ -3,7 +3,7 @@
 //! transform on `/tf`.
 
 use std::collections::VecDeque;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -11,7 +11,7 @@ use magscan_msgs::geometry_msgs::{PoseStamped, Transform, TransformStamped, Twis
 use magscan_msgs::nav_msgs::Odometry;
 use magscan_msgs::rosgraph_msgs::Clock;
 use magscan_msgs::tf2_msgs::TFMessage;
-use magscan_ros::{convert, drain, params, qos, RosNode, Waiter};
+use magscan_ros::{convert, drain, params, qos, Inbox, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 use sim_core::UnitQuaternion;
 
@@ -36,16 +36,18 @@ pub mod topics {
 /// The DDS side of [`ActuatorIo`].
 pub struct DdsIo {
     node: RosNode,
+    subs: Subscriptions,
+    pose: Publisher<PoseStamped>,
+    tf: Publisher<TFMessage>,
+    inbox: Inbox<Input>,
+    frame: String,
+}
+
+struct Subscriptions {
     cmd: Subscription<Twist>,
     odom: Subscription<Odometry>,
     clock: Subscription<Clock>,
     initial: Subscription<PoseStamped>,
-    pose: Publisher<PoseStamped>,
-    tf: Publisher<TFMessage>,
-    waiter: Waiter,
-    pending: VecDeque<Input>,
-    frame: String,
-    stop: Arc<AtomicBool>,
 }
 
 impl DdsIo {
@@ -62,44 +64,38 @@ impl DdsIo {
         waiter.register(&mut odom)?;
         waiter.register(&mut clock)?;
         waiter.register(&mut initial)?;
-        Ok(DdsIo { node, cmd, odom, clock, initial, pose, tf, waiter, pending: VecDeque::new(), frame: frame.to_string(), stop })
+        let subs = Subscriptions { cmd, odom, clock, initial };
+        Ok(DdsIo { node, subs, pose, tf, inbox: Inbox::new(waiter, stop), frame: frame.to_string() })
     }
+}
 
-    fn fill(&mut self) {
+impl Subscriptions {
+    fn fill(&self, pending: &mut VecDeque<Input>) {
         for p in drain(&self.initial) {
-            self.pending.push_back(Input::EpisodeStart {
+            pending.push_back(Input::EpisodeStart {
                 step: convert::time_step(&p.header.stamp),
                 magnet_position: convert::from_point(&p.pose.position),
             });
         }
         for c in drain(&self.clock) {
-            self.pending.push_back(Input::Clock(c.clock.to_secs_f64()));
+            pending.push_back(Input::Clock(c.clock.to_secs_f64()));
         }
         for o in drain(&self.odom) {
-            self.pending.push_back(Input::Odom {
+            pending.push_back(Input::Odom {
                 step: convert::time_step(&o.header.stamp),
                 capsule_position: convert::from_point(&o.pose.pose.position),
             });
         }
         for t in drain(&self.cmd) {
-            self.pending.push_back(Input::Cmd([t.linear.x, t.linear.y]));
+            pending.push_back(Input::Cmd([t.linear.x, t.linear.y]));
         }
     }
 }
 
 impl ActuatorIo for DdsIo {
     fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, ()> {
-        if self.stop.load(Ordering::SeqCst) {
-            return Err(());
-        }
-        if self.pending.is_empty() {
-            self.fill();
-        }
-        if self.pending.is_empty() {
-            self.waiter.wait(timeout);
-            self.fill();
-        }
-        Ok(self.pending.pop_front())
+        let subs = &self.subs;
+        self.inbox.recv(timeout, |q| subs.fill(q))
     }
 
     fn emit(&mut self, output: &Output) {

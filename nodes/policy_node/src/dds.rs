@@ -1,7 +1,7 @@
 //! The ROS 2 transport of the policy node.
 
 use std::collections::VecDeque;
-use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 
@@ -9,7 +9,7 @@ use magscan_msgs::geometry_msgs::{PoseStamped, Twist, Vector3};
 use magscan_msgs::nav_msgs::Odometry;
 use magscan_msgs::sensor_msgs::PointCloud2;
 use magscan_msgs::{Coverage, Episode};
-use magscan_ros::{convert, drain, params, qos, RosNode, Waiter};
+use magscan_ros::{convert, drain, params, qos, Inbox, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 
 use crate::{coverage_percent, make_policy, observer, run, CapsuleObs, Command, Input, PolicyCore, PolicyIo, PolicyNodeConfig, NODE_NAME};
@@ -47,16 +47,18 @@ pub fn capsule_obs(o: &Odometry) -> CapsuleObs {
 /// Every endpoint of the policy node.
 pub struct DdsIo {
     node: RosNode,
+    subs: Subscriptions,
+    cmd: Publisher<Twist>,
+    inbox: Inbox<Input>,
+    matched: bool,
+}
+
+struct Subscriptions {
     odom: Subscription<Odometry>,
     pose: Subscription<PoseStamped>,
     coverage: Subscription<Coverage>,
     regions: Option<Subscription<PointCloud2>>,
     episode: Subscription<Episode>,
-    cmd: Publisher<Twist>,
-    waiter: Waiter,
-    pending: VecDeque<Input>,
-    matched: bool,
-    stop: Arc<AtomicBool>,
 }
 
 impl DdsIo {
@@ -81,46 +83,40 @@ impl DdsIo {
             }
             false => None,
         };
-        Ok(DdsIo { node, odom, pose, coverage, regions, episode, cmd, waiter, pending: VecDeque::new(), matched: false, stop })
+        let subs = Subscriptions { odom, pose, coverage, regions, episode };
+        Ok(DdsIo { node, subs, cmd, inbox: Inbox::new(waiter, stop), matched: false })
     }
+}
 
-    fn fill(&mut self) {
+impl Subscriptions {
+    fn fill(&self, node: &RosNode, pending: &mut VecDeque<Input>) {
         for e in drain(&self.episode) {
             if e.reason.is_empty() {
-                self.pending.push_back(Input::EpisodeStart { step: convert::time_step(&e.start), seed: e.seed });
+                pending.push_back(Input::EpisodeStart { step: convert::time_step(&e.start), seed: e.seed });
             }
         }
         for c in drain(&self.coverage) {
-            self.pending.push_back(Input::Coverage { step: convert::time_step(&c.header.stamp), percent: coverage_percent(c.seen, c.total) });
+            pending.push_back(Input::Coverage { step: convert::time_step(&c.header.stamp), percent: coverage_percent(c.seen, c.total) });
         }
         for c in self.regions.as_ref().map(drain).unwrap_or_default() {
             match magscan_ros::regions::fractions_from_cloud(&c, sim_core::env::COARSE_MAP_CELLS) {
-                Ok(fractions) => self.pending.push_back(Input::Regions { step: convert::time_step(&c.header.stamp), fractions }),
-                Err(e) => self.node.log(LogLevel::Warn, &format!("dropped a sample: {e}")),
+                Ok(fractions) => pending.push_back(Input::Regions { step: convert::time_step(&c.header.stamp), fractions }),
+                Err(e) => node.log(LogLevel::Warn, &format!("dropped a sample: {e}")),
             }
         }
         for p in drain(&self.pose) {
-            self.pending.push_back(Input::MagnetPose { step: convert::time_step(&p.header.stamp), position: convert::from_point(&p.pose.position) });
+            pending.push_back(Input::MagnetPose { step: convert::time_step(&p.header.stamp), position: convert::from_point(&p.pose.position) });
         }
         for o in drain(&self.odom) {
-            self.pending.push_back(Input::Odom(capsule_obs(&o)));
+            pending.push_back(Input::Odom(capsule_obs(&o)));
         }
     }
 }
 
 impl PolicyIo for DdsIo {
     fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, ()> {
-        if self.stop.load(Ordering::SeqCst) {
-            return Err(());
-        }
-        if self.pending.is_empty() {
-            self.fill();
-        }
-        if self.pending.is_empty() {
-            self.waiter.wait(timeout);
-            self.fill();
-        }
-        Ok(self.pending.pop_front())
+        let (subs, node) = (&self.subs, &self.node);
+        self.inbox.recv(timeout, |q| subs.fill(node, q))
     }
 
     fn command_ready(&mut self) -> bool {
