@@ -156,14 +156,20 @@ fn meta(b: &magscan_policy::config::Behavior) -> CheckpointMeta {
     CheckpointMeta { algo: String::new(), env_kind: "pendulum".into(), obs_set: "pendulum".into(), obs_dim: 3, action_dim: 1, step: 42, behavior: b.clone() }
 }
 
-#[test]
-fn checkpoint_round_trip_and_load_errors() {
-    let dir = tempfile::tempdir().unwrap();
+/// A small SAC after one update, saved as `dir/p.safetensors`.
+fn saved_small_sac(dir: &Path) -> (magscan_policy::config::Behavior, Sac, PathBuf) {
     let (b, mut sac) = small_sac();
     sac.fill_random(256);
     sac.update_once(0);
-    let path = dir.path().join("p.safetensors");
+    let path = dir.join("p.safetensors");
     sac.checkpoint(meta(&b)).save(&path).unwrap();
+    (b, sac, path)
+}
+
+#[test]
+fn checkpoint_round_trip_and_load_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let (b, mut sac, path) = saved_small_sac(dir.path());
 
     let policy = load_policy(&path).unwrap();
     assert_eq!((policy.env_kind(), policy.obs_set(), policy.algo()), ("pendulum", "pendulum", "sac"));
@@ -235,11 +241,7 @@ fn sampled_actions_follow_the_policy_distribution_and_replay_per_episode() {
     }
 
     let dir = tempfile::tempdir().unwrap();
-    let (b, mut sac) = small_sac();
-    sac.fill_random(256);
-    sac.update_once(0);
-    let path = dir.path().join("p.safetensors");
-    sac.checkpoint(meta(&b)).save(&path).unwrap();
+    let (_, _, path) = saved_small_sac(dir.path());
     let obs = [0.3f32, -0.7, 1.5];
 
     let mut mean_policy = load_policy(&path).unwrap();
