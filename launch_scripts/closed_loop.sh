@@ -4,12 +4,16 @@
 #
 #   launch_scripts/closed_loop.sh [--policy CKPT|random|lawnmower] [--seed S] [--mode lockstep|realtime]
 #                                 [--rate F] [--bag DIR] [--steps N] [--action-mode mean|sample[:SEED]]
+#                                 [--map-period S]
+# Defaults: the shipped PPO acting by sampling (sample:0, ML-Agents' default inference; `mean` for the
+# deterministic action; scripted policies only have `mean`), seed 0, lock-step, /coverage/map every 10 s
+# of sim time when recording (--bag), else the sim's default.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 POLICY="lawnmower"
 [ -f "$REPO/nodes/policy/trained/ppo/policy.safetensors" ] && POLICY="$REPO/nodes/policy/trained/ppo/policy.safetensors"
-SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=mean
-usage() { sed -n 2,6p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=""; MAP_PERIOD=""
+usage() { sed -n 2,10p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [ $# -gt 0 ]; do
     case "$1" in
         --policy) POLICY="${2:?--policy needs a value}"; shift 2 ;;
@@ -19,12 +23,20 @@ while [ $# -gt 0 ]; do
         --bag) BAG="${2:?--bag needs a value}"; shift 2 ;;
         --steps) STEPS="${2:?--steps needs a value}"; shift 2 ;;
         --action-mode) ACTION_MODE="${2:?--action-mode needs a value}"; shift 2 ;;
+        --map-period) MAP_PERIOD="${2:?--map-period needs a value}"; shift 2 ;;
         -h|--help) usage ;;
         *) echo "closed_loop.sh: unknown option $1" >&2; usage ;;
     esac
 done
 case "$MODE" in lockstep|realtime) ;; *) echo "closed_loop.sh: --mode must be lockstep or realtime" >&2; exit 2 ;; esac
 if [ -n "$BAG" ] && [ -e "$BAG" ]; then echo "closed_loop.sh: $BAG exists; not overwriting it" >&2; exit 2; fi
+
+if [ -z "$ACTION_MODE" ]; then
+    case "$POLICY" in random|lawnmower|constant:*) ACTION_MODE=mean ;; *) ACTION_MODE=sample:0 ;; esac
+fi
+SIM_EXTRA=()
+[ -z "$MAP_PERIOD" ] && [ -n "$BAG" ] && MAP_PERIOD=10
+[ -n "$MAP_PERIOD" ] && SIM_EXTRA+=(-p "coverage_map_period_s:=$MAP_PERIOD")
 
 PKGS=(-p sim_node -p magnet_actuator_node -p policy_node)
 [ -n "$BAG" ] && PKGS+=(-p recorder_node)
@@ -39,7 +51,7 @@ if [ -n "$BAG" ]; then
 fi
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p "mode:=$MODE"
 start_node policy_node "$BIN/policy_node" --ros-args -p "mode:=$MODE" -p "policy:=$POLICY" -p "action_mode:=$ACTION_MODE"
-start_node sim_node "$BIN/sim_node" --ros-args -p "mode:=$MODE" -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS"
+start_node sim_node "$BIN/sim_node" --ros-args -p "mode:=$MODE" -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS" "${SIM_EXTRA[@]}"
 # Echo the sim's coverage lines as they come.
 tail -n +1 -f "$LOG_DIR/sim_node.out" --pid "${PIDS[-1]}" &
 TAIL=$!

@@ -4,7 +4,7 @@ set -euo pipefail
 
 REPO="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 PROFILE="${MAGSCAN_PROFILE:-release}"
-BIN="$REPO/target/$PROFILE"
+BIN="${CARGO_TARGET_DIR:-$REPO/target}/$PROFILE"
 LOG_DIR="${MAGSCAN_LOG_DIR:-$REPO/runs/launch/$(date +%Y%m%d-%H%M%S)}"
 mkdir -p "$LOG_DIR"
 # Loopback only unless the user opted in (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET); our nodes default to it.
@@ -23,6 +23,7 @@ build_nodes() {
 
 start_node() { # name, then the command
     local name="$1"; shift
+    : >"$LOG_DIR/$name.out" # exists before the node starts, so `tail -f` on it never misses it
     "$@" >"$LOG_DIR/$name.out" 2>"$LOG_DIR/$name.err" &
     PIDS+=("$!")
     NAMES+=("$name")
