@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 5
   storage_identifier: mcap
   duration:
-    nanoseconds: 2902320817
+    nanoseconds: 1741963220
   starting_time:
-    nanoseconds_since_epoch: 1797230934547725350
-  message_count: 12165
+    nanoseconds_since_epoch: 1797440829596596160
+  message_count: 13532
   topics_with_message_count:
   - topic_metadata:
       name: /capsule/camera/pose
@@ -111,7 +111,28 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 150
+    message_count: 16
+  - topic_metadata:
+      name: /coverage/regions
+      type: sensor_msgs/msg/PointCloud2
+      serialization_format: cdr
+      offered_qos_profiles: |
+        - history: 1
+          depth: 10
+          reliability: 1
+          durability: 2
+          deadline:
+            sec: 0
+            nsec: 0
+          lifespan:
+            sec: 0
+            nsec: 0
+          liveliness: 1
+          liveliness_lease_duration:
+            sec: 0
+            nsec: 0
+          avoid_ros_namespace_conventions: false
+    message_count: 1501
   - topic_metadata:
       name: /episode
       type: magscan_msgs/msg/Episode
@@ -266,7 +287,7 @@ rosbag2_bagfile_information:
   files:
   - path: drl_ppo_seed4242_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797230934547725350
+      nanoseconds_since_epoch: 1797440829596596160
     duration:
-      nanoseconds: 2902320817
-    message_count: 12165
+      nanoseconds: 1741963220
+    message_count: 13532
