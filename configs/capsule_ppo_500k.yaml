@@ -1,4 +1,5 @@
-# PPO with the paper's Table I hyperparameters, 500k steps: the budget of the shipped policy (2-core machine).
+# PPO with the paper's Table I hyperparameters and the paper's reward, 500k steps: a quick run (~7 min alone).
+# The shipped policies come from capsule_ppo_1500k.yaml.
 behaviors:
   capsule:
     trainer_type: ppo

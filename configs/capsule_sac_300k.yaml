@@ -1,5 +1,6 @@
 # SAC, Table I hyperparameters except the update ratio (one update per 8 environment steps, after 5000
-# warm-up steps) and a 300k-step budget: the shipped SAC policy on the 2-core machine.
+# warm-up steps), no normalisation, 300k steps: an earlier run that learned nothing (7.7 % coverage); kept to show
+# why capsule_sac_500k.yaml (the shipped SAC) normalises observations.
 behaviors:
   capsule:
     trainer_type: sac
