@@ -21,10 +21,10 @@ if [ -z "${MAGSCAN_IN_NETNS:-}" ]; then
   export MAGSCAN_IN_NETNS=outside
 fi
 
-# Cyclone DDS peers: localhost-only config from shared/ (beside the checkout).
-if [ -f "$ROOT/../shared/peers/cyclone_localhost.xml" ]; then
-  export CYCLONEDDS_URI="file://$(realpath "$ROOT/../shared/peers/cyclone_localhost.xml")"
-fi
+# Cyclone DDS peers: localhost-only config from shared/ (beside the checkout), else the repo's copy of it.
+CYCLONE_XML="$ROOT/../shared/peers/cyclone_localhost.xml"
+[ -f "$CYCLONE_XML" ] || CYCLONE_XML="$ROOT/tests/python/cyclone_localhost.xml"
+export CYCLONEDDS_URI="file://$(realpath "$CYCLONE_XML")"
 export ROS_LOCALHOST_ONLY=1
 unset ROS_AUTOMATIC_DISCOVERY_RANGE
 

@@ -1,7 +1,7 @@
 """ROS 2 message types as Cyclone DDS sees them, for the tests that use a real Cyclone DDS peer.
 
-Importing this module points Cyclone at the loopback-only configuration (shared/peers/cyclone_localhost.xml)
-unless CYCLONEDDS_URI is already set, before any participant exists.
+Importing this module points Cyclone at the loopback-only configuration (shared/peers/cyclone_localhost.xml, or
+the repo's copy tests/python/cyclone_localhost.xml when shared/ is not beside the checkout) unless CYCLONEDDS_URI is already set, before any participant exists.
 """
 
 import os
@@ -10,6 +10,8 @@ from pathlib import Path
 
 REPO = Path(__file__).resolve().parents[2]
 PEERS = REPO.parent / "shared" / "peers" / "cyclone_localhost.xml"
+if not PEERS.exists():  # a checkout without shared/ beside it: the repo's copy of the same file
+    PEERS = Path(__file__).resolve().parent / "cyclone_localhost.xml"
 os.environ.setdefault("CYCLONEDDS_URI", PEERS.resolve().as_uri())
 
 from cyclonedds.idl import IdlStruct  # noqa: E402
