@@ -21,6 +21,20 @@ pub fn train_device() -> Device {
     Device::flex().autodiff()
 }
 
+/// Builds fresh networks from `seed`, reproducibly even when other threads build networks at the same time.
+///
+/// burn's flex backend draws initial weights from one process-wide RNG, and burn initialises parameters
+/// lazily, on first use. Two trainers built concurrently (tests run in parallel, or a sweep in one
+/// process) would interleave their draws and get weights that depend on thread timing. So the seed is
+/// set and every parameter `build` creates is initialised (see [`Mlp::new`]) while one lock is held.
+pub fn seeded_init<T>(device: &Device, seed: u64, build: impl FnOnce() -> T) -> T {
+    static INIT_LOCK: std::sync::Mutex<()> = std::sync::Mutex::new(());
+    // A poisoned lock only means another builder panicked; the RNG is re-seeded below anyway.
+    let _guard = INIT_LOCK.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    device.seed(seed);
+    build()
+}
+
 /// A `[rows, cols]` tensor from row-major values.
 pub fn tensor2(values: Vec<f32>, rows: usize, cols: usize, device: &Device) -> Tensor<2> {
     Tensor::from_data(TensorData::new(values, [rows, cols]), device)
@@ -52,11 +66,19 @@ pub struct Mlp {
 
 impl Mlp {
     /// A new MLP `input → hidden×layers → output` with burn's default (PyTorch-like) initialisation.
+    /// Build it inside [`seeded_init`] for weights that depend on the seed only.
     pub fn new(input: usize, hidden: usize, layers: usize, output: usize, activation: Activation, device: &Device) -> Self {
         let mut dims = vec![input];
         dims.extend(std::iter::repeat_n(hidden, layers));
         dims.push(output);
-        let layers = dims.windows(2).map(|w| LinearConfig::new(w[0], w[1]).init(device)).collect();
+        let layers: Vec<Linear> = dims.windows(2).map(|w| LinearConfig::new(w[0], w[1]).init(device)).collect();
+        // Draw the weights now, in layer order, rather than lazily at first use (see `seeded_init`).
+        for layer in &layers {
+            let _ = layer.weight.val();
+            if let Some(bias) = &layer.bias {
+                let _ = bias.val();
+            }
+        }
         Mlp { layers, activation }
     }
 

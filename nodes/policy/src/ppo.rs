@@ -210,13 +210,13 @@ impl Ppo {
     /// A fresh learner for `n_envs` environments.
     pub fn new(behavior: &Behavior, h: &PpoHyperparameters, obs_dim: usize, act_dim: usize, n_envs: usize, seed: u64) -> Self {
         let device = networks::train_device();
-        device.seed(seed);
         let ns = &behavior.network_settings;
-        let nets = PpoNets {
+        // Actor, then critic: the order burn's lazy initialisation used to draw them in (shipped runs replay).
+        let nets = networks::seeded_init(&device, seed, || PpoNets {
             actor: Mlp::new(obs_dim, ns.hidden_units, ns.num_layers, act_dim, ns.activation, &device),
             log_std: Param::from_tensor(Tensor::<1>::full([act_dim], h.log_std_init, &device)),
             critic: Mlp::new(obs_dim, ns.hidden_units, ns.num_layers, 1, ns.activation, &device),
-        };
+        });
         Self::with_nets(behavior, h, nets, RunningNorm::new(obs_dim, ns.normalize), obs_dim, act_dim, n_envs, seed)
     }
 

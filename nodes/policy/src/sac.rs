@@ -193,14 +193,18 @@ impl Sac {
     /// A fresh learner.
     pub fn new(behavior: &Behavior, h: &SacHyperparameters, obs_dim: usize, act_dim: usize, seed: u64) -> Self {
         let device = networks::train_device();
-        device.seed(seed);
         let ns = &behavior.network_settings;
         let (hu, nl, a) = (ns.hidden_units, ns.num_layers, ns.activation);
-        let actor = Mlp::new(obs_dim, hu, nl, 2 * act_dim, a, &device);
-        let critics = TwinQ {
-            q1: Mlp::new(obs_dim + act_dim, hu, nl, 1, a, &device),
-            q2: Mlp::new(obs_dim + act_dim, hu, nl, 1, a, &device),
-        };
+        let (actor, critics) = networks::seeded_init(&device, seed, || {
+            // Critics first: the order burn's lazy initialisation used to draw them in, so the shipped
+            // policies' training commands still give the same weights.
+            let critics = TwinQ {
+                q1: Mlp::new(obs_dim + act_dim, hu, nl, 1, a, &device),
+                q2: Mlp::new(obs_dim + act_dim, hu, nl, 1, a, &device),
+            };
+            let actor = Mlp::new(obs_dim, hu, nl, 2 * act_dim, a, &device);
+            (actor, critics)
+        });
         let log_alpha = LogAlpha { value: Param::from_tensor(Tensor::<1>::full([1], h.init_entcoef.ln(), &device)) };
         let norm = RunningNorm::new(obs_dim, ns.normalize);
         Self::with_nets(behavior, h, actor, critics, None, log_alpha, norm, obs_dim, act_dim, seed)

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use magscan_policy::checkpoint::{Checkpoint, CheckpointMeta};
 use magscan_policy::config::{parse_config, Activation, Schedule, Trainer};
-use magscan_policy::networks::{plain_device, squashed_log_prob, tensor2, to_vec, Mlp};
+use magscan_policy::networks::{plain_device, seeded_init, squashed_log_prob, tensor2, to_vec, Mlp};
 use magscan_policy::pendulum::Pendulum;
 use magscan_policy::ppo::gae;
 use magscan_policy::sac::Sac;
@@ -77,8 +77,7 @@ fn erf(x: f64) -> f64 {
 #[test]
 fn soft_target_update_is_polyak_averaging() {
     let d = plain_device();
-    let online = Mlp::new(3, 4, 1, 2, Activation::Relu, &d);
-    let mut target = Mlp::new(3, 4, 1, 2, Activation::Relu, &d);
+    let (online, mut target) = seeded_init(&d, 3, || (Mlp::new(3, 4, 1, 2, Activation::Relu, &d), Mlp::new(3, 4, 1, 2, Activation::Relu, &d)));
     let (o0, t0) = (online.export(), target.export());
     target.soft_update_from(&online, 0.25);
     let t1 = target.export();
@@ -207,9 +206,44 @@ fn checkpoint_round_trip_and_load_errors() {
     assert!(policy.check_dims(5, 1).is_err());
 }
 
+/// CI failed the Pendulum smoke test once (return -1117 → -1033) while it passed here: burn draws initial
+/// weights lazily from one process-wide RNG, so trainers built by tests running in parallel got weights
+/// that depended on thread timing.
+#[test]
+fn regression_trainers_built_concurrently_get_the_weights_of_their_seed() {
+    let obs = vec![vec![0.3f32, -0.7, 1.5], vec![-1.0, 0.1, -4.0]];
+    let alone = small_sac().1.deterministic(&obs);
+    for _round in 0..3 {
+        let outputs: Vec<(bool, Vec<Vec<f32>>)> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..6)
+                .map(|i| {
+                    let obs = obs.clone();
+                    scope.spawn(move || {
+                        let (b, _) = small_sac();
+                        let Trainer::Sac(h) = &b.trainer else { unreachable!() };
+                        // Threads with another seed draw from the same RNG in between.
+                        let seed = if i % 2 == 0 { 7 } else { 100 + i };
+                        let mut sac = Sac::new(&b, h, 3, 1, seed);
+                        (seed == 7, sac.deterministic(&obs))
+                    })
+                })
+                .collect();
+            handles.into_iter().map(|h| h.join().unwrap()).collect()
+        });
+        for (is_seed_7, out) in outputs {
+            if is_seed_7 {
+                assert_eq!(out, alone, "a seed-7 trainer built alongside others got other weights");
+            }
+        }
+    }
+}
+
 #[test]
 fn smoke_training_on_pendulum_improves_the_return() {
-    let (b, _) = small_sac();
+    // 8000 steps: at 3000 the return had barely moved on 5 env seeds (-1113 … -628); at 8000 the same
+    // 5 seeds reached -100, -101, -102, -131 and -602, against about -1200 untrained.
+    let (mut b, _) = small_sac();
+    b.max_steps = 8000;
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
     let opts = TrainOptions { out_dir: out.clone(), resume: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
@@ -219,10 +253,10 @@ fn smoke_training_on_pendulum_improves_the_return() {
     let mut untrained = magscan_policy::LoadedPolicy::from_checkpoint(&ck).unwrap();
     let before: f64 = trainer::evaluate(&mut Pendulum::new(), &mut untrained, 5, 500).iter().sum::<f64>() / 5.0;
     let summary = trainer::train(vec![Pendulum::new()], &b, &opts).unwrap();
-    assert_eq!(summary.steps, 3000);
+    assert_eq!(summary.steps, 8000);
     let mut trained = load_policy(&summary.policy_path).unwrap();
     let after: f64 = trainer::evaluate(&mut Pendulum::new(), &mut trained, 5, 500).iter().sum::<f64>() / 5.0;
-    assert!(after > before + 150.0, "return before {before:.0}, after {after:.0}");
+    assert!(after > before + 300.0, "return before {before:.0}, after {after:.0}");
     let csv = std::fs::read_to_string(out.join("progress.csv")).unwrap();
     assert!(csv.starts_with(&trainer::CSV_COLUMNS.join(",")));
     assert!(out.join("curves/cumulative_reward.png").exists());
