@@ -79,6 +79,29 @@ fn lockstep_with_an_extended_observation_checkpoint_equals_the_in_process_rollou
     assert_same_trace(&dds.coverage_trace, &reference.coverage_trace);
 }
 
+/// The policy answers every state, an episode's last one too (it cannot know it is the last), and a
+/// Twist carries no step. That last command could reach the actuator after the next episode had
+/// started there and be paired with the next episode's first state, shifting every later step.
+#[test]
+fn regression_lockstep_episodes_after_the_first_equal_their_in_process_rollouts() {
+    let (ckpt, mode, steps, episodes) = (shipped_policy("ppo"), "sample:5", 40, 5);
+    let (mut sim, act, _) = lockstep_params(steps);
+    sim.push(format!("episodes:={episodes}"));
+    let mut g = Graph::new(66);
+    g.start(NodeKind::Actuator, &act);
+    g.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={ckpt}"), format!("action_mode:={mode}")]);
+    g.start(NodeKind::Sim, &sim);
+    let results = g.finish(Duration::from_secs(120));
+    let dds = sim_summaries(&results);
+    assert_eq!(dds.len(), episodes);
+    for (i, episode) in dds.iter().enumerate() {
+        let seed = 7 + i as u64;
+        assert_eq!(episode.seed, seed);
+        let reference = in_process_rollout_with(EnvConfig::default(), seed, steps, policy_with_mode(&ckpt, mode));
+        assert_same_trace(&episode.coverage_trace, &reference.coverage_trace);
+    }
+}
+
 #[test]
 fn the_sim_ends_the_episode_on_the_environments_bounds_and_says_why_on_episode() {
     // Full speed in +x: the magnet leaves ±0.15 m of the stomach's centre within two seconds.

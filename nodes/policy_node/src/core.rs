@@ -128,6 +128,9 @@ impl PolicyCore {
 
     /// Handles one input; returns the command to publish, if this input completed a step.
     pub fn handle(&mut self, input: Input) -> Option<Command> {
+        if self.is_from_an_earlier_episode(&input) {
+            return None;
+        }
         match input {
             Input::EpisodeStart { step, seed } => {
                 if self.episode != Some((step, seed)) {
@@ -167,6 +170,18 @@ impl PolicyCore {
             }
         }
         self.try_act()
+    }
+
+    /// A state, pose or coverage stamped before the running episode's start (a late or republished
+    /// message of the last episode: the actuator's answer to its last command is stamped one step
+    /// before the next start).
+    fn is_from_an_earlier_episode(&self, input: &Input) -> bool {
+        let step = match input {
+            Input::EpisodeStart { .. } => return false,
+            Input::Odom(o) => o.step,
+            Input::MagnetPose { step, .. } | Input::Coverage { step, .. } | Input::Regions { step, .. } => *step,
+        };
+        self.episode.is_some_and(|(start, _)| step < start)
     }
 
     fn try_act(&mut self) -> Option<Command> {
@@ -259,14 +274,18 @@ mod tests {
         assert_eq!(c.handle(Input::EpisodeStart { step: 0, seed: 42 }), None);
         assert_eq!(c.handle(odom(0)), None);
         assert_eq!(*seeds.lock().unwrap(), vec![42]);
-        // The last state of the episode (step 30), then the next episode starting there with its
-        // own seed: the old state is not used for the new episode's first command.
+        // The last state of the episode (step 30), then the next episode starting at 32 with its
+        // own seed. The old episode's late messages (the actuator's answer to the last command,
+        // stamped 31, a republished last state) are not used for the new episode.
         assert!(c.handle(odom(30)).is_none());
         assert!(c.handle(pose(30)).is_some());
-        assert_eq!(c.handle(Input::EpisodeStart { step: 30, seed: 43 }), None);
+        assert_eq!(c.handle(Input::EpisodeStart { step: 32, seed: 43 }), None);
         assert_eq!(*seeds.lock().unwrap(), vec![42, 43]);
+        assert_eq!(c.handle(pose(31)), None);
         assert_eq!(c.handle(odom(30)), None);
-        assert_eq!(c.handle(pose(30)), Some((30, [0.05, 0.05])));
+        assert_eq!(c.handle(odom(32)), None);
+        assert_eq!(c.handle(pose(31)), None);
+        assert_eq!(c.handle(pose(32)), Some((32, [0.05, 0.05])));
     }
 
     #[test]

@@ -17,7 +17,11 @@
 //!
 //! An episode starts with `/episode` (transient local) and `/magnet/initial_pose` (transient local:
 //! where `World::reset` put the magnet, so the actuator starts from exactly the same point), and the
-//! sim waits until the actuator answers with `pose_k0` before the first step.
+//! sim waits until the actuator answers with `pose_k0` before the first step. When an episode ends
+//! at step K the next one starts at K+2: the policy answers state K too, and in lock-step the sim
+//! waits for the actuator's pose K+1 (it has then used that last command) before the next start, so
+//! a command is never paired with another episode's state; anything stamped before an episode's
+//! start belongs to an earlier one.
 #![warn(missing_docs)]
 
 pub mod dds;
@@ -199,12 +203,16 @@ pub fn run(config: &SimNodeConfig, world: &mut World, io: &mut impl SimIo, repor
     let mut index = 0u32;
     while config.episodes == 0 || index < config.episodes {
         let seed = config.seed + index as u64;
-        let s = run_episode(config, world, &regions, io, report, trace.as_mut(), seed, index, &mut k)?;
+        let another_follows = config.episodes == 0 || index + 1 < config.episodes;
+        let s = run_episode(config, world, &regions, io, report, trace.as_mut(), seed, index, &mut k, another_follows)?;
         summaries.push(s);
         index += 1;
         if io.stop_requested() {
             break;
         }
+        // Step k+1 belongs to the episode that ended at k (the actuator's answer to its last command),
+        // so the next episode starts at k+2 and everything stamped before that is the old episode's.
+        k += 2;
     }
     if let Some(t) = trace.as_mut() {
         t.flush().map_err(|e| format!("trace: {e}"))?;
@@ -227,6 +235,7 @@ fn run_episode(
     seed: u64,
     index: u32,
     k: &mut u64,
+    another_follows: bool,
 ) -> Result<EpisodeSummary, String> {
     world.reset(seed);
     let (lo, hi) = world.mesh().bounds();
@@ -283,11 +292,22 @@ fn run_episode(
     // The step after the last one still gets its state published (done above); close the episode.
     let end = convert::step_time(*k);
     io.publish(Published::Episode(msgs::episode(*k, index, seed, start, end, &reason)));
+
     let steps = coverage_trace.len() - 1;
     io.log(false, &format!("episode {index} (seed {seed}) ended: {reason} after {steps} steps; stepping loop {loop_wall_s:.3} s wall"));
     let summary = EpisodeSummary { seed, coverage_trace, reason, loop_wall_s };
     let _ = writeln!(report, "{}", summary.json());
     let _ = report.flush();
+    if config.mode == ClockMode::Lockstep && another_follows && !io.stop_requested() {
+        // The policy answers the last state too (it cannot know it is the last) and a Twist carries
+        // no step: wait until the actuator has used that command (its pose k+1), so it cannot be
+        // paired with the next episode's first state.
+        if let Err(e) = wait_for_pose(config, world, regions, io, *k, *k + 1, true, &mut last_map_t) {
+            if !io.stop_requested() {
+                return Err(e);
+            }
+        }
+    }
     Ok(summary)
 }
 
@@ -420,6 +440,8 @@ mod tests {
         initial: Option<Vec3>,
         pending: Vec<(u64, Vec3)>,
         episodes: Vec<Episode>,
+        /// A step whose pose never comes (a stalled actuator).
+        withheld: Option<u64>,
     }
 
     impl SimIo for FakeIo {
@@ -431,7 +453,9 @@ mod tests {
                     if let Some(p0) = self.initial.take() {
                         self.pending.push((k, p0));
                     }
-                    self.pending.push((k + 1, (self.path)(k + 1)));
+                    if self.withheld != Some(k + 1) {
+                        self.pending.push((k + 1, (self.path)(k + 1)));
+                    }
                 }
                 Published::Episode(e) => self.episodes.push(e),
                 _ => {}
@@ -446,7 +470,7 @@ mod tests {
     fn run_with_magnet_path(end_on_bounds: bool, steps: u64, path: Box<dyn Fn(u64) -> Vec3>) -> (EpisodeSummary, Vec<Episode>, String) {
         let config = SimNodeConfig { mode: ClockMode::Lockstep, steps, end_on_bounds, publish_mesh: false, ..SimNodeConfig::default() };
         let mut world = World::new(&config.world).unwrap();
-        let mut io = FakeIo { path, initial: None, pending: Vec::new(), episodes: Vec::new() };
+        let mut io = FakeIo { path, initial: None, pending: Vec::new(), episodes: Vec::new(), withheld: None };
         let mut report = Vec::new();
         let s = run(&config, &mut world, &mut io, &mut report).unwrap();
         (s[0].clone(), io.episodes, String::from_utf8(report).unwrap())
@@ -472,5 +496,23 @@ mod tests {
         let (s, episodes, _) = run_with_magnet_path(false, 30, Box::new(path));
         assert_eq!((s.reason.as_str(), s.coverage_trace.len()), ("time_limit", 31));
         assert_eq!(episodes[1].reason, "time_limit");
+    }
+
+    #[test]
+    fn the_next_episode_starts_two_steps_on_once_the_actuator_used_the_last_command() {
+        let config = SimNodeConfig { mode: ClockMode::Lockstep, steps: 5, episodes: 2, publish_mesh: false, lockstep_timeout_s: 0.2, ..SimNodeConfig::default() };
+        let mut world = World::new(&config.world).unwrap();
+        let still = world.magnet_position();
+        let fake = |withheld| FakeIo { path: Box::new(move |_| still), initial: None, pending: Vec::new(), episodes: Vec::new(), withheld };
+        let mut io = fake(None);
+        let s = run(&config, &mut world, &mut io, &mut Vec::new()).unwrap();
+        assert_eq!(s.len(), 2);
+        let starts: Vec<u64> = io.episodes.iter().filter(|e| e.reason.is_empty()).map(|e| convert::time_step(&e.start)).collect();
+        assert_eq!(starts, vec![0, 7], "episode 0 ends at step 5, its last command moves the magnet to step 6");
+        // Without the actuator's pose 6 (its answer to the last command), the next episode does not start.
+        let mut io = fake(Some(6));
+        let e = run(&config, &mut world, &mut io, &mut Vec::new()).unwrap_err();
+        assert!(e.contains("step 6"), "{e}");
+        assert_eq!(io.episodes.iter().filter(|e| e.reason.is_empty()).count(), 1);
     }
 }
