@@ -100,18 +100,31 @@ pub fn train_env(
     };
     let n = behavior.env_settings.num_envs;
     match env {
-        EnvSpec::Pendulum if behavior.env_settings.reward.is_some() => {
-            bail!("env_settings.reward applies to the capsule task only, not to pendulum")
+        EnvSpec::Pendulum if behavior.env_settings.reward.is_some() || !behavior.env_settings.stomachs.is_empty() => {
+            bail!("env_settings.reward and env_settings.stomachs apply to the capsule task only, not to pendulum")
         }
         EnvSpec::Pendulum => trainer::train(vec![Pendulum::new(); n], behavior, &opts),
-        EnvSpec::Capsule(c) => {
-            let mut c = c.clone();
-            if let Some(reward) = &behavior.env_settings.reward {
-                c.reward = reward.clone();
-            }
-            trainer::train(CapsuleEnv::many(c, n)?, behavior, &opts)
-        }
+        EnvSpec::Capsule(c) => trainer::train(capsule_envs(c, &behavior.env_settings)?, behavior, &opts),
     }
+}
+
+/// The training environments of the capsule task: `num_envs` copies of `config`, with the reward of
+/// `env_settings.reward` and each environment's stomach from `env_settings.stomachs` (if given).
+pub fn capsule_envs(config: &EnvConfig, settings: &crate::config::EnvSettings) -> anyhow::Result<Vec<CapsuleEnv>> {
+    let mut c = config.clone();
+    if let Some(reward) = &settings.reward {
+        c.reward = reward.clone();
+    }
+    if settings.stomachs.is_empty() {
+        return Ok(CapsuleEnv::many(c, settings.num_envs)?);
+    }
+    (0..settings.num_envs)
+        .map(|i| {
+            let mut ci = c.clone();
+            ci.world.stomach = settings.stomachs[i % settings.stomachs.len()].clone();
+            CapsuleEnv::new(ci).with_context(|| format!("env_settings.stomachs: `{}`", settings.stomachs[i % settings.stomachs.len()]))
+        })
+        .collect()
 }
 
 /// `magscan train`: reads the config and trains.

@@ -148,11 +148,16 @@ pub struct EnvSettings {
     /// Capsule reward and termination rules (extension; absent = the paper's Algorithm 2 constants).
     /// Saved with the config in every checkpoint, so the run can be told apart from a paper-reward run.
     pub reward: Option<RewardConfig>,
+    /// Capsule stomach of each environment, environment i getting `stomachs[i % len]` (extension;
+    /// empty = every environment uses the world's stomach): `builtin`, `builtin:SEED` or a mesh file.
+    /// Training on several shapes is for a policy that must cope with stomachs it has not seen.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub stomachs: Vec<String>,
 }
 
 impl Default for EnvSettings {
     fn default() -> Self {
-        EnvSettings { num_envs: 1, seed: 0, num_threads: 1, reward: None }
+        EnvSettings { num_envs: 1, seed: 0, num_threads: 1, reward: None, stomachs: Vec::new() }
     }
 }
 
@@ -278,6 +283,13 @@ pub fn parse_config(text: &str, origin: &str) -> anyhow::Result<Behavior> {
     }
     if raw.env_settings.num_envs == 0 || raw.env_settings.num_threads == 0 {
         bail!("{origin}: env_settings.num_envs and num_threads must be positive");
+    }
+    if raw.env_settings.stomachs.len() > raw.env_settings.num_envs {
+        bail!(
+            "{origin}: env_settings.stomachs lists {} shapes but num_envs is {}: every shape needs an environment",
+            raw.env_settings.stomachs.len(),
+            raw.env_settings.num_envs
+        );
     }
     match &trainer {
         Trainer::Ppo(h) => h.validate().map_err(|e| anyhow!("{at}.hyperparameters: {e}"))?,

@@ -138,7 +138,7 @@ fn shipped_configs_parse_with_table_one_values() {
     let sac = magscan_policy::config::load_config(&root.join("sac.yaml")).unwrap();
     let Trainer::Sac(h) = &sac.trainer else { panic!("sac.yaml is SAC") };
     assert_eq!((h.batch_size, h.buffer_size, h.learning_rate, h.tau), (512, 512_000, 5e-4, 0.005));
-    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml"] {
+    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml", "capsule_ppo_ext_gamma995_3m.yaml", "capsule_ppo_shapes_1500k.yaml"] {
         magscan_policy::config::load_config(&root.join(f)).unwrap();
     }
 }
@@ -316,4 +316,21 @@ fn env_settings_reward_overrides_the_paper_constants_and_names_bad_keys() {
     let bad = "behaviors:\n  b:\n    trainer_type: ppo\nenv_settings:\n  reward: {out_of_bound_penalty: -2.0}\n";
     let e = parse_config(bad, "x.yaml").unwrap_err().to_string();
     assert!(e.contains("out_of_bound_penalty") && !e.contains('\n'), "{e}");
+}
+
+#[test]
+fn env_settings_stomachs_give_each_environment_its_shape_and_bad_lists_are_errors() {
+    let config = |settings: &str| format!("behaviors:\n  b:\n    trainer_type: ppo\nenv_settings: {settings}\n");
+    let b = parse_config(&config("{num_envs: 3, stomachs: [builtin, \"builtin:101\"]}"), "x.yaml").unwrap();
+    let envs = magscan_policy::commands::capsule_envs(&sim_core::env::EnvConfig::default(), &b.env_settings).unwrap();
+    let shapes: Vec<_> = envs.iter().map(|e| e.world().mesh().vertices.clone()).collect();
+    assert_eq!(shapes[0], shapes[2], "environment 2 cycles back to the first shape");
+    assert_ne!(shapes[0], shapes[1]);
+
+    let e = parse_config(&config("{num_envs: 1, stomachs: [builtin, builtin]}"), "x.yaml").unwrap_err().to_string();
+    assert!(e.contains("stomachs") && e.contains("num_envs"), "{e}");
+    let b = parse_config(&config("{num_envs: 1, stomachs: [missing.obj]}"), "x.yaml").unwrap();
+    let Err(e) = magscan_policy::commands::capsule_envs(&sim_core::env::EnvConfig::default(), &b.env_settings) else { panic!("a missing mesh file") };
+    let e = format!("{e:#}");
+    assert!(e.contains("missing.obj") && !e.contains('\n'), "{e}");
 }
