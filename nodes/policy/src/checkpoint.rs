@@ -134,7 +134,7 @@ impl Checkpoint {
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))
         .collect();
-        let bytes = safetensors::serialize(views, Some(metadata))?;
+        let bytes = sorted_header(safetensors::serialize(views, Some(metadata))?)?;
         let tmp = path.with_extension("safetensors.tmp");
         std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
         std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
@@ -204,3 +204,21 @@ impl Checkpoint {
         Ok(Checkpoint { meta, norm, tensors })
     }
 }
+
+/// The same safetensors bytes with the header's keys in sorted order. safetensors writes the metadata
+/// from a `HashMap`, whose order changes from one map to the next, so two saves of one checkpoint
+/// differed byte for byte; sorted, the same training command gives the same file.
+fn sorted_header(mut bytes: Vec<u8>) -> anyhow::Result<Vec<u8>> {
+    let n = u64::from_le_bytes(bytes[..8].try_into()?) as usize;
+    let mut header: BTreeMap<String, serde_json::Value> = serde_json::from_slice(&bytes[8..8 + n])?;
+    if let Some(metadata) = header.get_mut("__metadata__") {
+        let entries: BTreeMap<String, String> = serde_json::from_value(metadata.take())?;
+        *metadata = serde_json::to_value(entries)?;
+    }
+    let sorted = serde_json::to_vec(&header)?;
+    anyhow::ensure!(sorted.len() <= n, "checkpoint header grew when sorted");
+    bytes[8..8 + sorted.len()].copy_from_slice(&sorted);
+    bytes[8 + sorted.len()..8 + n].fill(b' '); // safetensors pads its header with spaces too
+    Ok(bytes)
+}
+

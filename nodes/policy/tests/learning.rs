@@ -186,6 +186,12 @@ fn checkpoint_round_trip_and_load_errors() {
     let mut resumed = Sac::from_checkpoint(&ck, &b, h, 7).unwrap();
     assert_eq!(resumed.deterministic(&obs), expected);
 
+    // Saving the same checkpoint again gives the same bytes (the metadata used to come out in a
+    // different order every time).
+    let again = dir.path().join("again.safetensors");
+    ck.save(&again).unwrap();
+    assert_eq!(std::fs::read(&again).unwrap(), std::fs::read(&path).unwrap());
+
     // Missing, corrupt, truncated and wrong-shape files give one-line errors naming the problem.
     let e = load_policy(dir.path().join("nope.safetensors")).unwrap_err().to_string();
     assert!(e.contains("cannot read checkpoint") && !e.contains('\n'), "{e}");
