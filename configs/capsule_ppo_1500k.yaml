@@ -4,7 +4,8 @@
 # growing the optimal policy drives the magnet out of bounds; a policy that knows the time (extended
 # observation) learned exactly that (11 of 20 evaluation episodes ended on magnet_bounds). -2 exceeds the
 # discounted cost of idling to the time limit, 0.01 / (1 - 0.99) = 1.
-# The shipped trained/ppo (paper observation) and trained/ppo_extended (extended observation) use this file.
+# The shipped trained/ppo (paper observation) uses this file (and an earlier extended-observation run, since
+# replaced by configs/capsule_ppo_ext_gamma995_3m.yaml).
 behaviors:
   capsule:
     trainer_type: ppo

@@ -11,7 +11,7 @@
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 POLICY="lawnmower"
-[ -f "$REPO/nodes/policy/trained/ppo/policy.safetensors" ] && POLICY="$REPO/nodes/policy/trained/ppo/policy.safetensors"
+[ -f "$REPO/nodes/policy/trained/ppo_extended/policy.safetensors" ] && POLICY="$REPO/nodes/policy/trained/ppo_extended/policy.safetensors"
 SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=""; MAP_PERIOD=""
 usage() { sed -n 2,10p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [ $# -gt 0 ]; do

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 5
   storage_identifier: mcap
   duration:
-    nanoseconds: 1741963220
+    nanoseconds: 1651518237
   starting_time:
-    nanoseconds_since_epoch: 1797440829596596160
-  message_count: 13532
+    nanoseconds_since_epoch: 1797446105754629905
+  message_count: 13531
   topics_with_message_count:
   - topic_metadata:
       name: /capsule/camera/pose
@@ -111,7 +111,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 16
+    message_count: 15
   - topic_metadata:
       name: /coverage/regions
       type: sensor_msgs/msg/PointCloud2
@@ -287,7 +287,7 @@ rosbag2_bagfile_information:
   files:
   - path: drl_ppo_seed4242_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797440829596596160
+      nanoseconds_since_epoch: 1797446105754629905
     duration:
-      nanoseconds: 1741963220
-    message_count: 13532
+      nanoseconds: 1651518237
+    message_count: 13531

@@ -3,7 +3,7 @@
 # 20 episodes from seeds 1000000.. (training used seeds from 0), for each policy in both action modes
 # (mean = deterministic; sample = ML-Agents' default inference), on the default stomach and on unseen
 # seeded shapes (builtin:1..5, 4 episodes each = 20). Writes eval_*.json beside each policy.
-# Usage: bash nodes/policy/trained/evaluate.sh [POLICY_DIR...]   (default: ppo ppo_extended sac)
+# Usage: bash nodes/policy/trained/evaluate.sh [POLICY_DIR...]   (default: ppo ppo_extended ppo_extended_shapes sac)
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$HERE/../../.." && pwd)"
@@ -14,7 +14,7 @@ EPISODES="${EPISODES:-20}"  # a multiple of the number of shapes
 SHAPES=(1 2 3 4 5)
 summary() { python3 -c 'import json,sys; m=json.load(open(sys.argv[1]))["mean_coverage_at"]; print("%6.2f %6.2f %6.2f" % (m["60"], m["120"], m["150"]))' "$1"; }
 dirs=("$@")
-[ ${#dirs[@]} -gt 0 ] || dirs=(ppo ppo_extended sac)
+[ ${#dirs[@]} -gt 0 ] || dirs=(ppo ppo_extended ppo_extended_shapes sac)
 printf '%-14s %-7s %-8s %6s %6s %6s\n' policy mode stomach 60s 120s 150s
 for d in "${dirs[@]}"; do
     dir="$HERE/$d"

@@ -1,10 +1,7 @@
-# PPO with the paper's Table I hyperparameters, 1.5M steps (half the paper's 3M: the 2-core budget),
-# and one change to the reward (env_settings.reward): leaving the bounds costs -2 instead of Algorithm 2's
-# -0.1. With -0.1, ten idle steps (-0.01 each) cost as much as ending the episode, so once coverage stops
-# growing the optimal policy drives the magnet out of bounds; a policy that knows the time (extended
-# observation) learned exactly that (11 of 20 evaluation episodes ended on magnet_bounds). -2 exceeds the
-# discounted cost of idling to the time limit, 0.01 / (1 - 0.99) = 1.
-# The shipped trained/ppo (paper observation) and trained/ppo_extended (extended observation) use this file.
+# PPO on the extended observation, as configs/capsule_ppo_1500k.yaml but with gamma 0.995 (a 200-step,
+# 20 s horizon instead of 10 s, so finding the last unseen patches across the stomach pays back within
+# the horizon) and 3M steps (the paper's budget). The bounds penalty goes to -3 so that it still exceeds the
+# discounted cost of idling to the time limit, 0.01 / (1 - 0.995) = 2.
 behaviors:
   capsule:
     trainer_type: ppo
@@ -24,9 +21,9 @@ behaviors:
       activation: swish
     reward_signals:
       extrinsic:
-        gamma: 0.99
+        gamma: 0.995
         strength: 1.0
-    max_steps: 1500000
+    max_steps: 3000000
     time_horizon: 1024
     summary_freq: 32768
     checkpoint_interval: 250000
@@ -35,4 +32,4 @@ env_settings:
   seed: 0
   num_threads: 1
   reward:
-    out_of_bounds_penalty: -2.0
+    out_of_bounds_penalty: -3.0
