@@ -5,7 +5,7 @@
 # observation) learned exactly that (11 of 20 evaluation episodes ended on magnet_bounds). -2 exceeds the
 # discounted cost of idling to the time limit, 0.01 / (1 - 0.99) = 1.
 # The shipped trained/ppo (paper observation) uses this file (and an earlier extended-observation run, since
-# replaced by configs/capsule_ppo_ext_gamma995_3m.yaml).
+# replaced by configs/capsule_ppo_gamma995_3m.yaml).
 behaviors:
   capsule:
     trainer_type: ppo

@@ -1,7 +1,6 @@
-# PPO on the extended observation, as configs/capsule_ppo_1500k.yaml but with gamma 0.995 (a 200-step,
-# 20 s horizon instead of 10 s, so finding the last unseen patches across the stomach pays back within
-# the horizon) and 3M steps (the paper's budget). The bounds penalty goes to -3 so that it still exceeds the
-# discounted cost of idling to the time limit, 0.01 / (1 - 0.995) = 2.
+# PPO as configs/capsule_ppo_gamma995_3m.yaml (the shipped trained/ppo_extended: gamma 0.995, 3M steps,
+# bounds penalty -3) on the eight stomach shapes of configs/capsule_ppo_shapes_1500k.yaml (the default and
+# builtin:101-107, one per environment), for a policy that copes with stomachs it has not seen.
 behaviors:
   capsule:
     trainer_type: ppo
@@ -28,8 +27,9 @@ behaviors:
     summary_freq: 32768
     checkpoint_interval: 250000
 env_settings:
-  num_envs: 4
+  num_envs: 8
   seed: 0
   num_threads: 1
   reward:
     out_of_bounds_penalty: -3.0
+  stomachs: [builtin, "builtin:101", "builtin:102", "builtin:103", "builtin:104", "builtin:105", "builtin:106", "builtin:107"]
