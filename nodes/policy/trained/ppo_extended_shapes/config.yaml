@@ -1,7 +1,6 @@
-# PPO as configs/capsule_ppo_1500k.yaml (Table I, 1.5M steps, bounds penalty -2), trained on eight stomach
-# shapes instead of one: the default and the seeded variations builtin:101-107, one per environment
-# (env_settings.stomachs), so a policy learns what a stomach is rather than one stomach. Evaluated on the
-# default stomach and on builtin:1-5, which it never saw.
+# PPO as configs/capsule_ppo_ext_gamma995_3m.yaml (the shipped trained/ppo_extended: gamma 0.995, 3M steps,
+# bounds penalty -3) on the eight stomach shapes of configs/capsule_ppo_shapes_1500k.yaml (the default and
+# builtin:101-107, one per environment), for a policy that copes with stomachs it has not seen.
 behaviors:
   capsule:
     trainer_type: ppo
@@ -21,9 +20,9 @@ behaviors:
       activation: swish
     reward_signals:
       extrinsic:
-        gamma: 0.99
+        gamma: 0.995
         strength: 1.0
-    max_steps: 1500000
+    max_steps: 3000000
     time_horizon: 1024
     summary_freq: 32768
     checkpoint_interval: 250000
@@ -32,5 +31,5 @@ env_settings:
   seed: 0
   num_threads: 1
   reward:
-    out_of_bounds_penalty: -2.0
+    out_of_bounds_penalty: -3.0
   stomachs: [builtin, "builtin:101", "builtin:102", "builtin:103", "builtin:104", "builtin:105", "builtin:106", "builtin:107"]
