@@ -25,6 +25,16 @@ def closed_loop(tmp_path_factory):
     return bag, out
 
 
+def unique_by_stamp(samples):
+    """(stamp ns, ratio) once per stamp. While it waits for a magnet pose (the start handshake, a late
+    joiner) the sim republishes the current state, and subscribers deduplicate by stamp; a republished
+    state must equal the first copy."""
+    first = {}
+    for stamp, ratio in samples:
+        assert first.setdefault(stamp, ratio) == ratio, f"the state stamped {stamp} ns was republished with other values"
+    return sorted(first.items())
+
+
 def test_rosbags_reads_every_message_and_the_coverage_trace(closed_loop):
     bag, out = closed_loop
     trace = out["coverage_trace"]
@@ -40,7 +50,7 @@ def test_rosbags_reads_every_message_and_the_coverage_trace(closed_loop):
             if conn.topic == "/coverage":
                 coverage.append((msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, msg.ratio))
     assert count == out["recorded"]
-    coverage.sort()
+    coverage = unique_by_stamp(coverage)
     assert [round(t / 1e8) for t, _ in coverage] == list(range(len(coverage)))
     assert len(coverage) == len(trace)
     for k, ((_t, ratio), published) in enumerate(zip(coverage, trace)):
@@ -56,9 +66,9 @@ def test_mcap_ros2_reads_every_message(closed_loop):
         for _schema, channel, _message, decoded in make_reader(f, decoder_factories=[DecoderFactory()]).iter_decoded_messages():
             count += 1
             if channel.topic == "/coverage":
-                ratios.append(decoded.ratio)
+                ratios.append((decoded.header.stamp.sec * 10**9 + decoded.header.stamp.nanosec, decoded.ratio))
     assert count == out["recorded"]
-    assert [round(100 * r, 9) for r in ratios] == [round(p, 9) for p in trace]
+    assert [round(100 * r, 9) for _t, r in unique_by_stamp(ratios)] == [round(p, 9) for p in trace]
 
 
 def test_magscan_compare_reports_the_sims_coverage(closed_loop, tmp_path):

@@ -292,7 +292,6 @@ fn run_episode(
     // The step after the last one still gets its state published (done above); close the episode.
     let end = convert::step_time(*k);
     io.publish(Published::Episode(msgs::episode(*k, index, seed, start, end, &reason)));
-
     let steps = coverage_trace.len() - 1;
     io.log(false, &format!("episode {index} (seed {seed}) ended: {reason} after {steps} steps; stepping loop {loop_wall_s:.3} s wall"));
     let summary = EpisodeSummary { seed, coverage_trace, reason, loop_wall_s };
