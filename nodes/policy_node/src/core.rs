@@ -140,12 +140,21 @@ impl PolicyCore {
                     if self.last_acted.is_some_and(|k| k >= step) {
                         self.last_acted = None;
                     }
-                    // The new episode's first state has the step of the last one's final state:
-                    // forget what came before (the sim republishes the state while it waits).
-                    self.odom = None;
-                    self.magnet = None;
-                    self.coverage = None;
-                    self.regions = None;
+                    // Forget what belongs to earlier episodes (stamped before this start); keep what
+                    // of this episode overtook its /episode message.
+                    let before = |s: u64| s < step;
+                    if self.odom.is_some_and(|o| before(o.step)) {
+                        self.odom = None;
+                    }
+                    if self.magnet.is_some_and(|(s, _)| before(s)) {
+                        self.magnet = None;
+                    }
+                    if self.coverage.is_some_and(|(s, _)| before(s)) {
+                        self.coverage = None;
+                    }
+                    if self.regions.as_ref().is_some_and(|(s, _)| before(*s)) {
+                        self.regions = None;
+                    }
                 }
             }
             Input::Odom(o) => {
@@ -190,6 +199,11 @@ impl PolicyCore {
         let (episode_start, _) = self.episode?;
         if self.last_acted.is_some_and(|k| odom.step <= k) || odom.step < episode_start {
             return None; // already acted on this step (a republished state)
+        }
+        if self.mode == ClockMode::Lockstep && odom.step != episode_start && self.last_acted.is_some_and(|k| odom.step > k + 1) {
+            // In lock-step an episode's states are consecutive; a gap means the next episode has
+            // started and its /episode (the seed to reset with) has not arrived yet.
+            return None;
         }
         let step_of = |s: Option<u64>| s == Some(odom.step);
         let ready = match self.mode {
@@ -262,30 +276,47 @@ mod tests {
     #[test]
     fn it_acts_only_once_the_episode_started_and_resets_the_policy_with_its_seed() {
         let (mut c, seeds) = bare_core(ClockMode::Lockstep);
-        // The state of step 0 overtook /episode (late joiner, transient local): wait for the start
-        // and the state's next republication.
+        // The state of step 0 overtook /episode (late joiner, transient local): act once the start
+        // (and so the seed) is known, and only once.
         assert_eq!(c.handle(odom(0)), None);
         assert_eq!(c.handle(pose(0)), None);
-        assert_eq!(c.handle(Input::EpisodeStart { step: 0, seed: 42 }), None);
+        assert_eq!(c.handle(Input::EpisodeStart { step: 0, seed: 42 }), Some((0, [0.0, 0.05])));
         assert_eq!(*seeds.lock().unwrap(), vec![42]);
         assert_eq!(c.handle(odom(0)), None);
-        assert_eq!(c.handle(pose(0)), Some((0, [0.0, 0.05])));
+        assert_eq!(c.handle(pose(0)), None);
         // A replay of the same start changes nothing.
         assert_eq!(c.handle(Input::EpisodeStart { step: 0, seed: 42 }), None);
         assert_eq!(c.handle(odom(0)), None);
         assert_eq!(*seeds.lock().unwrap(), vec![42]);
-        // The last state of the episode (step 30), then the next episode starting at 32 with its
-        // own seed. The old episode's late messages (the actuator's answer to the last command,
-        // stamped 31, a republished last state) are not used for the new episode.
-        assert!(c.handle(odom(30)).is_none());
-        assert!(c.handle(pose(30)).is_some());
-        assert_eq!(c.handle(Input::EpisodeStart { step: 32, seed: 43 }), None);
+        // The last state of the episode (step 1), then the next episode starting at 3 with its own
+        // seed. The old episode's late messages (the actuator's answer to the last command, stamped
+        // 2, a republished last state) are not used for the new episode.
+        assert!(c.handle(odom(1)).is_none());
+        assert!(c.handle(pose(1)).is_some());
+        assert_eq!(c.handle(Input::EpisodeStart { step: 3, seed: 43 }), None);
         assert_eq!(*seeds.lock().unwrap(), vec![42, 43]);
-        assert_eq!(c.handle(pose(31)), None);
-        assert_eq!(c.handle(odom(30)), None);
-        assert_eq!(c.handle(odom(32)), None);
-        assert_eq!(c.handle(pose(31)), None);
-        assert_eq!(c.handle(pose(32)), Some((32, [0.05, 0.05])));
+        assert_eq!(c.handle(pose(2)), None);
+        assert_eq!(c.handle(odom(1)), None);
+        assert_eq!(c.handle(odom(3)), None);
+        assert_eq!(c.handle(pose(2)), None);
+        assert!(matches!(c.handle(pose(3)), Some((3, _))));
+    }
+
+    #[test]
+    fn regression_a_state_that_overtakes_its_episode_start_waits_for_it() {
+        let (mut c, seeds) = bare_core(ClockMode::Lockstep);
+        c.handle(Input::EpisodeStart { step: 0, seed: 42 });
+        assert!(c.handle(odom(0)).is_none());
+        assert!(c.handle(pose(0)).is_some());
+        assert!(c.handle(odom(1)).is_none());
+        assert!(c.handle(pose(1)).is_some());
+        // The episode ended at step 1; the next one starts at 3, and its first state and pose arrive
+        // before its /episode: acting now would use the old episode's policy state and clock.
+        assert_eq!(c.handle(odom(3)), None);
+        assert_eq!(c.handle(pose(3)), None);
+        assert_eq!(*seeds.lock().unwrap(), vec![42]);
+        assert!(matches!(c.handle(Input::EpisodeStart { step: 3, seed: 43 }), Some((3, _))));
+        assert_eq!(*seeds.lock().unwrap(), vec![42, 43]);
     }
 
     #[test]
