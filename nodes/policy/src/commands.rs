@@ -120,9 +120,10 @@ pub fn capsule_envs(config: &EnvConfig, settings: &crate::config::EnvSettings) -
     }
     (0..settings.num_envs)
         .map(|i| {
+            let stomach = &settings.stomachs[i % settings.stomachs.len()];
             let mut ci = c.clone();
-            ci.world.stomach = settings.stomachs[i % settings.stomachs.len()].clone();
-            CapsuleEnv::new(ci).with_context(|| format!("env_settings.stomachs: `{}`", settings.stomachs[i % settings.stomachs.len()]))
+            ci.world.stomach = stomach.clone();
+            CapsuleEnv::new(ci).with_context(|| format!("env_settings.stomachs: `{stomach}`"))
         })
         .collect()
 }

@@ -142,19 +142,10 @@ impl PolicyCore {
                     }
                     // Forget what belongs to earlier episodes (stamped before this start); keep what
                     // of this episode overtook its /episode message.
-                    let before = |s: u64| s < step;
-                    if self.odom.is_some_and(|o| before(o.step)) {
-                        self.odom = None;
-                    }
-                    if self.magnet.is_some_and(|(s, _)| before(s)) {
-                        self.magnet = None;
-                    }
-                    if self.coverage.is_some_and(|(s, _)| before(s)) {
-                        self.coverage = None;
-                    }
-                    if self.regions.as_ref().is_some_and(|(s, _)| before(*s)) {
-                        self.regions = None;
-                    }
+                    self.odom.take_if(|o| o.step < step);
+                    self.magnet.take_if(|(s, _)| *s < step);
+                    self.coverage.take_if(|(s, _)| *s < step);
+                    self.regions.take_if(|(s, _)| *s < step);
                 }
             }
             Input::Odom(o) => {
