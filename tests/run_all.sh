@@ -35,6 +35,13 @@ cargo build --release --workspace --bins --examples --benches
 echo "== cargo test (release)"
 cargo test --release --workspace --no-fail-fast
 
+# gemm dispatches AVX-512 kernels where the CPU has them and AVX2 + FMA kernels elsewhere; they round
+# differently, so training outcomes differ between the two. The learning tests again without the
+# `x86-v4` feature: on an AVX-512 machine this is the AVX2 path; on an AVX2 machine it is the same path
+# once more and checks that the feature-off build still builds and passes.
+echo "== cargo test (release) of magscan_policy without x86-v4 (the AVX2 + FMA path on any CPU)"
+cargo test --release -p magscan_policy --no-default-features --no-fail-fast
+
 echo "== Python external-peer tests"
 set +e
 .venv/bin/python -m pytest -q tests/python

@@ -98,15 +98,7 @@ fn command_line() -> String {
 pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     let spec = env_spec(a.env, &a.world, &a.observation)?;
     let s = commands::train_command(&spec, &a.config, &a.out, a.resume.as_deref(), &command_line())?;
-    let status = if s.interrupted { "interrupted; checkpoint" } else { "done; policy" };
-    eprintln!(
-        "{} steps ({} this run) in {:.1} s, {:.0} env-steps/s; {status} {}",
-        s.steps,
-        s.steps_this_run,
-        s.wall_s,
-        s.steps_per_s,
-        s.policy_path.display()
-    );
+    eprintln!("{} (in {})", s.line(), a.out.display());
     Ok(())
 }
 

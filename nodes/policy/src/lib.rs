@@ -6,6 +6,7 @@
 pub mod checkpoint;
 pub mod commands;
 pub mod config;
+pub mod cpu;
 pub mod networks;
 pub mod pendulum;
 pub mod plots;
@@ -27,6 +28,37 @@ pub struct UpdateStats {
     pub value_loss: f64,
     /// Policy entropy (PPO: exact; SAC: −mean log π).
     pub entropy: f64,
+    /// Mean value estimate on the update's data (PPO: V(s) of the rollout; SAC: Q1(s, a) of the minibatch).
+    pub value_mean: f64,
+    /// Mean regression target (PPO: the GAE returns; SAC: y = r + γ(1 − d)(min Q' − α log π')), so
+    /// over-estimation or divergence shows in the CSV.
+    pub value_target_mean: f64,
+    /// Entropy coefficient in force (PPO: β; SAC: α).
+    pub entropy_coef: f64,
+}
+
+impl UpdateStats {
+    /// Adds every field of `other` (for averaging).
+    pub fn accumulate(&mut self, other: &UpdateStats) {
+        self.policy_loss += other.policy_loss;
+        self.value_loss += other.value_loss;
+        self.entropy += other.entropy;
+        self.value_mean += other.value_mean;
+        self.value_target_mean += other.value_target_mean;
+        self.entropy_coef += other.entropy_coef;
+    }
+
+    /// Every field divided by `k`.
+    pub fn divided(&self, k: f64) -> UpdateStats {
+        UpdateStats {
+            policy_loss: self.policy_loss / k,
+            value_loss: self.value_loss / k,
+            entropy: self.entropy / k,
+            value_mean: self.value_mean / k,
+            value_target_mean: self.value_target_mean / k,
+            entropy_coef: self.entropy_coef / k,
+        }
+    }
 }
 
 /// What the training loop needs from a learner.

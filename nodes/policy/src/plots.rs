@@ -93,6 +93,15 @@ pub fn plot_run(csv: &Path, dir: &Path) -> anyhow::Result<()> {
         let s = column(csv, name)?;
         draw_lines(&dir.join(format!("{name}.png")), name, label, &[(String::new(), s)])?;
     }
+    // Value diagnostics (runs older than these columns lack them): estimate against target shows
+    // over-estimation or divergence; the entropy coefficient shows α's (or β's) course.
+    if let (Ok(v), Ok(t)) = (column(csv, "value_mean"), column(csv, "value_target_mean")) {
+        let series = [("value_mean (V or Q1)".to_string(), v), ("value_target_mean (returns or y)".to_string(), t)];
+        draw_lines(&dir.join("value_estimates.png"), "value_estimates", "mean value estimate and target", &series)?;
+    }
+    if let Ok(c) = column(csv, "entropy_coef") {
+        draw_lines(&dir.join("entropy_coef.png"), "entropy_coef", "entropy coefficient (SAC α, PPO β)", &[(String::new(), c)])?;
+    }
     Ok(())
 }
 

@@ -360,7 +360,15 @@ impl Ppo {
         }
         self.plain = None;
         let k = batches.max(1) as f64;
-        UpdateStats { policy_loss: sum_p / k, value_loss: sum_v / k, entropy: sum_e / k }
+        let mean_of = |v: &[f32]| v.iter().map(|&x| f64::from(x)).sum::<f64>() / v.len().max(1) as f64;
+        UpdateStats {
+            policy_loss: sum_p / k,
+            value_loss: sum_v / k,
+            entropy: sum_e / k,
+            value_mean: mean_of(&old_values),
+            value_target_mean: mean_of(&rets),
+            entropy_coef: beta,
+        }
     }
 
     /// Clipped-surrogate policy loss, (clipped) value loss and mean entropy for one minibatch.

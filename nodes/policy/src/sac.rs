@@ -314,12 +314,14 @@ impl Sac {
         let (t1, t2) = self.targets.forward(Tensor::cat(vec![next_x, next_a], 1));
         let soft_q = t1.min_pair(t2) - next_lp.mul_scalar(alpha);
         let y = tensor2(rew, b, 1, &p) + tensor2(not_term, b, 1, &p) * soft_q.mul_scalar(self.gamma);
+        let y_mean = scalar(y.clone().mean());
         let y = Tensor::<2>::from_data(y.into_data(), &d);
 
         // Critic step: ½ Σ_i MSE(Q_i, y).
         let x = tensor2(obs, b, od, &d);
         let sa = Tensor::cat(vec![x.clone(), tensor2(act, b, ad, &d)], 1);
         let (q1, q2) = self.critics.forward(sa);
+        let q_mean = scalar(q1.clone().detach().mean());
         let critic_loss = ((q1 - y.clone()).powi_scalar(2).mean() + (q2 - y).powi_scalar(2).mean()).mul_scalar(0.5);
         let grads = GradientsParams::from_grads(critic_loss.backward(), &self.critics);
         let critics = std::mem::replace(&mut self.critics, empty_twin());
@@ -350,6 +352,9 @@ impl Sac {
             policy_loss: scalar(actor_loss),
             value_loss: scalar(critic_loss),
             entropy: -scalar(lp_detached.mean()),
+            value_mean: q_mean,
+            value_target_mean: y_mean,
+            entropy_coef: alpha,
         }
     }
 
@@ -416,17 +421,10 @@ impl Algorithm for Sac {
         let due = ((since - self.h.buffer_init_steps) as f64 / self.h.steps_per_update).floor() as u64;
         let (mut sum, mut k) = (UpdateStats::default(), 0u64);
         while self.updates_done < due {
-            let s = self.update_once(total_steps);
-            sum.policy_loss += s.policy_loss;
-            sum.value_loss += s.value_loss;
-            sum.entropy += s.entropy;
+            sum.accumulate(&self.update_once(total_steps));
             k += 1;
         }
-        (k > 0).then(|| UpdateStats {
-            policy_loss: sum.policy_loss / k as f64,
-            value_loss: sum.value_loss / k as f64,
-            entropy: sum.entropy / k as f64,
-        })
+        (k > 0).then(|| sum.divided(k as f64))
     }
 
     fn learning_rate(&self, step: u64) -> f64 {

@@ -18,7 +18,7 @@ use crate::sac::Sac;
 use crate::{on_compute_thread, Algorithm, UpdateStats};
 
 /// CSV columns, in order (fixed names; other tools read them).
-pub const CSV_COLUMNS: [&str; 10] = [
+pub const CSV_COLUMNS: [&str; 13] = [
     "step",
     "cumulative_reward",
     "episode_length",
@@ -29,6 +29,9 @@ pub const CSV_COLUMNS: [&str; 10] = [
     "coverage_60",
     "coverage_120",
     "coverage_150",
+    "value_mean",
+    "value_target_mean",
+    "entropy_coef",
 ];
 
 /// Times (s) at which coverage is recorded per episode.
@@ -40,6 +43,9 @@ pub const CSV_FILE: &str = "progress.csv";
 pub const CHECKPOINT_FILE: &str = "checkpoint.safetensors";
 /// Final policy.
 pub const POLICY_FILE: &str = "policy.safetensors";
+/// One line per run segment: steps, wall time, env-steps/s, outcome, and the CPU's float path
+/// ([`crate::cpu::describe`]), since training trajectories depend on it.
+pub const TRAINING_LOG_FILE: &str = "training.txt";
 
 /// How to run one training.
 #[derive(Clone, Debug)]
@@ -75,6 +81,21 @@ pub struct TrainSummary {
     pub interrupted: bool,
     /// Mean return of the episodes in the last summary window.
     pub last_mean_return: Option<f64>,
+}
+
+impl TrainSummary {
+    /// The run's one-line summary (printed by `magscan train`, written to `training.txt`).
+    pub fn line(&self) -> String {
+        let status = if self.interrupted { "interrupted; checkpoint" } else { "done; policy" };
+        format!(
+            "{} steps ({} this run) in {:.1} s, {:.0} env-steps/s; {status} {}",
+            self.steps,
+            self.steps_this_run,
+            self.wall_s,
+            self.steps_per_s,
+            self.policy_path.file_name().map(|f| f.to_string_lossy().into_owned()).unwrap_or_default()
+        )
+    }
 }
 
 static INTERRUPTED: AtomicBool = AtomicBool::new(false);
@@ -235,17 +256,15 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
             }
         }
         if let Some(u) = algo.observe(&results, step) {
-            window.stats.policy_loss += u.policy_loss;
-            window.stats.value_loss += u.value_loss;
-            window.stats.entropy += u.entropy;
+            window.stats.accumulate(&u);
             window.updates += 1;
         }
         obs = results.into_iter().map(|r| r.step.obs).collect();
 
         if step >= next_summary || step >= max_steps {
             next_summary += behavior.summary_freq;
-            let k = window.updates.max(1) as f64;
             let has = window.updates > 0;
+            let stats = window.stats.divided(window.updates.max(1) as f64);
             let ret = mean(&window.returns);
             if ret.is_some() {
                 last_mean_return = ret;
@@ -254,13 +273,16 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
                 step.to_string(),
                 fmt(ret),
                 fmt(mean(&window.lengths)),
-                fmt(has.then(|| window.stats.policy_loss / k)),
-                fmt(has.then(|| window.stats.value_loss / k)),
-                fmt(has.then(|| window.stats.entropy / k)),
+                fmt(has.then_some(stats.policy_loss)),
+                fmt(has.then_some(stats.value_loss)),
+                fmt(has.then_some(stats.entropy)),
                 format!("{}", algo.learning_rate(step)),
                 fmt(mean(&window.coverage[0]).filter(|_| opts.track_coverage)),
                 fmt(mean(&window.coverage[1]).filter(|_| opts.track_coverage)),
                 fmt(mean(&window.coverage[2]).filter(|_| opts.track_coverage)),
+                fmt(has.then_some(stats.value_mean)),
+                fmt(has.then_some(stats.value_target_mean)),
+                fmt(has.then_some(stats.entropy_coef)),
             ];
             writeln!(csv, "{}", row.join(","))?;
             csv.flush()?;
@@ -293,7 +315,7 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
         eprintln!("warning: could not draw curves: {e:#}");
     }
     let steps_this_run = step - start_step;
-    Ok(TrainSummary {
+    let summary = TrainSummary {
         steps: step,
         steps_this_run,
         wall_s,
@@ -301,7 +323,15 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
         policy_path: if interrupted { out.join(CHECKPOINT_FILE) } else { policy_path },
         interrupted,
         last_mean_return,
-    })
+    };
+    let log_path = out.join(TRAINING_LOG_FILE);
+    let mut log = std::fs::OpenOptions::new()
+        .create(true)
+        .append(true)
+        .open(&log_path)
+        .with_context(|| format!("cannot write {}", log_path.display()))?;
+    writeln!(log, "{}\n{}", summary.line(), crate::cpu::describe())?;
+    Ok(summary)
 }
 
 /// Mean return of `policy` over `episodes` deterministic episodes (seeds `seed`, `seed + 1`, ...).

@@ -244,30 +244,70 @@ fn regression_trainers_built_concurrently_get_the_weights_of_their_seed() {
     }
 }
 
-#[test]
-fn smoke_training_on_pendulum_improves_the_return() {
-    // 8000 steps: at 3000 the return had barely moved on 5 env seeds (-1113 … -628); at 8000 the same
-    // 5 seeds reached -100, -101, -102, -131 and -602, against about -1200 untrained.
+/// Seeds of the smoke training (`env_settings.seed`: network initialisation, episodes, sampling).
+const SMOKE_SEEDS: [u64; 6] = [0, 1, 2, 3, 4, 5];
+/// Steps of each smoke run: at 3000 the return had barely moved; at 8000 most seeds solve Pendulum.
+const SMOKE_STEPS: u64 = 8000;
+
+/// Mean return over 5 evaluation episodes (seeds 500..504) of the untrained actor the trainer starts
+/// from and of the actor it trained, for one seed; `out` receives the run.
+fn smoke_run(seed: u64, out: &Path) -> (f64, f64) {
     let (mut b, _) = small_sac();
-    b.max_steps = 8000;
-    let dir = tempfile::tempdir().unwrap();
-    let out = dir.path().join("run");
-    let opts = TrainOptions { out_dir: out.clone(), resume: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
-    // The untrained actor, evaluated on the same seeds.
-    let (_, fresh) = small_sac();
-    let ck = fresh.checkpoint(meta(&b));
-    let mut untrained = magscan_policy::LoadedPolicy::from_checkpoint(&ck).unwrap();
-    let before: f64 = trainer::evaluate(&mut Pendulum::new(), &mut untrained, 5, 500).iter().sum::<f64>() / 5.0;
+    b.max_steps = SMOKE_STEPS;
+    b.env_settings.seed = seed;
+    let Trainer::Sac(h) = &b.trainer else { unreachable!() };
+    // The trainer seeds its networks with env_settings.seed: this is the actor it starts from.
+    let fresh = Sac::new(&b, h, 3, 1, seed);
+    let mut untrained = magscan_policy::LoadedPolicy::from_checkpoint(&fresh.checkpoint(meta(&b))).unwrap();
+    let before = trainer::evaluate(&mut Pendulum::new(), &mut untrained, 5, 500).iter().sum::<f64>() / 5.0;
+    let opts = TrainOptions { out_dir: out.to_path_buf(), resume: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
     let summary = trainer::train(vec![Pendulum::new()], &b, &opts).unwrap();
-    assert_eq!(summary.steps, 8000);
+    assert_eq!(summary.steps, SMOKE_STEPS);
     let mut trained = load_policy(&summary.policy_path).unwrap();
-    let after: f64 = trainer::evaluate(&mut Pendulum::new(), &mut trained, 5, 500).iter().sum::<f64>() / 5.0;
-    assert!(after > before + 300.0, "return before {before:.0}, after {after:.0}");
+    let after = trainer::evaluate(&mut Pendulum::new(), &mut trained, 5, 500).iter().sum::<f64>() / 5.0;
+    (before, after)
+}
+
+/// CI failed the one-seed version of this test on CPUs without AVX-512 ("return before -1353, after
+/// -1254"; here too: seed 0 trains to -1254 on the AVX2 path): gemm's AVX2 and AVX-512 kernels round
+/// differently, so one seed's outcome is a draw of the float path. It now asserts what any correct SAC
+/// does on any CPU: the mean gain over six seeds. Measured on the AVX2 path over 16 seeds
+/// (`measure_smoke_training_spread`, table in the policy README): gains -102 … 1255, mean 852, sd 411, so a
+/// six-seed mean has sd ≈ 168 and the bound of 300 sits more than 3 sd below the mean.
+#[test]
+fn smoke_training_on_pendulum_improves_the_mean_return_over_seeds() {
+    let dir = tempfile::tempdir().unwrap();
+    let runs: Vec<(f64, f64)> = SMOKE_SEEDS.iter().map(|&s| smoke_run(s, &dir.path().join(format!("seed{s}")))).collect();
+    let gain = runs.iter().map(|(b, a)| a - b).sum::<f64>() / runs.len() as f64;
+    let solved = runs.iter().filter(|(_, a)| *a > -400.0).count();
+    // Untrained Pendulum policies score about -1200; a solved one about -100 (10 of 16 measured seeds).
+    assert!(gain > 300.0 && solved >= 1, "mean gain {gain:.0} (runs before → after: {runs:.0?}), {solved} of 6 above -400");
+
+    let out = dir.path().join("seed0");
     let csv = std::fs::read_to_string(out.join("progress.csv")).unwrap();
     assert!(csv.starts_with(&trainer::CSV_COLUMNS.join(",")));
     assert!(out.join("curves/cumulative_reward.png").exists());
+    let log = std::fs::read_to_string(out.join(trainer::TRAINING_LOG_FILE)).unwrap();
+    assert!(log.contains("8000 steps") && log.contains("gemm path: "), "{log}");
     // A second run into the same directory is refused rather than overwriting it.
+    let (mut b, _) = small_sac();
+    b.max_steps = SMOKE_STEPS;
+    let opts = TrainOptions { out_dir: out, resume: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
     assert!(trainer::train(vec![Pendulum::new()], &b, &opts).unwrap_err().to_string().contains("already holds a run"));
+}
+
+/// Re-measures the margin of the smoke test: `cargo test --release -p magscan_policy --test learning
+/// measure_smoke -- --ignored --nocapture` (add `--no-default-features` for the AVX2 path on an
+/// AVX-512 machine).
+#[test]
+#[ignore]
+fn measure_smoke_training_spread() {
+    let dir = tempfile::tempdir().unwrap();
+    println!("{}", magscan_policy::cpu::describe());
+    for seed in 0..16u64 {
+        let (before, after) = smoke_run(seed, &dir.path().join(format!("seed{seed}")));
+        println!("seed {seed:2}: before {before:8.1} after {after:8.1} gain {:8.1}", after - before);
+    }
 }
 
 #[test]
