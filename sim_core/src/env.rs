@@ -91,6 +91,41 @@ impl<E: Environment> VecEnv<E> {
         self.envs[0].action_dim()
     }
 
+    /// The base seed episodes are derived from.
+    pub fn base_seed(&self) -> u64 {
+        self.base_seed
+    }
+
+    /// How many episodes each environment has finished.
+    pub fn episode_counts(&self) -> &[u64] {
+        &self.episode_counts
+    }
+
+    /// Sets the finished-episode counts (exact resume: the next `reset_all` starts each environment's
+    /// current episode again). Errors when the length is not the number of environments.
+    pub fn set_episode_counts(&mut self, counts: Vec<u64>) -> Result<(), String> {
+        if counts.len() != self.envs.len() {
+            return Err(format!("{} episode counts for {} environments", counts.len(), self.envs.len()));
+        }
+        self.episode_counts = counts;
+        Ok(())
+    }
+
+    /// Steps environment `i` through `actions` without auto-reset and returns its last observation
+    /// (`None` when `actions` is empty); exact resume rebuilds an episode in progress this way, since
+    /// environments are deterministic. Errors when the episode ends before the last action.
+    pub fn replay(&mut self, i: usize, actions: &[Vec<f32>]) -> Result<Option<Vec<f32>>, String> {
+        let mut last = None;
+        for (k, a) in actions.iter().enumerate() {
+            let step = self.envs[i].step(a);
+            if (step.terminated || step.truncated) && k + 1 < actions.len() {
+                return Err(format!("environment {i}: the replayed episode ended at action {k} of {}", actions.len()));
+            }
+            last = Some(step.obs);
+        }
+        Ok(last)
+    }
+
     fn seed_for(&self, i: usize) -> u64 {
         self.base_seed + i as u64 + self.episode_counts[i] * self.envs.len() as u64
     }

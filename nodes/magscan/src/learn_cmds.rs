@@ -52,9 +52,12 @@ pub struct TrainArgs {
     /// Output directory (progress.csv, curves/, checkpoint.safetensors, policy.safetensors).
     #[arg(long)]
     pub out: PathBuf,
-    /// Continue from this checkpoint.
+    /// Continue from this checkpoint (a run's checkpoint.safetensors continues exactly).
     #[arg(long)]
     pub resume: Option<PathBuf>,
+    /// Override the config's max_steps (e.g. to extend a finished run with --resume).
+    #[arg(long)]
+    pub max_steps: Option<u64>,
     /// Observation set for the capsule task: paper or extended.
     #[arg(long, default_value = "paper")]
     pub observation: String,
@@ -97,7 +100,7 @@ fn command_line() -> String {
 /// Runs `magscan train`.
 pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     let spec = env_spec(a.env, &a.world, &a.observation)?;
-    let s = commands::train_command(&spec, &a.config, &a.out, a.resume.as_deref(), &command_line())?;
+    let s = commands::train_command(&spec, &a.config, &a.out, a.resume.as_deref(), a.max_steps, &command_line())?;
     eprintln!("{} (in {})", s.line(), a.out.display());
     Ok(())
 }

@@ -34,7 +34,11 @@ pub struct CheckpointMeta {
     pub behavior: Behavior,
 }
 
-/// An in-memory checkpoint: named f32 tensors plus normalisation statistics and metadata.
+/// Prefix of the tensors that belong to the training state (resume only, never in a policy file).
+pub const STATE_PREFIX: &str = "state.";
+
+/// An in-memory checkpoint: named f32 tensors plus normalisation statistics and metadata, and for a
+/// run's `checkpoint.safetensors` the whole training state (see [`crate::resume`]).
 #[derive(Clone, Debug)]
 pub struct Checkpoint {
     /// Metadata.
@@ -43,12 +47,27 @@ pub struct Checkpoint {
     pub norm: RunningNorm,
     /// name → (shape, values).
     pub tensors: BTreeMap<String, (Vec<usize>, Vec<f32>)>,
+    /// Opaque byte blobs of the training state (optimizer records), saved as U8 tensors under [`STATE_PREFIX`].
+    pub blobs: BTreeMap<String, Vec<u8>>,
+    /// The training state's scalars (counters, RNG positions, ...) as JSON, metadata key `train_state`.
+    pub state: Option<String>,
 }
 
 impl Checkpoint {
     /// An empty checkpoint.
     pub fn new(meta: CheckpointMeta, norm: RunningNorm) -> Self {
-        Checkpoint { meta, norm, tensors: BTreeMap::new() }
+        Checkpoint { meta, norm, tensors: BTreeMap::new(), blobs: BTreeMap::new(), state: None }
+    }
+
+    /// The same checkpoint without its training state: what `policy.safetensors` holds.
+    pub fn policy_only(&self) -> Checkpoint {
+        let tensors = self.tensors.iter().filter(|(k, _)| !k.starts_with(STATE_PREFIX)).map(|(k, v)| (k.clone(), v.clone())).collect();
+        Checkpoint { meta: self.meta.clone(), norm: self.norm.clone(), tensors, blobs: BTreeMap::new(), state: None }
+    }
+
+    /// Whether the checkpoint carries a training state (written since exact resume exists).
+    pub fn has_train_state(&self) -> bool {
+        self.state.is_some()
     }
 
     /// Adds an MLP's layers under `prefix` (`prefix.layers.{i}.weight|bias`).
@@ -110,6 +129,9 @@ impl Checkpoint {
         for (name, (shape, v)) in &self.tensors {
             raw.push((name.clone(), Dtype::F32, shape.clone(), v.iter().flat_map(|x| x.to_le_bytes()).collect()));
         }
+        for (name, bytes) in &self.blobs {
+            raw.push((format!("{STATE_PREFIX}{name}"), Dtype::U8, vec![bytes.len()], bytes.clone()));
+        }
         let f64s = |v: &[f64]| v.iter().flat_map(|x| x.to_le_bytes()).collect::<Vec<u8>>();
         let d = self.norm.mean.len();
         raw.push(("obs_norm.mean".into(), Dtype::F64, vec![d], f64s(&self.norm.mean)));
@@ -120,7 +142,7 @@ impl Checkpoint {
             .map(|(n, dt, s, b)| Ok((n.clone(), TensorView::new(*dt, s.clone(), b)?)))
             .collect::<Result<Vec<_>, safetensors::SafeTensorError>>()?;
         let m = &self.meta;
-        let metadata: HashMap<String, String> = [
+        let mut metadata: HashMap<String, String> = [
             ("format", FORMAT.to_string()),
             ("algo", m.algo.clone()),
             ("env_kind", m.env_kind.clone()),
@@ -134,11 +156,11 @@ impl Checkpoint {
         .into_iter()
         .map(|(k, v)| (k.to_string(), v))
         .collect();
+        if let Some(state) = &self.state {
+            metadata.insert("train_state".into(), state.clone());
+        }
         let bytes = sorted_header(safetensors::serialize(views, Some(metadata))?)?;
-        let tmp = path.with_extension("safetensors.tmp");
-        std::fs::write(&tmp, bytes).with_context(|| format!("cannot write {}", tmp.display()))?;
-        std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
-        Ok(())
+        write_atomically(path, &bytes)
     }
 
     /// Reads a checkpoint; every failure is one line naming the file.
@@ -170,9 +192,13 @@ impl Checkpoint {
             behavior,
         };
         let mut tensors = BTreeMap::new();
+        let mut blobs = BTreeMap::new();
         let mut f64_tensors: HashMap<String, Vec<f64>> = HashMap::new();
         for (name, view) in st.tensors() {
             match view.dtype() {
+                Dtype::U8 if name.starts_with(STATE_PREFIX) => {
+                    blobs.insert(name[STATE_PREFIX.len()..].to_string(), view.data().to_vec());
+                }
                 Dtype::F32 => {
                     let v = view.data().chunks_exact(4).map(|c| f32::from_le_bytes([c[0], c[1], c[2], c[3]])).collect();
                     tensors.insert(name, (view.shape().to_vec(), v));
@@ -201,8 +227,31 @@ impl Checkpoint {
             count: stat("obs_norm.count", 1)?[0],
             enabled: field("obs_norm_enabled")? == "true",
         };
-        Ok(Checkpoint { meta, norm, tensors })
+        Ok(Checkpoint { meta, norm, tensors, blobs, state: md.get("train_state").cloned() })
     }
+}
+
+/// Writes `bytes` to `path` so that a crash or SIGKILL at any moment leaves either the old file or the
+/// new one: a temporary file beside it, fsync, rename over the old one, fsync of the directory.
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut tmp_name = path.file_name().map(|f| f.to_os_string()).unwrap_or_default();
+    tmp_name.push(".tmp");
+    let tmp = path.with_file_name(tmp_name);
+    let write = || -> std::io::Result<()> {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()
+    };
+    write().with_context(|| format!("cannot write {}", tmp.display()))?;
+    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
+        // The rename is durable once the directory entry is; some filesystems refuse to open a directory.
+        if let Ok(d) = std::fs::File::open(dir) {
+            let _ = d.sync_all();
+        }
+    }
+    Ok(())
 }
 
 /// The same safetensors bytes with the header's keys in sorted order. safetensors writes the metadata

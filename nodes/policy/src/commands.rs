@@ -128,9 +128,22 @@ pub fn capsule_envs(config: &EnvConfig, settings: &crate::config::EnvSettings) -
         .collect()
 }
 
-/// `magscan train`: reads the config and trains.
-pub fn train_command(env: &EnvSpec, config: &Path, out: &Path, resume: Option<&Path>, command_line: &str) -> anyhow::Result<TrainSummary> {
-    let behavior = load_config(config)?;
+/// `magscan train`: reads the config (with `max_steps` overridden if given) and trains.
+pub fn train_command(
+    env: &EnvSpec,
+    config: &Path,
+    out: &Path,
+    resume: Option<&Path>,
+    max_steps: Option<u64>,
+    command_line: &str,
+) -> anyhow::Result<TrainSummary> {
+    let mut behavior = load_config(config)?;
+    if let Some(n) = max_steps {
+        if n == 0 {
+            bail!("--max-steps must be positive");
+        }
+        behavior.max_steps = n;
+    }
     let text = std::fs::read_to_string(config).with_context(|| format!("cannot read config {}", config.display()))?;
     train_env(env, &behavior, out, resume, true, Some((&text, command_line)))
 }

@@ -12,6 +12,7 @@ pub mod pendulum;
 pub mod plots;
 pub mod policy;
 pub mod ppo;
+pub mod resume;
 pub mod sac;
 pub mod trainer;
 

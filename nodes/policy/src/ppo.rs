@@ -31,6 +31,7 @@ use sim_core::env::BatchedStep;
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
 use crate::config::{Behavior, Schedule, Trainer};
 use crate::networks::{self, clip_grad_norm, gaussian_log_prob, plain_device, scalar, tensor2, to_vec, Mlp, RunningNorm};
+use crate::resume;
 use crate::{Algorithm, UpdateStats};
 
 /// PPO hyperparameters; field names are ML-Agents' (`hyperparameters:` block), defaults are the
@@ -178,6 +179,17 @@ struct Record {
     final_value: Option<f32>,
 }
 
+/// Per-step scalars of a saved rollout: log π, V, reward, terminated, done, has final value, final value.
+const ROLLOUT_SCALARS: usize = 7;
+
+/// PPO's scalars in a checkpoint's training state.
+#[derive(serde::Serialize, serde::Deserialize)]
+struct PpoState {
+    rng: resume::RngState,
+    net_ids: Vec<u64>,
+    rollout_lens: Vec<usize>,
+}
+
 /// What `act` computed and `observe` needs.
 struct Pending {
     obs: Vec<Vec<f32>>,
@@ -242,7 +254,9 @@ impl Ppo {
         }
     }
 
-    /// Restores the networks and normalisation from a checkpoint (optimizer state starts fresh).
+    /// Restores the networks and normalisation from a checkpoint and, when it carries a training state
+    /// ([`crate::resume`]), the Adam moments, the RNG and the partial rollout, so training continues
+    /// exactly; an older checkpoint without one starts with a fresh optimizer.
     pub fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior, h: &PpoHyperparameters, n_envs: usize, seed: u64) -> anyhow::Result<Self> {
         let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
         let device = networks::train_device();
@@ -252,7 +266,36 @@ impl Ppo {
             log_std: Param::from_tensor(Tensor::from_data(TensorData::new(ck.get("actor.log_std", &[a])?, [a]), &device)),
             critic: Mlp::import(&ck.get_layers("critic", o, 1)?, act, &device),
         };
-        Ok(Self::with_nets(behavior, h, nets, ck.norm.clone(), o, a, n_envs, seed))
+        let Some(state) = resume::get_part::<PpoState>(ck, true)? else {
+            return Ok(Self::with_nets(behavior, h, nets, ck.norm.clone(), o, a, n_envs, seed));
+        };
+        let nets = resume::with_param_ids(nets, &state.net_ids)?;
+        let mut ppo = Self::with_nets(behavior, h, nets, ck.norm.clone(), o, a, n_envs, seed);
+        ppo.optim = resume::get_optimizer(ck, "adam", ppo.optim)?;
+        ppo.rng = state.rng.restore()?;
+        anyhow::ensure!(state.rollout_lens.len() == n_envs, "training state has {} environments' rollouts, the run {n_envs}", state.rollout_lens.len());
+        for (i, &n) in state.rollout_lens.iter().enumerate() {
+            let (_, obs) = resume::get_array(ck, &format!("rollout{i}.obs"), o)?;
+            let (_, actions) = resume::get_array(ck, &format!("rollout{i}.action"), a)?;
+            let (_, scalars) = resume::get_array(ck, &format!("rollout{i}.scalars"), ROLLOUT_SCALARS)?;
+            anyhow::ensure!(obs.len() == n * o && actions.len() == n * a && scalars.len() == n * ROLLOUT_SCALARS, "training state rollout {i} is inconsistent");
+            ppo.rollout[i] = (0..n)
+                .map(|t| {
+                    let c = &scalars[t * ROLLOUT_SCALARS..(t + 1) * ROLLOUT_SCALARS];
+                    Record {
+                        obs: obs[t * o..(t + 1) * o].to_vec(),
+                        action: actions[t * a..(t + 1) * a].to_vec(),
+                        log_prob: c[0],
+                        value: c[1],
+                        reward: c[2],
+                        terminated: c[3] != 0.0,
+                        done: c[4] != 0.0,
+                        final_value: (c[5] != 0.0).then_some(c[6]),
+                    }
+                })
+                .collect();
+        }
+        Ok(ppo)
     }
 
     fn plain_nets(&mut self) -> &PpoNets {
@@ -494,6 +537,25 @@ impl Algorithm for Ppo {
         ck.put_layers("actor", &plain.actor.export());
         ck.put("actor.log_std", vec![self.act_dim], to_vec(plain.log_std.val()));
         ck.put_layers("critic", &plain.critic.export());
+        // The training state (crate::resume).
+        resume::put_optimizer(&mut ck, "adam", &self.optim);
+        for (i, recs) in self.rollout.iter().enumerate() {
+            let n = recs.len();
+            resume::put_array(&mut ck, &format!("rollout{i}.obs"), n, self.obs_dim, recs.iter().flat_map(|r| r.obs.iter().copied()).collect());
+            resume::put_array(&mut ck, &format!("rollout{i}.action"), n, self.act_dim, recs.iter().flat_map(|r| r.action.iter().copied()).collect());
+            let flag = |b: bool| if b { 1.0 } else { 0.0 };
+            let scalars = recs
+                .iter()
+                .flat_map(|r| [r.log_prob, r.value, r.reward, flag(r.terminated), flag(r.done), flag(r.final_value.is_some()), r.final_value.unwrap_or(0.0)])
+                .collect();
+            resume::put_array(&mut ck, &format!("rollout{i}.scalars"), n, ROLLOUT_SCALARS, scalars);
+        }
+        let state = PpoState {
+            rng: resume::RngState::of(&self.rng),
+            net_ids: resume::param_ids(&self.nets),
+            rollout_lens: self.rollout.iter().map(Vec::len).collect(),
+        };
+        resume::set_part(&mut ck, true, serde_json::to_value(state).expect("plain data serialises"));
         ck
     }
 }

@@ -27,6 +27,7 @@ use sim_core::env::BatchedStep;
 
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
 use crate::config::{Activation, Behavior, Schedule};
+use crate::resume;
 use crate::networks::{self, plain_device, scalar, squashed_log_prob, tensor2, to_vec, Mlp, RunningNorm};
 use crate::{Algorithm, UpdateStats};
 
@@ -51,7 +52,8 @@ pub struct SacHyperparameters {
     pub steps_per_update: f64,
     /// Initial entropy coefficient α (ML-Agents: 1.0).
     pub init_entcoef: f64,
-    /// Accepted for ML-Agents compatibility (the replay buffer is never saved).
+    /// Accepted for ML-Agents compatibility (the replay buffer is always saved in `checkpoint.safetensors`,
+    /// which exact resume needs).
     pub save_replay_buffer: bool,
     /// Accepted for ML-Agents compatibility (equals `steps_per_update` here).
     pub reward_signal_steps_per_update: Option<f64>,
@@ -133,6 +135,19 @@ pub fn sample_squashed(actor: &Mlp, obs: Tensor<2>, noise: Tensor<2>, act_dim: u
     let u = mean.clone() + log_std.clone().exp() * noise;
     let lp = squashed_log_prob(u.clone(), mean, log_std);
     (u.tanh(), lp)
+}
+
+/// SAC's scalars in a checkpoint's training state.
+#[derive(Serialize, Deserialize)]
+struct SacState {
+    rng: resume::RngState,
+    updates_done: u64,
+    start_step: Option<u64>,
+    replay_len: usize,
+    replay_next: usize,
+    actor_ids: Vec<u64>,
+    critic_ids: Vec<u64>,
+    log_alpha_ids: Vec<u64>,
 }
 
 /// A ring buffer of transitions (raw observations; normalised when sampled).
@@ -252,8 +267,10 @@ impl Sac {
         }
     }
 
-    /// Restores actor, critics, targets, α and normalisation (optimizer state and replay buffer
-    /// start empty; `buffer_init_steps` applies again from the resume point).
+    /// Restores actor, critics, targets, α and normalisation, and, when the checkpoint carries a
+    /// training state ([`crate::resume`]), everything else: Adam moments, the RNG, the update counters and
+    /// the replay buffer, so training continues exactly as if it had never stopped. An older checkpoint
+    /// without one starts with fresh optimizers and an empty buffer (`buffer_init_steps` applies again).
     pub fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior, h: &SacHyperparameters, seed: u64) -> anyhow::Result<Self> {
         let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
         let d = networks::train_device();
@@ -270,7 +287,36 @@ impl Sac {
         let targets = twin("q_target", &p)?;
         let la = ck.get("log_alpha", &[1])?;
         let log_alpha = LogAlpha { value: Param::from_tensor(Tensor::from_data(TensorData::new(la, [1]), &d)) };
-        Ok(Self::with_nets(behavior, h, actor, critics, Some(targets), log_alpha, ck.norm.clone(), o, a, seed))
+        let Some(state) = resume::get_part::<SacState>(ck, true)? else {
+            return Ok(Self::with_nets(behavior, h, actor, critics, Some(targets), log_alpha, ck.norm.clone(), o, a, seed));
+        };
+        let actor = resume::with_param_ids(actor, &state.actor_ids)?;
+        let critics = resume::with_param_ids(critics, &state.critic_ids)?;
+        let log_alpha = resume::with_param_ids(log_alpha, &state.log_alpha_ids)?;
+        let mut sac = Self::with_nets(behavior, h, actor, critics, Some(targets), log_alpha, ck.norm.clone(), o, a, seed);
+        sac.actor_opt = resume::get_optimizer(ck, "actor_adam", sac.actor_opt)?;
+        sac.critic_opt = resume::get_optimizer(ck, "critic_adam", sac.critic_opt)?;
+        sac.alpha_opt = resume::get_optimizer(ck, "alpha_adam", sac.alpha_opt)?;
+        sac.rng = state.rng.restore()?;
+        sac.updates_done = state.updates_done;
+        sac.start_step = state.start_step;
+        let r = &mut sac.replay;
+        anyhow::ensure!(state.replay_len <= r.cap, "training state holds {} transitions, buffer_size is {}", state.replay_len, r.cap);
+        let n = state.replay_len;
+        let fill = |name: &str, cols: usize, dst: &mut Vec<f32>| -> anyhow::Result<()> {
+            let (rows, v) = resume::get_array(ck, name, cols)?;
+            anyhow::ensure!(rows == n, "training state `{name}` has {rows} rows, expected {n}");
+            dst[..n * cols].copy_from_slice(&v);
+            Ok(())
+        };
+        fill("replay.obs", o, &mut r.obs)?;
+        fill("replay.act", a, &mut r.act)?;
+        fill("replay.rew", 1, &mut r.rew)?;
+        fill("replay.next_obs", o, &mut r.next_obs)?;
+        fill("replay.term", 1, &mut r.term)?;
+        r.len = n;
+        r.next = state.replay_next % r.cap;
+        Ok(sac)
     }
 
     fn plain_actor(&mut self) -> &Mlp {
@@ -450,6 +496,28 @@ impl Algorithm for Sac {
         ck.put_layers("q_target1", &self.targets.q1.export());
         ck.put_layers("q_target2", &self.targets.q2.export());
         ck.put("log_alpha", vec![1], to_vec(self.log_alpha.value.val()));
+        // The training state (crate::resume).
+        let r = &self.replay;
+        let (n, od, ad) = (r.len, self.obs_dim, self.act_dim);
+        resume::put_array(&mut ck, "replay.obs", n, od, r.obs[..n * od].to_vec());
+        resume::put_array(&mut ck, "replay.act", n, ad, r.act[..n * ad].to_vec());
+        resume::put_array(&mut ck, "replay.rew", n, 1, r.rew[..n].to_vec());
+        resume::put_array(&mut ck, "replay.next_obs", n, od, r.next_obs[..n * od].to_vec());
+        resume::put_array(&mut ck, "replay.term", n, 1, r.term[..n].to_vec());
+        resume::put_optimizer(&mut ck, "actor_adam", &self.actor_opt);
+        resume::put_optimizer(&mut ck, "critic_adam", &self.critic_opt);
+        resume::put_optimizer(&mut ck, "alpha_adam", &self.alpha_opt);
+        let state = SacState {
+            rng: resume::RngState::of(&self.rng),
+            updates_done: self.updates_done,
+            start_step: self.start_step,
+            replay_len: r.len,
+            replay_next: r.next,
+            actor_ids: resume::param_ids(&self.actor),
+            critic_ids: resume::param_ids(&self.critics),
+            log_alpha_ids: resume::param_ids(&self.log_alpha),
+        };
+        resume::set_part(&mut ck, true, serde_json::to_value(state).expect("plain data serialises"));
         ck
     }
 }

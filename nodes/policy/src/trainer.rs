@@ -15,7 +15,9 @@ use crate::checkpoint::{Checkpoint, CheckpointMeta};
 use crate::config::{Behavior, Trainer};
 use crate::ppo::Ppo;
 use crate::sac::Sac;
+use crate::resume;
 use crate::{on_compute_thread, Algorithm, UpdateStats};
+use serde::{Deserialize, Serialize};
 
 /// CSV columns, in order (fixed names; other tools read them).
 pub const CSV_COLUMNS: [&str; 13] = [
@@ -118,6 +120,64 @@ struct Window {
     updates: u64,
 }
 
+/// The trainer loop's part of a checkpoint's training state ([`crate::resume`]; f64 as bits). The
+/// actions each environment took in its current episode are arrays `state.env{i}.actions`.
+#[derive(Serialize, Deserialize)]
+struct LoopState {
+    base_seed: u64,
+    episode_counts: Vec<u64>,
+    ep_return: Vec<u64>,
+    ep_len: Vec<u64>,
+    ep_cov: Vec<[Option<u64>; 3]>,
+    window_returns: Vec<u64>,
+    window_lengths: Vec<u64>,
+    window_coverage: [Vec<u64>; 3],
+    window_stats: [u64; 6],
+    window_updates: u64,
+    recent_cov: Option<u64>,
+    last_mean_return: Option<u64>,
+    next_summary: u64,
+    next_ckpt: u64,
+}
+
+fn to_bits(v: &[f64]) -> Vec<u64> {
+    v.iter().map(|x| resume::bits(*x)).collect()
+}
+
+fn from_bits(v: &[u64]) -> Vec<f64> {
+    v.iter().map(|b| resume::from_bits(*b)).collect()
+}
+
+impl Window {
+    fn stats_bits(&self) -> [u64; 6] {
+        let s = &self.stats;
+        [s.policy_loss, s.value_loss, s.entropy, s.value_mean, s.value_target_mean, s.entropy_coef].map(resume::bits)
+    }
+
+    fn stats_from_bits(b: &[u64; 6]) -> UpdateStats {
+        let f = b.map(resume::from_bits);
+        UpdateStats { policy_loss: f[0], value_loss: f[1], entropy: f[2], value_mean: f[3], value_target_mean: f[4], entropy_coef: f[5] }
+    }
+}
+
+/// Keeps the header and the rows up to `step` of a progress CSV (a resumed run writes the later rows
+/// again, identically), rewriting it atomically.
+fn truncate_csv_after(path: &Path, step: u64) -> anyhow::Result<()> {
+    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+    let mut kept = String::new();
+    for (i, line) in text.lines().enumerate() {
+        let row_step = line.split(',').next().and_then(|c| c.trim().parse::<u64>().ok());
+        if i == 0 || row_step.is_some_and(|s| s <= step) {
+            kept.push_str(line);
+            kept.push('\n');
+        }
+    }
+    if kept != text {
+        crate::checkpoint::write_atomically(path, kept.as_bytes())?;
+    }
+    Ok(())
+}
+
 fn mean(v: &[f64]) -> Option<f64> {
     (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
 }
@@ -170,17 +230,23 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
         bail!("{} already holds a run; choose another --out or pass --resume", out.display());
     }
     std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let resume = match &opts.resume {
+    let resumed = match &opts.resume {
         Some(p) => Some(Checkpoint::load(p)?),
         None => None,
     };
     let es = &behavior.env_settings;
     let n_envs = es.num_envs;
-    let start_step = resume.as_ref().map(|c| c.meta.step).unwrap_or(0);
-    // A resumed run continues with fresh episode seeds.
-    let mut venv = VecEnv::new(envs, es.seed.wrapping_add(start_step.wrapping_mul(7919)), es.num_threads);
+    let start_step = resumed.as_ref().map(|c| c.meta.step).unwrap_or(0);
+    let saved: Option<LoopState> = match &resumed {
+        Some(ck) => resume::get_part(ck, false)?,
+        None => None,
+    };
+    // Exact resume restores the episode seeds; a checkpoint from before exact resume continues with
+    // fresh ones.
+    let base_seed = saved.as_ref().map(|s| s.base_seed).unwrap_or_else(|| es.seed.wrapping_add(start_step.wrapping_mul(7919)));
+    let mut venv = VecEnv::new(envs, base_seed, es.num_threads);
     let (obs_dim, act_dim) = (venv.obs_dim(), venv.action_dim());
-    let mut algo = build_algorithm(behavior, obs_dim, act_dim, n_envs, resume.as_ref())?;
+    let mut algo = build_algorithm(behavior, obs_dim, act_dim, n_envs, resumed.as_ref())?;
     let meta_at = |step: u64| CheckpointMeta {
         algo: behavior.trainer.name().into(),
         env_kind: opts.env_kind.clone(),
@@ -192,6 +258,9 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
     };
 
     let append = csv_path.exists();
+    if append && opts.resume.is_some() {
+        truncate_csv_after(&csv_path, start_step)?;
+    }
     let mut csv = std::fs::OpenOptions::new()
         .create(true)
         .append(true)
@@ -212,16 +281,55 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
     bar.set_prefix(format!("{} {}", behavior.trainer.name(), behavior.name));
     bar.set_position(start_step);
 
-    let mut obs = venv.reset_all();
     let mut step = start_step;
     let mut ep_return = vec![0.0f64; n_envs];
     let mut ep_len = vec![0u64; n_envs];
     let mut ep_cov: Vec<[Option<f64>; 3]> = vec![[None; 3]; n_envs];
+    // The actions of every environment's current episode (exact resume replays them).
+    let mut ep_actions: Vec<Vec<Vec<f32>>> = vec![Vec::new(); n_envs];
     let mut window = Window::default();
     let mut recent_cov: Option<f64> = None;
     let mut last_mean_return = None;
     let mut next_summary = (start_step / behavior.summary_freq + 1) * behavior.summary_freq;
     let mut next_ckpt = (start_step / behavior.checkpoint_interval + 1) * behavior.checkpoint_interval;
+    let mut obs;
+    if let (Some(st), Some(ck)) = (&saved, &resumed) {
+        venv.set_episode_counts(st.episode_counts.clone()).map_err(|e| anyhow::anyhow!("training state: {e}"))?;
+        anyhow::ensure!(st.ep_len.len() == n_envs && st.ep_return.len() == n_envs && st.ep_cov.len() == n_envs, "training state is for another num_envs");
+        obs = venv.reset_all();
+        for i in 0..n_envs {
+            let (rows, flat) = resume::get_array(ck, &format!("env{i}.actions"), act_dim)?;
+            ep_actions[i] = flat.chunks(act_dim.max(1)).take(rows).map(<[f32]>::to_vec).collect();
+            if let Some(o) = venv.replay(i, &ep_actions[i]).map_err(|e| anyhow::anyhow!("training state: {e}"))? {
+                obs[i] = o;
+            }
+        }
+        ep_return = from_bits(&st.ep_return);
+        ep_len = st.ep_len.clone();
+        ep_cov = st.ep_cov.iter().map(|c| c.map(|b| b.map(resume::from_bits))).collect();
+        window = Window {
+            returns: from_bits(&st.window_returns),
+            lengths: from_bits(&st.window_lengths),
+            coverage: [0, 1, 2].map(|k| from_bits(&st.window_coverage[k])),
+            stats: Window::stats_from_bits(&st.window_stats),
+            updates: st.window_updates,
+        };
+        recent_cov = st.recent_cov.map(resume::from_bits);
+        last_mean_return = st.last_mean_return.map(resume::from_bits);
+        next_summary = st.next_summary;
+        next_ckpt = st.next_ckpt;
+    } else {
+        obs = venv.reset_all();
+    }
+    // A checkpoint with everything needed to continue exactly (crate::resume).
+    let full_checkpoint = |algo: &dyn Algorithm, step: u64, loop_state: LoopState, ep_actions: &[Vec<Vec<f32>>]| -> Checkpoint {
+        let mut ck = algo.checkpoint(meta_at(step));
+        for (i, acts) in ep_actions.iter().enumerate() {
+            resume::put_array(&mut ck, &format!("env{i}.actions"), acts.len(), act_dim, acts.concat());
+        }
+        resume::set_part(&mut ck, false, serde_json::to_value(loop_state).expect("plain data serialises"));
+        ck
+    };
     let started = Instant::now();
     let mut interrupted = false;
 
@@ -235,6 +343,11 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
         step += n_envs as u64;
         for (i, r) in results.iter().enumerate() {
             let s = &r.step;
+            if s.terminated || s.truncated {
+                ep_actions[i].clear();
+            } else {
+                ep_actions[i].push(actions[i].clone());
+            }
             ep_return[i] += f64::from(s.reward);
             ep_len[i] += 1;
             for (k, &t) in COVERAGE_TIMES_S.iter().enumerate() {
@@ -290,7 +403,23 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
         }
         if step >= next_ckpt {
             next_ckpt += behavior.checkpoint_interval;
-            algo.checkpoint(meta_at(step)).save(&out.join(CHECKPOINT_FILE))?;
+            let state = LoopState {
+                base_seed,
+                episode_counts: venv.episode_counts().to_vec(),
+                ep_return: to_bits(&ep_return),
+                ep_len: ep_len.clone(),
+                ep_cov: ep_cov.iter().map(|c| c.map(|v| v.map(resume::bits))).collect(),
+                window_returns: to_bits(&window.returns),
+                window_lengths: to_bits(&window.lengths),
+                window_coverage: [0, 1, 2].map(|k| to_bits(&window.coverage[k])),
+                window_stats: window.stats_bits(),
+                window_updates: window.updates,
+                recent_cov: recent_cov.map(resume::bits),
+                last_mean_return: last_mean_return.map(resume::bits),
+                next_summary,
+                next_ckpt,
+            };
+            full_checkpoint(algo.as_ref(), step, state, &ep_actions).save(&out.join(CHECKPOINT_FILE))?;
         }
         if step % (n_envs as u64 * 16) == 0 || step >= max_steps {
             bar.set_position(step.min(max_steps));
@@ -305,11 +434,27 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
     }
     bar.finish_and_clear();
     let wall_s = started.elapsed().as_secs_f64();
-    let ck = algo.checkpoint(meta_at(step));
+    let state = LoopState {
+        base_seed,
+        episode_counts: venv.episode_counts().to_vec(),
+        ep_return: to_bits(&ep_return),
+        ep_len: ep_len.clone(),
+        ep_cov: ep_cov.iter().map(|c| c.map(|v| v.map(resume::bits))).collect(),
+        window_returns: to_bits(&window.returns),
+        window_lengths: to_bits(&window.lengths),
+        window_coverage: [0, 1, 2].map(|k| to_bits(&window.coverage[k])),
+        window_stats: window.stats_bits(),
+        window_updates: window.updates,
+        recent_cov: recent_cov.map(resume::bits),
+        last_mean_return: last_mean_return.map(resume::bits),
+        next_summary,
+        next_ckpt,
+    };
+    let ck = full_checkpoint(algo.as_ref(), step, state, &ep_actions);
     ck.save(&out.join(CHECKPOINT_FILE))?;
     let policy_path = out.join(POLICY_FILE);
     if !interrupted {
-        ck.save(&policy_path)?;
+        ck.policy_only().save(&policy_path)?;
     }
     if let Err(e) = crate::plots::plot_run(&csv_path, &out.join("curves")) {
         eprintln!("warning: could not draw curves: {e:#}");

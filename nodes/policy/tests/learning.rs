@@ -380,3 +380,169 @@ fn env_settings_stomachs_give_each_environment_its_shape_and_bad_lists_are_error
     let e = format!("{e:#}");
     assert!(e.contains("missing.obj") && !e.contains('\n'), "{e}");
 }
+
+// ---------------------------------------------------------------------------------------------------------
+// Exact resume: a run killed with SIGKILL and resumed from its checkpoint ends with the same bytes.
+// The killed run is this test binary itself, started again as a child (`child_training_run`).
+// ---------------------------------------------------------------------------------------------------------
+
+/// Env var that makes `child_training_run` train: `ALGO:OUT_DIR`.
+const CHILD_RUN_VAR: &str = "MAGSCAN_TEST_CHILD_RUN";
+
+/// Small Pendulum configs whose checkpoints fall mid-rollout (PPO) and mid-episode (both).
+fn resume_config(algo: &str) -> magscan_policy::config::Behavior {
+    let text = match algo {
+        "sac" => "behaviors:\n  p:\n    trainer_type: sac\n    hyperparameters: {batch_size: 64, buffer_size: 10000, learning_rate: 1.0e-3, buffer_init_steps: 200}\n    network_settings: {hidden_units: 32, num_layers: 2, activation: relu, normalize: true}\n    max_steps: 5000\n    summary_freq: 500\n    checkpoint_interval: 1100\nenv_settings: {num_envs: 2, seed: 3}\n",
+        // The capsule task with 400-step episodes, so episodes end and restart on reused worlds.
+        "ppo_capsule" => "behaviors:\n  p:\n    trainer_type: ppo\n    hyperparameters: {batch_size: 64, buffer_size: 512, learning_rate: 1.0e-3, num_epoch: 2}\n    network_settings: {hidden_units: 32, num_layers: 2, normalize: true}\n    max_steps: 4000\n    time_horizon: 64\n    summary_freq: 500\n    checkpoint_interval: 1700\nenv_settings: {num_envs: 2, seed: 5}\n",
+        _ => "behaviors:\n  p:\n    trainer_type: ppo\n    hyperparameters: {batch_size: 64, buffer_size: 512, learning_rate: 1.0e-3, num_epoch: 3}\n    network_settings: {hidden_units: 32, num_layers: 2, normalize: true}\n    max_steps: 40000\n    time_horizon: 64\n    summary_freq: 2000\n    checkpoint_interval: 3300\nenv_settings: {num_envs: 2, seed: 3}\n",
+    };
+    parse_config(text, "test").unwrap()
+}
+
+fn train_pendulum(algo: &str, out: &Path, resume: Option<PathBuf>) -> trainer::TrainSummary {
+    let b = resume_config(algo);
+    if algo == "ppo_capsule" {
+        let config = sim_core::env::EnvConfig { max_steps: 400, observation: sim_core::env::ObsSet::Extended, ..Default::default() };
+        let envs = magscan_policy::commands::capsule_envs(&config, &b.env_settings).unwrap();
+        let opts = TrainOptions { out_dir: out.to_path_buf(), resume, env_kind: "capsule".into(), obs_set: "extended".into(), progress: false, track_coverage: true };
+        return trainer::train(envs, &b, &opts).unwrap();
+    }
+    let opts = TrainOptions { out_dir: out.to_path_buf(), resume, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
+    trainer::train(vec![Pendulum::new(); b.env_settings.num_envs], &b, &opts).unwrap()
+}
+
+/// Not a test on its own: the child process of the resume tests (skips unless `CHILD_RUN_VAR` is set).
+#[test]
+#[ignore]
+fn child_training_run() {
+    let Ok(spec) = std::env::var(CHILD_RUN_VAR) else { return };
+    let (algo, out) = spec.split_once(':').unwrap();
+    train_pendulum(algo, Path::new(out), None);
+}
+
+/// Trains `algo` in a child process, SIGKILLs it once a checkpoint exists (at a random moment after
+/// that), resumes in-process, and compares the result with an uninterrupted run.
+fn killed_and_resumed_equals_uninterrupted(algo: &str) {
+    let dir = tempfile::tempdir().unwrap();
+    let whole = dir.path().join("whole");
+    let whole_summary = train_pendulum(algo, &whole, None);
+
+    let split = dir.path().join("split");
+    let ckpt = split.join(trainer::CHECKPOINT_FILE);
+    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+        .args(["--exact", "child_training_run", "--ignored", "--nocapture", "--test-threads", "1"])
+        .env(CHILD_RUN_VAR, format!("{algo}:{}", split.display()))
+        .stdout(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let t0 = std::time::Instant::now();
+    while !ckpt.exists() {
+        assert!(t0.elapsed() < std::time::Duration::from_secs(120), "the child never wrote a checkpoint");
+        assert!(child.try_wait().unwrap().is_none(), "the child ended before its first checkpoint");
+        std::thread::sleep(std::time::Duration::from_millis(2));
+    }
+    std::thread::sleep(std::time::Duration::from_millis(u64::from(std::process::id() % 7) * 30));
+    child.kill().unwrap(); // SIGKILL
+    child.wait().unwrap();
+    assert!(!split.join(trainer::POLICY_FILE).exists(), "the child finished before it was killed; the test proves nothing");
+    let at = Checkpoint::load(&ckpt).unwrap();
+    assert!(at.has_train_state() && at.meta.step > 0 && at.meta.step < whole_summary.steps, "killed at step {}", at.meta.step);
+    // Control: the same checkpoint without its training state (the pre-exact-resume behaviour) gives
+    // another policy, so the comparison below can fail.
+    let control = dir.path().join("control");
+    std::fs::create_dir_all(&control).unwrap();
+    at.policy_only().save(&control.join("from.safetensors")).unwrap();
+    train_pendulum(algo, &control, Some(control.join("from.safetensors")));
+    assert!(std::fs::read(control.join(trainer::POLICY_FILE)).unwrap() != std::fs::read(whole.join(trainer::POLICY_FILE)).unwrap());
+
+    let resumed = train_pendulum(algo, &split, Some(ckpt));
+    assert_eq!(resumed.steps, whole_summary.steps);
+    let a = std::fs::read(whole.join(trainer::POLICY_FILE)).unwrap();
+    let b = std::fs::read(split.join(trainer::POLICY_FILE)).unwrap();
+    assert!(a == b, "{algo}: the run resumed from step {} differs from the uninterrupted one", at.meta.step);
+    // The progress CSV too: rows written after the checkpoint by the killed run are replaced.
+    let csv = |d: &Path| std::fs::read_to_string(d.join(trainer::CSV_FILE)).unwrap();
+    assert_eq!(csv(&whole), csv(&split), "{algo}: progress.csv differs");
+}
+
+#[test]
+fn exact_resume_sac_after_sigkill_equals_the_uninterrupted_run() {
+    killed_and_resumed_equals_uninterrupted("sac");
+}
+
+#[test]
+fn exact_resume_ppo_after_sigkill_equals_the_uninterrupted_run() {
+    killed_and_resumed_equals_uninterrupted("ppo");
+}
+
+/// The capsule world is rebuilt by resetting with the episode's seed and replaying its actions; this
+/// holds only if a reused world (after earlier episodes) steps exactly like a fresh one.
+#[test]
+fn exact_resume_on_the_capsule_task_rebuilds_the_episodes_in_progress() {
+    killed_and_resumed_equals_uninterrupted("ppo_capsule");
+}
+
+/// Env var that makes `child_saving_loop` save a checkpoint over and over to this path.
+const CHILD_SAVE_VAR: &str = "MAGSCAN_TEST_CHILD_SAVE";
+
+/// A SAC checkpoint with a full 1M-transition replay buffer (≈ 36 MB, so a save takes long enough to be
+/// killed in the middle).
+fn big_checkpoint() -> Checkpoint {
+    let text = "behaviors:\n  p:\n    trainer_type: sac\n    hyperparameters: {batch_size: 64, buffer_size: 1000000}\n    network_settings: {hidden_units: 32, num_layers: 2}\n";
+    let b = parse_config(text, "test").unwrap();
+    let Trainer::Sac(h) = &b.trainer else { unreachable!() };
+    let mut sac = Sac::new(&b, h, 3, 1, 7);
+    sac.fill_random(1_000_000);
+    sac.checkpoint(meta(&b))
+}
+
+/// Not a test on its own: saves a big checkpoint in a loop until killed.
+#[test]
+#[ignore]
+fn child_saving_loop() {
+    let Ok(path) = std::env::var(CHILD_SAVE_VAR) else { return };
+    let ck = big_checkpoint();
+    loop {
+        ck.save(Path::new(&path)).unwrap();
+    }
+}
+
+#[test]
+fn a_sigkill_during_a_checkpoint_save_leaves_the_previous_checkpoint_intact() {
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("checkpoint.safetensors");
+    let expected = big_checkpoint();
+    let tmp = dir.path().join("checkpoint.safetensors.tmp");
+    let mut killed_mid_save = 0;
+    // Kill moments sweep 0-200 ms after a completed save until two kills have landed inside a write.
+    for round in 0..40u64 {
+        if killed_mid_save >= 2 {
+            break;
+        }
+        let _ = std::fs::remove_file(&tmp);
+        let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "child_saving_loop", "--ignored", "--test-threads", "1"])
+            .env(CHILD_SAVE_VAR, &path)
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        // Wait for a save of this round to have completed (the file's mtime moves), then kill at a
+        // moment that varies per round, inside the next save's serialisation or its write.
+        let before = std::fs::metadata(&path).and_then(|m| m.modified()).ok();
+        let t0 = std::time::Instant::now();
+        while std::fs::metadata(&path).and_then(|m| m.modified()).ok() == before {
+            assert!(t0.elapsed() < std::time::Duration::from_secs(60), "the child never saved");
+            std::thread::sleep(std::time::Duration::from_millis(1));
+        }
+        std::thread::sleep(std::time::Duration::from_millis((5 + 37 * round) % 200));
+        child.kill().unwrap();
+        child.wait().unwrap();
+        killed_mid_save += usize::from(tmp.exists());
+        let loaded = Checkpoint::load(&path).unwrap_or_else(|e| panic!("round {round}: {e:#}"));
+        assert!(loaded.tensors == expected.tensors, "round {round}: tensors differ");
+        // (Parameter ids are drawn per process, so the state JSON is compared by its presence.)
+        assert!(loaded.has_train_state() && loaded.blobs.keys().eq(expected.blobs.keys()), "round {round}");
+    }
+    assert!(killed_mid_save > 0, "no kill landed during a save (a temporary file left behind); the test proves nothing");
+}
