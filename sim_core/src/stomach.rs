@@ -296,3 +296,85 @@ mod tests {
         assert!(matches!("a.obj".parse::<StomachSource>().unwrap(), StomachSource::File(_)));
     }
 }
+
+/// One stomach of a [`StomachSet`]: its source and the scale to apply.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StomachSetEntry {
+    /// `builtin`, `builtin:SEED` or a mesh file (resolved against the set file's folder).
+    pub source: StomachSource,
+    /// Scale applied to the mesh (a file in millimetres needs 0.001).
+    pub scale: f64,
+    /// The entry as written in the set file (row label).
+    pub label: String,
+}
+
+/// A list of stomachs to evaluate on (`magscan eval --stomach-set FILE`).
+///
+/// The file has one stomach per line: `builtin`, `builtin:SEED` or a mesh path, optionally followed
+/// by a scale (`meshes/bean.obj 0.001`). Relative paths are relative to the set file's folder; `#`
+/// starts a comment; blank lines are skipped.
+#[derive(Clone, Debug, PartialEq)]
+pub struct StomachSet {
+    /// The stomachs, in file order.
+    pub entries: Vec<StomachSetEntry>,
+}
+
+impl StomachSet {
+    /// Reads and parses a set file; errors are one line naming the file and line.
+    pub fn load(path: &std::path::Path) -> Result<StomachSet, String> {
+        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read stomach set {}: {e}", path.display()))?;
+        let base = path.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
+        Self::parse(&text, &base).map_err(|e| format!("stomach set {}: {e}", path.display()))
+    }
+
+    /// Parses set-file text; relative mesh paths are joined to `base`.
+    pub fn parse(text: &str, base: &std::path::Path) -> Result<StomachSet, String> {
+        let mut entries = Vec::new();
+        for (n, raw) in text.lines().enumerate() {
+            let line = raw.split('#').next().unwrap_or("").trim();
+            if line.is_empty() {
+                continue;
+            }
+            let mut parts = line.split_whitespace();
+            let spec = parts.next().expect("a non-empty line has a first word");
+            let scale = match parts.next() {
+                None => 1.0,
+                Some(s) => match s.parse::<f64>() {
+                    Ok(v) if v.is_finite() && v > 0.0 => v,
+                    _ => return Err(format!("line {}: scale `{s}` is not a positive number", n + 1)),
+                },
+            };
+            if let Some(extra) = parts.next() {
+                return Err(format!("line {}: unexpected `{extra}` (expected `STOMACH [SCALE]`)", n + 1));
+            }
+            let source = match spec.parse::<StomachSource>().map_err(|e| format!("line {}: {e}", n + 1))? {
+                StomachSource::File(p) if p.is_relative() => StomachSource::File(base.join(p)),
+                other => other,
+            };
+            entries.push(StomachSetEntry { source, scale, label: spec.to_string() });
+        }
+        if entries.is_empty() {
+            return Err("lists no stomach".into());
+        }
+        Ok(StomachSet { entries })
+    }
+}
+
+#[cfg(test)]
+mod set_tests {
+    use super::*;
+
+    #[test]
+    fn a_stomach_set_reads_builtins_files_and_scales_and_names_bad_lines() {
+        let set = StomachSet::parse("# held out\nbuiltin:3\n\nmeshes/bean.obj 0.001  # mm\n/abs/x.stl\n", std::path::Path::new("/sets")).unwrap();
+        assert_eq!(set.entries.len(), 3);
+        assert_eq!(set.entries[0].source, StomachSource::Builtin(Some(3)));
+        assert_eq!(set.entries[1].source, StomachSource::File(PathBuf::from("/sets/meshes/bean.obj")));
+        assert_eq!((set.entries[1].scale, set.entries[1].label.as_str()), (0.001, "meshes/bean.obj"));
+        assert_eq!(set.entries[2].source, StomachSource::File(PathBuf::from("/abs/x.stl")));
+        for (bad, needle) in [("builtin:x", "line 1"), ("builtin\nb.obj -1", "line 2"), ("a.obj 1 2", "unexpected `2`"), ("# nothing\n", "no stomach")] {
+            let e = StomachSet::parse(bad, std::path::Path::new("")).unwrap_err();
+            assert!(e.contains(needle) && !e.contains('\n'), "{bad:?}: {e}");
+        }
+    }
+}

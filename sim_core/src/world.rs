@@ -65,12 +65,19 @@ pub fn default_actuator() -> ActuatorConfig {
 /// Why a world could not be built.
 #[derive(Debug, thiserror::Error)]
 pub enum WorldError {
-    /// The stomach mesh was refused.
+    /// The stomach mesh was refused. (Not `#[from]`: that would make the mesh error the source too, and
+    /// `{:#}` printed its message twice.)
     #[error("stomach: {0}")]
-    Mesh(#[from] crate::mesh::MeshError),
+    Mesh(crate::mesh::MeshError),
     /// A configuration value is invalid.
     #[error("{0}")]
     Config(String),
+}
+
+impl From<crate::mesh::MeshError> for WorldError {
+    fn from(e: crate::mesh::MeshError) -> Self {
+        WorldError::Mesh(e)
+    }
 }
 
 /// What one control step did.

@@ -321,3 +321,18 @@ fn coverage_matches_an_independent_brute_force_ray_caster() {
     assert!(brute > 0, "the camera saw something");
     assert!(ours.abs_diff(brute) <= tolerance, "ours {ours} vs brute force {brute}");
 }
+
+/// `magscan eval --stomach missing.obj` printed "stomach: cannot read …: cannot read …": the mesh error was
+/// both the message and the source of the world error, and anyhow's `{:#}` prints the chain.
+#[test]
+fn regression_a_missing_stomach_file_is_named_once_in_the_error_chain() {
+    let config = WorldConfig { stomach: "/nonexistent/stomach.obj".into(), ..WorldConfig::default() };
+    let Err(e) = World::new(&config) else { panic!("a missing mesh builds no world") };
+    let mut chain = e.to_string();
+    let mut source = std::error::Error::source(&e);
+    while let Some(s) = source {
+        chain.push_str(&format!(": {s}"));
+        source = s.source();
+    }
+    assert_eq!(chain.matches("cannot read").count(), 1, "{chain}");
+}

@@ -182,8 +182,84 @@ pub struct EvalArgs {
     /// sample from the policy, reseeded each episode from SEED and the episode's seed).
     #[arg(long, default_value = "mean")]
     action_mode: magscan_policy::ActionMode,
+    /// Evaluate on every stomach of this set file (one per line: `builtin`, `builtin:SEED` or a mesh path,
+    /// optionally a scale; the same episode seeds on each): one row per stomach plus the mean.
+    #[arg(long, conflicts_with_all = ["stomach", "stomach_scale", "trace"])]
+    stomach_set: Option<PathBuf>,
     #[command(flatten)]
     world: WorldArgs,
+}
+
+/// The results of `--episodes` episodes on one world.
+struct WorldEval {
+    episodes: Vec<sim_core::rollout::EpisodeResult>,
+    steps: u64,
+    secs: f64,
+    camera: sim_core::camera::CameraModel,
+    policy_name: String,
+}
+
+impl WorldEval {
+    fn json_episodes(&self) -> Vec<serde_json::Value> {
+        self.episodes
+            .iter()
+            .map(|e| serde_json::json!({"coverage_at": e.coverage_at, "final_coverage": e.final_coverage, "steps": e.steps, "reason": e.reason}))
+            .collect()
+    }
+}
+
+/// Runs the episodes of `a` on `world` with the policy `a.policy` (`checkpoint` when it is one).
+fn eval_world(
+    a: &EvalArgs,
+    world: sim_core::world::WorldConfig,
+    observation: ObsSet,
+    checkpoint: Option<&magscan_policy::LoadedPolicy>,
+    progress: &indicatif::ProgressBar,
+) -> anyhow::Result<WorldEval> {
+    let config = EnvConfig { world, observation, ..EnvConfig::default() };
+    let mut env = CapsuleEnv::new(config)?;
+    let mut policy: Box<dyn Policy> = match (a.policy.as_str(), checkpoint) {
+        ("random", _) => Box::new(RandomPolicy::new(2)),
+        ("lawnmower", _) => Box::new(lawnmower_for(&env)),
+        (_, Some(p)) => {
+            p.check_dims(observation.dim(), 2)?;
+            Box::new(p.clone().with_mode(a.action_mode))
+        }
+        _ => unreachable!("checkpoint loaded by the caller"),
+    };
+    let mut trace = match &a.trace {
+        Some(path) => {
+            let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?);
+            writeln!(f, "{TRACE_HEADER}")?;
+            Some(f)
+        }
+        None => None,
+    };
+    let start = std::time::Instant::now();
+    let mut episodes = Vec::new();
+    let mut steps = 0u64;
+    for i in 0..a.episodes {
+        let mut write_err = None;
+        let r = run_episode(&mut env, policy.as_mut(), a.seed + i as u64, |row| {
+            if i == 0 {
+                if let Some(f) = trace.as_mut() {
+                    if let Err(e) = writeln!(f, "{}", row.csv()) {
+                        write_err.get_or_insert(e);
+                    }
+                }
+            }
+        });
+        if let Some(e) = write_err {
+            bail!("cannot write the trace: {e}");
+        }
+        steps += r.steps;
+        progress.inc(1);
+        episodes.push(r);
+    }
+    if let Some(mut f) = trace {
+        f.flush()?;
+    }
+    Ok(WorldEval { episodes, steps, secs: start.elapsed().as_secs_f64(), camera: env.world().camera(), policy_name: policy.name() })
 }
 
 /// Runs the evaluation and prints the design's JSON.
@@ -220,75 +296,83 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
         observation = p.obs_set().parse().map_err(anyhow::Error::msg)?;
         checkpoint = Some(p);
     }
-    let config = EnvConfig { world: a.world.world_config()?, observation, ..EnvConfig::default() };
-    let mut env = CapsuleEnv::new(config)?;
-    let mut policy: Box<dyn Policy> = match (a.policy.as_str(), checkpoint) {
-        ("random", _) => Box::new(RandomPolicy::new(2)),
-        ("lawnmower", _) => Box::new(lawnmower_for(&env)),
-        (_, Some(p)) => {
-            p.check_dims(observation.dim(), 2)?;
-            Box::new(p.with_mode(a.action_mode))
-        }
-        _ => unreachable!("checkpoint loaded above"),
-    };
-    let mut trace = match &a.trace {
-        Some(path) => {
-            let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?);
-            writeln!(f, "{TRACE_HEADER}")?;
-            Some(f)
-        }
-        None => None,
-    };
+    if let Some(set_path) = &a.stomach_set {
+        return eval_stomach_set(&a, set_path, observation, checkpoint.as_ref());
+    }
     let bar = if a.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(a.episodes as u64) };
-    let start = std::time::Instant::now();
-    let mut episodes = Vec::new();
-    let mut steps = 0u64;
-    for i in 0..a.episodes {
-        let mut write_err = None;
-        let r = run_episode(&mut env, policy.as_mut(), a.seed + i as u64, |row| {
-            if i == 0 {
-                if let Some(f) = trace.as_mut() {
-                    if let Err(e) = writeln!(f, "{}", row.csv()) {
-                        write_err.get_or_insert(e);
-                    }
-                }
-            }
-        });
-        if let Some(e) = write_err {
-            bail!("cannot write the trace: {e}");
-        }
-        steps += r.steps;
-        bar.inc(1);
-        episodes.push(r);
-    }
+    let r = eval_world(&a, a.world.world_config()?, observation, checkpoint.as_ref(), &bar)?;
     bar.finish_and_clear();
-    if let Some(mut f) = trace {
-        f.flush()?;
-    }
-    let secs = start.elapsed().as_secs_f64();
-    let camera = env.world().camera();
-    let mean = mean_coverage_at(&episodes);
+    let mean = mean_coverage_at(&r.episodes);
     let out = serde_json::json!({
-        "policy": policy.name(),
-        "episodes": episodes.iter().map(|e| serde_json::json!({
-            "coverage_at": e.coverage_at, "final_coverage": e.final_coverage, "steps": e.steps, "reason": e.reason,
-        })).collect::<Vec<_>>(),
+        "policy": r.policy_name,
+        "episodes": r.json_episodes(),
         "mean_coverage_at": mean,
-        "env_steps_per_s": steps as f64 / secs,
-        "camera": {"fov_deg": camera.fov_rad.to_degrees(), "range_m": camera.range_m},
+        "env_steps_per_s": r.steps as f64 / r.secs,
+        "camera": {"fov_deg": r.camera.fov_rad.to_degrees(), "range_m": r.camera.range_m},
     });
     if a.json {
         println!("{out}");
     } else {
         println!(
             "{}: coverage at 60/120/150 s = {:.2} / {:.2} / {:.2} % (mean of {} episodes), {:.0} env-steps/s",
-            policy.name(),
+            r.policy_name,
             mean["60"],
             mean["120"],
             mean["150"],
             a.episodes,
-            steps as f64 / secs
+            r.steps as f64 / r.secs
         );
+    }
+    Ok(())
+}
+
+/// `magscan eval --stomach-set FILE`: the same episodes on every stomach of the set; one row per
+/// stomach and the mean over stomachs (each stomach weighs the same).
+fn eval_stomach_set(
+    a: &EvalArgs,
+    set_path: &std::path::Path,
+    observation: ObsSet,
+    checkpoint: Option<&magscan_policy::LoadedPolicy>,
+) -> anyhow::Result<()> {
+    let set = sim_core::stomach::StomachSet::load(set_path).map_err(anyhow::Error::msg)?;
+    let base = a.world.world_config()?;
+    let bar = if a.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new((a.episodes * set.entries.len()) as u64) };
+    let mut rows = Vec::new();
+    for entry in &set.entries {
+        let world = sim_core::world::WorldConfig { stomach: entry.source.to_string(), stomach_scale: entry.scale, ..base.clone() };
+        let r = eval_world(a, world, observation, checkpoint, &bar).with_context(|| format!("stomach `{}`", entry.label))?;
+        rows.push((entry, r));
+    }
+    bar.finish_and_clear();
+    let means: Vec<_> = rows.iter().map(|(_, r)| mean_coverage_at(&r.episodes)).collect();
+    let keys: Vec<String> = means[0].keys().cloned().collect();
+    let overall: std::collections::BTreeMap<String, f64> =
+        keys.iter().map(|k| (k.clone(), means.iter().map(|m| m[k]).sum::<f64>() / means.len() as f64)).collect();
+    let (steps, secs) = rows.iter().fold((0u64, 0.0f64), |(n, t), (_, r)| (n + r.steps, t + r.secs));
+    let policy_name = rows[0].1.policy_name.clone();
+    if a.json {
+        let out = serde_json::json!({
+            "policy": policy_name,
+            "stomach_set": set_path.display().to_string(),
+            "stomachs": rows.iter().zip(&means).map(|((e, r), m)| serde_json::json!({
+                "stomach": e.label, "scale": e.scale, "mean_coverage_at": m, "episodes": r.json_episodes(),
+            })).collect::<Vec<_>>(),
+            "mean_coverage_at": overall,
+            "env_steps_per_s": steps as f64 / secs,
+        });
+        println!("{out}");
+    } else {
+        let width = rows.iter().map(|(e, _)| e.label.len()).max().unwrap_or(0).max(12);
+        println!("{policy_name}, {} episodes per stomach from seed {}: coverage (%) at", a.episodes, a.seed);
+        println!("{:width$}  {:>7} {:>7} {:>7}", "stomach", "60 s", "120 s", "150 s");
+        let row = |label: &str, m: &std::collections::BTreeMap<String, f64>| {
+            println!("{label:width$}  {:>7.2} {:>7.2} {:>7.2}", m["60"], m["120"], m["150"]);
+        };
+        for ((e, _), m) in rows.iter().zip(&means) {
+            row(&e.label, m);
+        }
+        row(&format!("mean of {}", rows.len()), &overall);
+        println!("{:.0} env-steps/s", steps as f64 / secs);
     }
     Ok(())
 }
