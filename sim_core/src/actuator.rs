@@ -34,6 +34,16 @@ pub struct ActuatorConfig {
     pub workspace_min: [f64; 3],
     /// Workspace upper corner (x, y, z), m.
     pub workspace_max: [f64; 3],
+    /// `Gap` mode, lift-off damping, s: while the capsule rises faster than `lift_deadband_mps`, the gap
+    /// target grows by this times the excess rise speed. The pull grows as the gap shrinks (≈ 1/gap⁴:
+    /// 15 mN at 70 mm, 20 mN at 65 mm against the capsule's 15.5 mN net weight), so a capsule that lifts
+    /// off the floor of a tall stomach runs away towards the magnet unless the magnet backs off early.
+    /// 0 turns it off.
+    #[serde(default)]
+    pub lift_gain_s: f64,
+    /// Rise speed below which lift-off damping does nothing, m/s.
+    #[serde(default)]
+    pub lift_deadband_mps: f64,
 }
 
 /// The magnet's kinematic state.
@@ -59,13 +69,15 @@ pub struct Actuator {
     pub config: ActuatorConfig,
     /// Current state.
     pub state: MagnetState,
+    /// The capsule height of the previous `advance` (its rise speed drives lift-off damping).
+    last_capsule_z: Option<f64>,
 }
 
 impl Actuator {
     /// An actuator at `position` (clamped into the workspace), at rest.
     pub fn new(config: ActuatorConfig, position: Vec3) -> Self {
         let position = clamp_to_workspace(&config, position);
-        Actuator { config, state: MagnetState { position, velocity: Vec3::zeros() } }
+        Actuator { config, state: MagnetState { position, velocity: Vec3::zeros() }, last_capsule_z: None }
     }
 
     /// Advances by `dt` s towards the commanded horizontal velocity `cmd_xy` (m/s), respecting speed,
@@ -93,8 +105,10 @@ impl Actuator {
         p.x += v.x * dt;
         p.y += v.y * dt;
         // Height regulation, rate limited.
+        let rise_mps = self.last_capsule_z.map(|z0| (capsule_z - z0) / dt).unwrap_or(0.0);
+        self.last_capsule_z = Some(capsule_z);
         let z_target = match c.height_mode {
-            HeightMode::Gap => capsule_z + c.gap_m,
+            HeightMode::Gap => capsule_z + c.gap_m + c.lift_gain_s * (rise_mps - c.lift_deadband_mps).max(0.0),
             HeightMode::Fixed => c.fixed_z_m,
         };
         let max_dz = c.max_vertical_speed_mps * dt;

@@ -57,6 +57,9 @@ pub fn default_actuator() -> ActuatorConfig {
         gap_m: 0.07,
         fixed_z_m: 0.15,
         max_vertical_speed_mps: 0.05,
+        // Off by default: it costs the built-in stomach 8-14 points (see configs/world_tall_stomach.yaml).
+        lift_gain_s: 0.0,
+        lift_deadband_mps: 0.0,
         workspace_min: [-0.2, -0.2, 0.03],
         workspace_max: [0.2, 0.2, 0.43],
     }
@@ -283,6 +286,11 @@ fn check_actuator(a: &ActuatorConfig) -> Result<(), String> {
     }
     if !a.gap_m.is_finite() || !a.fixed_z_m.is_finite() {
         return Err("actuator.gap_m and fixed_z_m must be finite".into());
+    }
+    for (n, v) in [("lift_gain_s", a.lift_gain_s), ("lift_deadband_mps", a.lift_deadband_mps)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(format!("actuator.{n} must be a non-negative number, got {v}"));
+        }
     }
     for i in 0..3 {
         if !(a.workspace_min[i].is_finite() && a.workspace_max[i].is_finite() && a.workspace_min[i] <= a.workspace_max[i]) {

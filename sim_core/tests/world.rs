@@ -336,3 +336,30 @@ fn regression_a_missing_stomach_file_is_named_once_in_the_error_chain() {
     }
     assert_eq!(chain.matches("cannot read").count(), 1, "{chain}");
 }
+
+/// On a tall (80 mm) stomach made outside the project, every lawnmower episode ended within 2-22 s on the
+/// capsule-speed bound: the capsule lifted off, the shrinking gap pulled harder, and it ran away towards
+/// the magnet. The actuator's lift-off damping (configs/world_tall_stomach.yaml) keeps it in hand.
+#[test]
+fn regression_a_capsule_in_a_tall_stomach_does_not_run_away_with_lift_off_damping() {
+    let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    let mesh = root.join("tests/data/bean_900ml.obj");
+    let text = std::fs::read_to_string(root.join("configs/world_tall_stomach.yaml")).unwrap();
+    let yaml_actuator = |key: &str| -> f64 {
+        text.lines().find_map(|l| l.trim().strip_prefix(key)?.trim().strip_prefix(':')?.trim().parse().ok()).unwrap()
+    };
+    let run = |damped: bool| {
+        let mut world = WorldConfig { stomach: mesh.display().to_string(), stomach_scale: 0.001, ..WorldConfig::default() };
+        if damped {
+            world.actuator.lift_gain_s = yaml_actuator("lift_gain_s");
+            world.actuator.lift_deadband_mps = yaml_actuator("lift_deadband_mps");
+        }
+        let mut env = CapsuleEnv::new(EnvConfig { world, ..EnvConfig::default() }).unwrap();
+        let mut policy = lawnmower_for(&env);
+        run_episode(&mut env, &mut policy, 0, |_| {})
+    };
+    let plain = run(false);
+    assert_eq!(plain.reason, "capsule_speed", "the undamped run shows the runaway");
+    let damped = run(true);
+    assert_eq!((damped.reason.as_str(), damped.steps), ("time_limit", 1500));
+}

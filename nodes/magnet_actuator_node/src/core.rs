@@ -320,6 +320,8 @@ mod tests {
             gap_m: 0.08,
             fixed_z_m: 0.1,
             max_vertical_speed_mps: 0.02,
+            lift_gain_s: 0.0,
+            lift_deadband_mps: 0.0,
             workspace_min: [-0.1, -0.1, -0.1],
             workspace_max: [0.1, 0.1, 0.2],
         }
