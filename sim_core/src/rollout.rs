@@ -28,7 +28,7 @@ pub struct TraceRow {
     pub reward: f64,
 }
 
-/// The trace CSV header (DESIGN.md's CLI contract).
+/// The trace CSV header (docs/ARCHITECTURE.md's CLI contract).
 pub const TRACE_HEADER: &str = "t,cam_x,cam_y,cam_z,cam_qx,cam_qy,cam_qz,cam_qw,capsule_x,capsule_y,capsule_z,magnet_x,magnet_y,magnet_z,coverage,reward";
 
 impl TraceRow {

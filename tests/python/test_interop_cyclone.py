@@ -87,7 +87,7 @@ def check(got: dict) -> None:
     ts = [stamp(o.header) for o in odom]
     assert ts == sorted(ts)
     for c in cov:
-        assert c.total == 24822  # DESIGN.md: the built-in stomach's vertex count
+        assert c.total == 24822  # docs/ARCHITECTURE.md: the built-in stomach's vertex count
         assert c.ratio == c.seen / c.total
         assert 0.0 < c.ratio <= 1.0
     ratios = [c.ratio for c in cov]

@@ -1,5 +1,5 @@
 //! Shared DDS wiring for the magscan nodes: `--ros-args` parsing, one config struct per node mapped
-//! to ROS parameters, loopback-only participants by default, the QoS table of DESIGN.md, and the
+//! to ROS parameters, loopback-only participants by default, the QoS table of docs/ARCHITECTURE.md, and the
 //! injected clocks.
 #![warn(missing_docs)]
 

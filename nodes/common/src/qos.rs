@@ -1,4 +1,4 @@
-//! The QoS of every endpoint, exactly as DESIGN.md's node-graph table says. ros2-client's defaults
+//! The QoS of every endpoint, exactly as docs/ARCHITECTURE.md's node-graph table says. ros2-client's defaults
 //! (best-effort depth-1 subscriptions) are not ROS's, so every endpoint names its profile here.
 
 use ros2_client::{

@@ -1,7 +1,7 @@
 //! Simulated time ↔ `builtin_interfaces/Time` (sec, nanosec), computed from the control-step index
 //! so every node gets the same stamp for the same step.
 
-/// Control step of the world, s (DESIGN.md: 10 Hz).
+/// Control step of the world, s (docs/ARCHITECTURE.md: 10 Hz).
 pub const CONTROL_DT_S: f64 = 0.1;
 
 /// Nanoseconds per control step (exact, so stamps never drift).

@@ -1,4 +1,4 @@
-//! `magscan`: the command line (see DESIGN.md's CLI contract).
+//! `magscan`: the command line (see docs/ARCHITECTURE.md's CLI contract).
 
 use clap::{Parser, Subcommand};
 

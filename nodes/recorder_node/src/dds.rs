@@ -3,7 +3,7 @@
 //! Recording subscribes with raw CDR passthrough ([`RawCdr`]): reliable (best effort for the
 //! best-effort topics of the design table, whose publishers offer nothing more), volatile or
 //! transient local as the topic's publishers offer, keep last `depth` (default 1000) so that a
-//! burst waits in the reader's cache until it is taken. Topics are those of DESIGN.md's table
+//! burst waits in the reader's cache until it is taken. Topics are those of docs/ARCHITECTURE.md's table
 //! (subscribed at once) plus any discovered later whose type magscan_msgs knows.
 
 use std::collections::BTreeMap;

@@ -156,7 +156,7 @@ pub fn parse_offered_qos_profiles(yaml: &str) -> Result<Vec<QosProfile>, String>
         .collect()
 }
 
-/// The offered QoS of magscan's topics (DESIGN.md, "The node graph"; the same table as
+/// The offered QoS of magscan's topics (docs/ARCHITECTURE.md, "The node graph"; the same table as
 /// `magscan_ros::qos`); ROS defaults
 /// (reliable, volatile, keep last 10) for anything else.
 pub fn design_qos(topic: &str) -> QosProfile {

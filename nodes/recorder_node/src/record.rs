@@ -9,7 +9,7 @@ use crate::qos::design_qos;
 use crate::raw::RawCdr;
 use crate::{BagError, BagOptions, BagSummary, BagWriter};
 
-/// The topics of DESIGN.md's node graph with their types: subscribed from the start (before any
+/// The topics of docs/ARCHITECTURE.md's node graph with their types: subscribed from the start (before any
 /// publisher is discovered) whenever the selection includes them.
 pub const DESIGN_TOPICS: &[(&str, &str)] = &[
     ("/clock", "rosgraph_msgs/msg/Clock"),

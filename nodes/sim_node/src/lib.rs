@@ -1,5 +1,5 @@
 //! `sim_node`: steps the world (`sim_core::world::World`) with the magnet poses the actuator node
-//! publishes, and publishes every sim topic of DESIGN.md's node graph. [`run`] is the node behind a
+//! publishes, and publishes every sim topic of docs/ARCHITECTURE.md's node graph. [`run`] is the node behind a
 //! [`SimIo`] and an injected [`Clock`]; [`dds`] is the ROS 2 transport.
 //!
 //! Per control step k (global index; stamps are `k · 0.1 s`): publish /clock, /capsule/odom,
