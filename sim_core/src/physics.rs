@@ -188,7 +188,10 @@ impl CapsulePhysics {
             .restitution(config.wall_restitution as f32)
             .build();
         world.colliders.insert(wall);
-        let body = RigidBodyBuilder::dynamic().ccd_enabled(std::env::var("NOCCD").is_err()).can_sleep(false).build();
+        // CCD stays on: a pushed capsule can move more than its radius in a substep. (It used to be
+        // switchable by an undocumented NOCCD environment variable; nothing in the physics reads the
+        // environment now.)
+        let body = RigidBodyBuilder::dynamic().ccd_enabled(true).can_sleep(false).build();
         let capsule = world.bodies.insert(body);
         let shape = ColliderBuilder::capsule_z(config.cylinder_half_height() as f32, config.radius() as f32)
             .mass(config.capsule_mass_kg as f32)
@@ -239,6 +242,11 @@ impl CapsulePhysics {
             linvel: from_glam(body.linvel()),
             angvel: from_glam(body.angvel()),
         }
+    }
+
+    /// Whether the capsule body has continuous collision detection (always true).
+    pub fn ccd_enabled(&self) -> bool {
+        self.world.bodies[self.capsule].is_ccd_enabled()
     }
 
     /// The configuration.

@@ -363,3 +363,11 @@ fn regression_a_capsule_in_a_tall_stomach_does_not_run_away_with_lift_off_dampin
     let damped = run(true);
     assert_eq!((damped.reason.as_str(), damped.steps), ("time_limit", 1500));
 }
+
+/// An undocumented `NOCCD` environment variable switched the capsule's CCD off.
+#[test]
+fn regression_no_environment_variable_changes_the_physics() {
+    std::env::set_var("NOCCD", "1");
+    let world = World::new(&WorldConfig::default()).unwrap();
+    assert!(world.physics().ccd_enabled());
+}

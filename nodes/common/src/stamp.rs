@@ -13,11 +13,6 @@ pub fn step_stamp(k: u64) -> (i32, u32) {
     ((ns / 1_000_000_000) as i32, (ns % 1_000_000_000) as u32)
 }
 
-/// Seconds of a stamp.
-pub fn stamp_to_s(sec: i32, nanosec: u32) -> f64 {
-    sec as f64 + nanosec as f64 * 1e-9
-}
-
 /// The control-step index of a stamp (nearest).
 pub fn stamp_to_step(sec: i32, nanosec: u32) -> u64 {
     let ns = sec as i64 * 1_000_000_000 + nanosec as i64;

@@ -4,8 +4,8 @@
 //!
 //! Time base: the Coverage header stamp (simulation time at the end of the control step) minus
 //! the episode's start, from `/episode` (magscan_msgs/Episode) when recorded. Without `/episode`
-//! the start is one control step (the spacing of the first two stamps) before the first Coverage
-//! stamp. Only the bag's first episode is used; an episode ends at its Episode `end`, or where
+//! the start is the first Coverage stamp (sim_node publishes the episode's first state, step 0, at
+//! the start). Only the bag's first episode is used; an episode ends at its Episode `end`, or where
 //! the coverage ratio drops (a reset). At a time after the episode ended the coverage is the final
 //! value (seen vertices stay seen); at a time the recording does not reach it is `None`.
 
@@ -96,11 +96,7 @@ pub fn curve_from_messages(name: String, coverages: &[Coverage], episodes: &[Epi
             let end = episodes.iter().filter(|x| x.index == e.index).map(|x| x.end.to_nanos()).max().filter(|&t| t > 0);
             (e.start.to_nanos(), end)
         }
-        None => {
-            let first = coverages[0].header.stamp.to_nanos();
-            let step = coverages.get(1).map_or(0, |c| c.header.stamp.to_nanos() - first);
-            (first - step, None)
-        }
+        None => (coverages[0].header.stamp.to_nanos(), None),
     };
     let mut points: Vec<(f64, f64)> = Vec::new();
     let mut last_ratio = f64::NEG_INFINITY;

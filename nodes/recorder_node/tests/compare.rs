@@ -13,8 +13,9 @@ use recorder_node::{BagOptions, BagWriter};
 const STEP_NS: i64 = 100_000_000; // control step 0.1 s
 const START_NS: i64 = 1_000_000_000_000; // episode starts at sim time 1000 s
 
-/// A bag with coverage ratio `ratio(k)` after control step k = 1..=steps, an Episode at the start
-/// and, if `end_step` is given, one marking the end there.
+/// A bag with coverage ratio `ratio(k)` at control step k = 0..=steps (k = 0 is the episode's first
+/// state, stamped at its start, as sim_node publishes it), an Episode at the start and, if `end_step` is
+/// given, one marking the end there.
 fn write_bag(dir: &Path, steps: i64, ratio: impl Fn(i64) -> f64, with_episode: bool, end_step: Option<i64>) {
     let mut bag = BagWriter::create(dir, BagOptions::default()).unwrap();
     bag.add_topic(COVERAGE_TOPIC, Coverage::TYPE_NAME, Coverage::DEFINITION, &[design_qos(COVERAGE_TOPIC)]).unwrap();
@@ -30,7 +31,7 @@ fn write_bag(dir: &Path, steps: i64, ratio: impl Fn(i64) -> f64, with_episode: b
     if with_episode {
         bag.write(EPISODE_TOPIC, START_NS as u64, START_NS as u64, &episode(Time::default()).to_cdr()).unwrap();
     }
-    for k in 1..=steps {
+    for k in 0..=steps {
         let stamp = START_NS + k * STEP_NS;
         let c = Coverage { header: Header::new(Time::from_nanos(stamp), "world"), ratio: ratio(k), seen: 0, total: 0, step_gain: 0.0 };
         bag.write(COVERAGE_TOPIC, stamp as u64, stamp as u64, &c.to_cdr()).unwrap();
@@ -54,13 +55,14 @@ fn linear_curve_is_exact_on_and_between_steps() {
     write_bag(&dir, 1500, |k| k as f64 / 2000.0, true, None);
     let curve = coverage_curve(&dir).unwrap();
     assert_eq!(curve.name, "linear");
-    assert_eq!(curve.points.len(), 1500);
+    assert_eq!(curve.points.len(), 1501);
     close(curve.at(60.0), 30.0);
     close(curve.at(120.0), 60.0);
     close(curve.at(150.0), 75.0);
     close(curve.at(60.02), 30.01); // the paper's time: between steps 600 and 601
     close(curve.at(0.1), 0.05);
-    assert_eq!(curve.at(0.05), None); // before the first step: not recorded
+    close(curve.at(0.05), 0.025); // between the start (step 0) and step 1
+    assert_eq!(curve.at(-0.05), None); // before the start: not recorded
     assert_eq!(curve.at(150.1), None); // the recording stops, the episode did not end
 }
 
@@ -88,24 +90,61 @@ fn an_ended_episode_holds_its_final_coverage() {
     write_bag(&dir, 1200, |k| k as f64 / 2000.0, true, Some(1000));
     let curve = coverage_curve(&dir).unwrap();
     assert!(curve.ended);
-    assert_eq!(curve.points.len(), 1000);
+    assert_eq!(curve.points.len(), 1001);
     close(curve.at(60.0), 30.0);
     close(curve.at(120.0), 50.0);
     close(curve.at(150.0), 50.0);
 }
 
+/// Without /episode the start was taken one step before the first /coverage, but sim_node publishes
+/// the episode's first state (step 0) at the start itself, so every time read 0.1 s late.
 #[test]
-fn without_episode_the_start_is_one_step_before_the_first_coverage() {
+fn regression_without_episode_the_start_is_the_first_coverage_stamp_not_a_step_before() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("no_episode");
     // ratio = k / 2000 for 1500 steps, then a reset (ratio drops) and a second episode.
     write_bag(&dir, 1600, |k| if k <= 1500 { k as f64 / 2000.0 } else { (k - 1500) as f64 / 1e4 }, false, None);
     let curve = coverage_curve(&dir).unwrap();
-    assert_eq!(curve.points.len(), 1500);
+    assert_eq!(curve.points.len(), 1501);
     assert!(curve.ended); // the reset ended the first episode
     close(curve.at(60.0), 30.0);
     close(curve.at(150.0), 75.0);
     close(curve.at(160.0), 75.0);
+}
+
+/// The same bag with and without /episode gives the same curve.
+#[test]
+fn a_bag_without_episode_reads_like_the_same_bag_with_it() {
+    let tmp = tempfile::tempdir().unwrap();
+    let (with, without) = (tmp.path().join("with"), tmp.path().join("without"));
+    write_bag(&with, 1500, |k| (k as f64 / 1500.0).sqrt(), true, None);
+    write_bag(&without, 1500, |k| (k as f64 / 1500.0).sqrt(), false, None);
+    let (a, b) = (coverage_curve(&with).unwrap(), coverage_curve(&without).unwrap());
+    assert_eq!(a.points, b.points);
+}
+
+/// The sim republishes a state while it waits (same stamp): compare keeps the first copy only.
+#[test]
+fn duplicated_coverage_stamps_count_once() {
+    let tmp = tempfile::tempdir().unwrap();
+    let dir = tmp.path().join("dup");
+    let mut bag = BagWriter::create(&dir, BagOptions::default()).unwrap();
+    bag.add_topic(COVERAGE_TOPIC, Coverage::TYPE_NAME, Coverage::DEFINITION, &[design_qos(COVERAGE_TOPIC)]).unwrap();
+    let mut log_ns = START_NS as u64;
+    for k in 0..=100i64 {
+        let stamp = START_NS + k * STEP_NS;
+        let copies = if k % 10 == 0 { 3 } else { 1 };
+        for _ in 0..copies {
+            let c = Coverage { header: Header::new(Time::from_nanos(stamp), "world"), ratio: k as f64 / 200.0, seen: 0, total: 0, step_gain: 0.0 };
+            bag.write(COVERAGE_TOPIC, log_ns, log_ns, &c.to_cdr()).unwrap();
+            log_ns += 1000;
+        }
+    }
+    bag.close().unwrap();
+    let curve = coverage_curve(&dir).unwrap();
+    assert_eq!(curve.points.len(), 101);
+    assert!(curve.points.windows(2).all(|w| w[1].0 > w[0].0), "times strictly increase");
+    close(curve.at(5.0), 25.0);
 }
 
 #[test]

@@ -198,7 +198,9 @@ mod tests {
     /// A held key must command the magnet's top speed, in every strafe direction, until the next key.
     #[test]
     fn regression_held_key_commands_the_magnets_top_speed_not_a_tenth_of_it() {
-        assert_eq!(TeleopConfig::default().speed, MAGNET_TOP_SPEED_MPS);
+        // Against the world's actuator limit itself (comparing with MAGNET_TOP_SPEED_MPS, the constant the
+        // default is built from, could not fail).
+        assert_eq!(TeleopConfig::default().speed, sim_core::world::default_actuator().max_speed_mps, "teleop starts at the magnet's top speed");
         let script = parse_script("0.1 J\n1.3 <\n2.5 k\n").unwrap();
         let mut io = FakeIo { t: Cell::new(0.0), keys: vec![], sent: vec![] };
         run_script(&TeleopConfig::default(), &script, &mut io);
