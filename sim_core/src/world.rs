@@ -125,7 +125,7 @@ impl World {
     /// mesh or a coarser one), shared between batched environments.
     pub fn with_meshes(config: &WorldConfig, mesh: Arc<TriMesh>, collision: Arc<TriMesh>) -> Result<World, WorldError> {
         config.physics.check().map_err(WorldError::Config)?;
-        check_actuator(&config.actuator).map_err(WorldError::Config)?;
+        config.actuator.check().map_err(WorldError::Config)?;
         if !(config.start_jitter_m.is_finite() && config.start_jitter_m >= 0.0) {
             return Err(WorldError::Config(format!("start_jitter_m must be a non-negative number, got {}", config.start_jitter_m)));
         }
@@ -273,32 +273,6 @@ impl World {
     }
 }
 
-fn check_actuator(a: &ActuatorConfig) -> Result<(), String> {
-    let vals = [
-        ("max_speed_mps", a.max_speed_mps),
-        ("max_accel_mps2", a.max_accel_mps2),
-        ("max_vertical_speed_mps", a.max_vertical_speed_mps),
-    ];
-    for (n, v) in vals {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(format!("actuator.{n} must be a positive number, got {v}"));
-        }
-    }
-    if !a.gap_m.is_finite() || !a.fixed_z_m.is_finite() {
-        return Err("actuator.gap_m and fixed_z_m must be finite".into());
-    }
-    for (n, v) in [("lift_gain_s", a.lift_gain_s), ("lift_deadband_mps", a.lift_deadband_mps)] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(format!("actuator.{n} must be a non-negative number, got {v}"));
-        }
-    }
-    for i in 0..3 {
-        if !(a.workspace_min[i].is_finite() && a.workspace_max[i].is_finite() && a.workspace_min[i] <= a.workspace_max[i]) {
-            return Err(format!("actuator workspace axis {i} is empty or not finite"));
-        }
-    }
-    Ok(())
-}
 
 /// Interior points with at least `clearance` to the wall, on a 4 mm grid, deepest first.
 fn start_candidates(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64) -> Vec<Vec3> {

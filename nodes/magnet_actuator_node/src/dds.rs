@@ -146,11 +146,23 @@ fn check(c: &ActuatorNodeConfig) -> Result<(), String> {
     if !(c.realtime_wait_s.is_finite() && c.realtime_wait_s >= 0.0) {
         return Err(format!("realtime_wait_s must be a non-negative number of seconds, got {}", c.realtime_wait_s));
     }
-    let a = &c.actuator;
-    for (n, v) in [("max_speed_mps", a.max_speed_mps), ("max_accel_mps2", a.max_accel_mps2), ("max_vertical_speed_mps", a.max_vertical_speed_mps)] {
-        if !(v.is_finite() && v > 0.0) {
-            return Err(format!("actuator.{n} must be a positive number, got {v}"));
-        }
+    // The same check the world applies (it used to test the speeds only, not the gap or the workspace).
+    c.actuator.check()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn regression_the_actuator_node_refuses_an_empty_workspace_as_the_sim_does() {
+        let mut c = ActuatorNodeConfig::with_actuator(sim_core::world::default_actuator());
+        assert!(check(&c).is_ok());
+        c.actuator.workspace_min[1] = 0.3; // above workspace_max[1] = 0.2
+        let e = check(&c).unwrap_err();
+        assert!(e.contains("workspace axis 1"), "{e}");
+        let mut c = ActuatorNodeConfig::with_actuator(sim_core::world::default_actuator());
+        c.actuator.gap_m = f64::NAN;
+        assert!(check(&c).unwrap_err().contains("gap_m"));
     }
-    Ok(())
 }
