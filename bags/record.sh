@@ -48,12 +48,7 @@ STAGE="$(mktemp -d "$OUT/.record-XXXXXX")"
 trap 'rm -rf "$STAGE"' EXIT
 LOGS="${MAGSCAN_LOG_DIR:-$REPO/runs/record/$(date +%Y%m%d-%H%M%S)}"
 
-MAP_ARGS=()
-if grep -q -- '--map-period' "$REPO/launch_scripts/closed_loop.sh"; then
-    MAP_ARGS=(--map-period "$MAP_PERIOD")
-else
-    echo "record.sh: closed_loop.sh has no --map-period; the DRL bag keeps the sim's default /coverage/map rate" >&2
-fi
+MAP_ARGS=(--map-period "$MAP_PERIOD")
 
 echo "== DRL run: $DRL_POLICY, seed $DRL_SEED, lock-step${DRL_ARGS:+, $DRL_ARGS}"
 MAGSCAN_LOG_DIR="$LOGS/drl" bash "$REPO/launch_scripts/closed_loop.sh" --policy "$DRL_POLICY" --seed "$DRL_SEED" \
