@@ -70,6 +70,12 @@ pub fn transform_stamped() -> TransformStamped {
     }
 }
 
+/// The sample of one type, by its `pkg/msg/Type` name (tests pick fixtures by name, not by position in
+/// [`all`]). Panics when there is none: a missing fixture is a bug in the test.
+pub fn of_type(type_name: &str) -> Sample {
+    all().into_iter().find(|s| s.type_name == type_name).unwrap_or_else(|| panic!("no sample of type {type_name}"))
+}
+
 /// Samples of all types, in the order of [`crate::ALL_TYPES`].
 pub fn all() -> Vec<Sample> {
     let point_fields = vec![

@@ -51,7 +51,7 @@ fn big_endian_payloads_decode() {
 fn bad_buffers_are_errors_not_panics() {
     assert!(matches!(nav_msgs::Odometry::from_cdr(&[0, 1]), Err(CdrError::TooShort(2))));
     assert!(matches!(nav_msgs::Odometry::from_cdr(&[0, 7, 0, 0, 1]), Err(CdrError::Encapsulation(0, 7))));
-    let truncated = &samples::all()[14].cdr[..40];
+    let truncated = &samples::of_type("nav_msgs/msg/Odometry").cdr[..40];
     let err = nav_msgs::Odometry::from_cdr(truncated).unwrap_err();
     assert!(err.to_string().contains("nav_msgs/msg/Odometry"), "{err}");
 }

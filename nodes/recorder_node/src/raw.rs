@@ -102,7 +102,7 @@ mod tests {
         }
         let empty: RawCdr = magscan_msgs::decode_cdr(&magscan_msgs::CDR_LE_HEADER, "raw").unwrap();
         assert!(empty.0.is_empty());
-        assert_eq!(magscan_msgs::Coverage::from_cdr(&RawCdr(magscan_msgs::samples::all()[23].cdr[4..].to_vec()).to_bag_bytes()).unwrap().seen, 18088);
+        assert_eq!(magscan_msgs::Coverage::from_cdr(&RawCdr(magscan_msgs::samples::of_type("magscan_msgs/msg/Coverage").cdr[4..].to_vec()).to_bag_bytes()).unwrap().seen, 18088);
     }
 
     #[test]

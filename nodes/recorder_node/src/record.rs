@@ -218,7 +218,7 @@ mod tests {
         let mut rec = Recorder::create(&dir, &RecorderConfig::default()).unwrap();
         assert!(rec.add_topic("/coverage", "magscan_msgs/msg/Coverage").unwrap());
         assert!(!rec.add_topic("/image", "sensor_msgs/msg/Image").unwrap());
-        let sample = &magscan_msgs::samples::all()[23];
+        let sample = &magscan_msgs::samples::of_type("magscan_msgs/msg/Coverage");
         let raw = RawCdr::from_bag_bytes(&sample.cdr).unwrap();
         rec.on_sample("/coverage", &raw, 2_000, Some(1_500)).unwrap();
         rec.on_sample("/coverage", &raw, 3_000, None).unwrap();

@@ -42,7 +42,7 @@ fn a_bag_is_readable_after_every_flush_before_close() {
     let tmp = tempfile::tempdir().unwrap();
     let dir = tmp.path().join("open");
     let mut bag = BagWriter::create(&dir, BagOptions { flush_interval: std::time::Duration::from_secs(3600), ..Default::default() }).unwrap();
-    let s = &samples::all()[23];
+    let s = &samples::of_type("magscan_msgs/msg/Coverage");
     bag.add_topic("/coverage", s.type_name, s.definition, &[]).unwrap();
     for n in 0..5u64 {
         bag.write("/coverage", n, n, &s.cdr).unwrap();
