@@ -65,6 +65,42 @@ pub struct TrainArgs {
     world: WorldArgs,
 }
 
+/// `magscan curves`.
+#[derive(Args, Debug)]
+pub struct CurvesArgs {
+    /// A run to draw, `LABEL=DIR` (DIR holds progress.csv and training.txt); repeat for several.
+    #[arg(long = "run", required = true)]
+    pub runs: Vec<String>,
+    /// Output directory for the PNGs.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// progress.csv columns to draw.
+    #[arg(long, value_delimiter = ',', default_value = "coverage_150,cumulative_reward,episode_length,value_mean,entropy_coef")]
+    pub columns: Vec<String>,
+}
+
+/// Runs `magscan curves`: overlays of several runs against environment steps and wall time.
+pub fn curves(a: CurvesArgs) -> anyhow::Result<()> {
+    let runs = a
+        .runs
+        .iter()
+        .map(|r| match r.split_once('=') {
+            Some((label, dir)) if !label.is_empty() && !dir.is_empty() => Ok((label.to_string(), PathBuf::from(dir))),
+            _ => bail!("--run `{r}`: expected LABEL=DIR"),
+        })
+        .collect::<anyhow::Result<Vec<_>>>()?;
+    for (_, dir) in &runs {
+        let csv = dir.join(magscan_policy::trainer::CSV_FILE);
+        if !csv.exists() {
+            bail!("{} does not exist", csv.display());
+        }
+    }
+    let columns: Vec<&str> = a.columns.iter().map(String::as_str).collect();
+    magscan_policy::plots::plot_runs_by_steps_and_wall(&runs, &columns, &a.out)?;
+    println!("wrote {} PNGs to {}", 2 * columns.len(), a.out.display());
+    Ok(())
+}
+
 /// `magscan sweep`.
 #[derive(Args, Debug)]
 pub struct SweepArgs {

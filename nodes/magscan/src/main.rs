@@ -25,6 +25,8 @@ enum Command {
     Train(learn_cmds::TrainArgs),
     /// The learning-rate study: one run per rate, overlay PNGs, PPO-vs-SAC comparison.
     Sweep(learn_cmds::SweepArgs),
+    /// Learning curves of several runs, by environment steps and by wall time (PNGs).
+    Curves(learn_cmds::CurvesArgs),
     /// Coverage at given times from bags (the paper's Table II), as a table or JSON, and a PNG.
     Compare(bag_cmds::CompareArgs),
     /// Republish a bag over DDS at its recorded timing (x rate).
@@ -38,6 +40,7 @@ fn main() {
         Command::Field(a) => world_cmds::field(a),
         Command::Eval(a) => world_cmds::eval(a),
         Command::Train(a) => learn_cmds::train(a),
+        Command::Curves(a) => learn_cmds::curves(a),
         Command::Sweep(a) => learn_cmds::sweep(a),
         Command::Compare(a) => bag_cmds::compare(a),
         Command::Play(a) => bag_cmds::play(a),

@@ -38,6 +38,19 @@ fn draw_into<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>,
 where
     DB::ErrorType: 'static,
 {
+    draw_into_with_x(area, title, "environment steps", y_label, series)
+}
+
+fn draw_into_with_x<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    title: &str,
+    x_label: &str,
+    y_label: &str,
+    series: &[Series],
+) -> anyhow::Result<()>
+where
+    DB::ErrorType: 'static,
+{
     area.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
     let pts: Vec<&(f64, f64)> = series.iter().flat_map(|(_, s)| s.iter()).collect();
     if pts.is_empty() {
@@ -62,7 +75,7 @@ where
         .map_err(|e| anyhow!("{e}"))?;
     chart
         .configure_mesh()
-        .x_desc("environment steps")
+        .x_desc(x_label)
         .y_desc(y_label)
         .draw()
         .map_err(|e| anyhow!("{e}"))?;
@@ -127,5 +140,54 @@ pub fn plot_comparison(runs: &[(String, std::path::PathBuf)], path: &Path) -> an
         draw_into(panel, name, name, &series)?;
     }
     root.present().map_err(|e| anyhow!("{e}"))?;
+    Ok(())
+}
+
+/// Wall time (s) and environment steps of a run directory, from its `training.txt` (the sum over the
+/// run's segments; each line reads "N steps (M this run) in S s, ...").
+pub fn run_wall_time(dir: &Path) -> anyhow::Result<(f64, f64)> {
+    let path = dir.join(crate::trainer::TRAINING_LOG_FILE);
+    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let (mut wall, mut steps) = (0.0, 0.0);
+    for line in text.lines() {
+        let num_before = |marker: &str| -> Option<f64> {
+            let head = &line[..line.find(marker)?];
+            head.rsplit(|c: char| c == ' ' || c == '(').next()?.parse().ok()
+        };
+        if let (Some(this_run), Some(s)) = (num_before(" this run)"), num_before(" s, ")) {
+            steps += this_run;
+            wall += s;
+        }
+    }
+    anyhow::ensure!(wall > 0.0 && steps > 0.0, "{} has no \"N steps (M this run) in S s\" line", path.display());
+    Ok((wall, steps))
+}
+
+/// Curves of several runs (`(label, run directory)`) against environment steps and against wall time
+/// (hours, each run's mean rate from its `training.txt`): `{column}_by_steps.png` and
+/// `{column}_by_wall.png` in `out` for every column given (the paper's Figure 6, at equal steps and at
+/// equal time).
+pub fn plot_runs_by_steps_and_wall(runs: &[(String, std::path::PathBuf)], columns: &[&str], out: &Path) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    for name in columns {
+        let mut by_steps = Vec::new();
+        let mut by_wall = Vec::new();
+        for (label, dir) in runs {
+            let s = column(&dir.join(crate::trainer::CSV_FILE), name).unwrap_or_default();
+            let (wall, steps) = run_wall_time(dir)?;
+            let hours_per_step = wall / steps / 3600.0;
+            by_wall.push((label.clone(), s.iter().map(|&(x, y)| (x * hours_per_step, y)).collect()));
+            by_steps.push((label.clone(), s));
+        }
+        draw_lines(&out.join(format!("{name}_by_steps.png")), &format!("{name} by environment steps"), name, &by_steps)?;
+        draw_into_with_x(
+            &BitMapBackend::new(&out.join(format!("{name}_by_wall.png")), (900, 560)).into_drawing_area(),
+            &format!("{name} by wall time"),
+            "wall time (h, each run's mean rate)",
+            name,
+            &by_wall,
+        )
+        .with_context(|| format!("cannot draw {name}_by_wall.png"))?;
+    }
     Ok(())
 }
