@@ -546,3 +546,24 @@ fn a_sigkill_during_a_checkpoint_save_leaves_the_previous_checkpoint_intact() {
     }
     assert!(killed_mid_save > 0, "no kill landed during a save (a temporary file left behind); the test proves nothing");
 }
+
+#[test]
+fn run_wall_time_sums_the_segments_of_training_txt_and_curves_draw_by_steps_and_wall() {
+    let dir = tempfile::tempdir().unwrap();
+    let run = dir.path().join("run");
+    std::fs::create_dir_all(&run).unwrap();
+    std::fs::write(
+        run.join(trainer::TRAINING_LOG_FILE),
+        "1000 steps (1000 this run) in 10.0 s, 100 env-steps/s; interrupted; checkpoint checkpoint.safetensors\ncpu: x\n3000 steps (2000 this run) in 30.5 s, 66 env-steps/s; done; policy policy.safetensors\n",
+    )
+    .unwrap();
+    assert_eq!(magscan_policy::plots::run_wall_time(&run).unwrap(), (40.5, 3000.0));
+    std::fs::write(run.join(trainer::CSV_FILE), format!("{}\n1000,-5,,,,,,,,1.0,,,\n3000,-2,,,,,,,,3.0,,,\n", trainer::CSV_COLUMNS.join(","))).unwrap();
+    let out = dir.path().join("curves");
+    magscan_policy::plots::plot_runs_by_steps_and_wall(&[("a".into(), run.clone())], &["cumulative_reward", "coverage_150"], &out).unwrap();
+    for f in ["cumulative_reward_by_steps.png", "cumulative_reward_by_wall.png", "coverage_150_by_wall.png"] {
+        assert!(out.join(f).exists(), "{f}");
+    }
+    std::fs::write(run.join(trainer::TRAINING_LOG_FILE), "nothing useful\n").unwrap();
+    assert!(magscan_policy::plots::run_wall_time(&run).unwrap_err().to_string().contains("this run"));
+}
