@@ -2,7 +2,8 @@
 # Table I hyperparameters except: reward x 10 (reward_signals.extrinsic.strength; Algorithm 2's rewards of
 # 0.1·ΔC are tiny against the entropy bonus, so the critic's values were dominated by α·H for the first
 # ~50k steps), one update per 4 environment steps after 5000 warm-up steps, ReLU, observation
-# normalisation on, the bounds penalty -2 of the PPO configs, a 600k-step budget (one session here).
+# normalisation on, the bounds penalty -2 of the PPO configs, a 600k-step budget (one session here), and
+# target_entropy 1.0 (PPO's final entropy on this task; with the default -2 coverage fell as the entropy fell).
 # The paper observation: at equal steps SAC learned far faster on it than on the extended one.
 behaviors:
   capsule:
@@ -16,6 +17,7 @@ behaviors:
       tau: 0.005
       steps_per_update: 4
       init_entcoef: 1.0
+      target_entropy: 1.0
     network_settings:
       hidden_units: 128
       num_layers: 2

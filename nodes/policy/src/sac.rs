@@ -57,6 +57,11 @@ pub struct SacHyperparameters {
     pub save_replay_buffer: bool,
     /// Accepted for ML-Agents compatibility (equals `steps_per_update` here).
     pub reward_signal_steps_per_update: Option<f64>,
+    /// Extension: the entropy α is tuned towards, nats (default −action_dim, SB3's and ML-Agents' choice).
+    /// The capsule task wants more: a memoryless policy is moved out of loops by its noise, and with −2 the
+    /// SAC diagnosis runs lost coverage as the entropy fell (nodes/policy/README.md).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub target_entropy: Option<f64>,
 }
 
 impl Default for SacHyperparameters {
@@ -72,6 +77,7 @@ impl Default for SacHyperparameters {
             init_entcoef: 1.0,
             save_replay_buffer: false,
             reward_signal_steps_per_update: None,
+            target_entropy: None,
         }
     }
 }
@@ -99,6 +105,9 @@ impl SacHyperparameters {
         }
         if !(self.learning_rate > 0.0) || !(self.init_entcoef > 0.0) {
             return Err("learning_rate and init_entcoef must be positive".into());
+        }
+        if self.target_entropy.is_some_and(|t| !t.is_finite()) {
+            return Err("target_entropy must be a finite number of nats".into());
         }
         Ok(())
     }
@@ -247,7 +256,7 @@ impl Sac {
             max_steps: behavior.max_steps,
             obs_dim,
             act_dim,
-            target_entropy: -(act_dim as f64),
+            target_entropy: h.target_entropy.unwrap_or(-(act_dim as f64)),
             actor,
             critics,
             targets,

@@ -138,7 +138,7 @@ fn shipped_configs_parse_with_table_one_values() {
     let sac = magscan_policy::config::load_config(&root.join("sac.yaml")).unwrap();
     let Trainer::Sac(h) = &sac.trainer else { panic!("sac.yaml is SAC") };
     assert_eq!((h.batch_size, h.buffer_size, h.learning_rate, h.tau), (512, 512_000, 5e-4, 0.005));
-    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml", "capsule_ppo_gamma995_3m.yaml", "capsule_ppo_shapes_1500k.yaml", "capsule_ppo_shapes_gamma995_3m.yaml"] {
+    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml", "capsule_ppo_gamma995_3m.yaml", "capsule_ppo_shapes_1500k.yaml", "capsule_ppo_shapes_gamma995_3m.yaml", "capsule_sac_paper_obs_600k.yaml"] {
         magscan_policy::config::load_config(&root.join(f)).unwrap();
     }
 }
@@ -350,6 +350,20 @@ fn sampled_actions_follow_the_policy_distribution_and_replay_per_episode() {
     let again: Vec<Vec<f32>> = (0..5).map(|_| p.act(&obs)).collect();
     assert_eq!(first, again);
     assert_ne!(first, other);
+}
+
+#[test]
+fn sac_target_entropy_defaults_to_minus_the_action_dimension_and_is_checked() {
+    let with = parse_config("behaviors:\n  b:\n    trainer_type: sac\n    hyperparameters: {target_entropy: 1.0}\n", "x.yaml").unwrap();
+    let Trainer::Sac(h) = &with.trainer else { unreachable!() };
+    assert_eq!(h.target_entropy, Some(1.0));
+    let without = parse_config("behaviors:\n  b:\n    trainer_type: sac\n", "x.yaml").unwrap();
+    let Trainer::Sac(h) = &without.trainer else { unreachable!() };
+    assert_eq!(h.target_entropy, None, "SB3's auto target, -action_dim");
+    // Checkpoints of configs without the key keep their bytes: the key is not written.
+    assert!(!serde_json::to_string(&without).unwrap().contains("target_entropy"));
+    let bad = magscan_policy::sac::SacHyperparameters { target_entropy: Some(f64::NAN), ..Default::default() };
+    assert!(bad.validate().unwrap_err().contains("target_entropy"));
 }
 
 #[test]
