@@ -62,8 +62,15 @@ fn nan_and_inf_commands_are_rejected_and_stop_the_magnet_without_breaking_the_lo
     let _ = driver.join();
     assert_eq!(sim_summaries(&results)[0].coverage_trace.len(), 31, "the loop must keep running through bad commands");
     let stats = actuator_stats(&results);
-    // Steps 10..=30 (the state after the last step is answered too) were non-finite.
-    assert_eq!(stats.rejected, 21);
+    // Steps 10..=29 were answered with non-finite commands, and so was the final state 30; but the
+    // harness stops every node as soon as the sim ends, so the answer to state 30 (which no step needs)
+    // may not have reached the actuator: under load CI saw 30 commands, 20 rejected.
+    assert!(
+        (stats.commands, stats.rejected) == (31, 21) || (stats.commands, stats.rejected) == (30, 20),
+        "{} commands, {} rejected",
+        stats.commands,
+        stats.rejected
+    );
     let x = magnet_x(&trace);
     assert!(x.iter().all(|v| v.is_finite()));
     assert!(x[10] > x[0], "finite commands moved the magnet");
