@@ -330,6 +330,27 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
         resume::set_part(&mut ck, false, serde_json::to_value(loop_state).expect("plain data serialises"));
         ck
     };
+    // The loop's state as a checkpoint stores it (one place for the periodic and the final checkpoint).
+    macro_rules! loop_state {
+        () => {
+            LoopState {
+                base_seed,
+                episode_counts: venv.episode_counts().to_vec(),
+                ep_return: to_bits(&ep_return),
+                ep_len: ep_len.clone(),
+                ep_cov: ep_cov.iter().map(|c| c.map(|v| v.map(resume::bits))).collect(),
+                window_returns: to_bits(&window.returns),
+                window_lengths: to_bits(&window.lengths),
+                window_coverage: [0, 1, 2].map(|k| to_bits(&window.coverage[k])),
+                window_stats: window.stats_bits(),
+                window_updates: window.updates,
+                recent_cov: recent_cov.map(resume::bits),
+                last_mean_return: last_mean_return.map(resume::bits),
+                next_summary,
+                next_ckpt,
+            }
+        };
+    }
     let started = Instant::now();
     let mut interrupted = false;
 
@@ -403,23 +424,7 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
         }
         if step >= next_ckpt {
             next_ckpt += behavior.checkpoint_interval;
-            let state = LoopState {
-                base_seed,
-                episode_counts: venv.episode_counts().to_vec(),
-                ep_return: to_bits(&ep_return),
-                ep_len: ep_len.clone(),
-                ep_cov: ep_cov.iter().map(|c| c.map(|v| v.map(resume::bits))).collect(),
-                window_returns: to_bits(&window.returns),
-                window_lengths: to_bits(&window.lengths),
-                window_coverage: [0, 1, 2].map(|k| to_bits(&window.coverage[k])),
-                window_stats: window.stats_bits(),
-                window_updates: window.updates,
-                recent_cov: recent_cov.map(resume::bits),
-                last_mean_return: last_mean_return.map(resume::bits),
-                next_summary,
-                next_ckpt,
-            };
-            full_checkpoint(algo.as_ref(), step, state, &ep_actions).save(&out.join(CHECKPOINT_FILE))?;
+            full_checkpoint(algo.as_ref(), step, loop_state!(), &ep_actions).save(&out.join(CHECKPOINT_FILE))?;
         }
         if step % (n_envs as u64 * 16) == 0 || step >= max_steps {
             bar.set_position(step.min(max_steps));
@@ -434,23 +439,7 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
     }
     bar.finish_and_clear();
     let wall_s = started.elapsed().as_secs_f64();
-    let state = LoopState {
-        base_seed,
-        episode_counts: venv.episode_counts().to_vec(),
-        ep_return: to_bits(&ep_return),
-        ep_len: ep_len.clone(),
-        ep_cov: ep_cov.iter().map(|c| c.map(|v| v.map(resume::bits))).collect(),
-        window_returns: to_bits(&window.returns),
-        window_lengths: to_bits(&window.lengths),
-        window_coverage: [0, 1, 2].map(|k| to_bits(&window.coverage[k])),
-        window_stats: window.stats_bits(),
-        window_updates: window.updates,
-        recent_cov: recent_cov.map(resume::bits),
-        last_mean_return: last_mean_return.map(resume::bits),
-        next_summary,
-        next_ckpt,
-    };
-    let ck = full_checkpoint(algo.as_ref(), step, state, &ep_actions);
+    let ck = full_checkpoint(algo.as_ref(), step, loop_state!(), &ep_actions);
     ck.save(&out.join(CHECKPOINT_FILE))?;
     let policy_path = out.join(POLICY_FILE);
     if !interrupted {
