@@ -1,8 +1,10 @@
-# SAC, Table I hyperparameters except: one update per 4 environment steps after 5000 warm-up steps
-# (one update per step is 4x the wall time on 2 cores), ReLU hidden units (an update costs half of
-# Swish's in burn flex: 7 vs 15 ms), observation normalisation on (the positions are centimetres in metres:
-# without it the earlier 300k-step run learned nothing, 7.7 % coverage), a 500k-step budget, and the
-# bounds penalty of configs/capsule_ppo_1500k.yaml (-2 instead of -0.1; see there why).
+# SAC on the paper observation, from the SAC diagnosis (nodes/policy/README.md, "Why SAC lagged"):
+# Table I hyperparameters except: reward x 10 (reward_signals.extrinsic.strength; Algorithm 2's rewards of
+# 0.1·ΔC are tiny against the entropy bonus, so the critic's values were dominated by α·H for the first
+# ~50k steps), one update per 4 environment steps after 5000 warm-up steps, ReLU, observation
+# normalisation on, the bounds penalty -2 of the PPO configs, a 600k-step budget (one session here), and
+# target_entropy 1.0 (PPO's final entropy on this task; with the default -2 coverage fell as the entropy fell).
+# The paper observation: at equal steps SAC learned far faster on it than on the extended one.
 behaviors:
   capsule:
     trainer_type: sac
@@ -15,6 +17,7 @@ behaviors:
       tau: 0.005
       steps_per_update: 4
       init_entcoef: 1.0
+      target_entropy: 1.0
     network_settings:
       hidden_units: 128
       num_layers: 2
@@ -23,8 +26,8 @@ behaviors:
     reward_signals:
       extrinsic:
         gamma: 0.99
-        strength: 1.0
-    max_steps: 500000
+        strength: 10.0
+    max_steps: 600000
     time_horizon: 1024
     summary_freq: 20000
     checkpoint_interval: 100000
