@@ -13,7 +13,8 @@
 //!   episode began: environments are deterministic, so resetting with the seed and replaying the
 //!   actions rebuilds their state exactly, whatever the environment.
 //!
-//! Floats in the JSON part are stored as their bit patterns, so nothing depends on decimal round trips.
+//! Floats in the JSON part are stored as their bit patterns (`f64::to_bits`), so nothing depends on
+//! decimal round trips.
 
 use anyhow::{anyhow, Context};
 use burn::module::{Module, ModuleVisitor, Param, ParamId};
@@ -50,16 +51,6 @@ impl RngState {
         rng.set_word_pos(self.word_pos.parse().map_err(|_| anyhow!("RNG word position `{}` is not a number", self.word_pos))?);
         Ok(rng)
     }
-}
-
-/// An f64 stored by its bits (exact through JSON).
-pub fn bits(x: f64) -> u64 {
-    x.to_bits()
-}
-
-/// The f64 of [`bits`].
-pub fn from_bits(b: u64) -> f64 {
-    f64::from_bits(b)
 }
 
 /// The ids of a module's parameters in visiting order.

@@ -141,21 +141,21 @@ struct LoopState {
 }
 
 fn to_bits(v: &[f64]) -> Vec<u64> {
-    v.iter().map(|x| resume::bits(*x)).collect()
+    v.iter().map(|x| x.to_bits()).collect()
 }
 
 fn from_bits(v: &[u64]) -> Vec<f64> {
-    v.iter().map(|b| resume::from_bits(*b)).collect()
+    v.iter().map(|&b| f64::from_bits(b)).collect()
 }
 
 impl Window {
     fn stats_bits(&self) -> [u64; 6] {
         let s = &self.stats;
-        [s.policy_loss, s.value_loss, s.entropy, s.value_mean, s.value_target_mean, s.entropy_coef].map(resume::bits)
+        [s.policy_loss, s.value_loss, s.entropy, s.value_mean, s.value_target_mean, s.entropy_coef].map(f64::to_bits)
     }
 
     fn stats_from_bits(b: &[u64; 6]) -> UpdateStats {
-        let f = b.map(resume::from_bits);
+        let f = b.map(f64::from_bits);
         UpdateStats { policy_loss: f[0], value_loss: f[1], entropy: f[2], value_mean: f[3], value_target_mean: f[4], entropy_coef: f[5] }
     }
 }
@@ -306,7 +306,7 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
         }
         ep_return = from_bits(&st.ep_return);
         ep_len = st.ep_len.clone();
-        ep_cov = st.ep_cov.iter().map(|c| c.map(|b| b.map(resume::from_bits))).collect();
+        ep_cov = st.ep_cov.iter().map(|c| c.map(|b| b.map(f64::from_bits))).collect();
         window = Window {
             returns: from_bits(&st.window_returns),
             lengths: from_bits(&st.window_lengths),
@@ -314,8 +314,8 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
             stats: Window::stats_from_bits(&st.window_stats),
             updates: st.window_updates,
         };
-        recent_cov = st.recent_cov.map(resume::from_bits);
-        last_mean_return = st.last_mean_return.map(resume::from_bits);
+        recent_cov = st.recent_cov.map(f64::from_bits);
+        last_mean_return = st.last_mean_return.map(f64::from_bits);
         next_summary = st.next_summary;
         next_ckpt = st.next_ckpt;
     } else {
@@ -338,14 +338,14 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
                 episode_counts: venv.episode_counts().to_vec(),
                 ep_return: to_bits(&ep_return),
                 ep_len: ep_len.clone(),
-                ep_cov: ep_cov.iter().map(|c| c.map(|v| v.map(resume::bits))).collect(),
+                ep_cov: ep_cov.iter().map(|c| c.map(|v| v.map(f64::to_bits))).collect(),
                 window_returns: to_bits(&window.returns),
                 window_lengths: to_bits(&window.lengths),
                 window_coverage: [0, 1, 2].map(|k| to_bits(&window.coverage[k])),
                 window_stats: window.stats_bits(),
                 window_updates: window.updates,
-                recent_cov: recent_cov.map(resume::bits),
-                last_mean_return: last_mean_return.map(resume::bits),
+                recent_cov: recent_cov.map(f64::to_bits),
+                last_mean_return: last_mean_return.map(f64::to_bits),
                 next_summary,
                 next_ckpt,
             }
