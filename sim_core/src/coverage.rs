@@ -71,10 +71,22 @@ impl CoverageGeometry {
         self.vertices.is_empty()
     }
 
-    /// Whether `p` is inside the closed mesh (ray parity: crossings of a fixed, oblique ray).
+    /// Whether `p` is inside the closed mesh: ray parity, the majority of three oblique rays. One ray
+    /// miscounts when it passes through an edge or a vertex (both triangles, or neither, report the
+    /// crossing); that happened on the built-in stomach 11 mm from the wall
+    /// (`contains_is_not_fooled_by_a_ray_through_an_edge`).
     pub fn contains(&self, p: &Vec3) -> bool {
-        let dir = Vector::new(0.573_412, 0.577_713, 0.580_867).normalize();
-        let ray = Ray::new(Vector::new(p.x as f32, p.y as f32, p.z as f32), dir);
+        let first = self.ray_parity(p, Vector::new(0.573_412, 0.577_713, 0.580_867));
+        let second = self.ray_parity(p, Vector::new(-0.612_372, 0.353_553, 0.707_107));
+        if first == second {
+            return first;
+        }
+        self.ray_parity(p, Vector::new(0.267_261, -0.801_784, -0.534_522))
+    }
+
+    /// Whether a ray from `p` along `dir` crosses the mesh an odd number of times.
+    fn ray_parity(&self, p: &Vec3, dir: Vector) -> bool {
+        let ray = Ray::new(Vector::new(p.x as f32, p.y as f32, p.z as f32), dir.normalize());
         let crossings = std::cell::Cell::new(0u32);
         self.mesh.bvh().cast_ray(&ray, f32::MAX, |tri, _| {
             if self.mesh.triangle(tri).cast_local_ray(&ray, f32::MAX, false).is_some() {

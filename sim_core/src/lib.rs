@@ -9,6 +9,7 @@ pub mod actuator;
 pub mod baselines;
 pub mod camera;
 pub mod constants;
+pub mod contact;
 pub mod coverage;
 pub mod env;
 pub mod magnetics;

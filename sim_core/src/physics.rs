@@ -11,6 +11,7 @@
 //! half-length rotating about its centre). User forces are reset every physics substep.
 
 use crate::camera::OPTICAL_CENTRE_OFFSET_M;
+use crate::contact::WallContactDispatcher;
 use crate::constants::{GRAVITY, WATER_DENSITY_37C, WATER_VISCOSITY_37C};
 use crate::magnetics;
 use crate::mesh::TriMesh;
@@ -50,6 +51,22 @@ pub struct PhysicsConfig {
     pub wall_restitution: f64,
     /// Physics substeps per control step.
     pub substeps: usize,
+    /// How capsule-wall contacts are found (`contact.rs`).
+    #[serde(default)]
+    pub wall_contacts: WallContacts,
+}
+
+/// How the physics finds the capsule's contacts with the stomach wall.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum WallContacts {
+    /// parry's capsule-triangle manifolds for the triangles within rapier's prediction distance of the
+    /// capsule only (exact distance; [`crate::contact::WallContactDispatcher`]): about twice as fast.
+    #[default]
+    InReach,
+    /// parry's default trimesh routine, a manifold for every triangle in a loosened box around the
+    /// capsule: the world before issue 11, for comparison.
+    RapierDefault,
 }
 
 impl Default for PhysicsConfig {
@@ -66,6 +83,7 @@ impl Default for PhysicsConfig {
             wall_friction: 0.3,
             wall_restitution: 0.0,
             substeps: 10,
+            wall_contacts: WallContacts::InReach,
         }
     }
 }
@@ -171,6 +189,9 @@ impl CapsulePhysics {
     pub fn new(config: PhysicsConfig, stomach: &TriMesh, start: &CapsuleState) -> Result<CapsulePhysics, String> {
         config.check()?;
         let mut world = PhysicsWorld::new();
+        if config.wall_contacts == WallContacts::InReach {
+            world.narrow_phase = NarrowPhase::with_query_dispatcher(WallContactDispatcher);
+        }
         world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
         let p = &mut world.integration_parameters;
         p.dt = (0.1 / config.substeps as f64) as f32;

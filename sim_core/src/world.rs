@@ -109,6 +109,9 @@ pub struct World {
     steps: u64,
     wall_recoveries: u64,
     start_candidates: Arc<Vec<Vec3>>,
+    /// A point known to be inside the stomach and its distance to the wall: every point nearer to it than
+    /// that distance is inside too, which spares the ray-parity test in most substeps.
+    interior_ball: Option<(Vec3, f64)>,
 }
 
 impl World {
@@ -151,6 +154,7 @@ impl World {
             steps: 0,
             wall_recoveries: 0,
             start_candidates,
+            interior_ball: None,
         };
         world.reset(0);
         Ok(world)
@@ -175,6 +179,7 @@ impl World {
         let orientation = UnitQuaternion::rotation_between(&Vec3::z(), &moment_dir)
             .unwrap_or_else(|| UnitQuaternion::from_axis_angle(&Vec3::x_axis(), std::f64::consts::PI));
         self.physics.set_state(&CapsuleState { position, orientation, linvel: Vec3::zeros(), angvel: Vec3::zeros() });
+        self.interior_ball = None;
         self.time_s = 0.0;
         self.steps = 0;
         self.coverage.reset();
@@ -197,7 +202,20 @@ impl World {
         let before = self.coverage.percent();
         let from = self.magnet;
         let inside = self.inside.clone();
-        let undone = self.physics.step(&from, &next_magnet, &push, &|p| inside.contains(p));
+        let ball = std::cell::Cell::new(self.interior_ball);
+        let contains = |p: &Vec3| {
+            if ball.get().is_some_and(|(centre, radius)| (p - centre).norm() < radius) {
+                return true;
+            }
+            let is_inside = inside.contains(p);
+            if is_inside {
+                // Less a micrometre for the f32 point projection's rounding.
+                ball.set(Some((*p, inside.distance_to_wall(p) - 1e-6)));
+            }
+            is_inside
+        };
+        let undone = self.physics.step(&from, &next_magnet, &push, &contains);
+        self.interior_ball = ball.get();
         self.wall_recoveries += undone as u64;
         self.magnet = next_magnet;
         self.steps += 1;
@@ -297,4 +315,19 @@ fn start_candidates(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64) -
     // Deepest first; ties broken by position so the order is deterministic.
     out.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.x.total_cmp(&b.1.x)).then(a.1.y.total_cmp(&b.1.y)).then(a.1.z.total_cmp(&b.1.z)));
     out.into_iter().map(|(_, p)| p).collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn contains_is_not_fooled_by_a_ray_through_an_edge() {
+        // 11 mm from the wall of the default stomach; the single ray the test used to cast passes
+        // through a mesh edge here and counted an even number of crossings.
+        let world = World::new(&WorldConfig::default()).unwrap();
+        let p = Vec3::new(-0.021_464_200_690_388_68, -0.038_393_005_728_721_62, 0.004_618_688_020_855_188);
+        assert!(world.inside.distance_to_wall(&p) > 0.010);
+        assert!(world.contains(&p));
+    }
 }

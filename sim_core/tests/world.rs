@@ -371,3 +371,71 @@ fn regression_no_environment_variable_changes_the_physics() {
     let world = World::new(&WorldConfig::default()).unwrap();
     assert!(world.physics().ccd_enabled());
 }
+
+/// The capsule lying along the fall line of a flat wall tilted by `tilt_deg`, released at rest with no
+/// magnet; returns its downhill travel (m) after each control step for `steps` steps.
+fn downhill_travel_on_a_tilted_wall(tilt_deg: f64, steps: usize) -> Vec<f64> {
+    use sim_core::physics::{CapsulePhysics, CapsuleState, PhysicsConfig};
+    let mut config = PhysicsConfig::default();
+    config.epm_moment_am2 = [0.0; 3];
+    let t = tilt_deg.to_radians();
+    let uphill = Vec3::new(0.0, t.cos(), t.sin());
+    let normal = Vec3::new(0.0, -t.sin(), t.cos());
+    // One square, 1 m across, through the origin; its triangles face away from the capsule (outwards, as
+    // a stomach's do).
+    let corner = |i: f64, j: f64| Vec3::new(i * 0.5, 0.0, 0.0) + uphill * (j * 0.5);
+    let plane = TriMesh {
+        vertices: vec![corner(-1.0, -1.0), corner(1.0, -1.0), corner(1.0, 1.0), corner(-1.0, 1.0)],
+        triangles: vec![[0, 2, 1], [0, 3, 2]],
+    };
+    let start = CapsuleState {
+        // 20 cm beside the square's diagonal edge, so the capsule lies on one triangle's face.
+        position: Vec3::new(0.2, 0.0, 0.0) + normal * config.radius(),
+        orientation: UnitQuaternion::rotation_between(&Vec3::z(), &uphill).unwrap(),
+        linvel: Vec3::zeros(),
+        angvel: Vec3::zeros(),
+    };
+    let mut physics = CapsulePhysics::new(config, &plane, &start).unwrap();
+    let far = Vec3::new(0.0, 0.0, 1.0);
+    (0..steps)
+        .map(|_| {
+            physics.step(&far, &far, &Vec3::zeros(), &|_| true);
+            -(physics.state().position - start.position).dot(&uphill)
+        })
+        .collect()
+}
+
+#[test]
+fn capsule_on_a_wall_tilted_below_the_friction_angle_stays_and_above_it_slides() {
+    let mu = sim_core::physics::PhysicsConfig::default().wall_friction;
+    let friction_angle = mu.atan().to_degrees(); // 16.7° for μ = 0.3
+    // 4° below the friction angle: after settling into contact in the first substeps (0.1-0.15 mm down
+    // the slope), no creep over 3 s.
+    let below = downhill_travel_on_a_tilted_wall(friction_angle - 4.0, 30);
+    let creep = below[29] - below[1];
+    assert!(below[1] < 3e-4 && creep.abs() < 1e-5, "settled {:.3} mm, then crept {:.4} mm", below[1] * 1e3, creep * 1e3);
+    // 4° above it: sliding, with Coulomb friction, buoyancy and fluid drag (the ODE of the sinking test
+    // with the net weight's downhill part less μ times its normal part).
+    let tilt = (friction_angle + 4.0).to_radians();
+    let p = sim_core::physics::PhysicsConfig::default();
+    let vol = p.capsule_volume();
+    let r_eq = (3.0 * vol / (4.0 * std::f64::consts::PI)).cbrt();
+    let c_lin = 6.0 * std::f64::consts::PI * p.fluid_viscosity_pa_s * r_eq;
+    let c_quad = 0.5 * p.fluid_density_kg_m3 * p.drag_coefficient * std::f64::consts::PI * p.radius() * p.radius();
+    let net_weight = (p.capsule_mass_kg - p.fluid_density_kg_m3 * vol) * 9.81;
+    let drive = net_weight * (tilt.sin() - mu * tilt.cos());
+    let f = |v: f64| (drive - c_lin * v - c_quad * v * v) / p.capsule_mass_kg;
+    let (mut v, mut x, dt) = (0.0, 0.0, 1e-4);
+    for _ in 0..5000 {
+        let k1 = f(v);
+        let k2 = f(v + 0.5 * dt * k1);
+        let k3 = f(v + 0.5 * dt * k2);
+        let k4 = f(v + dt * k3);
+        x += dt * v;
+        v += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+    }
+    let above = downhill_travel_on_a_tilted_wall(friction_angle + 4.0, 5);
+    // Measured: 35.1 mm against the ODE's 33.3 mm (+5 %); parry's default trimesh contacts
+    // (`wall_contacts: rapier_default`) slide 38.6 mm (+16 %).
+    assert!((above[4] - x).abs() < 0.1 * x, "slid {:.1} mm in 0.5 s, Coulomb + drag ODE says {:.1} mm", above[4] * 1e3, x * 1e3);
+}

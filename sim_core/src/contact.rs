@@ -1,0 +1,447 @@
+//! Capsule-against-wall contacts, with rapier's own contact generation but without its waste.
+//!
+//! rapier asks parry for a contact manifold between the capsule and every stomach triangle whose bounding
+//! box meets the capsule's (loosened by a tenth of its extent): about 117 triangles per substep, each with
+//! its normal constraints, manifold bookkeeping and a GJK run, although only the few within the capsule's
+//! radius of its axis can touch it. That was two thirds of a control step (perf, issue 11).
+//! [`WallContactDispatcher`] wraps parry's [`DefaultQueryDispatcher`] and replaces its trimesh-vs-shape
+//! routine for the capsule: it keeps the BVH's candidates for a box around the capsule, measures each
+//! candidate's exact distance to the capsule's axis, and hands only the triangles that can give the solver
+//! a contact to parry's own capsule-triangle manifold (GJK + feature clipping, with the mesh's normal
+//! constraints), so every contact the solver sees is still parry's.
+//!
+//! In reach means: the exact distance between the triangle and the capsule is below rapier's prediction
+//! distance (the margin parry is given; fast motion is CCD's business, as in plain rapier). The
+//! candidates are kept while the capsule stays inside their box, and each candidate's distance is
+//! measured again only when the capsule's travel since could have brought it into reach.
+//!
+//! The manifolds keep the BVH's order: rapier runs one solver iteration per substep, so the order of the
+//! contact constraints matters, and sorting them by triangle id moved the lawnmower's coverage at 60 s by
+//! −2.6 points (20 episodes), where the BVH's order moves it by less than one.
+//!
+//! What changes: a triangle that comes back into reach starts a fresh manifold, where parry would have
+//! kept its GJK warm-start direction; and parry's GJK, whose tolerances are absolute, reports speculative
+//! contacts up to ~0.2 mm beyond its margin on millimetre triangles, which the exact test leaves out. So
+//! contacts differ from the plain rapier world in small ways, the trajectories of the two worlds are not
+//! bit-equal, and `sim_core/README.md` states how far the results differ.
+
+use rapier3d::parry::bounding_volume::Aabb;
+use rapier3d::parry::math::{Pose, Real, Vector};
+use rapier3d::parry::bounding_volume::BoundingVolume;
+use rapier3d::parry::query::details::{NormalConstraints, TypedWorkspaceData, WorkspaceData};
+use rapier3d::parry::query::{
+    ClosestPoints, Contact, ContactManifold, ContactManifoldsWorkspace, DefaultQueryDispatcher,
+    NonlinearRigidMotion, PersistentQueryDispatcher, QueryDispatcher, ShapeCastHit, ShapeCastOptions,
+    ShapeDistance, ShapeIntersection, Unsupported,
+};
+use rapier3d::parry::shape::{Capsule, Shape, Triangle, TriMesh};
+
+/// Slack added to the contact margin before a pair is skipped: covers f32 rounding in the distance below
+/// (coordinates ≤ 1 m, so rounding stays near 1e-7 m) with room to spare.
+const SKIP_SLACK_M: Real = 1e-5;
+
+/// How far (m) the box whose BVH candidates are kept extends beyond the capsule's reach: the candidates
+/// are looked up again only when the capsule has moved about this far (≈ 0.2 s of typical motion).
+const CANDIDATE_BOX_MARGIN_M: Real = 0.001;
+
+/// The dispatcher's per-pair state: the kept BVH candidates and the triangles in reach.
+#[derive(Clone, Default)]
+struct WallWorkspace {
+    /// The box (trimesh frame) whose triangles `candidates` holds; invalid at first.
+    candidate_box: Option<Aabb>,
+    /// The triangles whose bounding boxes meet `candidate_box`, in the BVH's order.
+    candidates: Vec<Candidate>,
+    /// Ids of the candidates within reach this substep, in the same order.
+    near: Vec<u32>,
+    /// The capsule axis's end points at the previous substep (mesh frame).
+    last_axis: Option<(Vector, Vector)>,
+    /// An upper bound on how far any point of the axis has moved since the candidates were looked up, m:
+    /// the sum over substeps of the larger end-point displacement (a point of the segment moves at most
+    /// as far as the farther end).
+    travel: Real,
+}
+
+impl WorkspaceData for WallWorkspace {
+    fn as_typed_workspace_data(&self) -> TypedWorkspaceData<'_> {
+        TypedWorkspaceData::Custom
+    }
+    fn clone_dyn(&self) -> Box<dyn WorkspaceData> {
+        Box::new(self.clone())
+    }
+}
+
+/// parry's default dispatcher, except that a capsule against a triangle mesh is tested only against the
+/// triangles in reach (module docs).
+#[derive(Clone, Copy, Debug, Default)]
+pub struct WallContactDispatcher;
+
+/// The distance between the segment `[a, b]` and the triangle, both in one frame (0 when the segment
+/// pierces the triangle).
+pub fn segment_triangle_distance(a: Vector, b: Vector, tri: &Triangle) -> Real {
+    let n = (tri.b - tri.a).cross(tri.c - tri.a);
+    let (da, db) = ((a - tri.a).dot(n), (b - tri.a).dot(n));
+    if da * db <= 0.0 && da != db {
+        // The segment meets the triangle's plane: at a point inside the triangle the distance is 0.
+        let p = a + (b - a) * (da / (da - db));
+        let inside = [(tri.a, tri.b), (tri.b, tri.c), (tri.c, tri.a)].iter().all(|(p0, p1)| (*p1 - *p0).cross(p - *p0).dot(n) >= 0.0);
+        if inside {
+            return 0.0;
+        }
+    }
+    let endpoints = point_triangle_distance(a, tri).min(point_triangle_distance(b, tri));
+    [(tri.a, tri.b), (tri.b, tri.c), (tri.c, tri.a)]
+        .iter()
+        .map(|(p, q)| segment_segment_distance(a, b, *p, *q))
+        .fold(endpoints, Real::min)
+}
+
+/// Distance from `p` to the (solid) triangle (Ericson, Real-Time Collision Detection, 5.1.5); the same
+/// as parry's point projection, without the feature bookkeeping this test does not need.
+fn point_triangle_distance(p: Vector, tri: &Triangle) -> Real {
+    let (a, b, c) = (tri.a, tri.b, tri.c);
+    let (ab, ac, ap) = (b - a, c - a, p - a);
+    let (d1, d2) = (ab.dot(ap), ac.dot(ap));
+    if d1 <= 0.0 && d2 <= 0.0 {
+        return ap.length();
+    }
+    let bp = p - b;
+    let (d3, d4) = (ab.dot(bp), ac.dot(bp));
+    if d3 >= 0.0 && d4 <= d3 {
+        return bp.length();
+    }
+    let vc = d1 * d4 - d3 * d2;
+    if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
+        return (p - (a + ab * (d1 / (d1 - d3)))).length();
+    }
+    let cp = p - c;
+    let (d5, d6) = (ab.dot(cp), ac.dot(cp));
+    if d6 >= 0.0 && d5 <= d6 {
+        return cp.length();
+    }
+    let vb = d5 * d2 - d1 * d6;
+    if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
+        return (p - (a + ac * (d2 / (d2 - d6)))).length();
+    }
+    let va = d3 * d6 - d5 * d4;
+    if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
+        return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).length();
+    }
+    let denom = 1.0 / (va + vb + vc);
+    (p - (a + ab * (vb * denom) + ac * (vc * denom))).length()
+}
+
+/// Distance between segments `[p1, q1]` and `[p2, q2]` (Ericson, Real-Time Collision Detection, 5.1.9).
+///
+/// Written here rather than taken from parry: parry's `closest_points_segment_segment_with_locations_nD`
+/// treats segments as parallel when `|d1|²|d2|² − (d1·d2)²` is below f32's epsilon, an absolute bound
+/// that every pair of millimetre segments in metres falls under (it then returns an endpoint, not the
+/// closest point: 5.59 mm instead of 5.50 mm in `segment_triangle_distance_matches_hand_built_cases`).
+fn segment_segment_distance(p1: Vector, q1: Vector, p2: Vector, q2: Vector) -> Real {
+    let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
+    let (a, e, f) = (d1.length_squared(), d2.length_squared(), d2.dot(r));
+    let (s, t) = if a <= Real::MIN_POSITIVE && e <= Real::MIN_POSITIVE {
+        (0.0, 0.0)
+    } else if a <= Real::MIN_POSITIVE {
+        (0.0, (f / e).clamp(0.0, 1.0))
+    } else {
+        let c = d1.dot(r);
+        if e <= Real::MIN_POSITIVE {
+            ((-c / a).clamp(0.0, 1.0), 0.0)
+        } else {
+            let b = d1.dot(d2);
+            let denom = a * e - b * b;
+            // Relative test for parallel segments: any s is then as good as another.
+            let mut s = if denom > 1e-6 * a * e { ((b * f - c * e) / denom).clamp(0.0, 1.0) } else { 0.0 };
+            let mut t = (b * s + f) / e;
+            if t < 0.0 {
+                t = 0.0;
+                s = (-c / a).clamp(0.0, 1.0);
+            } else if t > 1.0 {
+                t = 1.0;
+                s = ((b - c) / a).clamp(0.0, 1.0);
+            }
+            (s, t)
+        }
+    };
+    ((p1 + d1 * s) - (p2 + d2 * t)).length()
+}
+
+/// A BVH candidate with what the cheap tests need, computed once when the candidates are looked up.
+#[derive(Clone, Copy)]
+struct Candidate {
+    id: u32,
+    triangle: Triangle,
+    /// The triangle's centroid, and the largest distance from it to a vertex.
+    centre: Vector,
+    reach: Real,
+    /// Unit normal (zero for a degenerate triangle).
+    normal: Vector,
+    /// A lower bound on the triangle's distance to the capsule axis when it was last measured, and the
+    /// axis's travel then: the distance now is at least `distance - (travel now - travel_at)`.
+    distance: Real,
+    travel_at: Real,
+}
+
+impl Candidate {
+    fn new(id: u32, triangle: Triangle) -> Candidate {
+        let centre = (triangle.a + triangle.b + triangle.c) / 3.0;
+        let reach = (triangle.a - centre).length().max((triangle.b - centre).length()).max((triangle.c - centre).length());
+        let normal = (triangle.b - triangle.a).cross(triangle.c - triangle.a).normalize_or_zero();
+        Candidate { id, triangle, centre, reach, normal, distance: 0.0, travel_at: Real::NEG_INFINITY }
+    }
+
+    /// A lower bound on the distance between the segment `[a, b]` (the capsule's axis, in the mesh
+    /// frame) and the triangle, exact when it is not above `margin`: two cheap bounds, then the exact
+    /// distance when they do not settle it.
+    fn distance_bound(&self, a: Vector, b: Vector, margin: Real) -> Real {
+        // Both ends on one side of the triangle's plane: at least the nearer end's height above it.
+        let (da, db) = ((a - self.centre).dot(self.normal), (b - self.centre).dot(self.normal));
+        let above_plane = if self.normal != Vector::ZERO && da * db > 0.0 { da.abs().min(db.abs()) } else { 0.0 };
+        // The triangle lies within `reach` of its centroid.
+        let bound = above_plane.max(point_segment_distance(self.centre, a, b) - self.reach);
+        if bound > margin {
+            return bound;
+        }
+        segment_triangle_distance(a, b, &self.triangle)
+    }
+
+    /// Whether the axis `[a, b]`, which has travelled `travel` so far, is farther than `margin` from the
+    /// triangle; measures again only when the last bound, less the travel since, no longer settles it.
+    fn is_beyond(&mut self, a: Vector, b: Vector, margin: Real, travel: Real) -> bool {
+        if self.distance - (travel - self.travel_at) > margin {
+            return true;
+        }
+        self.distance = self.distance_bound(a, b, margin);
+        self.travel_at = travel;
+        self.distance > margin
+    }
+}
+
+/// Distance from `p` to the segment `[a, b]`.
+fn point_segment_distance(p: Vector, a: Vector, b: Vector) -> Real {
+    let ab = b - a;
+    let len2 = ab.length_squared();
+    let t = if len2 > 0.0 { ((p - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
+    (p - (a + ab * t)).length()
+}
+
+/// Whether the capsule (`pos` = its pose in the triangle's frame) is out of reach of the triangle.
+#[cfg(test)]
+fn is_beyond_contact(tri: &Triangle, capsule: &Capsule, pos: &Pose, prediction: Real) -> bool {
+    let (a, b) = (pos * capsule.segment.a, pos * capsule.segment.b);
+    Candidate::new(0, *tri).is_beyond(a, b, prediction + capsule.radius + SKIP_SLACK_M, 0.0)
+}
+
+impl QueryDispatcher for WallContactDispatcher {
+    // Queries other than contact manifolds (CCD's shape casts among them) are parry's own.
+    fn intersection_test(&self, pos12: &Pose, g1: &dyn Shape, g2: &dyn Shape) -> Result<ShapeIntersection, Unsupported> {
+        DefaultQueryDispatcher.intersection_test(pos12, g1, g2)
+    }
+
+    fn distance(&self, pos12: &Pose, g1: &dyn Shape, g2: &dyn Shape) -> Result<ShapeDistance, Unsupported> {
+        DefaultQueryDispatcher.distance(pos12, g1, g2)
+    }
+
+    fn contact(&self, pos12: &Pose, g1: &dyn Shape, g2: &dyn Shape, prediction: Real) -> Result<Option<Contact>, Unsupported> {
+        DefaultQueryDispatcher.contact(pos12, g1, g2, prediction)
+    }
+
+    fn closest_points(&self, pos12: &Pose, g1: &dyn Shape, g2: &dyn Shape, max_dist: Real) -> Result<ClosestPoints, Unsupported> {
+        DefaultQueryDispatcher.closest_points(pos12, g1, g2, max_dist)
+    }
+
+    fn cast_shapes(
+        &self,
+        pos12: &Pose,
+        local_vel12: Vector,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+        options: ShapeCastOptions,
+    ) -> Result<Option<ShapeCastHit>, Unsupported> {
+        DefaultQueryDispatcher.cast_shapes(pos12, local_vel12, g1, g2, options)
+    }
+
+    fn cast_shapes_nonlinear(
+        &self,
+        motion1: &NonlinearRigidMotion,
+        g1: &dyn Shape,
+        motion2: &NonlinearRigidMotion,
+        g2: &dyn Shape,
+        start_time: Real,
+        end_time: Real,
+        stop_at_penetration: bool,
+    ) -> Result<Option<ShapeCastHit>, Unsupported> {
+        DefaultQueryDispatcher.cast_shapes_nonlinear(motion1, g1, motion2, g2, start_time, end_time, stop_at_penetration)
+    }
+}
+
+impl WallContactDispatcher {
+    /// The manifolds between the stomach mesh and the capsule (`pos` = the capsule's pose in the mesh's
+    /// frame; `flipped` when the capsule is rapier's first collider), one per triangle in reach, in
+    /// ascending triangle order, each kept from the previous substep when its triangle stays in reach.
+    #[allow(clippy::too_many_arguments)]
+    fn wall_manifolds<ManifoldData, ContactData>(
+        &self,
+        pos: &Pose,
+        mesh: &TriMesh,
+        capsule: &Capsule,
+        prediction: Real,
+        manifolds: &mut Vec<ContactManifold<ManifoldData, ContactData>>,
+        workspace: &mut Option<ContactManifoldsWorkspace>,
+        flipped: bool,
+    ) where
+        ManifoldData: Default + Clone + Send + Sync,
+        ContactData: Default + Copy + Send + Sync,
+    {
+        if !workspace.as_ref().is_some_and(|w| w.0.downcast_ref::<WallWorkspace>().is_some()) {
+            *workspace = Some(ContactManifoldsWorkspace(Box::new(WallWorkspace::default())));
+        }
+        let ws: &mut WallWorkspace = workspace.as_mut().and_then(|w| w.0.downcast_mut()).expect("just set");
+        let capsule_box = capsule.compute_aabb(pos).loosened(prediction + SKIP_SLACK_M);
+        if !ws.candidate_box.is_some_and(|b| b.contains(&capsule_box)) {
+            let candidate_box = capsule_box.loosened(CANDIDATE_BOX_MARGIN_M);
+            ws.candidates.clear();
+            let ids = mesh.bvh().intersect_aabb(&candidate_box).filter(|&id| id < mesh.num_triangles() as u32);
+            ws.candidates.extend(ids.map(|id| Candidate::new(id, mesh.triangle(id))));
+            ws.candidate_box = Some(candidate_box);
+            ws.travel = 0.0;
+        }
+        let (a, b) = (pos * capsule.segment.a, pos * capsule.segment.b);
+        if let Some((last_a, last_b)) = ws.last_axis.replace((a, b)) {
+            ws.travel += (a - last_a).length().max((b - last_b).length());
+        }
+        let margin = prediction + capsule.radius + SKIP_SLACK_M;
+        let WallWorkspace { candidates, near, travel, .. } = ws;
+        near.clear();
+        near.extend(candidates.iter_mut().filter_map(|c| (!c.is_beyond(a, b, margin, *travel)).then_some(c.id)));
+
+        let triangle_of = |m: &ContactManifold<ManifoldData, ContactData>| if flipped { m.subshape2 } else { m.subshape1 };
+        let mut old = std::mem::take(manifolds);
+        let inverse = pos.inverse();
+        for &id in near.iter() {
+            let mut manifold = match old.iter().position(|m| triangle_of(m) == id) {
+                Some(i) => old.swap_remove(i),
+                None if flipped => ContactManifold::with_data(0, id, ManifoldData::default()),
+                None => ContactManifold::with_data(id, 0, ManifoldData::default()),
+            };
+            let triangle = mesh.triangle(id);
+            let normals = mesh.triangle_normal_constraints(id);
+            let normals = normals.as_ref().map(|n| n as &dyn NormalConstraints);
+            // Unsupported cannot happen: parry handles every convex pair, and a capsule-triangle one is convex.
+            let _ = if flipped {
+                DefaultQueryDispatcher.contact_manifold_convex_convex(&inverse, capsule, &triangle, None, normals, prediction, &mut manifold)
+            } else {
+                DefaultQueryDispatcher.contact_manifold_convex_convex(pos, &triangle, capsule, normals, None, prediction, &mut manifold)
+            };
+            manifolds.push(manifold);
+        }
+    }
+}
+
+impl<ManifoldData, ContactData> PersistentQueryDispatcher<ManifoldData, ContactData> for WallContactDispatcher
+where
+    ManifoldData: Default + Clone + Send + Sync,
+    ContactData: Default + Copy + Send + Sync,
+{
+    fn contact_manifolds(
+        &self,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+        prediction: Real,
+        manifolds: &mut Vec<ContactManifold<ManifoldData, ContactData>>,
+        workspace: &mut Option<ContactManifoldsWorkspace>,
+    ) -> Result<(), Unsupported> {
+        match (g1.as_trimesh(), g2.as_capsule(), g1.as_capsule(), g2.as_trimesh()) {
+            (Some(mesh), Some(capsule), _, _) => self.wall_manifolds(pos12, mesh, capsule, prediction, manifolds, workspace, false),
+            (_, _, Some(capsule), Some(mesh)) => {
+                self.wall_manifolds(&pos12.inverse(), mesh, capsule, prediction, manifolds, workspace, true)
+            }
+            _ => return DefaultQueryDispatcher.contact_manifolds(pos12, g1, g2, prediction, manifolds, workspace),
+        }
+        Ok(())
+    }
+
+    fn contact_manifold_convex_convex(
+        &self,
+        pos12: &Pose,
+        g1: &dyn Shape,
+        g2: &dyn Shape,
+        normal_constraints1: Option<&dyn NormalConstraints>,
+        normal_constraints2: Option<&dyn NormalConstraints>,
+        prediction: Real,
+        manifold: &mut ContactManifold<ManifoldData, ContactData>,
+    ) -> Result<(), Unsupported> {
+        DefaultQueryDispatcher.contact_manifold_convex_convex(
+            pos12,
+            g1,
+            g2,
+            normal_constraints1,
+            normal_constraints2,
+            prediction,
+            manifold,
+        )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn v(x: f32, y: f32, z: f32) -> Vector {
+        Vector::new(x, y, z)
+    }
+
+    #[test]
+    fn segment_triangle_distance_matches_hand_built_cases() {
+        let tri = Triangle::new(v(0.0, 0.0, 0.0), v(1.0, 0.0, 0.0), v(0.0, 1.0, 0.0));
+        // Above the interior, parallel: the plane distance.
+        assert!((segment_triangle_distance(v(0.1, 0.1, 0.5), v(0.2, 0.2, 0.5), &tri) - 0.5).abs() < 1e-6);
+        // Piercing the interior.
+        assert_eq!(segment_triangle_distance(v(0.2, 0.2, -1.0), v(0.2, 0.2, 1.0), &tri), 0.0);
+        // Crossing the plane outside the triangle, nearest to the hypotenuse's midpoint... (1,1) is
+        // √2/2 from the edge x + y = 1.
+        let d = segment_triangle_distance(v(1.0, 1.0, -1.0), v(1.0, 1.0, 1.0), &tri);
+        assert!((d - 0.5f32.sqrt()).abs() < 1e-6, "{d}");
+        // Beside an edge, skew: closest between the segment and the edge y = 0.
+        let d = segment_triangle_distance(v(0.5, -0.3, -1.0), v(0.5, -0.3, 1.0), &tri);
+        assert!((d - 0.3).abs() < 1e-6, "{d}");
+        // Millimetre scale, where parry's parallel test fails: 5.5 mm from the edge x = 0 at y = 1 mm.
+        let small = Triangle::new(v(0.0, 0.0, 0.0), v(0.002, 0.0, 0.0), v(0.0, 0.002, 0.0));
+        let d = segment_triangle_distance(v(-0.0055, 0.001, -0.0019), v(-0.0055, 0.001, 0.0131), &small);
+        assert!((d - 0.0055).abs() < 1e-8, "{d}");
+        // Beyond a vertex along the segment's direction.
+        let d = segment_triangle_distance(v(-0.3, -0.4, 0.0), v(-3.0, -4.0, 0.0), &tri);
+        assert!((d - 0.5).abs() < 1e-6, "{d}");
+    }
+
+    #[test]
+    fn skipped_pairs_give_no_contact_within_the_prediction() {
+        // Move a capsule past a triangle; wherever the dispatcher skips, no point of parry's manifold may
+        // be within the prediction distance (parry may report farther, speculative ones: module docs).
+        let tri = Triangle::new(v(0.0, 0.0, 0.0), v(0.002, 0.0, 0.0), v(0.0, 0.002, 0.0));
+        let capsule = Capsule::new_z(0.0075, 0.0055);
+        let prediction = 2e-5;
+        let mut skipped = 0;
+        let mut checked = 0;
+        for i in 0..40 {
+            for j in 0..40 {
+                let angle = (i as f32) * 0.08;
+                let rot = rapier3d::parry::math::Rotation::from_axis_angle(Vector::X, angle);
+                let centre = v(-0.01 + j as f32 * 0.0005, 0.001, 0.0056 + (i % 7) as f32 * 0.0002);
+                let pos = Pose::from_parts(centre, rot);
+                let mut manifold = ContactManifold::<(), ()>::new();
+                DefaultQueryDispatcher
+                    .contact_manifold_convex_convex(&pos, &tri, &capsule, None, None, prediction, &mut manifold)
+                    .unwrap();
+                checked += 1;
+                if is_beyond_contact(&tri, &capsule, &pos, prediction) {
+                    skipped += 1;
+                    let reachable = manifold.points.iter().find(|p| p.dist < prediction);
+                    assert!(reachable.is_none(), "skipped a pair with a reachable contact: {reachable:?} at {i},{j}");
+                }
+            }
+        }
+        assert!(skipped > checked / 4 && skipped < checked, "the sweep should cover both cases: {skipped}/{checked}");
+    }
+}
