@@ -47,7 +47,8 @@ case "$POLICY" in random|lawnmower|constant:*) ;; *) [ -f "$POLICY" ] || { echo 
 
 if [ -n "$BAG" ]; then
     start_node recorder_node "$BIN/recorder_node" --ros-args -p "bag:=$BAG"
-    sleep 1 # let it discover the graph before the first samples
+    # The sim waits until the recorder has subscribed to every topic before its first sample.
+    SIM_EXTRA+=(-p "wait_for_subscribers:=true")
 fi
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p "mode:=$MODE"
 start_node policy_node "$BIN/policy_node" --ros-args -p "mode:=$MODE" -p "policy:=$POLICY" -p "action_mode:=$ACTION_MODE"

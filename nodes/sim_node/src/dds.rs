@@ -136,6 +136,33 @@ impl SimIo for DdsIo {
     fn stop_requested(&self) -> bool {
         self.stop.load(Ordering::SeqCst)
     }
+
+    fn wait_for_subscribers(&mut self, timeout: Duration) -> Result<(), String> {
+        let start = std::time::Instant::now();
+        loop {
+            let node = self.node.inner();
+            let counts = [
+                (topics::CLOCK, self.clock.get_subscription_count(node)),
+                (topics::ODOM, self.odom.get_subscription_count(node)),
+                (topics::CAMERA_POSE, self.camera.get_subscription_count(node)),
+                (topics::COVERAGE, self.coverage.get_subscription_count(node)),
+                (topics::COVERAGE_MAP, self.map.get_subscription_count(node)),
+                (topics::COVERAGE_REGIONS, self.regions.get_subscription_count(node)),
+                (topics::MESH, self.mesh.get_subscription_count(node)),
+                (topics::TF, self.tf.get_subscription_count(node)),
+                (topics::TF_STATIC, self.tf_static.get_subscription_count(node)),
+                (topics::EPISODE, self.episode.get_subscription_count(node)),
+                (topics::INITIAL_POSE, self.initial.get_subscription_count(node)),
+            ];
+            let Some((missing, _)) = counts.iter().find(|(_, n)| *n == 0) else {
+                return Ok(());
+            };
+            if start.elapsed() >= timeout || self.stop_requested() {
+                return Err(format!("wait_for_subscribers: nobody subscribed to {missing} within {:.1} s", timeout.as_secs_f64()));
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
 }
 
 /// The node's `main`: coverage lines and a JSON summary per episode on stdout.

@@ -75,6 +75,10 @@ pub struct SimNodeConfig {
     pub republish_period_s: f64,
     /// Publish the stomach mesh on /stomach/mesh (transient local).
     pub publish_mesh: bool,
+    /// Before the first message, wait until every topic the sim publishes has a subscriber (a recorder
+    /// records them all), for at most `lockstep_timeout_s`; `closed_loop.sh --bag` sets it, so the bag
+    /// starts with the first sample without a fixed sleep.
+    pub wait_for_subscribers: bool,
     /// Write one CSV row per control step here ("" = no trace).
     pub trace: String,
     /// End the episode when a step leaves the environment's bounds (as `CapsuleEnv` does).
@@ -100,6 +104,7 @@ impl Default for SimNodeConfig {
             lockstep_timeout_s: 10.0,
             republish_period_s: 0.2,
             publish_mesh: true,
+            wait_for_subscribers: false,
             trace: String::new(),
             end_on_bounds: true,
             reward: RewardConfig::default(),
@@ -147,6 +152,12 @@ pub trait SimIo {
     fn stop_requested(&self) -> bool {
         false
     }
+    /// Waits until every published topic has a subscriber; an error naming the first topic without one
+    /// after `timeout`.
+    fn wait_for_subscribers(&mut self, timeout: Duration) -> Result<(), String> {
+        let _ = timeout;
+        Ok(())
+    }
 }
 
 /// How an episode went.
@@ -193,6 +204,9 @@ pub fn run(config: &SimNodeConfig, world: &mut World, io: &mut impl SimIo, repor
             Some(f)
         }
     };
+    if config.wait_for_subscribers {
+        io.wait_for_subscribers(Duration::from_secs_f64(config.lockstep_timeout_s))?;
+    }
     if config.publish_mesh {
         io.publish(Published::Mesh(Box::new(msgs::mesh_marker(world.mesh()))));
     }
