@@ -171,6 +171,21 @@ pub struct EpisodeSummary {
     pub reason: String,
     /// Wall time of the stepping loop (after the start handshake), s.
     pub loop_wall_s: f64,
+    /// Where the loop's wall time went, s: stepping the world, publishing the state, and waiting for the
+    /// magnet pose (lock-step: the policy's and the actuator's work plus the three DDS hops; real time:
+    /// the pacing).
+    pub loop_split: LoopSplit,
+}
+
+/// The stepping loop's wall time by activity, s.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct LoopSplit {
+    /// In `World::step_with_magnet`.
+    pub world_s: f64,
+    /// Building and publishing the state messages.
+    pub publish_s: f64,
+    /// Waiting for the next magnet pose.
+    pub wait_s: f64,
 }
 
 impl EpisodeSummary {
@@ -269,6 +284,7 @@ fn run_episode(
         ClockMode::Lockstep => Box::new(SetClock::at(k0 as f64 * CONTROL_DT_S)),
     };
     let loop_start = Instant::now();
+    let mut split = LoopSplit::default();
     let mut latest: Option<(u64, Vec3)> = None;
     let mut reason = "time_limit".to_string();
     for i in 0..config.steps {
@@ -276,14 +292,20 @@ fn run_episode(
             reason = "shutdown".to_string();
             break;
         }
+        let waiting = Instant::now();
         let next = match config.mode {
             ClockMode::Lockstep => wait_for_pose(config, world, regions, io, *k, *k + 1, i > 0, &mut last_map_t)?,
             ClockMode::Realtime => realtime_wait(config, io, wall_clock.as_ref(), *k + 1, &mut latest).unwrap_or_else(|| world.magnet_position()),
         };
+        let stepping = Instant::now();
+        split.wait_s += (stepping - waiting).as_secs_f64();
         let r = world.step_with_magnet(next);
         *k += 1;
         coverage_trace.push(r.coverage_pct);
+        let publishing = Instant::now();
+        split.world_s += (publishing - stepping).as_secs_f64();
         publish_state(config, world, regions, io, *k, r.gain_pct, &mut last_map_t);
+        split.publish_s += publishing.elapsed().as_secs_f64();
         write_trace(&mut trace, *k, world);
         let t_episode = (i + 1) as f64 * CONTROL_DT_S;
         for t in REPORT_TIMES_S {
@@ -307,8 +329,15 @@ fn run_episode(
     let end = convert::step_time(*k);
     io.publish(Published::Episode(msgs::episode(*k, index, seed, start, end, &reason)));
     let steps = coverage_trace.len() - 1;
-    io.log(false, &format!("episode {index} (seed {seed}) ended: {reason} after {steps} steps; stepping loop {loop_wall_s:.3} s wall"));
-    let summary = EpisodeSummary { seed, coverage_trace, reason, loop_wall_s };
+    io.log(
+        false,
+        &format!(
+            "episode {index} (seed {seed}) ended: {reason} after {steps} steps; stepping loop {loop_wall_s:.3} s wall \
+             (world {:.3} s, publishing {:.3} s, waiting for poses {:.3} s)",
+            split.world_s, split.publish_s, split.wait_s
+        ),
+    );
+    let summary = EpisodeSummary { seed, coverage_trace, reason, loop_wall_s, loop_split: split };
     let _ = writeln!(report, "{}", summary.json());
     let _ = report.flush();
     if config.mode == ClockMode::Lockstep && another_follows && !io.stop_requested() {

@@ -23,7 +23,7 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
     v[((v.len() as f64 - 1.0) * p).round() as usize]
 }
 
-fn lockstep_episode(domain: u16, policy: &str) -> (f64, f64, f64) {
+fn lockstep_episode(domain: u16, policy: &str) -> (f64, f64, f64, sim_node::LoopSplit) {
     let t0 = Instant::now();
     let mut g = Graph::new(domain);
     g.start(NodeKind::Actuator, &["mode:=lockstep".into()]);
@@ -31,7 +31,7 @@ fn lockstep_episode(domain: u16, policy: &str) -> (f64, f64, f64) {
     g.start(NodeKind::Sim, &["mode:=lockstep".into(), "steps:=1500".into()]);
     let r = g.finish(Duration::from_secs(300));
     let s = sim_summaries(&r);
-    (s[0].loop_wall_s, t0.elapsed().as_secs_f64(), *s[0].coverage_trace.last().unwrap())
+    (s[0].loop_wall_s, t0.elapsed().as_secs_f64(), *s[0].coverage_trace.last().unwrap(), s[0].loop_split)
 }
 
 fn realtime_latency(domain: u16, steps: u64) -> Vec<f64> {
@@ -149,8 +149,18 @@ fn main() {
         let mut loops = Vec::new();
         let mut totals = Vec::new();
         for i in 0..o.runs {
-            let (l, t, c) = lockstep_episode(150 + i, &o.policy);
+            let (l, t, c, split) = lockstep_episode(150 + i, &o.policy);
             println!("lock-step episode {i}: loop {l:.3} s, with startup {t:.3} s, final coverage {c:.2} %");
+            // Per step: the sim's world step and publishing, then the wait for the pose, which holds
+            // sim → policy (state), the policy's inference, policy → actuator (/magnet/cmd_vel), the
+            // actuator's step and actuator → sim (/magnet/pose).
+            let per_step = |s: f64| s / 1500.0 * 1e6;
+            println!(
+                "  per step: world {:.0} µs, publishing {:.0} µs, waiting for the pose (3 DDS hops + policy + actuator) {:.0} µs",
+                per_step(split.world_s),
+                per_step(split.publish_s),
+                per_step(split.wait_s)
+            );
             loops.push(l);
             totals.push(t);
         }
