@@ -1,7 +1,7 @@
 //! The usual subset of ROS 2 command-line arguments (`--ros-args ... [--]`):
 //! `-p name:=value` / `--param name:=value`, `--params-file FILE`, `-r from:=to` / `--remap from:=to`
 //! (including `-r __ns:=/ns` and `-r __node:=name`, optionally prefixed `node_name:`), and
-//! `--log-level LEVEL` (accepted and recorded). Everything outside `--ros-args ... --` is returned
+//! `--log-level LEVEL` / `--log-level NAME:=LEVEL` (honoured by [`crate::RosNode::log`]). Everything outside `--ros-args ... --` is returned
 //! untouched as the node's own arguments.
 
 use std::collections::BTreeMap;
@@ -32,6 +32,9 @@ pub enum ArgsError {
         /// Parser message.
         reason: String,
     },
+    /// A `--log-level` value that is not one of rcl's levels.
+    #[error("--ros-args: --log-level `{0}`: the level must be debug, info, warn, error or fatal")]
+    BadLogLevel(String),
 }
 
 /// Parsed ROS arguments.
@@ -48,8 +51,8 @@ pub struct RosArgs {
     pub namespace: Option<String>,
     /// `-r __node:=name`.
     pub node_name: Option<String>,
-    /// `--log-level LEVEL`.
-    pub log_level: Option<String>,
+    /// `--log-level LEVEL` (logger `None`: every node's) and `--log-level NAME:=LEVEL`, in order.
+    pub log_levels: Vec<(Option<String>, ros2_client::log::LogLevel)>,
     /// Arguments that were not inside `--ros-args` (program name excluded).
     pub user_args: Vec<String>,
 }
@@ -101,13 +104,26 @@ impl RosArgs {
                 }
                 "--log-level" => {
                     let v = it.next().ok_or_else(|| ArgsError::MissingValue(a.clone()))?;
-                    out.log_level = Some(v);
+                    let (logger, level) = match v.split_once(":=") {
+                        Some((name, level)) => (Some(name.to_string()), level),
+                        None => (None, v.as_str()),
+                    };
+                    let level = parse_log_level(level).ok_or_else(|| ArgsError::BadLogLevel(v.clone()))?;
+                    out.log_levels.push((logger, level));
                 }
                 "--enable-rosout-logs" | "--disable-stdout-logs" | "--enable-stdout-logs" => {}
                 other => return Err(ArgsError::Unsupported(other.to_string())),
             }
         }
         Ok(out)
+    }
+
+    /// The least severe level node `node_name` logs: its own `--log-level NAME:=LEVEL` if given, else the
+    /// last plain `--log-level LEVEL`, else INFO (rcl's default).
+    pub fn log_threshold(&self, node_name: &str) -> ros2_client::log::LogLevel {
+        let named = self.log_levels.iter().rev().find(|(n, _)| n.as_deref() == Some(node_name));
+        let plain = self.log_levels.iter().rev().find(|(n, _)| n.is_none());
+        named.or(plain).map(|(_, l)| *l).unwrap_or(ros2_client::log::LogLevel::Info)
     }
 
     /// The topic name after remapping for node `node_name` (exact-match rules, as rcl applies them;
@@ -187,10 +203,35 @@ pub fn flatten(prefix: &str, v: &serde_json::Value, out: &mut BTreeMap<String, s
     }
 }
 
+/// rcl's level names, any case (`warning` too, as rcutils accepts it).
+fn parse_log_level(s: &str) -> Option<ros2_client::log::LogLevel> {
+    use ros2_client::log::LogLevel;
+    match s.to_ascii_lowercase().as_str() {
+        "debug" => Some(LogLevel::Debug),
+        "info" => Some(LogLevel::Info),
+        "warn" | "warning" => Some(LogLevel::Warn),
+        "error" => Some(LogLevel::Error),
+        "fatal" => Some(LogLevel::Fatal),
+        _ => None,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
     use serde_json::json;
+
+    #[test]
+    fn log_level_sets_the_threshold_globally_or_per_node() {
+        use ros2_client::log::LogLevel;
+        let a = RosArgs::parse(["--ros-args", "--log-level", "WARN", "--log-level", "sim_node:=debug"]).unwrap();
+        assert_eq!(a.log_threshold("sim_node"), LogLevel::Debug);
+        assert_eq!(a.log_threshold("policy_node"), LogLevel::Warn);
+        assert_eq!(RosArgs::parse(["--ros-args"]).unwrap().log_threshold("x"), LogLevel::Info);
+        let e = RosArgs::parse(["--ros-args", "--log-level", "loud"]).unwrap_err();
+        assert_eq!(e, ArgsError::BadLogLevel("loud".into()));
+        assert!(e.to_string().contains("`loud`"));
+    }
 
     #[test]
     fn parses_params_remaps_ns_and_node() {

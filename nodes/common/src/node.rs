@@ -117,8 +117,11 @@ impl RosNode {
         self.node.create_subscription(&t, Some(qos)).map_err(|e| format!("cannot subscribe {topic}: {e:?}"))
     }
 
-    /// Logs to /rosout and stderr.
+    /// Logs to /rosout and stderr, unless `level` is below the node's `--log-level`.
     pub fn log(&self, level: LogLevel, msg: &str) {
+        if level < self.args.log_threshold(&self.name) {
+            return;
+        }
         eprintln!("[{}] [{}]: {msg}", level_name(level), self.name);
         ros2_client::rosout!(self.node, level, "{}", msg);
     }
