@@ -5,7 +5,7 @@
 #
 #   bags/record.sh [OUT_DIR]        (default: bags/ of this checkout; takes about 3 minutes)
 #
-# Environment: DRL_POLICY (default nodes/policy/trained/ppo_extended/policy.safetensors), DRL_SEED (4242),
+# Environment: DRL_POLICY (default: the policy named in nodes/policy/trained/MAIN_POLICY), DRL_SEED (4242),
 # DRL_ARGS (extra closed_loop.sh options, e.g. DRL_ARGS="--action-mode sample:1"), DRL_NAME (drl_ppo_seed$DRL_SEED),
 # MANUAL_SEED (4242),
 # MANUAL_KEYS (bags/manual_person.keys), MAP_PERIOD (/coverage/map every S s of sim time, 10), and
@@ -19,7 +19,7 @@ if [ "${1:-}" = -h ] || [ "${1:-}" = --help ]; then sed -n 2,14p "$SELF" | sed '
 [ $# -le 1 ] || { echo "record.sh: at most one argument (OUT_DIR)" >&2; exit 2; }
 OUT="$(mkdir -p "${1:-$REPO/bags}" && cd "${1:-$REPO/bags}" && pwd)"
 cd "$REPO"
-DRL_POLICY="${DRL_POLICY:-$REPO/nodes/policy/trained/ppo_extended/policy.safetensors}"
+DRL_POLICY="${DRL_POLICY:-$REPO/nodes/policy/trained/$(cat "$REPO/nodes/policy/trained/MAIN_POLICY")/policy.safetensors}"
 DRL_SEED="${DRL_SEED:-4242}"
 MANUAL_SEED="${MANUAL_SEED:-4242}"
 MANUAL_KEYS="${MANUAL_KEYS:-$REPO/bags/manual_person.keys}"

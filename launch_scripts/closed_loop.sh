@@ -5,13 +5,15 @@
 #   launch_scripts/closed_loop.sh [--policy CKPT|random|lawnmower] [--seed S] [--mode lockstep|realtime]
 #                                 [--rate F] [--bag DIR] [--steps N] [--action-mode mean|sample[:SEED]]
 #                                 [--map-period S]
-# Defaults: the shipped PPO acting by sampling (sample:0, ML-Agents' default inference; `mean` for the
+# Defaults: the shipped policy named in nodes/policy/trained/MAIN_POLICY acting by sampling (sample:0, ML-Agents' default inference; `mean` for the
 # deterministic action; scripted policies only have `mean`), seed 0, lock-step, /coverage/map every 10 s
 # of sim time when recording (--bag), else the sim's default.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
+# The main command's policy: the shipped policy named in nodes/policy/trained/MAIN_POLICY (its one home).
 POLICY="lawnmower"
-[ -f "$REPO/nodes/policy/trained/ppo_extended/policy.safetensors" ] && POLICY="$REPO/nodes/policy/trained/ppo_extended/policy.safetensors"
+MAIN_POLICY="$REPO/nodes/policy/trained/$(cat "$REPO/nodes/policy/trained/MAIN_POLICY")/policy.safetensors"
+[ -f "$MAIN_POLICY" ] && POLICY="$MAIN_POLICY"
 SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=""; MAP_PERIOD=""
 usage() { sed -n 2,10p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [ $# -gt 0 ]; do

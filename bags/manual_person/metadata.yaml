@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 5
   storage_identifier: mcap
   duration:
-    nanoseconds: 150001997171
+    nanoseconds: 150003337259
   starting_time:
-    nanoseconds_since_epoch: 1797446109632447939
-  message_count: 28474
+    nanoseconds_since_epoch: 1797476618385281569
+  message_count: 28479
   topics_with_message_count:
   - topic_metadata:
       name: /capsule/camera/pose
@@ -69,7 +69,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 16495
+    message_count: 16499
   - topic_metadata:
       name: /coverage
       type: magscan_msgs/msg/Coverage
@@ -174,7 +174,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 1459
+    message_count: 1460
   - topic_metadata:
       name: /magnet/initial_pose
       type: geometry_msgs/msg/PoseStamped
@@ -287,7 +287,7 @@ rosbag2_bagfile_information:
   files:
   - path: manual_person_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797446109632447939
+      nanoseconds_since_epoch: 1797476618385281569
     duration:
-      nanoseconds: 150001997171
-    message_count: 28474
+      nanoseconds: 150003337259
+    message_count: 28479

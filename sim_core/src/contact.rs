@@ -41,13 +41,14 @@ use rapier3d::parry::shape::{Capsule, Shape, Triangle, TriMesh};
 const SKIP_SLACK_M: Real = 1e-5;
 
 /// How far (m) the box whose BVH candidates are kept extends beyond the capsule's reach: the candidates
-/// are looked up again only when the capsule has moved about this far (≈ 0.2 s of typical motion).
+/// are looked up again when the capsule has moved about this far. Measured (lawnmower, env-steps/s):
+/// 1 mm beat 0.2, 0.5, 2 and 4 mm (fewer look-ups against more candidates to test).
 const CANDIDATE_BOX_MARGIN_M: Real = 0.001;
 
 /// The dispatcher's per-pair state: the kept BVH candidates and the triangles in reach.
 #[derive(Clone, Default)]
 struct WallWorkspace {
-    /// The box (trimesh frame) whose triangles `candidates` holds; invalid at first.
+    /// The box (trimesh frame) whose triangles `candidates` holds; `None` before the first look-up.
     candidate_box: Option<Aabb>,
     /// The triangles whose bounding boxes meet `candidate_box`, in the BVH's order.
     candidates: Vec<Candidate>,
