@@ -32,13 +32,13 @@ start_node() { # name, then the command
 
 cleanup() {
     local rc=$?
-    trap - EXIT INT TERM
+    trap - EXIT INT TERM HUP
     for pid in "${PIDS[@]}"; do kill "$pid" 2>/dev/null || true; done
     for pid in "${PIDS[@]}"; do wait "$pid" 2>/dev/null || true; done
     exit "$rc"
 }
 trap cleanup EXIT
-trap 'echo "launch: interrupted" >&2; exit 130' INT TERM
+trap 'echo "launch: interrupted" >&2; exit 130' INT TERM HUP
 
 # Returns when the node named $1 exits (its status), or fails loudly as soon as any other node dies.
 wait_for() {

@@ -1,11 +1,17 @@
 //! The teleop node's transport: `/magnet/cmd_vel` out, `/clock` in (script timing), and the
 //! terminal in raw mode (crossterm) for interactive use.
+//!
+//! Keys are read from stdin by a thread of our own, byte by byte: crossterm's event reader spins
+//! without returning on a hung-up terminal (its `try_read` loops on the tty's end of file), so a node
+//! whose terminal closed ran at 45-70 % CPU and never saw SIGTERM's stop flag. A read that ends (end of
+//! file) or fails now ends the node.
 
+use std::io::{Read, Write};
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::Duration;
 
-use crossterm::event::{self, Event, KeyCode, KeyEvent as CtKey, KeyEventKind, KeyModifiers};
 use magscan_msgs::geometry_msgs::{Twist, Vector3};
 use magscan_msgs::rosgraph_msgs::Clock;
 use magscan_ros::{drain, params, qos, RosNode, SetClock, Waiter};
@@ -20,8 +26,38 @@ pub struct DdsIo {
     clock_sub: Subscription<Clock>,
     waiter: Waiter,
     clock: SetClock,
-    terminal: bool,
+    /// Keys from the terminal (`None` when a key script drives the node).
+    keys: Option<Receiver<KeyEvent>>,
     stop: Arc<AtomicBool>,
+}
+
+/// Starts the thread that reads the terminal: Ctrl-C (0x03 in raw mode) and the end of the terminal
+/// are `Quit`, a printable character is that key, anything else (escape sequences: arrows, ...) stops.
+fn spawn_key_reader() -> Result<Receiver<KeyEvent>, String> {
+    let (tx, rx) = mpsc::channel();
+    std::thread::Builder::new()
+        .name("teleop-keys".into())
+        .spawn(move || {
+            let mut stdin = std::io::stdin().lock();
+            let mut byte = [0u8; 1];
+            loop {
+                let event = match stdin.read(&mut byte) {
+                    Ok(1) => match byte[0] {
+                        0x03 => KeyEvent::Quit,
+                        c if c.is_ascii_graphic() || c == b' ' => KeyEvent::Key(c as char),
+                        _ => KeyEvent::Key('k'),
+                    },
+                    Err(e) if e.kind() == std::io::ErrorKind::Interrupted => continue,
+                    Ok(_) | Err(_) => KeyEvent::Quit, // the terminal is gone
+                };
+                let quit = event == KeyEvent::Quit;
+                if tx.send(event).is_err() || quit {
+                    return;
+                }
+            }
+        })
+        .map_err(|e| format!("cannot start the key reader: {e}"))?;
+    Ok(rx)
 }
 
 impl DdsIo {
@@ -41,21 +77,16 @@ impl TeleopIo for DdsIo {
         if self.stop.load(Ordering::SeqCst) {
             return Some(KeyEvent::Quit);
         }
-        if !self.terminal {
+        if self.keys.is_none() {
             self.pump_clock(timeout);
             return None;
         }
         self.pump_clock(Duration::from_millis(1));
-        if event::poll(timeout).ok()? {
-            if let Ok(Event::Key(CtKey { code, modifiers, kind: KeyEventKind::Press, .. })) = event::read() {
-                return match code {
-                    KeyCode::Char('c') if modifiers.contains(KeyModifiers::CONTROL) => Some(KeyEvent::Quit),
-                    KeyCode::Char(c) => Some(KeyEvent::Key(c)),
-                    _ => Some(KeyEvent::Key('k')),
-                };
-            }
+        match self.keys.as_ref().expect("checked above").recv_timeout(timeout) {
+            Ok(key) => Some(key),
+            Err(RecvTimeoutError::Timeout) => None,
+            Err(RecvTimeoutError::Disconnected) => Some(KeyEvent::Quit),
         }
-        None
     }
     fn now_s(&self) -> f64 {
         magscan_ros::Clock::now_s(&self.clock)
@@ -70,8 +101,9 @@ impl TeleopIo for DdsIo {
         }
     }
     fn status(&mut self, line: &str) {
-        // Raw mode needs explicit carriage returns.
-        eprint!("{}\r\n", line.replace('\n', "\r\n"));
+        // Raw mode needs explicit carriage returns; a closed terminal is not an error here (the key
+        // reader ends the node).
+        let _ = write!(std::io::stderr(), "{}\r\n", line.replace('\n', "\r\n"));
     }
 }
 
@@ -92,7 +124,8 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
     let mut waiter = Waiter::new()?;
     waiter.register(&mut clock_sub)?;
     let stop = magscan_ros::stop_on_signal();
-    let mut io = DdsIo { node, cmd, clock_sub, waiter, clock: SetClock::at(0.0), terminal: script.is_none(), stop };
+    let keys = if script.is_none() { Some(spawn_key_reader()?) } else { None };
+    let mut io = DdsIo { node, cmd, clock_sub, waiter, clock: SetClock::at(0.0), keys, stop };
     match script {
         Some(keys) => {
             run_script(&s.config, &keys, &mut io);
