@@ -137,6 +137,7 @@ pub struct Coverage {
     cos_half_fov: f64,
     seen: Vec<bool>,
     seen_count: usize,
+    newly_seen: Vec<u32>,
 }
 
 impl Coverage {
@@ -145,13 +146,21 @@ impl Coverage {
     pub fn new(geometry: Arc<CoverageGeometry>, camera: CameraModel) -> Coverage {
         assert!(camera.range_m <= geometry.cell + 1e-12, "coverage grid built for a shorter range");
         let n = geometry.len();
-        Coverage { geometry, camera, cos_half_fov: (camera.fov_rad / 2.0).cos(), seen: vec![false; n], seen_count: 0 }
+        Coverage {
+            geometry,
+            camera,
+            cos_half_fov: (camera.fov_rad / 2.0).cos(),
+            seen: vec![false; n],
+            seen_count: 0,
+            newly_seen: Vec::new(),
+        }
     }
 
     /// Forgets everything seen.
     pub fn reset(&mut self) {
         self.seen.iter_mut().for_each(|s| *s = false);
         self.seen_count = 0;
+        self.newly_seen.clear();
     }
 
     /// Marks what the camera at optical centre `c` with unit optical axis `axis` sees now; returns how many
@@ -161,6 +170,7 @@ impl Coverage {
         let range2 = self.camera.range_m * self.camera.range_m;
         let base = cell_of(c, &g.origin, g.cell);
         let mut newly = 0;
+        self.newly_seen.clear();
         for dx in -1..=1 {
             for dy in -1..=1 {
                 for dz in -1..=1 {
@@ -180,6 +190,7 @@ impl Coverage {
                         }
                         if g.line_of_sight(c, v) {
                             self.seen[v as usize] = true;
+                            self.newly_seen.push(v);
                             newly += 1;
                         }
                     }
@@ -193,6 +204,11 @@ impl Coverage {
     /// Seen flags, indexed like the mesh's vertices.
     pub fn seen(&self) -> &[bool] {
         &self.seen
+    }
+
+    /// The vertices the last `observe` marked seen (for incremental per-region counts).
+    pub fn newly_seen(&self) -> &[u32] {
+        &self.newly_seen
     }
 
     /// Number of vertices seen.

@@ -345,6 +345,10 @@ pub struct CapsuleEnv {
     world: World,
     actuator: Actuator,
     regions: Vec<u8>,
+    /// Per coarse region: vertices in it, and how many of them are seen; kept up to date from each step's
+    /// newly seen vertices (the same fractions as `coarse_map` over every vertex, for 32 counters).
+    region_total: [u32; COARSE_MAP_CELLS],
+    region_seen: [u32; COARSE_MAP_CELLS],
     lo: Vec3,
     hi: Vec3,
 }
@@ -371,7 +375,19 @@ impl CapsuleEnv {
         let regions = coarse_regions(world.mesh());
         let (lo, hi) = world.mesh().bounds();
         let actuator = Actuator::new(config.world.actuator.clone(), world.magnet_position());
-        CapsuleEnv { config, world, actuator, regions, lo, hi }
+        let mut region_total = [0u32; COARSE_MAP_CELLS];
+        regions.iter().for_each(|&r| region_total[r as usize] += 1);
+        let mut env = CapsuleEnv { config, world, actuator, regions, region_total, region_seen: [0; COARSE_MAP_CELLS], lo, hi };
+        env.count_seen_regions();
+        env
+    }
+
+    /// Recounts the seen vertices per region from scratch.
+    fn count_seen_regions(&mut self) {
+        self.region_seen = [0; COARSE_MAP_CELLS];
+        for (&r, &s) in self.regions.iter().zip(self.world.coverage().seen()) {
+            self.region_seen[r as usize] += s as u32;
+        }
     }
 
     /// The world (capsule, magnet, coverage).
@@ -386,7 +402,14 @@ impl CapsuleEnv {
 
     /// The current observation.
     pub fn observation(&self) -> Vec<f32> {
-        let map = if self.config.observation == ObsSet::Extended { coarse_map(&self.regions, self.world.coverage().seen()) } else { Vec::new() };
+        let map: Vec<f32> = if self.config.observation == ObsSet::Extended {
+            // The same expression as `coarse_map`.
+            (0..COARSE_MAP_CELLS)
+                .map(|i| if self.region_total[i] == 0 { 1.0 } else { self.region_seen[i] as f32 / self.region_total[i] as f32 })
+                .collect()
+        } else {
+            Vec::new()
+        };
         observe(
             &ObsInputs {
                 capsule: self.world.capsule_state(),
@@ -453,6 +476,7 @@ impl Environment for CapsuleEnv {
     fn reset(&mut self, seed: u64) -> Vec<f32> {
         self.world.reset(seed);
         self.actuator = Actuator::new(self.config.world.actuator.clone(), self.world.magnet_position());
+        self.count_seen_regions();
         self.observation()
     }
 
@@ -462,6 +486,9 @@ impl Environment for CapsuleEnv {
         // The actuator only errs on non-finite commands, which action_to_velocity has already zeroed.
         let _ = self.actuator.advance(cmd, capsule_z, CONTROL_DT);
         let report = self.world.step_with_magnet(self.actuator.state.position);
+        for &v in self.world.coverage().newly_seen() {
+            self.region_seen[self.regions[v as usize] as usize] += 1;
+        }
         let r = &self.config.reward;
         let mut reward = if report.gain_pct > r.gain_threshold_pct { r.gain_scale * report.gain_pct } else { r.idle_penalty };
         let mut reason = None;

@@ -439,3 +439,28 @@ fn capsule_on_a_wall_tilted_below_the_friction_angle_stays_and_above_it_slides()
     // (`wall_contacts: rapier_default`) slide 38.6 mm (+16 %).
     assert!((above[4] - x).abs() < 0.1 * x, "slid {:.1} mm in 0.5 s, Coulomb + drag ODE says {:.1} mm", above[4] * 1e3, x * 1e3);
 }
+
+#[test]
+fn incremental_region_counts_give_the_full_recount_of_the_coarse_map() {
+    // The extended observation's map is kept from each step's newly seen vertices; it must equal
+    // `coarse_map` over every vertex, bit for bit, at every step and after auto-resets.
+    let config = EnvConfig { observation: sim_core::env::ObsSet::Extended, max_steps: 300, ..EnvConfig::default() };
+    let mut env = CapsuleEnv::new(config).unwrap();
+    let regions = sim_core::env::coarse_regions(env.world().mesh());
+    let mut policy = lawnmower_for(&env);
+    let n = sim_core::env::COARSE_MAP_CELLS;
+    for seed in [3u64, 4] {
+        let mut obs = env.reset(seed);
+        policy.reset(seed);
+        for _ in 0..300 {
+            let full = sim_core::env::coarse_map(&regions, env.world().coverage().seen());
+            let got: Vec<u32> = obs[obs.len() - n..].iter().map(|x| x.to_bits()).collect();
+            assert_eq!(got, full.iter().map(|x| x.to_bits()).collect::<Vec<_>>());
+            let s = env.step(&policy.act(&obs));
+            obs = s.obs;
+            if s.terminated || s.truncated {
+                break;
+            }
+        }
+    }
+}
