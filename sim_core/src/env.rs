@@ -275,13 +275,39 @@ pub fn coarse_regions(mesh: &crate::mesh::TriMesh) -> Vec<u8> {
 
 /// Seen fraction per coarse region.
 pub fn coarse_map(regions: &[u8], seen: &[bool]) -> Vec<f32> {
-    let mut seen_n = [0u32; COARSE_MAP_CELLS];
-    let mut total = [0u32; COARSE_MAP_CELLS];
-    for (&r, &s) in regions.iter().zip(seen) {
-        total[r as usize] += 1;
-        seen_n[r as usize] += s as u32;
+    RegionCounts::new(regions, seen).fractions()
+}
+
+/// Vertices per coarse region and how many of them are seen: the coarse map, kept up to date from each
+/// step's newly seen vertices instead of a pass over every vertex.
+#[derive(Clone, Debug)]
+pub struct RegionCounts {
+    total: [u32; COARSE_MAP_CELLS],
+    seen: [u32; COARSE_MAP_CELLS],
+}
+
+impl RegionCounts {
+    /// Counts `seen` (one flag per vertex) by region (`regions`, from [`coarse_regions`]).
+    pub fn new(regions: &[u8], seen: &[bool]) -> RegionCounts {
+        let mut c = RegionCounts { total: [0; COARSE_MAP_CELLS], seen: [0; COARSE_MAP_CELLS] };
+        for (&r, &s) in regions.iter().zip(seen) {
+            c.total[r as usize] += 1;
+            c.seen[r as usize] += s as u32;
+        }
+        c
     }
-    (0..COARSE_MAP_CELLS).map(|i| if total[i] == 0 { 1.0 } else { seen_n[i] as f32 / total[i] as f32 }).collect()
+
+    /// Adds vertices that have just become seen.
+    pub fn add_seen(&mut self, regions: &[u8], newly_seen: &[u32]) {
+        for &v in newly_seen {
+            self.seen[regions[v as usize] as usize] += 1;
+        }
+    }
+
+    /// Seen fraction per region (1 for a region without vertices).
+    pub fn fractions(&self) -> Vec<f32> {
+        (0..COARSE_MAP_CELLS).map(|i| if self.total[i] == 0 { 1.0 } else { self.seen[i] as f32 / self.total[i] as f32 }).collect()
+    }
 }
 
 /// Reward and termination (the paper's Algorithm 2; defaults = the paper's constants).
@@ -345,10 +371,8 @@ pub struct CapsuleEnv {
     world: World,
     actuator: Actuator,
     regions: Vec<u8>,
-    /// Per coarse region: vertices in it, and how many of them are seen; kept up to date from each step's
-    /// newly seen vertices (the same fractions as `coarse_map` over every vertex, for 32 counters).
-    region_total: [u32; COARSE_MAP_CELLS],
-    region_seen: [u32; COARSE_MAP_CELLS],
+    /// The extended observation's coarse map, kept up to date step by step.
+    region_counts: RegionCounts,
     lo: Vec3,
     hi: Vec3,
 }
@@ -375,19 +399,8 @@ impl CapsuleEnv {
         let regions = coarse_regions(world.mesh());
         let (lo, hi) = world.mesh().bounds();
         let actuator = Actuator::new(config.world.actuator.clone(), world.magnet_position());
-        let mut region_total = [0u32; COARSE_MAP_CELLS];
-        regions.iter().for_each(|&r| region_total[r as usize] += 1);
-        let mut env = CapsuleEnv { config, world, actuator, regions, region_total, region_seen: [0; COARSE_MAP_CELLS], lo, hi };
-        env.count_seen_regions();
-        env
-    }
-
-    /// Recounts the seen vertices per region from scratch.
-    fn count_seen_regions(&mut self) {
-        self.region_seen = [0; COARSE_MAP_CELLS];
-        for (&r, &s) in self.regions.iter().zip(self.world.coverage().seen()) {
-            self.region_seen[r as usize] += s as u32;
-        }
+        let region_counts = RegionCounts::new(&regions, world.coverage().seen());
+        CapsuleEnv { config, world, actuator, regions, region_counts, lo, hi }
     }
 
     /// The world (capsule, magnet, coverage).
@@ -402,14 +415,7 @@ impl CapsuleEnv {
 
     /// The current observation.
     pub fn observation(&self) -> Vec<f32> {
-        let map: Vec<f32> = if self.config.observation == ObsSet::Extended {
-            // The same expression as `coarse_map`.
-            (0..COARSE_MAP_CELLS)
-                .map(|i| if self.region_total[i] == 0 { 1.0 } else { self.region_seen[i] as f32 / self.region_total[i] as f32 })
-                .collect()
-        } else {
-            Vec::new()
-        };
+        let map = if self.config.observation == ObsSet::Extended { self.region_counts.fractions() } else { Vec::new() };
         observe(
             &ObsInputs {
                 capsule: self.world.capsule_state(),
@@ -476,7 +482,7 @@ impl Environment for CapsuleEnv {
     fn reset(&mut self, seed: u64) -> Vec<f32> {
         self.world.reset(seed);
         self.actuator = Actuator::new(self.config.world.actuator.clone(), self.world.magnet_position());
-        self.count_seen_regions();
+        self.region_counts = RegionCounts::new(&self.regions, self.world.coverage().seen());
         self.observation()
     }
 
@@ -486,9 +492,7 @@ impl Environment for CapsuleEnv {
         // The actuator only errs on non-finite commands, which action_to_velocity has already zeroed.
         let _ = self.actuator.advance(cmd, capsule_z, CONTROL_DT);
         let report = self.world.step_with_magnet(self.actuator.state.position);
-        for &v in self.world.coverage().newly_seen() {
-            self.region_seen[self.regions[v as usize] as usize] += 1;
-        }
+        self.region_counts.add_seen(&self.regions, self.world.coverage().newly_seen());
         let r = &self.config.reward;
         let mut reward = if report.gain_pct > r.gain_threshold_pct { r.gain_scale * report.gain_pct } else { r.idle_penalty };
         let mut reason = None;
