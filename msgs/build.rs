@@ -43,6 +43,8 @@ const TYPES: &[&str] = &[
     "rosgraph_msgs/Clock",
     "magscan_msgs/Coverage",
     "magscan_msgs/Episode",
+    "magscan_msgs/PolicyWeights",
+    "magscan_msgs/RolloutBatch",
 ];
 
 fn msg_path(type_name: &str) -> PathBuf {

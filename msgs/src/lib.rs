@@ -117,6 +117,8 @@ pub const ALL_TYPES: &[(&str, &str)] = &[
     (rosgraph_msgs::Clock::TYPE_NAME, rosgraph_msgs::Clock::DEFINITION),
     (magscan::Coverage::TYPE_NAME, magscan::Coverage::DEFINITION),
     (magscan::Episode::TYPE_NAME, magscan::Episode::DEFINITION),
+    (magscan::PolicyWeights::TYPE_NAME, magscan::PolicyWeights::DEFINITION),
+    (magscan::RolloutBatch::TYPE_NAME, magscan::RolloutBatch::DEFINITION),
 ];
 
 /// The full definition of a type named `pkg/msg/Type` (or `pkg/Type`), if this crate has it.
@@ -707,8 +709,69 @@ pub mod magscan {
         pub reason: String,
     }
     ros_message!(Episode, "magscan_msgs/msg/Episode", MAGSCAN_MSGS__EPISODE);
+
+    /// The learner's policy for its rollout workers. Definition: `msgs/msg/PolicyWeights.msg`.
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    pub struct PolicyWeights {
+        /// Updates made by the learner when it published this policy.
+        pub version: u64,
+        /// Environment steps consumed by then.
+        pub step: u64,
+        /// A magscan checkpoint (safetensors bytes).
+        pub checkpoint: Vec<u8>,
+    }
+    ros_message!(PolicyWeights, "magscan_msgs/msg/PolicyWeights", MAGSCAN_MSGS__POLICYWEIGHTS);
+
+    /// Experience from one rollout worker. Definition (with every array's layout):
+    /// `msgs/msg/RolloutBatch.msg`.
+    #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+    pub struct RolloutBatch {
+        /// The worker's node name.
+        pub worker: String,
+        /// Version of the policy the actions came from.
+        pub policy_version: u64,
+        /// Global index of the first environment.
+        pub first_env: u32,
+        /// Environments in the batch.
+        pub num_envs: u32,
+        /// Time steps per environment.
+        pub steps: u32,
+        /// Observation length.
+        pub obs_dim: u32,
+        /// Action length.
+        pub action_dim: u32,
+        /// Finished episodes of each environment after the batch.
+        pub episode_counts: Vec<u64>,
+        /// Raw observation before each action.
+        pub observations: Vec<f32>,
+        /// Each action as sampled.
+        pub actions: Vec<f32>,
+        /// Unscaled reward of each step.
+        pub rewards: Vec<f32>,
+        /// The step ended its episode by a terminal condition.
+        pub terminated: Vec<bool>,
+        /// The step ended its episode by the time limit.
+        pub truncated: Vec<bool>,
+        /// Simulated time since reset, s.
+        pub time_s: Vec<f64>,
+        /// Coverage so far, percent.
+        pub coverage_pct: Vec<f64>,
+        /// PPO: log-probability of each action.
+        pub log_probs: Vec<f32>,
+        /// PPO: the critic's value of each observation.
+        pub values: Vec<f32>,
+        /// Steps that ended an episode.
+        pub final_index: Vec<u32>,
+        /// The last observation of each ended episode.
+        pub final_observations: Vec<f32>,
+        /// PPO: the critic's value of each last observation (truncated episodes; 0 otherwise).
+        pub final_values: Vec<f32>,
+        /// Observation of each environment after the last step.
+        pub next_observations: Vec<f32>,
+    }
+    ros_message!(RolloutBatch, "magscan_msgs/msg/RolloutBatch", MAGSCAN_MSGS__ROLLOUTBATCH);
 }
 
-pub use magscan::{Coverage, Episode};
+pub use magscan::{Coverage, Episode, PolicyWeights, RolloutBatch};
 
 pub mod samples;

@@ -5,7 +5,7 @@
 
 use crate::builtin_interfaces::{Duration, Time};
 use crate::geometry_msgs::*;
-use crate::magscan::{Coverage, Episode};
+use crate::magscan::{Coverage, Episode, PolicyWeights, RolloutBatch};
 use crate::nav_msgs::Odometry;
 use crate::rosgraph_msgs::Clock;
 use crate::sensor_msgs::{CompressedImage, PointCloud2, PointField};
@@ -153,6 +153,30 @@ pub fn all() -> Vec<Sample> {
             start: Time { sec: 0, nanosec: 0 },
             end: Time { sec: 150, nanosec: 0 },
             reason: "time_limit".into(),
+        }),
+        sample(&PolicyWeights { version: 7, step: 28_672, checkpoint: vec![0x4d, 0x53, 0x01] }),
+        sample(&RolloutBatch {
+            worker: "rollout_1".into(),
+            policy_version: 7,
+            first_env: 2,
+            num_envs: 2,
+            steps: 1,
+            obs_dim: 1,
+            action_dim: 1,
+            episode_counts: vec![3, 4],
+            observations: vec![0.5, -0.25],
+            actions: vec![1.5, -0.75],
+            rewards: vec![-0.125, 0.0],
+            terminated: vec![false, true],
+            truncated: vec![true, false],
+            time_s: vec![150.0, 12.5],
+            coverage_pct: vec![97.25, 40.0],
+            log_probs: vec![-1.0, -2.0],
+            values: vec![0.25, 0.5],
+            final_index: vec![0, 1],
+            final_observations: vec![0.75, 1.0],
+            final_values: vec![0.375, 0.0],
+            next_observations: vec![0.0, 0.125],
         }),
     ]
 }

@@ -52,11 +52,15 @@ pub struct BatchedStep {
 /// Several environments stepped in parallel over a rayon pool, with automatic reset.
 ///
 /// Episode `k` of environment `i` is reset with seed `base_seed + i + k * n_envs`, so a batch is
-/// reproducible whatever the thread count.
+/// reproducible whatever the thread count. A share of a larger set ([`VecEnv::share`], distributed
+/// training) uses the global index and count, so its episodes are the ones the whole set would run.
 pub struct VecEnv<E: Environment> {
     envs: Vec<E>,
     episode_counts: Vec<u64>,
     base_seed: u64,
+    /// Global index of `envs[0]` and the size of the whole set.
+    first: usize,
+    total: usize,
     pool: rayon::ThreadPool,
 }
 
@@ -68,7 +72,19 @@ impl<E: Environment> VecEnv<E> {
             .build()
             .expect("a rayon pool with a positive thread count always builds");
         let n = envs.len();
-        VecEnv { envs, episode_counts: vec![0; n], base_seed, pool }
+        VecEnv { envs, episode_counts: vec![0; n], base_seed, first: 0, total: n, pool }
+    }
+
+    /// Environments `first..first + envs.len()` of a set of `total` seeded from `base_seed`, as
+    /// [`VecEnv::new`] would seed them in the whole set. Errors when the share does not fit.
+    pub fn share(envs: Vec<E>, base_seed: u64, threads: usize, first: usize, total: usize) -> Result<Self, String> {
+        if envs.is_empty() || first + envs.len() > total {
+            return Err(format!("environments {first}..{} do not fit a set of {total}", first + envs.len()));
+        }
+        let mut v = Self::new(envs, base_seed, threads);
+        v.first = first;
+        v.total = total;
+        Ok(v)
     }
 
     /// Number of environments.
@@ -127,7 +143,7 @@ impl<E: Environment> VecEnv<E> {
     }
 
     fn seed_for(&self, i: usize) -> u64 {
-        self.base_seed + i as u64 + self.episode_counts[i] * self.envs.len() as u64
+        self.base_seed + (self.first + i) as u64 + self.episode_counts[i] * self.total as u64
     }
 
     /// Resets every environment; returns their observations.
@@ -143,7 +159,7 @@ impl<E: Environment> VecEnv<E> {
     /// Steps every environment with its action (`actions[i]` for env `i`), resetting finished ones.
     pub fn step(&mut self, actions: &[Vec<f32>]) -> Vec<BatchedStep> {
         assert_eq!(actions.len(), self.envs.len(), "one action per environment");
-        let n = self.envs.len() as u64;
+        let (n, first) = (self.total as u64, self.first as u64);
         let base = self.base_seed;
         let counts = &mut self.episode_counts;
         let envs = &mut self.envs;
@@ -158,7 +174,7 @@ impl<E: Environment> VecEnv<E> {
                     let mut final_obs = None;
                     if step.terminated || step.truncated {
                         *count += 1;
-                        let seed = base + i as u64 + *count * n;
+                        let seed = base + first + i as u64 + *count * n;
                         final_obs = Some(std::mem::replace(&mut step.obs, env.reset(seed)));
                     }
                     BatchedStep { step, final_obs }

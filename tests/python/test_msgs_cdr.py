@@ -18,7 +18,7 @@ STORES = [Stores.ROS2_HUMBLE, Stores.ROS2_JAZZY]
 
 def test_every_type_has_a_sample():
     names = {s["type"] for s in SAMPLES}
-    assert len(names) == len(SAMPLES) == 25
+    assert len(names) == len(SAMPLES) == 27
 
 
 @pytest.mark.parametrize("store", STORES, ids=lambda s: s.name)

@@ -125,6 +125,12 @@ impl Checkpoint {
     /// Writes the checkpoint (to a temporary file renamed into place, so a crash never leaves a
     /// half-written checkpoint).
     pub fn save(&self, path: &Path) -> anyhow::Result<()> {
+        write_atomically(path, &self.to_bytes()?)
+    }
+
+    /// The checkpoint as safetensors bytes (what [`Checkpoint::save`] writes; distributed training
+    /// sends them in `PolicyWeights`).
+    pub fn to_bytes(&self) -> anyhow::Result<Vec<u8>> {
         let mut raw: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
         for (name, (shape, v)) in &self.tensors {
             raw.push((name.clone(), Dtype::F32, shape.clone(), v.iter().flat_map(|x| x.to_le_bytes()).collect()));
@@ -159,8 +165,7 @@ impl Checkpoint {
         if let Some(state) = &self.state {
             metadata.insert("train_state".into(), state.clone());
         }
-        let bytes = sorted_header(safetensors::serialize(views, Some(metadata))?)?;
-        write_atomically(path, &bytes)
+        sorted_header(safetensors::serialize(views, Some(metadata))?)
     }
 
     /// Reads a checkpoint; every failure is one line naming the file.
@@ -170,7 +175,8 @@ impl Checkpoint {
         Self::from_bytes(&bytes).map_err(|e| anyhow!("checkpoint {shown}: {e:#}"))
     }
 
-    fn from_bytes(bytes: &[u8]) -> anyhow::Result<Self> {
+    /// Reads a checkpoint from safetensors bytes; errors are one line.
+    pub fn from_bytes(bytes: &[u8]) -> anyhow::Result<Self> {
         let st = SafeTensors::deserialize(bytes).map_err(|e| anyhow!("not a valid safetensors file ({e})"))?;
         let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| anyhow!("not a valid safetensors file ({e})"))?;
         let md = header.metadata().clone().unwrap_or_default();

@@ -111,14 +111,20 @@ pub fn train_env(
 /// The training environments of the capsule task: `num_envs` copies of `config`, with the reward of
 /// `env_settings.reward` and each environment's stomach from `env_settings.stomachs` (if given).
 pub fn capsule_envs(config: &EnvConfig, settings: &crate::config::EnvSettings) -> anyhow::Result<Vec<CapsuleEnv>> {
+    capsule_envs_range(config, settings, 0..settings.num_envs)
+}
+
+/// Environments `range` of [`capsule_envs`] (a rollout worker's share): environment `i` gets the
+/// stomach it gets in the whole set.
+pub fn capsule_envs_range(config: &EnvConfig, settings: &crate::config::EnvSettings, range: std::ops::Range<usize>) -> anyhow::Result<Vec<CapsuleEnv>> {
     let mut c = config.clone();
     if let Some(reward) = &settings.reward {
         c.reward = reward.clone();
     }
     if settings.stomachs.is_empty() {
-        return Ok(CapsuleEnv::many(c, settings.num_envs)?);
+        return Ok(CapsuleEnv::many(c, range.len())?);
     }
-    (0..settings.num_envs)
+    range
         .map(|i| {
             let stomach = &settings.stomachs[i % settings.stomachs.len()];
             let mut ci = c.clone();

@@ -7,6 +7,7 @@ pub mod checkpoint;
 pub mod commands;
 pub mod config;
 pub mod cpu;
+pub mod distributed;
 pub mod networks;
 pub mod pendulum;
 pub mod plots;

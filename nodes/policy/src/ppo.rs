@@ -190,12 +190,46 @@ struct PpoState {
     rollout_lens: Vec<usize>,
 }
 
-/// What `act` computed and `observe` needs.
-struct Pending {
-    obs: Vec<Vec<f32>>,
-    actions: Vec<Vec<f32>>,
-    log_probs: Vec<f32>,
-    values: Vec<f32>,
+/// What `act` computed and `observe` needs, per environment acted for.
+pub struct Acted {
+    /// Normalised observations.
+    pub obs: Vec<Vec<f32>>,
+    /// Sampled actions (before clipping).
+    pub actions: Vec<Vec<f32>>,
+    /// log π(action).
+    pub log_probs: Vec<f32>,
+    /// V(observation).
+    pub values: Vec<f32>,
+}
+
+/// One environment's step in a distributed rollout, as a worker reported it.
+#[derive(Clone, Debug)]
+pub struct WorkerStep {
+    /// The observation acted on, raw.
+    pub raw_obs: Vec<f32>,
+    /// The sampled action (before clipping).
+    pub action: Vec<f32>,
+    /// log π(action).
+    pub log_prob: f32,
+    /// V(observation).
+    pub value: f32,
+    /// Unscaled reward.
+    pub reward: f32,
+    /// Ended by a terminal condition.
+    pub terminated: bool,
+    /// Ended by the time limit.
+    pub truncated: bool,
+    /// V(final observation) of a truncated episode.
+    pub final_value: Option<f32>,
+}
+
+/// One environment's part of a distributed rollout.
+#[derive(Clone, Debug)]
+pub struct EnvRollout {
+    /// Its steps in order.
+    pub records: Vec<WorkerStep>,
+    /// The observation after the last step.
+    pub next_obs: Vec<f32>,
 }
 
 /// The PPO learner.
@@ -214,7 +248,7 @@ pub struct Ppo {
     rng: ChaCha8Rng,
     steps_per_env: usize,
     rollout: Vec<Vec<Record>>,
-    pending: Option<Pending>,
+    pending: Option<Acted>,
     behavior: Behavior,
 }
 
@@ -328,6 +362,128 @@ impl Ppo {
     fn values_of(&mut self, raw_obs: &[Vec<f32>]) -> Vec<f32> {
         let normed: Vec<Vec<f32>> = raw_obs.iter().map(|o| self.norm.apply(o)).collect();
         self.forward_plain(&normed).1
+    }
+
+    /// Acts for environments `first..first + obs.len()` of a set of `n_total` (in-process: all of
+    /// them). The exploration noise is drawn for the whole set in environment order, so a rollout
+    /// worker holding a share draws exactly the numbers the whole set would: synchronous distributed
+    /// PPO equals in-process PPO. The normaliser is not updated here.
+    pub fn act_rows(&mut self, obs: &[Vec<f32>], first: usize, n_total: usize) -> Vec<Vec<f32>> {
+        let normed: Vec<Vec<f32>> = obs.iter().map(|o| self.norm.apply(o)).collect();
+        let (mean, values, log_std) = self.forward_plain(&normed);
+        let ad = self.act_dim;
+        let ln_2pi = (2.0 * std::f64::consts::PI).ln();
+        let mut actions = Vec::with_capacity(obs.len());
+        let mut log_probs = Vec::with_capacity(obs.len());
+        for g in 0..n_total {
+            let mine = g >= first && g < first + obs.len();
+            let mut a = Vec::with_capacity(ad);
+            let mut lp = 0.0f64;
+            for d in 0..ad {
+                let z: f64 = StandardNormal.sample(&mut self.rng);
+                if mine {
+                    let ls = f64::from(log_std[d]);
+                    a.push((f64::from(mean[(g - first) * ad + d]) + ls.exp() * z) as f32);
+                    lp += -0.5 * z * z - ls - 0.5 * ln_2pi;
+                }
+            }
+            if mine {
+                actions.push(a);
+                log_probs.push(lp as f32);
+            }
+        }
+        let env_actions = actions.iter().map(|a| a.iter().map(|v| v.clamp(-1.0, 1.0)).collect()).collect();
+        self.pending = Some(Acted { obs: normed, actions, log_probs, values });
+        env_actions
+    }
+
+    /// What the last `act_rows` computed for the environments that then made `steps`, and V(final
+    /// observation) of each episode the steps truncated.
+    pub fn finish_step(&mut self, steps: &[BatchedStep]) -> (Acted, Vec<Option<f32>>) {
+        let p = self.pending.take().expect("act before observe");
+        let finals: Vec<(usize, Vec<f32>)> = steps
+            .iter()
+            .enumerate()
+            .filter(|(_, s)| s.step.truncated && !s.step.terminated)
+            .filter_map(|(i, s)| s.final_obs.clone().map(|o| (i, o)))
+            .collect();
+        let final_values = if finals.is_empty() {
+            Vec::new()
+        } else {
+            self.values_of(&finals.iter().map(|(_, o)| o.clone()).collect::<Vec<_>>())
+        };
+        let per_env = (0..steps.len()).map(|i| finals.iter().position(|(j, _)| *j == i).map(|k| final_values[k])).collect();
+        (p, per_env)
+    }
+
+    /// The distributed learner's update: the rollout its workers made with the policy whose
+    /// normaliser was `acting_norm`, given per environment (`None` for environments whose worker was
+    /// dropped). Replays what in-process acting does to the learner's state step by step (normaliser
+    /// statistics, the exploration noise drawn for every environment), stores the rollout and, when
+    /// it is complete, updates. Returns the update's statistics.
+    pub fn ingest_rollout(&mut self, rollout: &[Option<EnvRollout>], acting_norm: &RunningNorm, step: u64) -> Option<UpdateStats> {
+        let n_total = rollout.len();
+        let steps = rollout.iter().flatten().map(|r| r.records.len()).max().unwrap_or(0);
+        for t in 0..steps {
+            let obs_t: Vec<Vec<f32>> = rollout.iter().flatten().filter_map(|r| r.records.get(t).map(|s| s.raw_obs.clone())).collect();
+            self.norm.update(&obs_t);
+            for _ in 0..n_total * self.act_dim {
+                let _: f64 = StandardNormal.sample(&mut self.rng);
+            }
+            for (i, r) in rollout.iter().enumerate() {
+                let Some(s) = r.as_ref().and_then(|r| r.records.get(t)) else { continue };
+                self.rollout[i].push(Record {
+                    obs: acting_norm.apply(&s.raw_obs),
+                    action: s.action.clone(),
+                    log_prob: s.log_prob,
+                    value: s.value,
+                    reward: (f64::from(s.reward) * self.reward_scale) as f32,
+                    terminated: s.terminated,
+                    done: s.terminated || s.truncated,
+                    final_value: s.final_value,
+                });
+            }
+        }
+        if steps < self.steps_per_env {
+            return None;
+        }
+        let next: Vec<Vec<f32>> = rollout.iter().map(|r| r.as_ref().map(|r| r.next_obs.clone()).unwrap_or_else(|| vec![0.0; self.obs_dim])).collect();
+        Some(self.update(&next, step))
+    }
+
+    /// Environment steps per environment in one rollout (`buffer_size / num_envs`, rounded up).
+    pub fn steps_per_env(&self) -> usize {
+        self.steps_per_env
+    }
+
+    /// The normaliser in force.
+    pub fn norm(&self) -> &RunningNorm {
+        &self.norm
+    }
+
+    /// What a rollout worker acts with: the networks, the normaliser and the sampling RNG's position
+    /// (no optimizer, no rollout).
+    pub fn worker_checkpoint(&self, meta: CheckpointMeta) -> Checkpoint {
+        let mut ck = self.checkpoint(meta).policy_only();
+        let state = PpoState { rng: resume::RngState::of(&self.rng), net_ids: Vec::new(), rollout_lens: Vec::new() };
+        resume::set_part(&mut ck, true, serde_json::to_value(state).expect("plain data serialises"));
+        ck
+    }
+
+    /// A rollout worker's PPO (acting only) for `n_total` environments, from [`Ppo::worker_checkpoint`].
+    pub fn for_worker(ck: &Checkpoint, behavior: &Behavior, h: &PpoHyperparameters, n_total: usize) -> anyhow::Result<Self> {
+        let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
+        let device = networks::train_device();
+        let act = behavior.network_settings.activation;
+        let nets = PpoNets {
+            actor: Mlp::import(&ck.get_layers("actor", o, a)?, act, &device),
+            log_std: Param::from_tensor(Tensor::from_data(TensorData::new(ck.get("actor.log_std", &[a])?, [a]), &device)),
+            critic: Mlp::import(&ck.get_layers("critic", o, 1)?, act, &device),
+        };
+        let state = resume::get_part::<PpoState>(ck, true)?.ok_or_else(|| anyhow::anyhow!("policy weights lack the sampling RNG"))?;
+        let mut ppo = Self::with_nets(behavior, h, nets, ck.norm.clone(), o, a, n_total, behavior.env_settings.seed);
+        ppo.rng = state.rng.restore()?;
+        Ok(ppo)
     }
 
     fn update(&mut self, next_raw_obs: &[Vec<f32>], step: u64) -> UpdateStats {
@@ -462,44 +618,12 @@ fn placeholder_nets() -> PpoNets {
 impl Algorithm for Ppo {
     fn act(&mut self, obs: &[Vec<f32>], _total_steps: u64) -> Vec<Vec<f32>> {
         self.norm.update(obs);
-        let normed: Vec<Vec<f32>> = obs.iter().map(|o| self.norm.apply(o)).collect();
-        let (mean, values, log_std) = self.forward_plain(&normed);
-        let ad = self.act_dim;
-        let ln_2pi = (2.0 * std::f64::consts::PI).ln();
-        let mut actions = Vec::with_capacity(obs.len());
-        let mut log_probs = Vec::with_capacity(obs.len());
-        for i in 0..obs.len() {
-            let mut a = Vec::with_capacity(ad);
-            let mut lp = 0.0f64;
-            for d in 0..ad {
-                let z: f64 = StandardNormal.sample(&mut self.rng);
-                let ls = f64::from(log_std[d]);
-                a.push((f64::from(mean[i * ad + d]) + ls.exp() * z) as f32);
-                lp += -0.5 * z * z - ls - 0.5 * ln_2pi;
-            }
-            actions.push(a);
-            log_probs.push(lp as f32);
-        }
-        let env_actions = actions.iter().map(|a| a.iter().map(|v| v.clamp(-1.0, 1.0)).collect()).collect();
-        self.pending = Some(Pending { obs: normed, actions, log_probs, values });
-        env_actions
+        self.act_rows(obs, 0, obs.len())
     }
 
     fn observe(&mut self, steps: &[BatchedStep], total_steps: u64) -> Option<UpdateStats> {
-        let p = self.pending.take().expect("act before observe");
-        let finals: Vec<(usize, Vec<f32>)> = steps
-            .iter()
-            .enumerate()
-            .filter(|(_, s)| s.step.truncated && !s.step.terminated)
-            .filter_map(|(i, s)| s.final_obs.clone().map(|o| (i, o)))
-            .collect();
-        let final_values = if finals.is_empty() {
-            Vec::new()
-        } else {
-            self.values_of(&finals.iter().map(|(_, o)| o.clone()).collect::<Vec<_>>())
-        };
+        let (p, final_values) = self.finish_step(steps);
         for (i, s) in steps.iter().enumerate() {
-            let final_value = finals.iter().position(|(j, _)| *j == i).map(|k| final_values[k]);
             self.rollout[i].push(Record {
                 obs: p.obs[i].clone(),
                 action: p.actions[i].clone(),
@@ -508,7 +632,7 @@ impl Algorithm for Ppo {
                 reward: (f64::from(s.step.reward) * self.reward_scale) as f32,
                 terminated: s.step.terminated,
                 done: s.step.terminated || s.step.truncated,
-                final_value,
+                final_value: final_values[i],
             });
         }
         if self.rollout[0].len() >= self.steps_per_env {

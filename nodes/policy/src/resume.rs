@@ -127,6 +127,25 @@ pub struct StateDoc {
     pub learner: serde_json::Value,
     /// The trainer loop's part.
     pub trainer: serde_json::Value,
+    /// The distributed learner's part (policy version, workers); absent in-process.
+    #[serde(default, skip_serializing_if = "serde_json::Value::is_null")]
+    pub distributed: serde_json::Value,
+}
+
+/// Sets the distributed learner's part of the training state.
+pub fn set_distributed(ck: &mut Checkpoint, value: serde_json::Value) {
+    let mut doc: StateDoc = ck.state.as_deref().and_then(|s| serde_json::from_str(s).ok()).unwrap_or_default();
+    doc.distributed = value;
+    ck.state = Some(serde_json::to_string(&doc).expect("JSON values always serialise"));
+}
+
+/// The distributed learner's part of the training state (`None` when absent).
+pub fn get_distributed<T: for<'de> Deserialize<'de>>(ck: &Checkpoint) -> anyhow::Result<Option<T>> {
+    let Some(doc) = state_of::<StateDoc>(ck)? else { return Ok(None) };
+    if doc.distributed.is_null() {
+        return Ok(None);
+    }
+    Ok(Some(serde_json::from_value(doc.distributed).context("distributed training state is not valid")?))
 }
 
 /// Sets one part of the checkpoint's training state.

@@ -445,15 +445,11 @@ impl Algorithm for Sac {
         let start = *self.start_step.get_or_insert(total_steps);
         self.norm.update(obs);
         let actions: Vec<Vec<f32>> = if total_steps < start + self.h.buffer_init_steps {
-            (0..obs.len()).map(|_| (0..self.act_dim).map(|_| self.rng.random_range(-1.0f32..1.0)).collect()).collect()
+            uniform_actions(&mut self.rng, obs.len(), self.act_dim)
         } else {
-            let n = obs.len();
-            let normed: Vec<f32> = obs.iter().flat_map(|o| self.norm.apply(o)).collect();
-            let noise = self.noise(n);
-            let p = plain_device();
+            let noise = self.noise(obs.len());
             let actor = self.plain_actor().clone();
-            let (a, _) = sample_squashed(&actor, tensor2(normed, n, self.obs_dim, &p), tensor2(noise, n, self.act_dim, &p), self.act_dim);
-            to_vec(a).chunks(self.act_dim).map(|c| c.to_vec()).collect()
+            squashed_actions(&actor, &self.norm, obs, noise, self.act_dim)
         };
         self.last_obs = obs.to_vec();
         self.last_actions = actions.clone();
@@ -531,3 +527,105 @@ impl Algorithm for Sac {
     }
 }
 
+
+/// Uniform random actions in [-1, 1] (SAC's `buffer_init_steps`).
+fn uniform_actions(rng: &mut ChaCha8Rng, rows: usize, act_dim: usize) -> Vec<Vec<f32>> {
+    (0..rows).map(|_| (0..act_dim).map(|_| rng.random_range(-1.0f32..1.0)).collect()).collect()
+}
+
+/// Actions sampled from the squashed Gaussian policy for raw observations `obs` with standard
+/// normal `noise` (`obs.len() × act_dim`).
+fn squashed_actions(actor: &Mlp, norm: &RunningNorm, obs: &[Vec<f32>], noise: Vec<f32>, act_dim: usize) -> Vec<Vec<f32>> {
+    let n = obs.len();
+    let od = obs.first().map(Vec::len).unwrap_or(0);
+    let normed: Vec<f32> = obs.iter().flat_map(|o| norm.apply(o)).collect();
+    let p = plain_device();
+    let (a, _) = sample_squashed(actor, tensor2(normed, n, od, &p), tensor2(noise, n, act_dim, &p), act_dim);
+    to_vec(a).chunks(act_dim).map(|c| c.to_vec()).collect()
+}
+
+/// What a SAC rollout worker's weights carry besides the actor and the normaliser.
+#[derive(Serialize, Deserialize)]
+struct ExplorerState {
+    /// Uniform random actions below this many environment steps (the learner's `buffer_init_steps`).
+    random_until: u64,
+}
+
+/// A SAC rollout worker's exploration: the actor and normaliser of the newest weights it received and
+/// its own RNG (asynchronous SAC does not replay the learner's noise).
+pub struct SacExplorer {
+    actor: Mlp,
+    norm: RunningNorm,
+    rng: ChaCha8Rng,
+    act_dim: usize,
+    random_until: u64,
+}
+
+impl SacExplorer {
+    /// An explorer acting with the weights `ck` ([`Sac::worker_checkpoint`]) and noise from `seed`.
+    pub fn new(ck: &Checkpoint, seed: u64) -> anyhow::Result<Self> {
+        let mut e = SacExplorer {
+            actor: Mlp { layers: Vec::new(), activation: Activation::Relu },
+            norm: ck.norm.clone(),
+            rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5341_4357),
+            act_dim: ck.meta.action_dim,
+            random_until: 0,
+        };
+        e.set_weights(ck)?;
+        Ok(e)
+    }
+
+    /// Acts with newer weights from now on (the RNG goes on).
+    pub fn set_weights(&mut self, ck: &Checkpoint) -> anyhow::Result<()> {
+        let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
+        self.actor = Mlp::import(&ck.get_layers("actor", o, 2 * a)?, ck.activation(), &plain_device());
+        self.norm = ck.norm.clone();
+        self.act_dim = a;
+        let state = resume::get_part::<ExplorerState>(ck, true)?.ok_or_else(|| anyhow::anyhow!("policy weights lack the exploration state"))?;
+        self.random_until = state.random_until;
+        Ok(())
+    }
+
+    /// Exploration actions for `obs` when the whole run has made `total_steps` environment steps.
+    pub fn act(&mut self, obs: &[Vec<f32>], total_steps: u64) -> Vec<Vec<f32>> {
+        if total_steps < self.random_until {
+            return uniform_actions(&mut self.rng, obs.len(), self.act_dim);
+        }
+        let noise = (0..obs.len() * self.act_dim).map(|_| StandardNormal.sample(&mut self.rng)).collect();
+        squashed_actions(&self.actor, &self.norm, obs, noise, self.act_dim)
+    }
+}
+
+impl Sac {
+    /// What a rollout worker acts with: the actor, the normaliser and when random exploration ends.
+    pub fn worker_checkpoint(&self, meta: CheckpointMeta) -> Checkpoint {
+        let mut meta = meta;
+        meta.algo = "sac".into();
+        meta.behavior = self.behavior.clone();
+        let mut ck = Checkpoint::new(meta, self.norm.clone());
+        ck.put_layers("actor", &self.actor.valid().export());
+        let random_until = self.start_step.unwrap_or(0) + self.h.buffer_init_steps;
+        resume::set_part(&mut ck, true, serde_json::to_value(ExplorerState { random_until }).expect("plain data serialises"));
+        ck
+    }
+
+    /// Sets the run's first step if no checkpoint did (the distributed learner never calls `act`).
+    pub fn begin_at(&mut self, step: u64) {
+        self.start_step.get_or_insert(step);
+    }
+
+    /// The distributed learner's intake of one time step of a worker's environments: stores the
+    /// transitions (`obs` raw, the actions the environments got, then `steps`) and makes the updates
+    /// now due, exactly as `act` + `observe` would in process.
+    pub fn ingest(&mut self, obs: &[Vec<f32>], actions: &[Vec<f32>], steps: &[BatchedStep], total_steps: u64) -> Option<UpdateStats> {
+        self.norm.update(obs);
+        self.last_obs = obs.to_vec();
+        self.last_actions = actions.to_vec();
+        self.observe(steps, total_steps)
+    }
+
+    /// Gradient updates made so far.
+    pub fn updates_done(&self) -> u64 {
+        self.updates_done
+    }
+}

@@ -220,140 +220,334 @@ pub fn train<E: Environment + 'static>(envs: Vec<E>, behavior: &Behavior, opts: 
     on_compute_thread(move || train_on_this_thread(envs, behavior, opts))
 }
 
+/// What a run keeps besides the learner: every environment's episode in progress (return, length,
+/// coverage at the report times, actions for exact resume), the CSV window, the summary and
+/// checkpoint cadence, the CSV file and the progress bar. The in-process loop and the distributed
+/// learner ([`crate::distributed`]) both feed it one environment step at a time, so their CSVs agree.
+pub struct Progress {
+    behavior: Behavior,
+    opts: TrainOptions,
+    obs_dim: usize,
+    act_dim: usize,
+    /// The run's first step (0, or the resumed checkpoint's).
+    pub start_step: u64,
+    ep_return: Vec<f64>,
+    ep_len: Vec<u64>,
+    ep_cov: Vec<[Option<f64>; 3]>,
+    ep_actions: Vec<Vec<Vec<f32>>>,
+    window: Window,
+    recent_cov: Option<f64>,
+    last_mean_return: Option<f64>,
+    next_summary: u64,
+    next_ckpt: u64,
+    csv: std::fs::File,
+    bar: ProgressBar,
+    started: Instant,
+}
+
+/// How a run opened: the ledger, the checkpoint it resumed from and that checkpoint's loop state.
+pub struct Opened {
+    /// The ledger.
+    pub progress: Progress,
+    /// The checkpoint resumed from.
+    pub resumed: Option<Checkpoint>,
+    /// Episode seeds' base (restored on exact resume).
+    pub base_seed: u64,
+    /// Finished episodes per environment at the checkpoint (exact resume).
+    pub episode_counts: Option<Vec<u64>>,
+}
+
+impl Progress {
+    /// Opens (or, with `opts.resume`, continues) the run in `opts.out_dir` for `n_envs` environments;
+    /// `extra_columns` follow the fixed CSV columns (the distributed learner's worker counts).
+    pub fn open(behavior: &Behavior, opts: &TrainOptions, obs_dim: usize, act_dim: usize, n_envs: usize, extra_columns: &[&str]) -> anyhow::Result<Opened> {
+        let out = &opts.out_dir;
+        let csv_path = out.join(CSV_FILE);
+        if opts.resume.is_none() && csv_path.exists() {
+            bail!("{} already holds a run; choose another --out or pass --resume", out.display());
+        }
+        std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+        let resumed = match &opts.resume {
+            Some(p) => Some(Checkpoint::load(p)?),
+            None => None,
+        };
+        let es = &behavior.env_settings;
+        let start_step = resumed.as_ref().map(|c| c.meta.step).unwrap_or(0);
+        let saved: Option<LoopState> = match &resumed {
+            Some(ck) => resume::get_part(ck, false)?,
+            None => None,
+        };
+        // Exact resume restores the episode seeds; a checkpoint from before exact resume continues with
+        // fresh ones.
+        let base_seed = saved.as_ref().map(|s| s.base_seed).unwrap_or_else(|| es.seed.wrapping_add(start_step.wrapping_mul(7919)));
+        let append = csv_path.exists();
+        if append && opts.resume.is_some() {
+            truncate_csv_after(&csv_path, start_step)?;
+        }
+        let mut csv = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&csv_path)
+            .with_context(|| format!("cannot write {}", csv_path.display()))?;
+        if !append {
+            let header: Vec<&str> = CSV_COLUMNS.iter().copied().chain(extra_columns.iter().copied()).collect();
+            writeln!(csv, "{}", header.join(","))?;
+        }
+        let bar = if opts.progress { ProgressBar::new(behavior.max_steps) } else { ProgressBar::hidden() };
+        bar.set_style(
+            ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {per_sec} {msg}")
+                .expect("valid template"),
+        );
+        bar.set_prefix(format!("{} {}", behavior.trainer.name(), behavior.name));
+        bar.set_position(start_step);
+        let mut progress = Progress {
+            behavior: behavior.clone(),
+            opts: opts.clone(),
+            obs_dim,
+            act_dim,
+            start_step,
+            ep_return: vec![0.0; n_envs],
+            ep_len: vec![0; n_envs],
+            ep_cov: vec![[None; 3]; n_envs],
+            ep_actions: vec![Vec::new(); n_envs],
+            window: Window::default(),
+            recent_cov: None,
+            last_mean_return: None,
+            next_summary: (start_step / behavior.summary_freq + 1) * behavior.summary_freq,
+            next_ckpt: (start_step / behavior.checkpoint_interval + 1) * behavior.checkpoint_interval,
+            csv,
+            bar,
+            started: Instant::now(),
+        };
+        let mut episode_counts = None;
+        if let (Some(st), Some(ck)) = (&saved, &resumed) {
+            anyhow::ensure!(st.ep_len.len() == n_envs && st.ep_return.len() == n_envs && st.ep_cov.len() == n_envs, "training state is for another num_envs");
+            for i in 0..n_envs {
+                let (rows, flat) = resume::get_array(ck, &format!("env{i}.actions"), act_dim)?;
+                progress.ep_actions[i] = flat.chunks(act_dim.max(1)).take(rows).map(<[f32]>::to_vec).collect();
+            }
+            progress.ep_return = from_bits(&st.ep_return);
+            progress.ep_len = st.ep_len.clone();
+            progress.ep_cov = st.ep_cov.iter().map(|c| c.map(|b| b.map(f64::from_bits))).collect();
+            progress.window = Window {
+                returns: from_bits(&st.window_returns),
+                lengths: from_bits(&st.window_lengths),
+                coverage: [0, 1, 2].map(|k| from_bits(&st.window_coverage[k])),
+                stats: Window::stats_from_bits(&st.window_stats),
+                updates: st.window_updates,
+            };
+            progress.recent_cov = st.recent_cov.map(f64::from_bits);
+            progress.last_mean_return = st.last_mean_return.map(f64::from_bits);
+            progress.next_summary = st.next_summary;
+            progress.next_ckpt = st.next_ckpt;
+            episode_counts = Some(st.episode_counts.clone());
+        }
+        Ok(Opened { progress, resumed, base_seed, episode_counts })
+    }
+
+    /// The actions environment `i` took in its current episode (exact resume replays them).
+    pub fn episode_actions(&self, i: usize) -> &[Vec<f32>] {
+        &self.ep_actions[i]
+    }
+
+    /// Books one step of environment `i` that took `action` (as the environment got it).
+    pub fn record(&mut self, i: usize, s: &sim_core::env::Step, action: &[f32]) {
+        if s.terminated || s.truncated {
+            self.ep_actions[i].clear();
+        } else {
+            self.ep_actions[i].push(action.to_vec());
+        }
+        self.ep_return[i] += f64::from(s.reward);
+        self.ep_len[i] += 1;
+        for (k, &t) in COVERAGE_TIMES_S.iter().enumerate() {
+            if self.ep_cov[i][k].is_none() && s.info.time_s >= t - 1e-6 {
+                self.ep_cov[i][k] = Some(s.info.coverage_pct);
+            }
+        }
+        if s.terminated || s.truncated {
+            self.window.returns.push(self.ep_return[i]);
+            self.window.lengths.push(self.ep_len[i] as f64);
+            for k in 0..3 {
+                // An episode that ended early keeps its final coverage for the later times.
+                self.window.coverage[k].push(self.ep_cov[i][k].unwrap_or(s.info.coverage_pct));
+            }
+            self.recent_cov = self.opts.track_coverage.then_some(s.info.coverage_pct);
+            self.ep_return[i] = 0.0;
+            self.ep_len[i] = 0;
+            self.ep_cov[i] = [None; 3];
+        }
+    }
+
+    /// Books an update's statistics.
+    pub fn add_update(&mut self, u: &UpdateStats) {
+        self.window.stats.accumulate(u);
+        self.window.updates += 1;
+    }
+
+    /// Writes a CSV row when `step` reached the next summary (or the budget), with `learning_rate`
+    /// and the values of the extra columns.
+    pub fn summarise_if_due(&mut self, step: u64, learning_rate: f64, extra: &[String]) -> anyhow::Result<()> {
+        if step < self.next_summary && step < self.behavior.max_steps {
+            return Ok(());
+        }
+        self.next_summary += self.behavior.summary_freq;
+        let w = std::mem::take(&mut self.window);
+        let has = w.updates > 0;
+        let stats = w.stats.divided(w.updates.max(1) as f64);
+        let ret = mean(&w.returns);
+        if ret.is_some() {
+            self.last_mean_return = ret;
+        }
+        let cov = |k: usize| fmt(mean(&w.coverage[k]).filter(|_| self.opts.track_coverage));
+        let mut row = vec![
+            step.to_string(),
+            fmt(ret),
+            fmt(mean(&w.lengths)),
+            fmt(has.then_some(stats.policy_loss)),
+            fmt(has.then_some(stats.value_loss)),
+            fmt(has.then_some(stats.entropy)),
+            format!("{learning_rate}"),
+            cov(0),
+            cov(1),
+            cov(2),
+            fmt(has.then_some(stats.value_mean)),
+            fmt(has.then_some(stats.value_target_mean)),
+            fmt(has.then_some(stats.entropy_coef)),
+        ];
+        row.extend(extra.iter().cloned());
+        writeln!(self.csv, "{}", row.join(","))?;
+        self.csv.flush()?;
+        Ok(())
+    }
+
+    /// True (once) when `step` reached the next periodic checkpoint.
+    pub fn checkpoint_due(&mut self, step: u64) -> bool {
+        if step < self.next_ckpt {
+            return false;
+        }
+        self.next_ckpt += self.behavior.checkpoint_interval;
+        true
+    }
+
+    /// Moves the progress bar (every so often: drawing costs).
+    pub fn show(&self, step: u64) {
+        let max_steps = self.behavior.max_steps;
+        self.bar.set_position(step.min(max_steps));
+        let el = self.started.elapsed().as_secs_f64().max(1e-9);
+        self.bar.set_message(format!(
+            "{:.0} steps/s  return {}  coverage {}",
+            (step - self.start_step) as f64 / el,
+            self.last_mean_return.map(|r| format!("{r:.1}")).unwrap_or_else(|| "-".into()),
+            self.recent_cov.map(|c| format!("{c:.1}%")).unwrap_or_else(|| "-".into()),
+        ));
+    }
+
+    /// A checkpoint with everything needed to continue exactly ([`crate::resume`]): the learner's, the
+    /// episodes in progress and this ledger's state.
+    pub fn checkpoint(&self, algo: &dyn Algorithm, step: u64, base_seed: u64, episode_counts: &[u64]) -> Checkpoint {
+        let b = &self.behavior;
+        let mut ck = algo.checkpoint(CheckpointMeta {
+            algo: b.trainer.name().into(),
+            env_kind: self.opts.env_kind.clone(),
+            obs_set: self.opts.obs_set.clone(),
+            obs_dim: self.obs_dim,
+            action_dim: self.act_dim,
+            step,
+            behavior: b.clone(),
+        });
+        for (i, acts) in self.ep_actions.iter().enumerate() {
+            resume::put_array(&mut ck, &format!("env{i}.actions"), acts.len(), self.act_dim, acts.concat());
+        }
+        let w = &self.window;
+        let state = LoopState {
+            base_seed,
+            episode_counts: episode_counts.to_vec(),
+            ep_return: to_bits(&self.ep_return),
+            ep_len: self.ep_len.clone(),
+            ep_cov: self.ep_cov.iter().map(|c| c.map(|v| v.map(f64::to_bits))).collect(),
+            window_returns: to_bits(&w.returns),
+            window_lengths: to_bits(&w.lengths),
+            window_coverage: [0, 1, 2].map(|k| to_bits(&w.coverage[k])),
+            window_stats: w.stats_bits(),
+            window_updates: w.updates,
+            recent_cov: self.recent_cov.map(f64::to_bits),
+            last_mean_return: self.last_mean_return.map(f64::to_bits),
+            next_summary: self.next_summary,
+            next_ckpt: self.next_ckpt,
+        };
+        resume::set_part(&mut ck, false, serde_json::to_value(state).expect("plain data serialises"));
+        ck
+    }
+
+    /// Ends the run: the final checkpoint, the policy (unless interrupted), the curves and a line in
+    /// `training.txt`.
+    pub fn finish(self, ck: Checkpoint, step: u64, interrupted: bool) -> anyhow::Result<TrainSummary> {
+        self.bar.finish_and_clear();
+        let out = &self.opts.out_dir;
+        let wall_s = self.started.elapsed().as_secs_f64();
+        ck.save(&out.join(CHECKPOINT_FILE))?;
+        let policy_path = out.join(POLICY_FILE);
+        if !interrupted {
+            ck.policy_only().save(&policy_path)?;
+        }
+        if let Err(e) = crate::plots::plot_run(&out.join(CSV_FILE), &out.join("curves")) {
+            eprintln!("warning: could not draw curves: {e:#}");
+        }
+        let steps_this_run = step - self.start_step;
+        let summary = TrainSummary {
+            steps: step,
+            steps_this_run,
+            wall_s,
+            steps_per_s: steps_this_run as f64 / wall_s.max(1e-9),
+            policy_path: if interrupted { out.join(CHECKPOINT_FILE) } else { policy_path },
+            interrupted,
+            last_mean_return: self.last_mean_return,
+        };
+        let log_path = out.join(TRAINING_LOG_FILE);
+        let mut log = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&log_path)
+            .with_context(|| format!("cannot write {}", log_path.display()))?;
+        writeln!(log, "{}\n{}", summary.line(), crate::cpu::describe())?;
+        Ok(summary)
+    }
+}
+
+/// True once Ctrl-C (or SIGTERM through the same handler) asked the run to stop; installs the handler.
+pub fn interrupted() -> bool {
+    install_ctrlc();
+    INTERRUPTED.load(Ordering::SeqCst)
+}
+
 fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behavior, opts: &TrainOptions) -> anyhow::Result<TrainSummary> {
     if envs.len() != behavior.env_settings.num_envs || envs.is_empty() {
         bail!("{} environments given, the config asks for env_settings.num_envs = {}", envs.len(), behavior.env_settings.num_envs);
     }
-    let out = &opts.out_dir;
-    let csv_path = out.join(CSV_FILE);
-    if opts.resume.is_none() && csv_path.exists() {
-        bail!("{} already holds a run; choose another --out or pass --resume", out.display());
-    }
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
-    let resumed = match &opts.resume {
-        Some(p) => Some(Checkpoint::load(p)?),
-        None => None,
-    };
-    let es = &behavior.env_settings;
-    let n_envs = es.num_envs;
-    let start_step = resumed.as_ref().map(|c| c.meta.step).unwrap_or(0);
-    let saved: Option<LoopState> = match &resumed {
-        Some(ck) => resume::get_part(ck, false)?,
-        None => None,
-    };
-    // Exact resume restores the episode seeds; a checkpoint from before exact resume continues with
-    // fresh ones.
-    let base_seed = saved.as_ref().map(|s| s.base_seed).unwrap_or_else(|| es.seed.wrapping_add(start_step.wrapping_mul(7919)));
-    let mut venv = VecEnv::new(envs, base_seed, es.num_threads);
-    let (obs_dim, act_dim) = (venv.obs_dim(), venv.action_dim());
+    let n_envs = behavior.env_settings.num_envs;
+    let (obs_dim, act_dim) = (envs[0].obs_dim(), envs[0].action_dim());
+    let Opened { mut progress, resumed, base_seed, episode_counts } = Progress::open(behavior, opts, obs_dim, act_dim, n_envs, &[])?;
+    let mut venv = VecEnv::new(envs, base_seed, behavior.env_settings.num_threads);
     let mut algo = build_algorithm(behavior, obs_dim, act_dim, n_envs, resumed.as_ref())?;
-    let meta_at = |step: u64| CheckpointMeta {
-        algo: behavior.trainer.name().into(),
-        env_kind: opts.env_kind.clone(),
-        obs_set: opts.obs_set.clone(),
-        obs_dim,
-        action_dim: act_dim,
-        step,
-        behavior: behavior.clone(),
+    let mut obs = match episode_counts {
+        Some(counts) => {
+            venv.set_episode_counts(counts).map_err(|e| anyhow::anyhow!("training state: {e}"))?;
+            let mut obs = venv.reset_all();
+            for (i, o) in obs.iter_mut().enumerate() {
+                if let Some(last) = venv.replay(i, progress.episode_actions(i)).map_err(|e| anyhow::anyhow!("training state: {e}"))? {
+                    *o = last;
+                }
+            }
+            obs
+        }
+        None => venv.reset_all(),
     };
-
-    let append = csv_path.exists();
-    if append && opts.resume.is_some() {
-        truncate_csv_after(&csv_path, start_step)?;
-    }
-    let mut csv = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&csv_path)
-        .with_context(|| format!("cannot write {}", csv_path.display()))?;
-    if !append {
-        writeln!(csv, "{}", CSV_COLUMNS.join(","))?;
-    }
 
     install_ctrlc();
     INTERRUPTED.store(false, Ordering::SeqCst);
     let max_steps = behavior.max_steps;
-    let bar = if opts.progress { ProgressBar::new(max_steps) } else { ProgressBar::hidden() };
-    bar.set_style(
-        ProgressStyle::with_template("{prefix} [{elapsed_precise}] {wide_bar} {pos}/{len} {per_sec} {msg}")
-            .expect("valid template"),
-    );
-    bar.set_prefix(format!("{} {}", behavior.trainer.name(), behavior.name));
-    bar.set_position(start_step);
-
-    let mut step = start_step;
-    let mut ep_return = vec![0.0f64; n_envs];
-    let mut ep_len = vec![0u64; n_envs];
-    let mut ep_cov: Vec<[Option<f64>; 3]> = vec![[None; 3]; n_envs];
-    // The actions of every environment's current episode (exact resume replays them).
-    let mut ep_actions: Vec<Vec<Vec<f32>>> = vec![Vec::new(); n_envs];
-    let mut window = Window::default();
-    let mut recent_cov: Option<f64> = None;
-    let mut last_mean_return = None;
-    let mut next_summary = (start_step / behavior.summary_freq + 1) * behavior.summary_freq;
-    let mut next_ckpt = (start_step / behavior.checkpoint_interval + 1) * behavior.checkpoint_interval;
-    let mut obs;
-    if let (Some(st), Some(ck)) = (&saved, &resumed) {
-        venv.set_episode_counts(st.episode_counts.clone()).map_err(|e| anyhow::anyhow!("training state: {e}"))?;
-        anyhow::ensure!(st.ep_len.len() == n_envs && st.ep_return.len() == n_envs && st.ep_cov.len() == n_envs, "training state is for another num_envs");
-        obs = venv.reset_all();
-        for i in 0..n_envs {
-            let (rows, flat) = resume::get_array(ck, &format!("env{i}.actions"), act_dim)?;
-            ep_actions[i] = flat.chunks(act_dim.max(1)).take(rows).map(<[f32]>::to_vec).collect();
-            if let Some(o) = venv.replay(i, &ep_actions[i]).map_err(|e| anyhow::anyhow!("training state: {e}"))? {
-                obs[i] = o;
-            }
-        }
-        ep_return = from_bits(&st.ep_return);
-        ep_len = st.ep_len.clone();
-        ep_cov = st.ep_cov.iter().map(|c| c.map(|b| b.map(f64::from_bits))).collect();
-        window = Window {
-            returns: from_bits(&st.window_returns),
-            lengths: from_bits(&st.window_lengths),
-            coverage: [0, 1, 2].map(|k| from_bits(&st.window_coverage[k])),
-            stats: Window::stats_from_bits(&st.window_stats),
-            updates: st.window_updates,
-        };
-        recent_cov = st.recent_cov.map(f64::from_bits);
-        last_mean_return = st.last_mean_return.map(f64::from_bits);
-        next_summary = st.next_summary;
-        next_ckpt = st.next_ckpt;
-    } else {
-        obs = venv.reset_all();
-    }
-    // A checkpoint with everything needed to continue exactly (crate::resume).
-    let full_checkpoint = |algo: &dyn Algorithm, step: u64, loop_state: LoopState, ep_actions: &[Vec<Vec<f32>>]| -> Checkpoint {
-        let mut ck = algo.checkpoint(meta_at(step));
-        for (i, acts) in ep_actions.iter().enumerate() {
-            resume::put_array(&mut ck, &format!("env{i}.actions"), acts.len(), act_dim, acts.concat());
-        }
-        resume::set_part(&mut ck, false, serde_json::to_value(loop_state).expect("plain data serialises"));
-        ck
-    };
-    // The loop's state as a checkpoint stores it (one place for the periodic and the final checkpoint).
-    macro_rules! loop_state {
-        () => {
-            LoopState {
-                base_seed,
-                episode_counts: venv.episode_counts().to_vec(),
-                ep_return: to_bits(&ep_return),
-                ep_len: ep_len.clone(),
-                ep_cov: ep_cov.iter().map(|c| c.map(|v| v.map(f64::to_bits))).collect(),
-                window_returns: to_bits(&window.returns),
-                window_lengths: to_bits(&window.lengths),
-                window_coverage: [0, 1, 2].map(|k| to_bits(&window.coverage[k])),
-                window_stats: window.stats_bits(),
-                window_updates: window.updates,
-                recent_cov: recent_cov.map(f64::to_bits),
-                last_mean_return: last_mean_return.map(f64::to_bits),
-                next_summary,
-                next_ckpt,
-            }
-        };
-    }
-    let started = Instant::now();
+    let mut step = progress.start_step;
     let mut interrupted = false;
-
     while step < max_steps {
         if INTERRUPTED.load(Ordering::SeqCst) {
             interrupted = true;
@@ -363,109 +557,22 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
         let results = venv.step(&actions);
         step += n_envs as u64;
         for (i, r) in results.iter().enumerate() {
-            let s = &r.step;
-            if s.terminated || s.truncated {
-                ep_actions[i].clear();
-            } else {
-                ep_actions[i].push(actions[i].clone());
-            }
-            ep_return[i] += f64::from(s.reward);
-            ep_len[i] += 1;
-            for (k, &t) in COVERAGE_TIMES_S.iter().enumerate() {
-                if ep_cov[i][k].is_none() && s.info.time_s >= t - 1e-6 {
-                    ep_cov[i][k] = Some(s.info.coverage_pct);
-                }
-            }
-            if s.terminated || s.truncated {
-                window.returns.push(ep_return[i]);
-                window.lengths.push(ep_len[i] as f64);
-                for k in 0..3 {
-                    // An episode that ended early keeps its final coverage for the later times.
-                    window.coverage[k].push(ep_cov[i][k].unwrap_or(s.info.coverage_pct));
-                }
-                recent_cov = opts.track_coverage.then_some(s.info.coverage_pct);
-                ep_return[i] = 0.0;
-                ep_len[i] = 0;
-                ep_cov[i] = [None; 3];
-            }
+            progress.record(i, &r.step, &actions[i]);
         }
         if let Some(u) = algo.observe(&results, step) {
-            window.stats.accumulate(&u);
-            window.updates += 1;
+            progress.add_update(&u);
         }
         obs = results.into_iter().map(|r| r.step.obs).collect();
-
-        if step >= next_summary || step >= max_steps {
-            next_summary += behavior.summary_freq;
-            let has = window.updates > 0;
-            let stats = window.stats.divided(window.updates.max(1) as f64);
-            let ret = mean(&window.returns);
-            if ret.is_some() {
-                last_mean_return = ret;
-            }
-            let row = [
-                step.to_string(),
-                fmt(ret),
-                fmt(mean(&window.lengths)),
-                fmt(has.then_some(stats.policy_loss)),
-                fmt(has.then_some(stats.value_loss)),
-                fmt(has.then_some(stats.entropy)),
-                format!("{}", algo.learning_rate(step)),
-                fmt(mean(&window.coverage[0]).filter(|_| opts.track_coverage)),
-                fmt(mean(&window.coverage[1]).filter(|_| opts.track_coverage)),
-                fmt(mean(&window.coverage[2]).filter(|_| opts.track_coverage)),
-                fmt(has.then_some(stats.value_mean)),
-                fmt(has.then_some(stats.value_target_mean)),
-                fmt(has.then_some(stats.entropy_coef)),
-            ];
-            writeln!(csv, "{}", row.join(","))?;
-            csv.flush()?;
-            window = Window::default();
-        }
-        if step >= next_ckpt {
-            next_ckpt += behavior.checkpoint_interval;
-            full_checkpoint(algo.as_ref(), step, loop_state!(), &ep_actions).save(&out.join(CHECKPOINT_FILE))?;
+        progress.summarise_if_due(step, algo.learning_rate(step), &[])?;
+        if progress.checkpoint_due(step) {
+            progress.checkpoint(algo.as_ref(), step, base_seed, venv.episode_counts()).save(&opts.out_dir.join(CHECKPOINT_FILE))?;
         }
         if step % (n_envs as u64 * 16) == 0 || step >= max_steps {
-            bar.set_position(step.min(max_steps));
-            let el = started.elapsed().as_secs_f64().max(1e-9);
-            bar.set_message(format!(
-                "{:.0} steps/s  return {}  coverage {}",
-                (step - start_step) as f64 / el,
-                last_mean_return.map(|r| format!("{r:.1}")).unwrap_or_else(|| "-".into()),
-                recent_cov.map(|c| format!("{c:.1}%")).unwrap_or_else(|| "-".into()),
-            ));
+            progress.show(step);
         }
     }
-    bar.finish_and_clear();
-    let wall_s = started.elapsed().as_secs_f64();
-    let ck = full_checkpoint(algo.as_ref(), step, loop_state!(), &ep_actions);
-    ck.save(&out.join(CHECKPOINT_FILE))?;
-    let policy_path = out.join(POLICY_FILE);
-    if !interrupted {
-        ck.policy_only().save(&policy_path)?;
-    }
-    if let Err(e) = crate::plots::plot_run(&csv_path, &out.join("curves")) {
-        eprintln!("warning: could not draw curves: {e:#}");
-    }
-    let steps_this_run = step - start_step;
-    let summary = TrainSummary {
-        steps: step,
-        steps_this_run,
-        wall_s,
-        steps_per_s: steps_this_run as f64 / wall_s.max(1e-9),
-        policy_path: if interrupted { out.join(CHECKPOINT_FILE) } else { policy_path },
-        interrupted,
-        last_mean_return,
-    };
-    let log_path = out.join(TRAINING_LOG_FILE);
-    let mut log = std::fs::OpenOptions::new()
-        .create(true)
-        .append(true)
-        .open(&log_path)
-        .with_context(|| format!("cannot write {}", log_path.display()))?;
-    writeln!(log, "{}\n{}", summary.line(), crate::cpu::describe())?;
-    Ok(summary)
+    let ck = progress.checkpoint(algo.as_ref(), step, base_seed, venv.episode_counts());
+    progress.finish(ck, step, interrupted)
 }
 
 /// Mean return of `policy` over `episodes` deterministic episodes (seeds `seed`, `seed + 1`, ...).
