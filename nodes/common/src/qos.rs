@@ -56,6 +56,10 @@ pub const TF: QosProfile = reliable(100);
 pub const TF_STATIC: QosProfile = latched(1);
 /// /episode: reliable, transient local.
 pub const EPISODE: QosProfile = latched(10);
+/// /training/policy_weights: reliable, transient local, depth 1 (a late worker gets the newest policy).
+pub const POLICY_WEIGHTS: QosProfile = latched(1);
+/// /training/rollouts: reliable, volatile, 16 (batches are large; a PPO round has one per worker).
+pub const ROLLOUTS: QosProfile = reliable(16);
 
 #[cfg(test)]
 mod tests {
@@ -70,7 +74,7 @@ mod tests {
             assert_eq!(q.durability, Durability::Volatile);
             assert_eq!(q.history, History::KeepLast { depth: 10 });
         }
-        for q in [STOMACH_MESH, EPISODE, TF_STATIC] {
+        for q in [STOMACH_MESH, EPISODE, TF_STATIC, POLICY_WEIGHTS] {
             assert!(matches!(q.reliability, Reliability::Reliable { .. }));
             assert_eq!(q.durability, Durability::TransientLocal);
         }

@@ -80,15 +80,8 @@ pub fn train_env(
     if resume.is_none() && out.join(CSV_FILE).exists() {
         bail!("{} already holds a run; choose another --out or pass --resume", out.display());
     }
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
     if let Some((config_text, command_line)) = provenance {
-        let config_copy = out.join(if resume.is_some() { "config.resumed.yaml" } else { "config.yaml" });
-        std::fs::write(&config_copy, config_text).with_context(|| format!("cannot write {}", config_copy.display()))?;
-        let cmd = out.join("command.txt");
-        let mut text = std::fs::read_to_string(&cmd).unwrap_or_default();
-        text.push_str(command_line);
-        text.push('\n');
-        std::fs::write(&cmd, text).with_context(|| format!("cannot write {}", cmd.display()))?;
+        write_provenance(out, resume.is_some(), config_text, command_line)?;
     }
     let opts = TrainOptions {
         out_dir: out.to_path_buf(),
@@ -106,6 +99,19 @@ pub fn train_env(
         EnvSpec::Pendulum => trainer::train(vec![Pendulum::new(); n], behavior, &opts),
         EnvSpec::Capsule(c) => trainer::train(capsule_envs(c, &behavior.env_settings)?, behavior, &opts),
     }
+}
+
+/// Writes what reproduces a run beside it: the config (`config.yaml`, or `config.resumed.yaml` for a
+/// resumed segment) and the command line, appended to `command.txt`. Creates `out`.
+pub fn write_provenance(out: &Path, resumed: bool, config_text: &str, command_line: &str) -> anyhow::Result<()> {
+    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    let config_copy = out.join(if resumed { "config.resumed.yaml" } else { "config.yaml" });
+    std::fs::write(&config_copy, config_text).with_context(|| format!("cannot write {}", config_copy.display()))?;
+    let cmd = out.join("command.txt");
+    let mut text = std::fs::read_to_string(&cmd).unwrap_or_default();
+    text.push_str(command_line);
+    text.push('\n');
+    std::fs::write(&cmd, text).with_context(|| format!("cannot write {}", cmd.display()))
 }
 
 /// The training environments of the capsule task: `num_envs` copies of `config`, with the reward of

@@ -1,0 +1,173 @@
+//! The ROS 2 transport of the training nodes: the learner publishes `PolicyWeights` on
+//! [`topics::POLICY_WEIGHTS`] (reliable, transient local, depth 1: a worker that starts late, and
+//! every worker after a learner restart, gets the newest policy); workers publish `RolloutBatch` on
+//! [`topics::ROLLOUTS`] (reliable, volatile, depth 16), each batch only once the learner's
+//! subscription is matched, so discovery never loses one.
+
+use std::collections::VecDeque;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::Arc;
+use std::time::{Duration, Instant};
+
+use magscan_msgs::{PolicyWeights, RolloutBatch};
+use magscan_policy::distributed::{LearnerIo, Recv, WorkerIo, WorkerSummary};
+use magscan_policy::trainer::TrainSummary;
+use magscan_ros::{drain, params, qos, RosNode, Waiter};
+use ros2_client::{log::LogLevel, Publisher, Subscription};
+
+use crate::{run_learner, run_rollout, LearnerNodeConfig, RolloutNodeConfig, LEARNER_NODE, ROLLOUT_NODE};
+
+/// Topic names (before remapping).
+pub mod topics {
+    /// The learner's policy for the workers.
+    pub const POLICY_WEIGHTS: &str = "/training/policy_weights";
+    /// The workers' experience for the learner.
+    pub const ROLLOUTS: &str = "/training/rollouts";
+}
+
+/// How long a worker waits for the learner's subscription before publishing anyway.
+const MATCH_TIMEOUT: Duration = Duration::from_secs(30);
+
+/// A rollout worker's endpoints.
+pub struct WorkerDds {
+    /// The node (logging).
+    pub node: RosNode,
+    weights: Subscription<PolicyWeights>,
+    batches: Publisher<RolloutBatch>,
+    waiter: Waiter,
+    stop: Arc<AtomicBool>,
+}
+
+impl WorkerDds {
+    /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
+    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<WorkerDds, String> {
+        let mut weights = node.subscription::<PolicyWeights>(topics::POLICY_WEIGHTS, qos::POLICY_WEIGHTS)?;
+        let batches = node.publisher::<RolloutBatch>(topics::ROLLOUTS, qos::ROLLOUTS)?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut weights)?;
+        Ok(WorkerDds { node, weights, batches, waiter, stop })
+    }
+}
+
+impl WorkerIo for WorkerDds {
+    fn weights(&mut self, timeout: Duration) -> Recv<PolicyWeights> {
+        if self.stop.load(Ordering::SeqCst) {
+            return Recv::Stopped;
+        }
+        let mut newest = drain(&self.weights).pop();
+        if newest.is_none() && !timeout.is_zero() {
+            self.waiter.wait(timeout);
+            newest = drain(&self.weights).pop();
+        }
+        match newest {
+            Some(w) => Recv::Got(w),
+            None if self.stop.load(Ordering::SeqCst) => Recv::Stopped,
+            None => Recv::Timeout,
+        }
+    }
+
+    fn publish(&mut self, batch: &RolloutBatch) -> anyhow::Result<()> {
+        let t0 = Instant::now();
+        while self.batches.get_subscription_count(self.node.inner()) == 0 && t0.elapsed() < MATCH_TIMEOUT && !self.stop.load(Ordering::SeqCst) {
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        self.batches.publish(batch.clone()).map_err(|e| anyhow::anyhow!("cannot publish {}: {e:?}", topics::ROLLOUTS))
+    }
+}
+
+/// The learner's endpoints.
+pub struct LearnerDds {
+    /// The node (logging).
+    pub node: RosNode,
+    batches: Subscription<RolloutBatch>,
+    weights: Publisher<PolicyWeights>,
+    waiter: Waiter,
+    stop: Arc<AtomicBool>,
+    queue: VecDeque<RolloutBatch>,
+}
+
+impl LearnerDds {
+    /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
+    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<LearnerDds, String> {
+        let mut batches = node.subscription::<RolloutBatch>(topics::ROLLOUTS, qos::ROLLOUTS)?;
+        let weights = node.publisher::<PolicyWeights>(topics::POLICY_WEIGHTS, qos::POLICY_WEIGHTS)?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut batches)?;
+        Ok(LearnerDds { node, batches, weights, waiter, stop, queue: VecDeque::new() })
+    }
+}
+
+impl LearnerIo for LearnerDds {
+    fn batch(&mut self, timeout: Duration) -> Recv<RolloutBatch> {
+        if self.stop.load(Ordering::SeqCst) {
+            return Recv::Stopped;
+        }
+        if self.queue.is_empty() {
+            self.queue.extend(drain(&self.batches));
+        }
+        if self.queue.is_empty() {
+            self.waiter.wait(timeout);
+            self.queue.extend(drain(&self.batches));
+        }
+        match self.queue.pop_front() {
+            Some(b) => Recv::Got(b),
+            None => Recv::Timeout,
+        }
+    }
+
+    fn publish(&mut self, weights: &PolicyWeights) -> anyhow::Result<()> {
+        self.weights.publish(weights.clone()).map_err(|e| anyhow::anyhow!("cannot publish {}: {e:?}", topics::POLICY_WEIGHTS))
+    }
+
+    fn log(&mut self, line: &str) {
+        self.node.log(LogLevel::Info, line);
+    }
+}
+
+/// `rollout_node`'s `main`.
+pub fn rollout_main(argv: Vec<String>) -> Result<(), String> {
+    run_rollout_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
+}
+
+/// The rollout node on network `net` until the learner ends training or `stop` is set.
+pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<WorkerSummary, String> {
+    let s = magscan_ros::startup_with(ROLLOUT_NODE, argv, RolloutNodeConfig::default(), net)?;
+    s.config.task.load().map_err(|e| format!("{e:#}"))?; // a bad config is an error before any DDS traffic
+    let node = RosNode::new(ROLLOUT_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let name = node.name().to_string();
+    let mut io = WorkerDds::new(node, stop)?;
+    let c = &s.config;
+    io.node.log(LogLevel::Info, &format!("worker {} of {}: waiting for the learner's policy on {}", c.worker_index, c.workers, topics::POLICY_WEIGHTS));
+    let summary = run_rollout(c, &name, &mut io).map_err(|e| format!("{e:#}"))?;
+    io.node.log(
+        LogLevel::Info,
+        &format!(
+            "done: {} batches, {} env-steps in {:.1} s ({:.0} env-steps/s); first policy version {}",
+            summary.batches,
+            summary.env_steps,
+            summary.wall_s,
+            summary.env_steps as f64 / summary.wall_s.max(1e-9),
+            summary.first_version.map(|v| v.to_string()).unwrap_or_else(|| "-".into())
+        ),
+    );
+    Ok(summary)
+}
+
+/// `learner_node`'s `main`.
+pub fn learner_main(argv: Vec<String>) -> Result<(), String> {
+    run_learner_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
+}
+
+/// The learner node on network `net` until the budget is reached or `stop` is set (then it saves a
+/// checkpoint to resume from).
+pub fn run_learner_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<TrainSummary, String> {
+    let command_line = std::iter::once(LEARNER_NODE.to_string()).chain(argv.iter().cloned()).collect::<Vec<_>>().join(" ");
+    let s = magscan_ros::startup_with(LEARNER_NODE, argv, LearnerNodeConfig::default(), net)?;
+    s.config.task.load().map_err(|e| format!("{e:#}"))?;
+    let node = RosNode::new(LEARNER_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let mut io = LearnerDds::new(node, stop)?;
+    io.node.log(LogLevel::Info, &format!("learner: {} worker(s) expected, writing {}", s.config.workers, s.config.out));
+    let summary = run_learner(&s.config, &command_line, &mut io).map_err(|e| format!("{e:#}"))?;
+    io.node.log(LogLevel::Info, &format!("{} (in {})", summary.line(), s.config.out));
+    Ok(summary)
+}
