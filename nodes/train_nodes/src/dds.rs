@@ -36,7 +36,13 @@ pub struct WorkerDds {
     batches: Publisher<RolloutBatch>,
     waiter: Waiter,
     stop: Arc<AtomicBool>,
+    /// The first policy has been taken (see [`WorkerIo::weights`]).
+    started: bool,
 }
+
+/// A late worker's first policy: the learner's history arrives over several datagrams, so the
+/// worker takes the newest that came until none came for this long.
+const HISTORY_SETTLE: Duration = Duration::from_millis(100);
 
 impl WorkerDds {
     /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
@@ -45,7 +51,7 @@ impl WorkerDds {
         let batches = node.publisher::<RolloutBatch>(topics::ROLLOUTS, qos::ROLLOUTS)?;
         let mut waiter = Waiter::new()?;
         waiter.register(&mut weights)?;
-        Ok(WorkerDds { node, weights, batches, waiter, stop })
+        Ok(WorkerDds { node, weights, batches, waiter, stop, started: false })
     }
 }
 
@@ -54,10 +60,25 @@ impl WorkerIo for WorkerDds {
         if self.stop.load(Ordering::SeqCst) {
             return Recv::Stopped;
         }
-        let mut newest = drain(&self.weights).pop();
+        let newest_of = |v: Vec<PolicyWeights>| v.into_iter().max_by_key(|w| w.version);
+        let mut newest = newest_of(drain(&self.weights));
         if newest.is_none() && !timeout.is_zero() {
             self.waiter.wait(timeout);
-            newest = drain(&self.weights).pop();
+            newest = newest_of(drain(&self.weights));
+        }
+        if newest.is_some() && !self.started {
+            // Joining a running learner: its transient-local history (older versions too, until the
+            // writer cleans its cache) is still arriving; act on the newest of it.
+            self.started = true;
+            let t0 = Instant::now();
+            loop {
+                self.waiter.wait(HISTORY_SETTLE);
+                let more = drain(&self.weights);
+                if more.is_empty() || t0.elapsed() > Duration::from_secs(2) {
+                    break;
+                }
+                newest = newest_of(more.into_iter().chain(newest).collect());
+            }
         }
         match newest {
             Some(w) => Recv::Got(w),
