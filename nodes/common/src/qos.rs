@@ -58,8 +58,13 @@ pub const TF_STATIC: QosProfile = latched(1);
 pub const EPISODE: QosProfile = latched(10);
 /// /training/policy_weights: reliable, transient local, depth 1 (a late worker gets the newest policy).
 pub const POLICY_WEIGHTS: QosProfile = latched(1);
-/// /training/rollouts: reliable, volatile, 16 (batches are large; a PPO round has one per worker).
-pub const ROLLOUTS: QosProfile = reliable(16);
+/// /training/rollouts: reliable, volatile, keep-all. Keep-last would let a busy learner's reader drop
+/// batches silently (its depth counts every worker's samples of the keyless topic together); keep-all
+/// keeps each until the learner takes it, and the workers' own pacing bounds how many wait.
+pub const ROLLOUTS: QosProfile = QosProfile::subscription_default()
+    .reliability(Reliability::Reliable { when_full: RELIABLE_BLOCK })
+    .durability(Durability::Volatile)
+    .history(History::KeepAll);
 
 #[cfg(test)]
 mod tests {

@@ -15,11 +15,13 @@
 //!   long as observation normalisation is off: with it on, workers normalise with the statistics of
 //!   the version they act with while in-process training updates them every step.
 //! * **SAC is asynchronous.** Workers stream batches of `steps_per_batch` steps made with the newest
-//!   weights they have, at most `max_batches_ahead` per version. The learner ingests every time step
-//!   of every batch as in-process SAC would (replay buffer, updates due by `steps_per_update`) and
-//!   publishes new weights every `publish_every` updates (K), and at least once a second while data
-//!   comes in. K trades how far the workers' policy lags the learner's (in updates) against the bytes
-//!   sent: K = 1 is closest to in-process SAC.
+//!   weights they have, each at most `max_batches_ahead` batches ahead of its share of the steps the
+//!   learner has consumed (the weights carry that count), so together they produce what the learner
+//!   takes at its update-to-data ratio. The learner ingests every time step of every batch as
+//!   in-process SAC would (replay buffer, updates due by `steps_per_update`) and publishes new weights
+//!   every `publish_every` updates (K), when it is idle, and at least once a second. K trades how far
+//!   the workers' policy lags the learner's (up to K updates) against bytes and serialisation: K = 1
+//!   is closest to in-process SAC.
 //! * **Faults.** A worker silent for `worker_timeout` is dropped (logged, counted in the CSV column
 //!   `workers_dropped`); its environments leave the rollout. A worker that appears late gets the
 //!   current weights (the topic is transient local) and is counted from its first batch. A learner
@@ -127,6 +129,8 @@ pub struct WorkerSummary {
     pub first_version: Option<u64>,
     /// Wall time, s.
     pub wall_s: f64,
+    /// Of it, waiting for weights, s.
+    pub waiting_s: f64,
 }
 
 /// Runs `f` on a one-thread rayon pool of its own: network arithmetic gets the single compute
@@ -167,7 +171,10 @@ fn ppo_worker<E: Environment>(mut venv: VecEnv<E>, behavior: &Behavior, o: &Work
     let mut obs = venv.reset_all();
     let mut served: Option<RolloutBatch> = None;
     loop {
-        let w = match io.weights(Duration::from_millis(200)) {
+        let t_wait = Instant::now();
+        let received = io.weights(Duration::from_millis(200));
+        summary.waiting_s += t_wait.elapsed().as_secs_f64();
+        let w = match received {
             Recv::Got(w) => w,
             Recv::Timeout => continue,
             Recv::Stopped => break,
@@ -248,13 +255,22 @@ fn sac_worker<E: Environment>(mut venv: VecEnv<E>, o: &WorkerOptions, io: &mut i
     let started = Instant::now();
     let mut summary = WorkerSummary::default();
     let mut obs = venv.reset_all();
-    let m = venv.len();
+    let m = venv.len() as u64;
+    let batch_steps = o.steps_per_batch as u64 * m;
     let mut explorer: Option<SacExplorer> = None;
-    let (mut version, mut base_step, mut since, mut ahead) = (0u64, 0u64, 0u64, 0usize);
+    // Pacing: this worker's steps may run ahead of its share of what the learner has consumed by at
+    // most `max_batches_ahead` batches, so the workers together produce what the learner takes (the
+    // learner's reader also holds only so many samples; RustDDS keeps 64 per topic by default).
+    let (mut version, mut learner_step, mut produced) = (0u64, 0u64, 0u64);
+    let share_of = |step: u64| step * m / o.share.total as u64;
     loop {
-        // Block only while there is nothing to act with or the batch budget of this version is spent.
-        let wait = if explorer.is_none() || ahead >= o.max_batches_ahead { Duration::from_millis(200) } else { Duration::ZERO };
-        match io.weights(wait) {
+        let budget = share_of(learner_step) + o.max_batches_ahead as u64 * batch_steps;
+        let may_produce = explorer.is_some() && produced + batch_steps <= budget;
+        let wait = if may_produce { Duration::ZERO } else { Duration::from_millis(200) };
+        let t_wait = Instant::now();
+        let received = io.weights(wait);
+        summary.waiting_s += t_wait.elapsed().as_secs_f64();
+        match received {
             Recv::Got(w) => {
                 if w.checkpoint.is_empty() {
                     break;
@@ -264,29 +280,34 @@ fn sac_worker<E: Environment>(mut venv: VecEnv<E>, o: &WorkerOptions, io: &mut i
                     Some(e) => e.set_weights(&ck)?,
                     None => explorer = Some(SacExplorer::new(&ck, o.noise_seed)?),
                 }
+                if summary.first_version.is_none() || w.step < learner_step {
+                    // First weights, or a learner resumed from an earlier step: count from its step.
+                    produced = share_of(w.step);
+                }
                 summary.first_version.get_or_insert(w.version);
-                (version, base_step, since, ahead) = (w.version, w.step, 0, 0);
+                (version, learner_step) = (w.version, w.step);
+                continue;
             }
             Recv::Timeout => {}
             Recv::Stopped => break,
         }
-        let Some(e) = explorer.as_mut().filter(|_| ahead < o.max_batches_ahead) else { continue };
+        let Some(e) = explorer.as_mut().filter(|_| may_produce) else { continue };
         let mut b = new_batch(o, version, o.steps_per_batch, venv.obs_dim(), venv.action_dim());
         for t in 0..o.steps_per_batch {
-            let actions = e.act(&obs, base_step + since);
+            // The run's step as this worker sees it (its production scaled up to all environments).
+            let actions = e.act(&obs, produced * o.share.total as u64 / m);
             let results = venv.step(&actions);
             for (j, r) in results.iter().enumerate() {
-                push_step(&mut b, t * m + j, &obs[j], &actions[j], r);
+                push_step(&mut b, t * m as usize + j, &obs[j], &actions[j], r);
             }
-            since += m as u64;
+            produced += m;
             obs = results.into_iter().map(|r| r.step.obs).collect();
         }
         b.next_observations = obs.concat();
         b.episode_counts = venv.episode_counts().to_vec();
-        summary.env_steps += (o.steps_per_batch * m) as u64;
+        summary.env_steps += batch_steps;
         io.publish(&b)?;
         summary.batches += 1;
-        ahead += 1;
     }
     summary.wall_s = started.elapsed().as_secs_f64();
     Ok(summary)
@@ -303,6 +324,39 @@ pub struct LearnerOptions {
     pub worker_timeout: Duration,
     /// SAC: publish new weights every this many updates (K).
     pub publish_every: u64,
+}
+
+/// Where the learner's wall time went, and what it received (logged at the end of a run; the
+/// README's scaling figures come from it).
+#[derive(Clone, Debug, Default)]
+pub struct LearnerTimes {
+    /// Waiting for batches, s.
+    pub waiting_s: f64,
+    /// Gradient updates (PPO: the whole update; SAC: ingest with the updates due), s.
+    pub updating_s: f64,
+    /// Batches taken.
+    pub batches: u64,
+    /// Environment steps in them.
+    pub env_steps: u64,
+    /// Updates made (PPO: rounds; SAC: gradient steps).
+    pub updates: u64,
+}
+
+impl LearnerTimes {
+    /// One line for the log.
+    pub fn line(&self, wall_s: f64) -> String {
+        format!(
+            "learner time: {:.1} s waiting for batches, {:.1} s in {} updates ({:.2} ms each), {:.1} s booking; {} batches, {} env-steps ({:.0} env-steps/s of learner time besides waiting)",
+            self.waiting_s,
+            self.updating_s,
+            self.updates,
+            1e3 * self.updating_s / self.updates.max(1) as f64,
+            (wall_s - self.waiting_s - self.updating_s).max(0.0),
+            self.batches,
+            self.env_steps,
+            self.env_steps as f64 / (wall_s - self.waiting_s).max(1e-9),
+        )
+    }
 }
 
 /// The distributed learner's part of a checkpoint's training state.
@@ -432,6 +486,7 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
     let max_steps = behavior.max_steps;
     let mut step = progress.start_step;
     let steps_per_env = ppo.steps_per_env();
+    let (started, mut times) = (Instant::now(), LearnerTimes::default());
     // Workers known by their first environment; the first round waits for `lo.workers` of them.
     let mut known: BTreeSet<u32> = BTreeSet::new();
     let mut first_round = true;
@@ -443,8 +498,9 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
         }
         let acting_norm = ppo.norm().clone();
         let version = state.version;
-        io.publish(&weights_msg(&ppo.worker_checkpoint(meta(behavior, opts, obs_dim, act_dim, step)), version, step)?)?;
-        let waited = Instant::now();
+        let weights = weights_msg(&ppo.worker_checkpoint(meta(behavior, opts, obs_dim, act_dim, step)), version, step)?;
+        io.publish(&weights)?;
+        let (waited, mut published) = (Instant::now(), Instant::now());
         let timeout = if first_round { lo.start_timeout } else { lo.worker_timeout };
         let mut got: BTreeMap<u32, RolloutBatch> = BTreeMap::new();
         let mut logged_wait = Instant::now();
@@ -453,7 +509,10 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
             if complete || (waited.elapsed() >= timeout && !got.is_empty()) {
                 break;
             }
-            match io.batch(Duration::from_millis(50)) {
+            let t_wait = Instant::now();
+            let received = io.batch(Duration::from_millis(50));
+            times.waiting_s += t_wait.elapsed().as_secs_f64();
+            match received {
                 Recv::Got(b) => {
                     if let Err(e) = validate(&b, obs_dim, act_dim, n_total).and_then(|_| {
                         anyhow::ensure!(b.steps as usize == steps_per_env && !b.log_probs.is_empty(), "batch from {}: not a PPO rollout of {steps_per_env} steps", b.worker);
@@ -477,6 +536,12 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
                     }
                 }
                 Recv::Timeout => {
+                    // A batch lost on the way (reliable DDS still loses a burst's sample now and then):
+                    // the same version again makes a worker that served it send its batch again.
+                    if published.elapsed() >= lo.worker_timeout / 4 {
+                        io.publish(&weights)?;
+                        published = Instant::now();
+                    }
                     if got.is_empty() && logged_wait.elapsed() >= Duration::from_secs(10) {
                         io.log(&format!("waiting for rollouts of version {version}"));
                         logged_wait = Instant::now();
@@ -499,6 +564,8 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
             }
         }
         first_round = false;
+        times.batches += got.len() as u64;
+        times.env_steps += got.values().map(|b| u64::from(b.steps) * u64::from(b.num_envs)).sum::<u64>();
         // Per environment, the worker's steps; then the steps booked in the in-process order.
         let mut rollout: Vec<Option<EnvRollout>> = vec![None; n_total];
         let mut per_step: Vec<Vec<(usize, BatchedStep, Vec<f32>)>> = vec![Vec::new(); steps_per_env];
@@ -545,9 +612,12 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
                 }
                 ppo.ingest_rollout(&rollout, &acting_norm, step);
             } else if last {
+                let t_update = Instant::now();
                 if let Some(u) = ppo.ingest_rollout(&rollout, &acting_norm, step) {
                     progress.add_update(&u);
+                    times.updates += 1;
                 }
+                times.updating_s += t_update.elapsed().as_secs_f64();
                 state.version += 1;
             }
             progress.summarise_if_due(step, ppo.learning_rate(step), &[live.clone(), state.workers_dropped.to_string()])?;
@@ -564,8 +634,8 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
     if let Err(e) = io.publish(&finished_msg(state.version, step)) {
         io.log(&format!("cannot tell the workers that training is over: {e:#}"));
     }
-    let ck = progress.checkpoint(&ppo, step, base_seed, &counts);
-    let mut ck = ck;
+    io.log(&times.line(started.elapsed().as_secs_f64()));
+    let mut ck = progress.checkpoint(&ppo, step, base_seed, &counts);
     resume::set_distributed(&mut ck, serde_json::to_value(&state).expect("plain data serialises"));
     progress.finish(ck, step, stopped)
 }
@@ -596,13 +666,19 @@ fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
     // Worker name → when it last delivered.
     let mut alive: BTreeMap<String, Instant> = BTreeMap::new();
     let mut stopped = false;
+    let (started, mut times) = (Instant::now(), LearnerTimes::default());
     while step < max_steps {
         if interrupted() {
             stopped = true;
             break;
         }
-        match io.batch(Duration::from_millis(50)) {
+        let t_wait = Instant::now();
+        let received = io.batch(Duration::from_millis(50));
+        times.waiting_s += t_wait.elapsed().as_secs_f64();
+        match received {
             Recv::Got(b) => {
+                times.batches += 1;
+                times.env_steps += u64::from(b.steps) * u64::from(b.num_envs);
                 if let Err(e) = validate(&b, obs_dim, act_dim, n_total) {
                     io.log(&format!("dropped a batch: {e:#}"));
                     continue;
@@ -623,9 +699,12 @@ fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
                     let obs: Vec<Vec<f32>> = rows.iter().map(|r| r.1.clone()).collect();
                     let actions: Vec<Vec<f32>> = rows.iter().map(|r| r.2.clone()).collect();
                     let steps: Vec<BatchedStep> = rows.into_iter().map(|r| r.0).collect();
+                    let (t_update, before) = (Instant::now(), sac.updates_done());
                     if let Some(u) = sac.ingest(&obs, &actions, &steps, step) {
                         progress.add_update(&u);
                     }
+                    times.updates += sac.updates_done() - before;
+                    times.updating_s += t_update.elapsed().as_secs_f64();
                     progress.summarise_if_due(step, sac.learning_rate(step), &extra(&alive, &state))?;
                     if progress.checkpoint_due(step) {
                         save_checkpoint(&progress, &sac, step, base_seed, &counts, &state, opts)?;
@@ -640,7 +719,13 @@ fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
                 }
                 progress.show(step);
             }
-            Recv::Timeout => {}
+            Recv::Timeout => {
+                // Idle: the workers wait for a newer step count before producing more.
+                if step > published_step && step < max_steps {
+                    state.version = publish(&sac, step, io)?;
+                    (published_at, published_step) = (Instant::now(), step);
+                }
+            }
             Recv::Stopped => {
                 stopped = true;
                 break;
@@ -660,6 +745,7 @@ fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
     if let Err(e) = io.publish(&finished_msg(state.version, step)) {
         io.log(&format!("cannot tell the workers that training is over: {e:#}"));
     }
+    io.log(&times.line(started.elapsed().as_secs_f64()));
     let mut ck = progress.checkpoint(&sac, step, base_seed, &counts);
     resume::set_distributed(&mut ck, serde_json::to_value(&state).expect("plain data serialises"));
     progress.finish(ck, step, stopped)

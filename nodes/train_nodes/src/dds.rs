@@ -1,7 +1,7 @@
 //! The ROS 2 transport of the training nodes: the learner publishes `PolicyWeights` on
 //! [`topics::POLICY_WEIGHTS`] (reliable, transient local, depth 1: a worker that starts late, and
 //! every worker after a learner restart, gets the newest policy); workers publish `RolloutBatch` on
-//! [`topics::ROLLOUTS`] (reliable, volatile, depth 16), each batch only once the learner's
+//! [`topics::ROLLOUTS`] (reliable, volatile, keep-all), each batch only once the learner's
 //! subscription is matched, so discovery never loses one.
 
 use std::collections::VecDeque;
@@ -163,11 +163,13 @@ pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop
     io.node.log(
         LogLevel::Info,
         &format!(
-            "done: {} batches, {} env-steps in {:.1} s ({:.0} env-steps/s); first policy version {}",
+            "done: {} batches, {} env-steps in {:.1} s ({:.0} env-steps/s; {:.1} s of it waiting for weights, {:.0} env-steps/s besides); first policy version {}",
             summary.batches,
             summary.env_steps,
             summary.wall_s,
             summary.env_steps as f64 / summary.wall_s.max(1e-9),
+            summary.waiting_s,
+            summary.env_steps as f64 / (summary.wall_s - summary.waiting_s).max(1e-9),
             summary.first_version.map(|v| v.to_string()).unwrap_or_else(|| "-".into())
         ),
     );
