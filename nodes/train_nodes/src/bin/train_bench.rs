@@ -1,9 +1,10 @@
 //! `train_bench [--batches N]`: the learner's ingest limit over loopback DDS. A worker endpoint and a
 //! learner endpoint (the nodes' own transport, `train_nodes::dds`) in one process exchange synthetic
-//! `RolloutBatch`es of the sizes distributed training sends; prints bytes per batch and the median of
-//! five runs of batches/s and MB/s. Domain from ROS_DOMAIN_ID (loopback unless the environment opens it).
+//! `RolloutBatch`es of the sizes distributed training sends, at most 32 unread at a time (as the
+//! workers pace themselves); prints bytes per batch, the median of five runs of batches/s and MB/s,
+//! and any batch lost. Domain from ROS_DOMAIN_ID (loopback unless the environment opens it).
 
-use std::sync::atomic::AtomicBool;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
@@ -11,6 +12,10 @@ use magscan_msgs::{RolloutBatch, RosMessage};
 use magscan_policy::distributed::{LearnerIo, Recv, WorkerIo};
 use magscan_ros::{NetworkConfig, RosArgs, RosNode};
 use train_nodes::dds::{LearnerDds, WorkerDds};
+
+/// Batches sent but not yet taken, at most (RustDDS's reader keeps 64 samples of a topic unless the
+/// QoS sets resource limits; a burst beyond that loses the oldest).
+const MAX_IN_FLIGHT: usize = 32;
 
 /// A batch of `m` environments × `t` steps (PPO arrays when `ppo`), an episode ending every 200 steps.
 fn synthetic(m: usize, t: usize, od: usize, ad: usize, ppo: bool) -> RolloutBatch {
@@ -70,9 +75,14 @@ fn main() -> Result<(), String> {
         for round in 0..6 {
             worker.publish(&batch).map_err(|e| e.to_string())?;
             while !matches!(learner.batch(Duration::from_secs(5)), Recv::Got(_)) {}
+            let received = AtomicUsize::new(0);
             let (got, secs) = std::thread::scope(|s| {
                 let h = s.spawn(|| {
-                    for _ in 0..batches {
+                    for sent in 0..batches {
+                        // At most MAX_IN_FLIGHT unread batches, as the workers' pacing keeps it.
+                        while sent - received.load(Ordering::SeqCst) >= MAX_IN_FLIGHT {
+                            std::thread::yield_now();
+                        }
                         worker.publish(&batch).expect("publish");
                     }
                 });
@@ -81,6 +91,7 @@ fn main() -> Result<(), String> {
                 while got < batches && last.elapsed() < Duration::from_secs(3) {
                     if let Recv::Got(_) = learner.batch(Duration::from_millis(100)) {
                         got += 1;
+                        received.store(got, Ordering::SeqCst);
                         last = Instant::now();
                     }
                 }
