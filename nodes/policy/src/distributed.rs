@@ -137,12 +137,7 @@ pub struct WorkerSummary {
 /// thread it gets in process ([`crate::on_compute_thread`]; the same bits), and a worker and a
 /// learner in one process (tests) do not queue behind each other.
 fn on_own_compute_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
-    rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .thread_name(|_| "magscan-nn".into())
-        .build()
-        .expect("a one-thread rayon pool always builds")
-        .install(f)
+    crate::compute_pool().install(f)
 }
 
 /// Runs a rollout worker on `envs` (its share, in order) until the learner says training is over
@@ -368,6 +363,16 @@ struct LearnerState {
     workers_dropped: u64,
 }
 
+impl LearnerState {
+    /// The state a resumed checkpoint carries (a fresh one for a new run or an in-process checkpoint).
+    fn of(resumed: Option<&Checkpoint>) -> anyhow::Result<LearnerState> {
+        Ok(match resumed {
+            Some(ck) => resume::get_distributed(ck)?.unwrap_or_default(),
+            None => LearnerState::default(),
+        })
+    }
+}
+
 /// Checks that a batch is well formed for this run; the error is one line naming the problem.
 pub fn validate(b: &RolloutBatch, obs_dim: usize, act_dim: usize, n_total: usize) -> anyhow::Result<()> {
     let (m, t) = (b.num_envs as usize, b.steps as usize);
@@ -478,10 +483,7 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
         Some(ck) => Ppo::from_checkpoint(ck, behavior, h, n_total, behavior.env_settings.seed)?,
         None => Ppo::new(behavior, h, obs_dim, act_dim, n_total, behavior.env_settings.seed),
     };
-    let mut state: LearnerState = match &resumed {
-        Some(ck) => resume::get_distributed(ck)?.unwrap_or_default(),
-        None => LearnerState::default(),
-    };
+    let mut state = LearnerState::of(resumed.as_ref())?;
     let mut counts = episode_counts.unwrap_or_else(|| vec![0; n_total]);
     let max_steps = behavior.max_steps;
     let mut step = progress.start_step;
@@ -649,10 +651,7 @@ fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
         None => Sac::new(behavior, h, obs_dim, act_dim, behavior.env_settings.seed),
     };
     sac.begin_at(progress.start_step);
-    let mut state: LearnerState = match &resumed {
-        Some(ck) => resume::get_distributed(ck)?.unwrap_or_default(),
-        None => LearnerState::default(),
-    };
+    let mut state = LearnerState::of(resumed.as_ref())?;
     let mut counts = episode_counts.unwrap_or_else(|| vec![0; n_total]);
     let max_steps = behavior.max_steps;
     let mut step = progress.start_step;

@@ -82,12 +82,14 @@ pub trait Algorithm {
 /// simulator).
 pub fn on_compute_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
     static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
-    POOL.get_or_init(|| {
-        rayon::ThreadPoolBuilder::new()
-            .num_threads(1)
-            .thread_name(|_| "magscan-nn".into())
-            .build()
-            .expect("a one-thread rayon pool always builds")
-    })
-    .install(f)
+    POOL.get_or_init(compute_pool).install(f)
+}
+
+/// A one-thread rayon pool for network arithmetic (see [`on_compute_thread`]).
+pub fn compute_pool() -> rayon::ThreadPool {
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .thread_name(|_| "magscan-nn".into())
+        .build()
+        .expect("a one-thread rayon pool always builds")
 }

@@ -165,6 +165,20 @@ pub struct PpoNets {
     pub critic: Mlp,
 }
 
+impl PpoNets {
+    /// The networks stored in a checkpoint, on the training device.
+    fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior) -> anyhow::Result<PpoNets> {
+        let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
+        let device = networks::train_device();
+        let act = behavior.network_settings.activation;
+        Ok(PpoNets {
+            actor: Mlp::import(&ck.get_layers("actor", o, a)?, act, &device),
+            log_std: Param::from_tensor(Tensor::from_data(TensorData::new(ck.get("actor.log_std", &[a])?, [a]), &device)),
+            critic: Mlp::import(&ck.get_layers("critic", o, 1)?, act, &device),
+        })
+    }
+}
+
 /// One stored step of one environment.
 #[derive(Clone, Debug)]
 struct Record {
@@ -293,13 +307,7 @@ impl Ppo {
     /// exactly; an older checkpoint without one starts with a fresh optimizer.
     pub fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior, h: &PpoHyperparameters, n_envs: usize, seed: u64) -> anyhow::Result<Self> {
         let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
-        let device = networks::train_device();
-        let act = behavior.network_settings.activation;
-        let nets = PpoNets {
-            actor: Mlp::import(&ck.get_layers("actor", o, a)?, act, &device),
-            log_std: Param::from_tensor(Tensor::from_data(TensorData::new(ck.get("actor.log_std", &[a])?, [a]), &device)),
-            critic: Mlp::import(&ck.get_layers("critic", o, 1)?, act, &device),
-        };
+        let nets = PpoNets::from_checkpoint(ck, behavior)?;
         let Some(state) = resume::get_part::<PpoState>(ck, true)? else {
             return Ok(Self::with_nets(behavior, h, nets, ck.norm.clone(), o, a, n_envs, seed));
         };
@@ -473,13 +481,7 @@ impl Ppo {
     /// A rollout worker's PPO (acting only) for `n_total` environments, from [`Ppo::worker_checkpoint`].
     pub fn for_worker(ck: &Checkpoint, behavior: &Behavior, h: &PpoHyperparameters, n_total: usize) -> anyhow::Result<Self> {
         let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
-        let device = networks::train_device();
-        let act = behavior.network_settings.activation;
-        let nets = PpoNets {
-            actor: Mlp::import(&ck.get_layers("actor", o, a)?, act, &device),
-            log_std: Param::from_tensor(Tensor::from_data(TensorData::new(ck.get("actor.log_std", &[a])?, [a]), &device)),
-            critic: Mlp::import(&ck.get_layers("critic", o, 1)?, act, &device),
-        };
+        let nets = PpoNets::from_checkpoint(ck, behavior)?;
         let state = resume::get_part::<PpoState>(ck, true)?.ok_or_else(|| anyhow::anyhow!("policy weights lack the sampling RNG"))?;
         let mut ppo = Self::with_nets(behavior, h, nets, ck.norm.clone(), o, a, n_total, behavior.env_settings.seed);
         ppo.rng = state.rng.restore()?;
