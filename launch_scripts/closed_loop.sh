@@ -4,7 +4,7 @@
 #
 #   launch_scripts/closed_loop.sh [--policy CKPT|random|lawnmower] [--seed S] [--mode lockstep|realtime]
 #                                 [--rate F] [--bag DIR] [--steps N] [--action-mode mean|sample[:SEED]]
-#                                 [--map-period S]
+#                                 [--map-period S] [--namespace NS]
 # Defaults: the shipped policy named in nodes/policy/trained/MAIN_POLICY acting by sampling (sample:0, ML-Agents' default inference; `mean` for the
 # deterministic action; scripted policies only have `mean`), seed 0, lock-step, /coverage/map every 10 s
 # of sim time when recording (--bag), else the sim's default.
@@ -14,7 +14,7 @@ source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 POLICY="lawnmower"
 MAIN_POLICY="$REPO/nodes/policy/trained/$(cat "$REPO/nodes/policy/trained/MAIN_POLICY")/policy.safetensors"
 [ -f "$MAIN_POLICY" ] && POLICY="$MAIN_POLICY"
-SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=""; MAP_PERIOD=""
+SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=""; MAP_PERIOD=""; NS=()
 usage() { sed -n 2,10p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [ $# -gt 0 ]; do
     case "$1" in
@@ -26,6 +26,7 @@ while [ $# -gt 0 ]; do
         --steps) STEPS="${2:?--steps needs a value}"; shift 2 ;;
         --action-mode) ACTION_MODE="${2:?--action-mode needs a value}"; shift 2 ;;
         --map-period) MAP_PERIOD="${2:?--map-period needs a value}"; shift 2 ;;
+        --namespace) [ -n "${2:-}" ] || { echo "closed_loop.sh: --namespace needs a value" >&2; exit 2; }; NS=(-r "__ns:=/${2#/}"); shift 2 ;;
         -h|--help) usage ;;
         *) echo "closed_loop.sh: unknown option $1" >&2; usage ;;
     esac
@@ -48,13 +49,13 @@ build_nodes "${PKGS[@]}"
 case "$POLICY" in random|lawnmower|constant:*) ;; *) [ -f "$POLICY" ] || { echo "closed_loop.sh: policy checkpoint $POLICY not found" >&2; exit 1; } ;; esac
 
 if [ -n "$BAG" ]; then
-    start_node recorder_node "$BIN/recorder_node" --ros-args -p "bag:=$BAG"
+    start_node recorder_node "$BIN/recorder_node" --ros-args "${NS[@]}" -p "bag:=$BAG"
     # The sim waits until the recorder has subscribed to every topic before its first sample.
     SIM_EXTRA+=(-p "wait_for_subscribers:=true")
 fi
-start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p "mode:=$MODE"
-start_node policy_node "$BIN/policy_node" --ros-args -p "mode:=$MODE" -p "policy:=$POLICY" -p "action_mode:=$ACTION_MODE"
-start_node sim_node "$BIN/sim_node" --ros-args -p "mode:=$MODE" -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS" "${SIM_EXTRA[@]}"
+start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args "${NS[@]}" -p "mode:=$MODE"
+start_node policy_node "$BIN/policy_node" --ros-args "${NS[@]}" -p "mode:=$MODE" -p "policy:=$POLICY" -p "action_mode:=$ACTION_MODE"
+start_node sim_node "$BIN/sim_node" --ros-args "${NS[@]}" -p "mode:=$MODE" -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS" "${SIM_EXTRA[@]}"
 # Echo the sim's coverage lines as they come.
 tail -n +1 -f "$LOG_DIR/sim_node.out" --pid "${PIDS[-1]}" &
 TAIL=$!

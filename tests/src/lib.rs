@@ -40,17 +40,28 @@ pub struct Graph {
     pub net: NetworkConfig,
     stop: Arc<AtomicBool>,
     threads: Vec<(NodeKind, JoinHandle<NodeResult>)>,
+    /// `-r __ns:=` of every node, if set.
+    namespace: Option<String>,
 }
 
 impl Graph {
     /// An empty graph on `domain` (loopback only).
     pub fn new(domain: u16) -> Graph {
-        Graph { net: NetworkConfig::loopback(domain), stop: Arc::new(AtomicBool::new(false)), threads: Vec::new() }
+        Graph { net: NetworkConfig::loopback(domain), stop: Arc::new(AtomicBool::new(false)), threads: Vec::new(), namespace: None }
+    }
+
+    /// Every node of the graph started in namespace `ns` (`-r __ns:=ns`).
+    pub fn in_namespace(mut self, ns: &str) -> Graph {
+        self.namespace = Some(ns.to_string());
+        self
     }
 
     /// Starts a node with `--ros-args` `params` (`name:=value` strings).
     pub fn start(&mut self, kind: NodeKind, params: &[String]) {
         let mut argv = vec!["--ros-args".to_string()];
+        if let Some(ns) = &self.namespace {
+            argv.extend(["-r".to_string(), format!("__ns:={ns}")]);
+        }
         for p in params {
             argv.push("-p".to_string());
             argv.push(p.clone());

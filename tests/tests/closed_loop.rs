@@ -36,6 +36,32 @@ fn lockstep_over_dds_reproduces_the_in_process_rollout_bit_for_bit() {
     assert!(trace.last().unwrap() > &trace[0], "the capsule should have seen more of the wall");
 }
 
+#[test]
+fn two_closed_loops_in_two_namespaces_on_one_domain_each_equal_their_in_process_rollout() {
+    // Topics are relative, so `-r __ns:=/a` moves every topic of a loop (its /clock, /tf and
+    // /episode too) under /a; two loops with different seeds share domain 65 without cross-talk.
+    let steps = 600;
+    let (_, act, pol) = lockstep_params(steps);
+    let graphs: Vec<(u64, Graph)> = [("/a", 7u64), ("/b", 8u64)]
+        .into_iter()
+        .map(|(ns, seed)| {
+            let mut g = Graph::new(65).in_namespace(ns);
+            let sim: Vec<String> = vec!["mode:=lockstep".into(), format!("steps:={steps}"), format!("seed:={seed}"), "coverage_map_period_s:=0.0".into(), "publish_mesh:=false".into()];
+            g.start(NodeKind::Sim, &sim);
+            g.start(NodeKind::Actuator, &act);
+            g.start(NodeKind::Policy, &pol);
+            (seed, g)
+        })
+        .collect();
+    for (seed, g) in graphs {
+        let results = g.finish(Duration::from_secs(120));
+        let dds = sim_summaries(&results);
+        assert_eq!(dds.len(), 1, "namespace of seed {seed}");
+        let reference = in_process_rollout(&WorldConfig::default(), seed, steps, POLICY);
+        assert_same_trace(&dds[0].coverage_trace, &reference.coverage_trace);
+    }
+}
+
 fn assert_same_trace(dds: &[f64], reference: &[f64]) {
     for (k, (a, b)) in dds.iter().zip(reference).enumerate() {
         assert_eq!(a.to_bits(), b.to_bits(), "coverage differs at step {k}: DDS {a} vs in-process {b}");

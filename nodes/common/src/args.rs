@@ -126,18 +126,21 @@ impl RosArgs {
         named.or(plain).map(|(_, l)| *l).unwrap_or(ros2_client::log::LogLevel::Info)
     }
 
-    /// The topic name after remapping for node `node_name` (exact-match rules, as rcl applies them;
-    /// the first matching rule wins).
-    pub fn remap_topic(&self, node_name: &str, topic: &str) -> String {
+    /// The fully qualified name of topic `topic` for node `node_name` in `namespace`, as rcl
+    /// resolves it: a relative name (`capsule/odom`) goes under the namespace, `~/x` under the node
+    /// (`/ns/node/x`), an absolute one stays; then the first remap rule whose `from`, resolved the
+    /// same way, equals it replaces it with its `to`, also resolved.
+    pub fn resolve_topic(&self, node_name: &str, namespace: &str, topic: &str) -> String {
+        let fqn = resolve_name(node_name, namespace, topic);
         for (prefix, from, to) in &self.remaps {
             if prefix.as_deref().is_some_and(|p| p != node_name) {
                 continue;
             }
-            if from == topic || (from.trim_start_matches('/') == topic.trim_start_matches('/') && !from.starts_with('~')) {
-                return to.clone();
+            if resolve_name(node_name, namespace, from) == fqn {
+                return resolve_name(node_name, namespace, to);
             }
         }
-        topic.to_string()
+        fqn
     }
 
     /// All parameters for node `node_name` in `namespace`: params files first (in order; `/**` and
@@ -154,7 +157,7 @@ impl RosArgs {
                 .ok_or_else(|| format!("--params-file {}: top level must be a mapping of node names", file.display()))?;
             let fqn = format!("{}/{}", namespace.trim_end_matches('/'), node_name);
             for (key, section) in obj {
-                let matches = key == "/**" || key == node_name || key == &fqn || key == &format!("/{node_name}");
+                let matches = key == "/**" || key == node_name || key == &fqn || key == &format!("/{node_name}") || key == &format!("/**/{node_name}");
                 if !matches {
                     continue;
                 }
@@ -168,6 +171,18 @@ impl RosArgs {
             map.insert(name.clone(), value.clone());
         }
         Ok(map)
+    }
+}
+
+/// `name` resolved for node `node` in namespace `ns` (ROS 2 name resolution, without substitutions).
+pub fn resolve_name(node: &str, ns: &str, name: &str) -> String {
+    let ns = ns.trim_end_matches('/');
+    if name.starts_with('/') {
+        name.to_string()
+    } else if let Some(private) = name.strip_prefix('~') {
+        format!("{ns}/{node}/{}", private.trim_start_matches('/'))
+    } else {
+        format!("{ns}/{name}")
     }
 }
 
@@ -247,15 +262,27 @@ mod tests {
         assert_eq!(a.params[3], ("v".into(), json!([1, 2])));
         assert_eq!(a.namespace.as_deref(), Some("/robot"));
         assert_eq!(a.node_name.as_deref(), Some("sim2"));
-        assert_eq!(a.remap_topic("sim_node", "/capsule/odom"), "/odom");
-        assert_eq!(a.remap_topic("sim_node", "/coverage"), "/coverage");
+        assert_eq!(a.resolve_topic("sim2", "/robot", "capsule/odom"), "/robot/capsule/odom", "relative: under the namespace");
+        assert_eq!(a.resolve_topic("sim2", "/robot", "/capsule/odom"), "/odom", "the remap matches the resolved name");
+        assert_eq!(a.resolve_topic("sim2", "/robot", "coverage"), "/robot/coverage");
+        assert_eq!(a.resolve_topic("sim2", "/robot", "/clock"), "/clock", "absolute names stay");
+        assert_eq!(a.resolve_topic("sim2", "/robot", "~/status"), "/robot/sim2/status", "private names go under the node");
+    }
+
+    #[test]
+    fn relative_remaps_resolve_in_the_namespace() {
+        let a = RosArgs::parse(["--ros-args", "-r", "capsule/odom:=odom_raw", "-r", "/coverage:=/all/coverage"]).unwrap();
+        assert_eq!(a.resolve_topic("sim_node", "/a", "capsule/odom"), "/a/odom_raw");
+        assert_eq!(a.resolve_topic("sim_node", "/", "capsule/odom"), "/odom_raw");
+        assert_eq!(a.resolve_topic("sim_node", "/a", "coverage"), "/a/coverage", "/coverage is not /a/coverage");
+        assert_eq!(a.resolve_topic("sim_node", "/", "coverage"), "/all/coverage");
     }
 
     #[test]
     fn node_prefixed_remap_applies_only_to_that_node() {
         let a = RosArgs::parse(["--ros-args", "-r", "policy_node:/magnet/cmd_vel:=/x"]).unwrap();
-        assert_eq!(a.remap_topic("policy_node", "/magnet/cmd_vel"), "/x");
-        assert_eq!(a.remap_topic("teleop_node", "/magnet/cmd_vel"), "/magnet/cmd_vel");
+        assert_eq!(a.resolve_topic("policy_node", "/", "magnet/cmd_vel"), "/x");
+        assert_eq!(a.resolve_topic("teleop_node", "/", "magnet/cmd_vel"), "/magnet/cmd_vel");
     }
 
     #[test]
@@ -274,7 +301,7 @@ mod tests {
         let f = dir.path().join("p.yaml");
         std::fs::write(
             &f,
-            "/**:\n  ros__parameters:\n    seed: 1\n    rate: 1.0\nsim_node:\n  ros__parameters:\n    seed: 2\n    actuator:\n      gap_m: 0.1\nother:\n  ros__parameters:\n    seed: 9\n",
+            "/**:\n  ros__parameters:\n    seed: 1\n    rate: 1.0\n/**/sim_node:\n  ros__parameters:\n    steps: 7\nsim_node:\n  ros__parameters:\n    seed: 2\n    actuator:\n      gap_m: 0.1\nother:\n  ros__parameters:\n    seed: 9\n",
         )
         .unwrap();
         let a = RosArgs::parse(["--ros-args", "--params-file", f.to_str().unwrap(), "-p", "rate:=4.0"]).unwrap();
@@ -282,5 +309,7 @@ mod tests {
         assert_eq!(p["seed"], json!(2));
         assert_eq!(p["rate"], json!(4.0));
         assert_eq!(p["actuator.gap_m"], json!(0.1));
+        assert_eq!(p["steps"], json!(7), "`/**/sim_node` applies");
+        assert!(!p.contains_key("other"));
     }
 }

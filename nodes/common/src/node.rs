@@ -78,11 +78,21 @@ impl RosNode {
         &mut self.node
     }
 
+    /// The node's namespace (`/` unless `-r __ns:=`).
+    pub fn namespace(&self) -> String {
+        self.args.namespace.clone().unwrap_or_else(|| "/".to_string())
+    }
+
+    /// `topic` (relative names in the node's namespace) resolved and remapped as rcl does.
+    pub fn resolve(&self, topic: &str) -> String {
+        self.args.resolve_topic(&self.name, &self.namespace(), topic)
+    }
+
     fn topic(&mut self, topic: &str, ty: TypeName, qos: &QosProfile) -> Result<ros2_client::dds::rustdds::Topic, String> {
-        let remapped = self.args.remap_topic(&self.name, topic);
+        let remapped = self.resolve(topic);
         let (ns, base) = match remapped.rsplit_once('/') {
             Some((ns, base)) => (if ns.is_empty() { "/" } else { ns }, base),
-            None => ("", remapped.as_str()),
+            None => ("/", remapped.as_str()),
         };
         let name = Name::new(ns, base).map_err(|e| format!("bad topic name `{remapped}`: {e:?}"))?;
         self.node

@@ -20,17 +20,17 @@ use crate::{run, ActuatorIo, ActuatorNodeConfig, Input, Output, NODE_NAME};
 /// Topic names (before remapping).
 pub mod topics {
     /// Velocity commands in.
-    pub const CMD_VEL: &str = "/magnet/cmd_vel";
+    pub const CMD_VEL: &str = "magnet/cmd_vel";
     /// Capsule odometry in.
-    pub const ODOM: &str = "/capsule/odom";
+    pub const ODOM: &str = "capsule/odom";
     /// Sim clock in.
-    pub const CLOCK: &str = "/clock";
+    pub const CLOCK: &str = "clock";
     /// Where the world placed the magnet at the episode start (sim → actuator, transient local).
-    pub const INITIAL_POSE: &str = "/magnet/initial_pose";
+    pub const INITIAL_POSE: &str = "magnet/initial_pose";
     /// Magnet pose out.
-    pub const POSE: &str = "/magnet/pose";
+    pub const POSE: &str = "magnet/pose";
     /// Transforms out.
-    pub const TF: &str = "/tf";
+    pub const TF: &str = "tf";
 }
 
 /// The DDS side of [`ActuatorIo`].

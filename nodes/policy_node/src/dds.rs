@@ -17,17 +17,17 @@ use crate::{coverage_percent, make_policy, observer, run, CapsuleObs, Command, I
 /// Topic names (before remapping).
 pub mod topics {
     /// Capsule odometry in.
-    pub const ODOM: &str = "/capsule/odom";
+    pub const ODOM: &str = "capsule/odom";
     /// Magnet pose in.
-    pub const MAGNET_POSE: &str = "/magnet/pose";
+    pub const MAGNET_POSE: &str = "magnet/pose";
     /// Coverage in.
-    pub const COVERAGE: &str = "/coverage";
+    pub const COVERAGE: &str = "coverage";
     /// Seen fraction per coarse region in (the extended observation's map).
-    pub const COVERAGE_REGIONS: &str = "/coverage/regions";
+    pub const COVERAGE_REGIONS: &str = "coverage/regions";
     /// Episodes in.
-    pub const EPISODE: &str = "/episode";
+    pub const EPISODE: &str = "episode";
     /// Commands out.
-    pub const CMD_VEL: &str = "/magnet/cmd_vel";
+    pub const CMD_VEL: &str = "magnet/cmd_vel";
 }
 
 /// Capsule state from an Odometry (twist back to world frame, as the environment observes it).

@@ -62,11 +62,27 @@ pub fn coverage_curve(path: &Path) -> Result<CoverageCurve, CompareError> {
     let mut coverages = Vec::new();
     let mut episodes = Vec::new();
     let mut decode_error = None;
-    reader.for_each_message(Some(&[COVERAGE_TOPIC, EPISODE_TOPIC]), |m| {
+    // A bag recorded in a namespace has `/ns/coverage` and `/ns/episode`: the first coverage topic
+    // seen picks the namespace.
+    let mut namespace: Option<String> = None;
+    reader.for_each_message(None, |m| {
         if decode_error.is_some() {
             return;
         }
-        if m.topic == COVERAGE_TOPIC {
+        let (ns, name) = match m.topic.rfind('/') {
+            Some(i) => (&m.topic[..i], &m.topic[i..]),
+            None => return,
+        };
+        if name != COVERAGE_TOPIC && name != EPISODE_TOPIC {
+            return;
+        }
+        if name == COVERAGE_TOPIC && namespace.is_none() {
+            namespace = Some(ns.to_string());
+        }
+        if namespace.as_deref().is_some_and(|n| n != ns) {
+            return;
+        }
+        if name == COVERAGE_TOPIC {
             match Coverage::from_cdr(&m.data) {
                 Ok(c) => coverages.push(c),
                 Err(e) => decode_error = Some((COVERAGE_TOPIC, coverages.len(), e.to_string())),

@@ -16,7 +16,7 @@ use magscan_ros::{params, RosNode, TypeName, Waiter};
 use ros2_client::log::LogLevel;
 use ros2_client::{Publisher, QosProfile, Subscription};
 
-use crate::qos::{design_qos, Durability, Reliability};
+use crate::qos::{design_qos_in, Durability, Reliability};
 use crate::raw::{ros_topic_from_dds, ros_type_from_dds, split_type_name, RawCdr};
 use crate::record::{check_config, default_bag_name, wall_ns, RecordStats, Recorder, RecorderConfig, TopicFilter, DESIGN_TOPICS};
 use crate::{BagReader, BagSummary};
@@ -24,9 +24,10 @@ use crate::{BagReader, BagSummary};
 /// The node's name.
 pub const NODE_NAME: &str = "recorder_node";
 
-/// ros2-client QoS for a topic: the design table's reliability and durability, keep last `depth`.
-pub fn subscription_qos(topic: &str, depth: usize) -> QosProfile {
-    let design = design_qos(topic);
+/// ros2-client QoS for a topic of a recorder in `namespace`: the design table's reliability and
+/// durability, keep last `depth`.
+pub fn subscription_qos(namespace: &str, topic: &str, depth: usize) -> QosProfile {
+    let design = design_qos_in(namespace, topic);
     let base = match design.reliability {
         Reliability::BestEffort => magscan_ros::qos::best_effort(depth),
         _ => magscan_ros::qos::reliable(depth),
@@ -64,10 +65,11 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
     let s = magscan_ros::startup_with(NODE_NAME, argv, RecorderConfig::default(), net)?;
     check_config(&s.config)?;
     let config = s.config.clone();
-    let filter = TopicFilter::new(&config)?;
     let dir = PathBuf::from(if config.bag.is_empty() { default_bag_name(wall_ns() / 1_000_000_000) } else { config.bag.clone() });
-    let mut recorder = Recorder::create(&dir, &config).map_err(|e| e.to_string())?;
     let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&config))?;
+    let namespace = node.namespace();
+    let filter = TopicFilter::new(&config)?.in_namespace(&namespace);
+    let mut recorder = Recorder::create(&dir, &config).map_err(|e| e.to_string())?.in_namespace(&namespace);
     // A second participant only to read DDS discovery (RosNode does not expose its context).
     let discovery = s.net.context()?;
     let mut waiter = Waiter::new()?;
@@ -82,13 +84,14 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
             return Ok(());
         }
         let ty = static_type_name(type_name).ok_or_else(|| format!("bad type name {type_name}"))?;
-        let mut sub = node.subscription_as::<RawCdr>(topic, ty, subscription_qos(topic, depth))?;
+        let mut sub = node.subscription_as::<RawCdr>(topic, ty, subscription_qos(&namespace, topic, depth))?;
         waiter.register(&mut sub)?;
         subs.insert(topic.to_string(), sub);
         Ok(())
     };
     for (topic, type_name) in DESIGN_TOPICS {
-        subscribe(topic, type_name, &mut node, &mut recorder, &mut subs, &mut waiter)?;
+        let topic = node.resolve(topic);
+        subscribe(&topic, type_name, &mut node, &mut recorder, &mut subs, &mut waiter)?;
     }
     node.log(LogLevel::Info, &format!("recording into {} ({} topics so far)", dir.display(), subs.len()));
 
@@ -151,7 +154,7 @@ pub fn play_bag(
     for m in &messages {
         if !publishers.contains_key(&m.topic) {
             let ty = static_type_name(&m.type_name).ok_or_else(|| format!("{}: topic {} has no usable type name {:?}", reader.name(), m.topic, m.type_name))?;
-            let publisher = node.publisher_as::<RawCdr>(&m.topic, ty, subscription_qos(&m.topic, 10))?;
+            let publisher = node.publisher_as::<RawCdr>(&m.topic, ty, subscription_qos("/", &m.topic, 10))?;
             publishers.insert(m.topic.clone(), publisher);
         }
     }

@@ -156,6 +156,16 @@ pub fn parse_offered_qos_profiles(yaml: &str) -> Result<Vec<QosProfile>, String>
         .collect()
 }
 
+/// [`design_qos`] of `topic` as seen from namespace `namespace`: a node graph started in `/robot1`
+/// has `/robot1/clock`, `/robot1/episode`, ...
+pub fn design_qos_in(namespace: &str, topic: &str) -> QosProfile {
+    let ns = namespace.trim_end_matches('/');
+    match topic.strip_prefix(ns).filter(|rest| !ns.is_empty() && rest.starts_with('/')) {
+        Some(rest) => design_qos(rest),
+        None => design_qos(topic),
+    }
+}
+
 /// The offered QoS of magscan's topics (docs/ARCHITECTURE.md, "The node graph"; the same table as
 /// `magscan_ros::qos`); ROS defaults
 /// (reliable, volatile, keep last 10) for anything else.
@@ -173,6 +183,14 @@ pub fn design_qos(topic: &str) -> QosProfile {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn design_qos_applies_inside_a_namespace() {
+        assert_eq!(design_qos_in("/robot1", "/robot1/clock"), QosProfile::best_effort(1));
+        assert_eq!(design_qos_in("/robot1", "/robot1/episode"), QosProfile::latched(10));
+        assert_eq!(design_qos_in("/", "/episode"), QosProfile::latched(10));
+        assert_eq!(design_qos_in("/robot1", "/robot2/clock"), QosProfile::reliable(10), "another namespace's topic is not ours");
+    }
 
     #[test]
     fn yaml_uses_integers_in_rosbag2_field_order() {

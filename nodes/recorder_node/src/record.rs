@@ -5,25 +5,26 @@ use std::time::{SystemTime, UNIX_EPOCH};
 
 use serde::{Deserialize, Serialize};
 
-use crate::qos::design_qos;
+use crate::qos::design_qos_in;
 use crate::raw::RawCdr;
 use crate::{BagError, BagOptions, BagSummary, BagWriter};
 
-/// The topics of docs/ARCHITECTURE.md's node graph with their types: subscribed from the start (before any
-/// publisher is discovered) whenever the selection includes them.
+/// The topics of docs/ARCHITECTURE.md's node graph with their types (relative: resolved in the
+/// recorder's namespace): subscribed from the start (before any publisher is discovered) whenever the
+/// selection includes them.
 pub const DESIGN_TOPICS: &[(&str, &str)] = &[
-    ("/clock", "rosgraph_msgs/msg/Clock"),
-    ("/capsule/odom", "nav_msgs/msg/Odometry"),
-    ("/capsule/camera/pose", "geometry_msgs/msg/PoseStamped"),
-    ("/coverage", "magscan_msgs/msg/Coverage"),
-    ("/coverage/map", "sensor_msgs/msg/PointCloud2"),
-    ("/coverage/regions", "sensor_msgs/msg/PointCloud2"),
-    ("/stomach/mesh", "visualization_msgs/msg/Marker"),
-    ("/magnet/cmd_vel", "geometry_msgs/msg/Twist"),
-    ("/magnet/pose", "geometry_msgs/msg/PoseStamped"),
-    ("/tf", "tf2_msgs/msg/TFMessage"),
-    ("/tf_static", "tf2_msgs/msg/TFMessage"),
-    ("/episode", "magscan_msgs/msg/Episode"),
+    ("clock", "rosgraph_msgs/msg/Clock"),
+    ("capsule/odom", "nav_msgs/msg/Odometry"),
+    ("capsule/camera/pose", "geometry_msgs/msg/PoseStamped"),
+    ("coverage", "magscan_msgs/msg/Coverage"),
+    ("coverage/map", "sensor_msgs/msg/PointCloud2"),
+    ("coverage/regions", "sensor_msgs/msg/PointCloud2"),
+    ("stomach/mesh", "visualization_msgs/msg/Marker"),
+    ("magnet/cmd_vel", "geometry_msgs/msg/Twist"),
+    ("magnet/pose", "geometry_msgs/msg/PoseStamped"),
+    ("tf", "tf2_msgs/msg/TFMessage"),
+    ("tf_static", "tf2_msgs/msg/TFMessage"),
+    ("episode", "magscan_msgs/msg/Episode"),
 ];
 
 /// ROS's own topics, never recorded unless listed explicitly.
@@ -58,6 +59,8 @@ impl Default for RecorderConfig {
 pub struct TopicFilter {
     list: Vec<String>,
     regex: Option<regex::Regex>,
+    /// The recorder's namespace: "every topic" means every topic under it.
+    namespace: String,
 }
 
 impl TopicFilter {
@@ -69,7 +72,14 @@ impl TopicFilter {
         } else {
             Some(regex::Regex::new(&config.regex).map_err(|e| format!("regex {:?}: {}", config.regex, e.to_string().replace('\n', " ")))?)
         };
-        Ok(TopicFilter { list, regex })
+        Ok(TopicFilter { list, regex, namespace: "/".into() })
+    }
+
+    /// The same filter for a recorder in `namespace` (`-r __ns:=`): with no list and no regex it
+    /// records the topics under that namespace only, so loops side by side get one bag each.
+    pub fn in_namespace(mut self, namespace: &str) -> TopicFilter {
+        self.namespace = namespace.to_string();
+        self
     }
 
     /// Whether `topic` is recorded.
@@ -79,7 +89,11 @@ impl TopicFilter {
         }
         match &self.regex {
             Some(r) => r.is_match(topic),
-            None => self.list.is_empty() && !INFRASTRUCTURE_TOPICS.contains(&topic),
+            None => {
+                let ns = self.namespace.trim_end_matches('/');
+                let ours = ns.is_empty() || topic.strip_prefix(ns).is_some_and(|rest| rest.starts_with('/'));
+                self.list.is_empty() && ours && !INFRASTRUCTURE_TOPICS.iter().any(|t| topic.ends_with(t))
+            }
         }
     }
 }
@@ -134,13 +148,21 @@ pub struct RecordStats {
 pub struct Recorder {
     bag: BagWriter,
     stats: RecordStats,
+    /// The recorder node's namespace (for the design QoS of its graph's topics).
+    namespace: String,
 }
 
 impl Recorder {
     /// Create the bag.
     pub fn create(dir: &std::path::Path, config: &RecorderConfig) -> Result<Recorder, BagError> {
         let options = BagOptions { flush_interval: std::time::Duration::from_secs_f64(config.flush_interval_s), ..Default::default() };
-        Ok(Recorder { bag: BagWriter::create(dir, options)?, stats: RecordStats::default() })
+        Ok(Recorder { bag: BagWriter::create(dir, options)?, stats: RecordStats::default(), namespace: "/".into() })
+    }
+
+    /// The recorder of a node in `namespace` (its graph's topics get the design QoS).
+    pub fn in_namespace(mut self, namespace: &str) -> Recorder {
+        self.namespace = namespace.to_string();
+        self
     }
 
     /// Start recording `topic` of `type_name`; false (and the topic is remembered as skipped)
@@ -152,7 +174,7 @@ impl Recorder {
             }
             return Ok(false);
         };
-        self.bag.add_topic(topic, type_name, definition, &[design_qos(topic)])?;
+        self.bag.add_topic(topic, type_name, definition, &[design_qos_in(&self.namespace, topic)])?;
         self.stats.topics += 1;
         Ok(true)
     }

@@ -20,29 +20,29 @@ use crate::{run, Published, SimIo, SimNodeConfig, NODE_NAME};
 /// Topic names (before remapping).
 pub mod topics {
     /// Sim clock.
-    pub const CLOCK: &str = "/clock";
+    pub const CLOCK: &str = "clock";
     /// Capsule odometry.
-    pub const ODOM: &str = "/capsule/odom";
+    pub const ODOM: &str = "capsule/odom";
     /// Camera optical-centre pose.
-    pub const CAMERA_POSE: &str = "/capsule/camera/pose";
+    pub const CAMERA_POSE: &str = "capsule/camera/pose";
     /// Coverage.
-    pub const COVERAGE: &str = "/coverage";
+    pub const COVERAGE: &str = "coverage";
     /// Coverage point cloud.
-    pub const COVERAGE_MAP: &str = "/coverage/map";
+    pub const COVERAGE_MAP: &str = "coverage/map";
     /// Seen fraction per coarse region, every step.
-    pub const COVERAGE_REGIONS: &str = "/coverage/regions";
+    pub const COVERAGE_REGIONS: &str = "coverage/regions";
     /// Stomach mesh marker.
-    pub const MESH: &str = "/stomach/mesh";
+    pub const MESH: &str = "stomach/mesh";
     /// Transforms.
-    pub const TF: &str = "/tf";
+    pub const TF: &str = "tf";
     /// Static transforms.
-    pub const TF_STATIC: &str = "/tf_static";
+    pub const TF_STATIC: &str = "tf_static";
     /// Episode start/end.
-    pub const EPISODE: &str = "/episode";
+    pub const EPISODE: &str = "episode";
     /// Initial magnet pose of the episode.
-    pub const INITIAL_POSE: &str = "/magnet/initial_pose";
+    pub const INITIAL_POSE: &str = "magnet/initial_pose";
     /// Magnet pose in.
-    pub const MAGNET_POSE: &str = "/magnet/pose";
+    pub const MAGNET_POSE: &str = "magnet/pose";
 }
 
 /// Every endpoint of the sim node.

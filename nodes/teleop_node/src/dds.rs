@@ -119,7 +119,7 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
         other => return Err(format!("unexpected arguments {other:?} (usage: teleop_node [--keys FILE] [--ros-args ...])")),
     };
     let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
-    let cmd = node.publisher::<Twist>("/magnet/cmd_vel", qos::CMD_VEL)?;
+    let cmd = node.publisher::<Twist>("magnet/cmd_vel", qos::CMD_VEL)?;
     let mut clock_sub = node.subscription::<Clock>("/clock", qos::CLOCK)?;
     let mut waiter = Waiter::new()?;
     waiter.register(&mut clock_sub)?;

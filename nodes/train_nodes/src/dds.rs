@@ -20,9 +20,9 @@ use crate::{run_learner, run_rollout, LearnerNodeConfig, RolloutNodeConfig, LEAR
 /// Topic names (before remapping).
 pub mod topics {
     /// The learner's policy for the workers.
-    pub const POLICY_WEIGHTS: &str = "/training/policy_weights";
+    pub const POLICY_WEIGHTS: &str = "training/policy_weights";
     /// The workers' experience for the learner.
-    pub const ROLLOUTS: &str = "/training/rollouts";
+    pub const ROLLOUTS: &str = "training/rollouts";
 }
 
 /// How long a worker waits for the learner's subscription before publishing anyway.
