@@ -21,7 +21,9 @@ for d in "${dirs[@]}"; do
     for mode in mean sample; do
         am="$mode"; [ "$mode" = sample ] && am="sample:0"
         out="$dir/eval_${mode}_seed$SEED.json"
-        "$MAGSCAN" eval --policy "$dir/policy.safetensors" --episodes $EPISODES --seed $SEED --action-mode "$am" --json >"$out"
+        # Into a temporary file, renamed on success: a killed run leaves the last good figures in place.
+        "$MAGSCAN" eval --policy "$dir/policy.safetensors" --episodes $EPISODES --seed $SEED --action-mode "$am" --json >"$out.tmp"
+        mv "$out.tmp" "$out"
         printf '%-14s %-7s %-8s %s\n' "$d" "$mode" default "$(summary "$out")"
         # Unseen shapes: one JSON per shape, then the mean over all 20 episodes.
         parts=()
@@ -39,7 +41,9 @@ runs = [json.load(open(p)) for p in parts]
 eps = [e for r in runs for e in r["episodes"]]
 mean = {t: sum(e["coverage_at"][t] for e in eps) / len(eps) for t in ("60", "120", "150")}
 json.dump({"policy": runs[0]["policy"], "stomachs": [f"builtin:{i + 1}" for i in range(len(runs))],
-           "episodes": eps, "mean_coverage_at": mean}, open(out, "w"))
+           "episodes": eps, "mean_coverage_at": mean}, open(out + ".tmp", "w"))
+import os
+os.replace(out + ".tmp", out)
 PY
         rm -f "${parts[@]}"
         printf '%-14s %-7s %-8s %s\n' "$d" "$mode" unseen "$(summary "$out")"
