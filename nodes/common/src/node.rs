@@ -54,8 +54,19 @@ impl RosNode {
         for (k, v) in parameters {
             options = options.declare_parameter(&k, v);
         }
+        // Every node reads its config once at start-up, so `ros2 param set` is refused with the reason
+        // rather than accepted and ignored (the declarations above pass through the validator too).
+        let started = Arc::new(AtomicBool::new(false));
+        let running = started.clone();
+        options = options.parameter_validator(Box::new(move |name: &str, _value: &ros2_client::ParameterValue| {
+            if !running.load(Ordering::SeqCst) {
+                return Ok(());
+            }
+            Err(format!("parameter `{name}` is read-only: the node reads it once at start-up (restart it with -p {name}:=VALUE)"))
+        }));
         let node_name = NodeName::new(&namespace, &name).map_err(|e| format!("bad node name `{namespace}/{name}`: {e:?}"))?;
         let mut node = context.new_node(node_name, options).map_err(|e| format!("cannot create node {name}: {e:?}"))?;
+        started.store(true, Ordering::SeqCst);
         let spinner = node.spinner().map_err(|e| format!("cannot create spinner: {e:?}"))?;
         std::thread::Builder::new()
             .name(format!("{name}-spinner"))
@@ -230,6 +241,15 @@ pub fn drain<M: DeserializeOwned + 'static>(sub: &Subscription<M>) -> Vec<M> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn regression_param_set_is_refused_with_a_reason_not_accepted_and_ignored() {
+        let args = RosArgs::parse(["--ros-args", "-r", "__node:=param_probe"]).unwrap();
+        let node = RosNode::new("param_probe", &args, &NetworkConfig::loopback(72), vec![("seed".into(), ros2_client::ParameterValue::Integer(3))]).unwrap();
+        let err = node.node.set_parameter("seed", ros2_client::ParameterValue::Integer(5)).unwrap_err();
+        assert!(err.contains("read-only") && err.contains("seed"), "{err}");
+        assert_eq!(node.node.get_parameter("seed"), Some(ros2_client::ParameterValue::Integer(3)), "the value is unchanged");
+    }
 
     #[test]
     fn inbox_hands_out_queued_inputs_in_order_then_waits_then_stops() {
