@@ -120,7 +120,7 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
     };
     let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let cmd = node.publisher::<Twist>("magnet/cmd_vel", qos::CMD_VEL)?;
-    let mut clock_sub = node.subscription::<Clock>("/clock", qos::CLOCK)?;
+    let mut clock_sub = node.subscription::<Clock>("clock", qos::CLOCK)?;
     let mut waiter = Waiter::new()?;
     waiter.register(&mut clock_sub)?;
     let stop = magscan_ros::stop_on_signal();
