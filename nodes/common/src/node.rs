@@ -50,6 +50,10 @@ impl RosNode {
         let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
         let namespace = args.namespace.clone().unwrap_or_else(|| "/".to_string());
         let context = net.context()?;
+        if std::env::var("ROS_DISTRO").is_ok_and(|d| d.trim() == "humble") {
+            // ros2-client's `jazzy` feature fixes the GID size at build time (README, "Humble").
+            eprintln!("[WARN] [{name}]: ROS_DISTRO=humble: our graph information (ros_discovery_info) has Jazzy's 16-byte GIDs, Humble's tools expect 24-byte ones, so `ros2 node list` on Humble will not list this node; topics and messages work");
+        }
         let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
         for (k, v) in parameters {
             options = options.declare_parameter(&k, v);
