@@ -162,3 +162,53 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     }
     Ok(())
 }
+
+/// `magscan bench`.
+#[derive(Args, Debug)]
+pub struct BenchArgs {
+    /// Timed repetitions of each (the median is printed).
+    #[arg(long, default_value_t = 50)]
+    pub reps: usize,
+    /// Observation length (13: the paper's).
+    #[arg(long, default_value_t = 13)]
+    pub obs_dim: usize,
+    /// Print JSON.
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Runs `magscan bench`: the Table I networks (2 × 128, batch 512) for ReLU and Swish.
+pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
+    if a.reps == 0 || a.obs_dim == 0 {
+        bail!("--reps and --obs-dim must be positive");
+    }
+    let peak = magscan_policy::cpu::peak_flops_per_core();
+    let rows: Vec<_> = ["relu", "swish"].iter().map(|act| commands::bench(a.obs_dim, 2, a.reps, act)).collect();
+    if a.json {
+        let v: Vec<serde_json::Value> = rows
+            .iter()
+            .map(|r| serde_json::json!({
+                "activation": r.activation, "sac_update_ms": r.sac_update_ms, "sac_update_flops": r.sac_update_flops,
+                "ppo_minibatch_ms": r.ppo_minibatch_ms, "ppo_minibatch_flops": r.ppo_minibatch_flops,
+                "inference_us": r.inference_us, "peak_flops_per_core": peak, "cpu": magscan_policy::cpu::describe(),
+            }))
+            .collect();
+        println!("{}", serde_json::to_string(&v)?);
+        return Ok(());
+    }
+    println!("{}", magscan_policy::cpu::describe());
+    match peak {
+        Some(p) => println!("peak of one core: {:.1} GFLOP/s (f32 FMA lanes x 2 x clock)", p / 1e9),
+        None => println!("peak of one core: unknown"),
+    }
+    println!("{:<8} {:<30} {:>10} {:>9} {:>9} {:>8}", "hidden", "work (batch 512, 2 x 128)", "MFLOP", "ms", "GFLOP/s", "of peak");
+    for r in &rows {
+        for (name, flops, ms) in [("SAC update", r.sac_update_flops, r.sac_update_ms), ("PPO minibatch", r.ppo_minibatch_flops, r.ppo_minibatch_ms)] {
+            let rate = flops / (ms * 1e-3);
+            let of_peak = peak.map(|p| format!("{:.0} %", 100.0 * rate / p)).unwrap_or_else(|| "-".into());
+            println!("{:<8} {:<30} {:>10.1} {:>9.2} {:>9.1} {:>8}", r.activation, name, flops / 1e6, ms, rate / 1e9, of_peak);
+        }
+        println!("{:<8} {:<30} {:>10} {:>9.2} (µs per deterministic action, plain Rust)", r.activation, "inference", "", r.inference_us);
+    }
+    Ok(())
+}

@@ -31,6 +31,9 @@ enum Command {
     Compare(bag_cmds::CompareArgs),
     /// Republish a bag over DDS at its recorded timing (x rate).
     Play(bag_cmds::PlayArgs),
+    /// Time the learner's arithmetic on one core: one SAC update and one PPO minibatch (FLOPs, ms,
+    /// GFLOP/s against this CPU's peak) and one inference.
+    Bench(learn_cmds::BenchArgs),
 }
 
 fn main() {
@@ -44,6 +47,7 @@ fn main() {
         Command::Sweep(a) => learn_cmds::sweep(a),
         Command::Compare(a) => bag_cmds::compare(a),
         Command::Play(a) => bag_cmds::play(a),
+        Command::Bench(a) => learn_cmds::bench(a),
     };
     if let Err(e) = result {
         // One line naming the problem, never a panic.

@@ -265,6 +265,31 @@ pub struct BenchResult {
     pub ppo_minibatch_ms: f64,
     /// One deterministic action of a loaded checkpoint (plain Rust), µs.
     pub inference_us: f64,
+    /// GEMM FLOPs of one SAC update ([`sac_update_flops`]).
+    pub sac_update_flops: f64,
+    /// GEMM FLOPs of one PPO minibatch ([`ppo_minibatch_flops`]).
+    pub ppo_minibatch_flops: f64,
+}
+
+/// Multiply-add FLOPs of one forward pass of an MLP `input → hidden × layers → output` on `batch` rows.
+pub fn mlp_forward_flops(batch: usize, input: usize, hidden: usize, layers: usize, output: usize) -> f64 {
+    let weights = input * hidden + hidden * hidden * layers.saturating_sub(1) + hidden * output;
+    2.0 * (batch * weights) as f64
+}
+
+/// GEMM FLOPs of one SAC update (`Sac::update_once`): targets (actor and both target critics forward
+/// on the next observations), the critic step (both critics forward and backward), the actor step
+/// (actor and both critics forward and backward). A backward pass costs two forward passes (the
+/// gradients of the inputs and of the weights); element-wise work and Adam are left out.
+pub fn sac_update_flops(batch: usize, obs_dim: usize, act_dim: usize, hidden: usize, layers: usize) -> f64 {
+    let actor = mlp_forward_flops(batch, obs_dim, hidden, layers, 2 * act_dim);
+    let critic = mlp_forward_flops(batch, obs_dim + act_dim, hidden, layers, 1);
+    (actor + 2.0 * critic) + 3.0 * 2.0 * critic + 3.0 * (actor + 2.0 * critic)
+}
+
+/// GEMM FLOPs of one PPO minibatch: actor and critic forward and backward.
+pub fn ppo_minibatch_flops(batch: usize, obs_dim: usize, act_dim: usize, hidden: usize, layers: usize) -> f64 {
+    3.0 * (mlp_forward_flops(batch, obs_dim, hidden, layers, act_dim) + mlp_forward_flops(batch, obs_dim, hidden, layers, 1))
 }
 
 fn median(mut v: Vec<f64>) -> f64 {
@@ -314,6 +339,14 @@ pub fn bench(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> B
             acc += policy.action(std::hint::black_box(&obs))[0];
         }
         std::hint::black_box(acc);
-        BenchResult { activation: activation.to_string(), sac_update_ms: sac_ms, ppo_minibatch_ms: ppo_ms, inference_us: t.elapsed().as_secs_f64() * 1e6 / n as f64 }
+        let ns = &behavior.network_settings;
+        BenchResult {
+            activation: activation.to_string(),
+            sac_update_ms: sac_ms,
+            ppo_minibatch_ms: ppo_ms,
+            inference_us: t.elapsed().as_secs_f64() * 1e6 / n as f64,
+            sac_update_flops: sac_update_flops(h.batch_size, obs_dim, act_dim, ns.hidden_units, ns.num_layers),
+            ppo_minibatch_flops: ppo_minibatch_flops(512, obs_dim, act_dim, ns.hidden_units, ns.num_layers),
+        }
     })
 }

@@ -94,3 +94,18 @@ mod tests {
         assert!(line.contains("gemm path: ") && !line.contains('\n'), "{line}");
     }
 }
+
+/// One core's peak f32 arithmetic, FLOP/s, for the kernel path in use: FMA units × SIMD lanes × 2
+/// (an FMA is two FLOPs) × the clock. Two 256-bit FMA pipes on AVX2 + FMA cores (AMD Zen, Intel since
+/// Haswell): 32 FLOP per cycle; AVX-512 cores: 64 (two 512-bit pipes; some parts have one). The clock is
+/// /proc/cpuinfo's current `cpu MHz` of the first core (`None` where that is unknown).
+pub fn peak_flops_per_core() -> Option<f64> {
+    let per_cycle = match gemm_path() {
+        GemmPath::Avx512 => 64.0,
+        GemmPath::Avx2Fma => 32.0,
+        GemmPath::Other => return None,
+    };
+    let text = std::fs::read_to_string("/proc/cpuinfo").ok()?;
+    let mhz: f64 = text.lines().find(|l| l.starts_with("cpu MHz"))?.split(':').nth(1)?.trim().parse().ok()?;
+    Some(per_cycle * mhz * 1e6)
+}
