@@ -31,6 +31,8 @@ for i in 1 2 3; do
     nsenter -t "$pid" -n sh -c "ip link set lo up; ip link set eth0 up; ip addr add 192.0.2.$i/24 dev eth0; ip route add default dev eth0"
 done
 echo "learner at 192.0.2.1, workers at 192.0.2.2 and 192.0.2.3 (bridge br0)"
+# Opened deliberately, and only in these namespaces: run_all.sh exports ROS_LOCALHOST_ONLY=1, which would win.
+unset ROS_LOCALHOST_ONLY
 export ROS_DOMAIN_ID=114 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
 TASK=(-p task.env:=pendulum -p task.config:=configs/pendulum_ppo.yaml -p "task.max_steps:=$STEPS")
 W=()
@@ -38,5 +40,5 @@ for k in 0 1; do
     nsenter -t "${HOLDERS[$((k + 1))]}" -n "$BIN/rollout_node" --ros-args -r "__node:=rollout_$k" "${TASK[@]}" -p "worker_index:=$k" -p workers:=2 &
     W+=("$!")
 done
-nsenter -t "${HOLDERS[0]}" -n timeout 120 "$BIN/learner_node" --ros-args "${TASK[@]}" -p "out:=$OUT" -p workers:=2
+nsenter -t "${HOLDERS[0]}" -n timeout 90 "$BIN/learner_node" --ros-args "${TASK[@]}" -p "out:=$OUT" -p workers:=2
 for w in "${W[@]}"; do wait "$w"; done
