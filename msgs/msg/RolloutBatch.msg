@@ -1,5 +1,5 @@
 # Experience from one rollout worker (distributed training; docs/ARCHITECTURE.md). Published on
-# /training/rollouts, reliable, keep-last 16. PPO: one rollout of `steps` steps made with policy
+# /training/rollouts, reliable, keep-all. PPO: one rollout of `steps` steps made with policy
 # `policy_version`; SAC: a stretch of transitions made with the newest policy the worker had.
 # Arrays are row-major: index (t * num_envs + j) * width for step t of the batch's environment j.
 
