@@ -16,7 +16,9 @@ ip link set lo up
 ip link add br0 type bridge
 ip link set br0 up
 HOLDERS=()
-cleanup() { kill "${HOLDERS[@]}" 2>/dev/null || true; }
+W=()
+# The workers too: after a failed learner they would wait for a policy forever.
+cleanup() { kill "${W[@]}" "${HOLDERS[@]}" 2>/dev/null || true; }
 trap cleanup EXIT
 for i in 1 2 3; do
     unshare -n sleep 600 &
@@ -35,7 +37,6 @@ echo "learner at 192.0.2.1, workers at 192.0.2.2 and 192.0.2.3 (bridge br0)"
 unset ROS_LOCALHOST_ONLY
 export ROS_DOMAIN_ID=114 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
 TASK=(-p task.env:=pendulum -p task.config:=configs/pendulum_ppo.yaml -p "task.max_steps:=$STEPS")
-W=()
 for k in 0 1; do
     nsenter -t "${HOLDERS[$((k + 1))]}" -n "$BIN/rollout_node" --ros-args -r "__node:=rollout_$k" "${TASK[@]}" -p "worker_index:=$k" -p workers:=2 &
     W+=("$!")
