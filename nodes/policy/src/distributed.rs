@@ -338,6 +338,14 @@ pub struct LearnerTimes {
 }
 
 impl LearnerTimes {
+    /// The next batch from `io` (up to 50 ms), the wait booked.
+    fn receive(&mut self, io: &mut impl LearnerIo) -> Recv<RolloutBatch> {
+        let t_wait = Instant::now();
+        let received = io.batch(Duration::from_millis(50));
+        self.waiting_s += t_wait.elapsed().as_secs_f64();
+        received
+    }
+
     /// One line for the log.
     pub fn line(&self, wall_s: f64) -> String {
         format!(
@@ -467,12 +475,27 @@ fn meta(behavior: &Behavior, opts: &TrainOptions, obs_dim: usize, act_dim: usize
     }
 }
 
-/// Saves the learner's checkpoint with its distributed state.
-fn save_checkpoint(progress: &Progress, algo: &dyn Algorithm, step: u64, base_seed: u64, counts: &[u64], state: &LearnerState, opts: &TrainOptions) -> anyhow::Result<Checkpoint> {
+/// The learner's checkpoint: the run's ([`Progress::checkpoint`]) with the distributed state.
+fn learner_checkpoint(progress: &Progress, algo: &dyn Algorithm, step: u64, base_seed: u64, counts: &[u64], state: &LearnerState) -> Checkpoint {
     let mut ck = progress.checkpoint(algo, step, base_seed, counts);
     resume::set_distributed(&mut ck, serde_json::to_value(state).expect("plain data serialises"));
-    ck.save(&opts.out_dir.join(CHECKPOINT_FILE))?;
-    Ok(ck)
+    ck
+}
+
+/// Saves the learner's checkpoint.
+fn save_checkpoint(progress: &Progress, algo: &dyn Algorithm, step: u64, base_seed: u64, counts: &[u64], state: &LearnerState, opts: &TrainOptions) -> anyhow::Result<()> {
+    learner_checkpoint(progress, algo, step, base_seed, counts, state).save(&opts.out_dir.join(CHECKPOINT_FILE))
+}
+
+/// Ends a learner's run: tells the workers, logs where the time went, writes the final files.
+#[allow(clippy::too_many_arguments)]
+fn end_learner(io: &mut impl LearnerIo, progress: Progress, algo: &dyn Algorithm, step: u64, base_seed: u64, counts: &[u64], state: &LearnerState, times: &LearnerTimes, started: Instant, stopped: bool) -> anyhow::Result<TrainSummary> {
+    if let Err(e) = io.publish(&finished_msg(state.version, step)) {
+        io.log(&format!("cannot tell the workers that training is over: {e:#}"));
+    }
+    io.log(&times.line(started.elapsed().as_secs_f64()));
+    let ck = learner_checkpoint(&progress, algo, step, base_seed, counts, state);
+    progress.finish(ck, step, stopped)
 }
 
 fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, obs_dim: usize, act_dim: usize, io: &mut impl LearnerIo) -> anyhow::Result<TrainSummary> {
@@ -511,10 +534,7 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
             if complete || (waited.elapsed() >= timeout && !got.is_empty()) {
                 break;
             }
-            let t_wait = Instant::now();
-            let received = io.batch(Duration::from_millis(50));
-            times.waiting_s += t_wait.elapsed().as_secs_f64();
-            match received {
+            match times.receive(io) {
                 Recv::Got(b) => {
                     if let Err(e) = validate(&b, obs_dim, act_dim, n_total).and_then(|_| {
                         anyhow::ensure!(b.steps as usize == steps_per_env && !b.log_probs.is_empty(), "batch from {}: not a PPO rollout of {steps_per_env} steps", b.worker);
@@ -633,13 +653,7 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
         // A checkpoint per update: a restarted learner finds the workers where it left them.
         save_checkpoint(&progress, &ppo, step, base_seed, &counts, &state, opts)?;
     }
-    if let Err(e) = io.publish(&finished_msg(state.version, step)) {
-        io.log(&format!("cannot tell the workers that training is over: {e:#}"));
-    }
-    io.log(&times.line(started.elapsed().as_secs_f64()));
-    let mut ck = progress.checkpoint(&ppo, step, base_seed, &counts);
-    resume::set_distributed(&mut ck, serde_json::to_value(&state).expect("plain data serialises"));
-    progress.finish(ck, step, stopped)
+    end_learner(io, progress, &ppo, step, base_seed, &counts, &state, &times, started, stopped)
 }
 
 fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, obs_dim: usize, act_dim: usize, io: &mut impl LearnerIo) -> anyhow::Result<TrainSummary> {
@@ -671,10 +685,7 @@ fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
             stopped = true;
             break;
         }
-        let t_wait = Instant::now();
-        let received = io.batch(Duration::from_millis(50));
-        times.waiting_s += t_wait.elapsed().as_secs_f64();
-        match received {
+        match times.receive(io) {
             Recv::Got(b) => {
                 times.batches += 1;
                 times.env_steps += u64::from(b.steps) * u64::from(b.num_envs);
@@ -741,13 +752,7 @@ fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
             (published_at, published_step) = (Instant::now(), step);
         }
     }
-    if let Err(e) = io.publish(&finished_msg(state.version, step)) {
-        io.log(&format!("cannot tell the workers that training is over: {e:#}"));
-    }
-    io.log(&times.line(started.elapsed().as_secs_f64()));
-    let mut ck = progress.checkpoint(&sac, step, base_seed, &counts);
-    resume::set_distributed(&mut ck, serde_json::to_value(&state).expect("plain data serialises"));
-    progress.finish(ck, step, stopped)
+    end_learner(io, progress, &sac, step, base_seed, &counts, &state, &times, started, stopped)
 }
 
 #[cfg(test)]
