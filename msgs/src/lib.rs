@@ -775,3 +775,4 @@ pub mod magscan {
 pub use magscan::{Coverage, Episode, PolicyWeights, RolloutBatch};
 
 pub mod samples;
+pub mod topics;

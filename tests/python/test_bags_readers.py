@@ -28,7 +28,7 @@ def topic_of(typename: str) -> str:
 @pytest.fixture(scope="module")
 def sample_bag(tmp_path_factory) -> Path:
     bag = tmp_path_factory.mktemp("bags") / "every_type"
-    assert cargo_run("recorder_node", "write_sample_bag", str(bag)).strip() == str(3 * len(SAMPLES))
+    assert cargo_run("magscan_bag", "write_sample_bag", str(bag)).strip() == str(3 * len(SAMPLES))
     return bag
 
 
@@ -76,7 +76,7 @@ def test_mcap_ros2_decodes_every_message(sample_bag):
 def test_sigkill_leaves_a_readable_bag(tmp_path):
     """Kill a writer that streams 1000 msg/s, flushing every 200 ms: the bag opens in both
     readers and holds, in order, at least every message flushed before the kill."""
-    subprocess.run(["cargo", "build", "-q", "--release", "-p", "recorder_node", "--example", "crash_writer"], cwd=REPO, check=True)
+    subprocess.run(["cargo", "build", "-q", "--release", "-p", "magscan_bag", "--example", "crash_writer"], cwd=REPO, check=True)
     # Honour CARGO_TARGET_DIR like cargo does (tests/run_all.sh builds the examples first).
     target = Path(os.environ["CARGO_TARGET_DIR"]) if os.environ.get("CARGO_TARGET_DIR") else REPO / "target"
     exe = target / "release" / "examples" / "crash_writer"

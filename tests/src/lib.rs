@@ -172,7 +172,7 @@ pub fn episode_probe(net: NetworkConfig, timeout: Duration) -> JoinHandle<Vec<ma
     let r = ready.clone();
     let h = std::thread::spawn(move || {
         let mut node = magscan_ros::RosNode::new("episode_probe", &magscan_ros::RosArgs::default(), &net, vec![]).expect("probe node");
-        let mut sub = node.subscription::<magscan_msgs::Episode>("/episode", magscan_ros::qos::EPISODE).expect("probe subscription");
+        let mut sub = node.subscription_on(&magscan_msgs::topics::EPISODE).expect("probe subscription");
         let mut w = magscan_ros::Waiter::new().expect("waiter");
         w.register(&mut sub).expect("register");
         r.store(true, Ordering::SeqCst);

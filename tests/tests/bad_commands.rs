@@ -6,14 +6,14 @@ use std::time::{Duration, Instant};
 
 use magscan_e2e::{actuator_stats, sim_summaries, Graph, NodeKind};
 use magscan_msgs::geometry_msgs::{Twist, Vector3};
-use magscan_msgs::nav_msgs::Odometry;
-use magscan_ros::{convert, drain, qos, RosArgs, RosNode, Waiter};
+use magscan_msgs::topics;
+use magscan_ros::{convert, drain, RosArgs, RosNode, Waiter};
 
 /// Stands in for the policy: answers each new odometry step with `cmd(step)` until `until` passes.
 fn drive(net: &magscan_ros::NetworkConfig, cmd: impl Fn(u64) -> Option<[f64; 2]>, until: Duration, last_step: u64) {
     let mut node = RosNode::new("probe", &RosArgs::default(), net, vec![]).unwrap();
-    let mut odom = node.subscription::<Odometry>("/capsule/odom", qos::ODOM).unwrap();
-    let twist = node.publisher::<Twist>("/magnet/cmd_vel", qos::CMD_VEL).unwrap();
+    let mut odom = node.subscription_on(&topics::ODOM).unwrap();
+    let twist = node.publisher_on(&topics::CMD_VEL).unwrap();
     let mut w = Waiter::new().unwrap();
     w.register(&mut odom).unwrap();
     let t0 = Instant::now();

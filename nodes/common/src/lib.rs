@@ -1,6 +1,6 @@
 //! Shared DDS wiring for the magscan nodes: `--ros-args` parsing, one config struct per node mapped
-//! to ROS parameters, loopback-only participants by default, the QoS table of docs/ARCHITECTURE.md, and the
-//! injected clocks.
+//! to ROS parameters, loopback-only participants by default, endpoints from the topic table
+//! (`RosNode::publisher_on`, its QoS as ros2-client profiles in [`qos`]), and the injected clocks.
 #![warn(missing_docs)]
 
 pub mod args;

@@ -16,6 +16,7 @@ use ros2_client::{
 use serde::{de::DeserializeOwned, Serialize};
 
 use crate::args::RosArgs;
+use magscan_msgs::topics::Topic;
 use magscan_msgs::RosMessage;
 use crate::net::NetworkConfig;
 
@@ -123,6 +124,18 @@ impl RosNode {
     /// A subscription to `M` on `topic` (remapped) with exactly `qos`.
     pub fn subscription<M: RosMessage + 'static>(&mut self, topic: &str, qos: QosProfile) -> Result<Subscription<M>, String> {
         self.subscription_as(topic, type_name_of::<M>(), qos)
+    }
+
+    /// A publisher on a topic of the table (`magscan_msgs::topics`), with its name (relative,
+    /// resolved and remapped here), message type and QoS.
+    pub fn publisher_on<M: RosMessage>(&mut self, topic: &Topic<M>) -> Result<Publisher<M>, String> {
+        self.publisher(topic.name(), crate::qos::profile(topic.qos()))
+    }
+
+    /// A subscription to a topic of the table (`magscan_msgs::topics`), with its name (relative,
+    /// resolved and remapped here), message type and QoS.
+    pub fn subscription_on<M: RosMessage + 'static>(&mut self, topic: &Topic<M>) -> Result<Subscription<M>, String> {
+        self.subscription(topic.name(), crate::qos::profile(topic.qos()))
     }
 
     /// A publisher on `topic` (remapped) with exactly `qos`, under an explicit type name.

@@ -1,6 +1,8 @@
-//! The QoS of every endpoint, exactly as docs/ARCHITECTURE.md's node-graph table says. ros2-client's defaults
-//! (best-effort depth-1 subscriptions) are not ROS's, so every endpoint names its profile here.
+//! ros2-client QoS profiles from the topic table's plain QoS (`magscan_msgs::topics`), so every
+//! endpoint gets exactly the profile docs/ARCHITECTURE.md's tables say. ros2-client's defaults
+//! (best-effort depth-1 subscriptions) are not ROS's, so every endpoint names its profile.
 
+use magscan_msgs::topics::{self, Qos};
 use ros2_client::{
     qos::{Durability, History, Reliability, WhenFull},
     QosProfile,
@@ -10,20 +12,32 @@ use std::time::Duration;
 /// How long a reliable `publish` may block on a full send window.
 const RELIABLE_BLOCK: WhenFull = WhenFull::Wait(Duration::from_millis(100));
 
-/// Reliable, volatile, keep-last `depth` (ROS's `rmw_qos_profile_default` is depth 10).
+/// The ros2-client profile of a table QoS (deadline, lifespan, liveliness: ROS's defaults).
+pub const fn profile(qos: Qos) -> QosProfile {
+    let reliability = match qos.reliability {
+        topics::Reliability::Reliable => Reliability::Reliable { when_full: RELIABLE_BLOCK },
+        topics::Reliability::BestEffort => Reliability::BestEffort,
+    };
+    let durability = match qos.durability {
+        topics::Durability::Volatile => Durability::Volatile,
+        topics::Durability::TransientLocal => Durability::TransientLocal,
+    };
+    let history = match qos.history {
+        topics::History::KeepLast(depth) => History::KeepLast { depth: depth as usize },
+        topics::History::KeepAll => History::KeepAll,
+    };
+    QosProfile::subscription_default().reliability(reliability).durability(durability).history(history)
+}
+
+/// Reliable, volatile, keep-last `depth`, for endpoints outside the table (a recorder's deep
+/// reader, a test's burst).
 pub const fn reliable(depth: usize) -> QosProfile {
-    QosProfile::subscription_default()
-        .reliability(Reliability::Reliable { when_full: RELIABLE_BLOCK })
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth })
+    profile(Qos::reliable(0)).history(History::KeepLast { depth })
 }
 
 /// Best effort, volatile, keep-last `depth`.
 pub const fn best_effort(depth: usize) -> QosProfile {
-    QosProfile::subscription_default()
-        .reliability(Reliability::BestEffort)
-        .durability(Durability::Volatile)
-        .history(History::KeepLast { depth })
+    profile(Qos::best_effort(0)).history(History::KeepLast { depth })
 }
 
 /// Reliable, transient local ("latched"), keep-last `depth`.
@@ -31,58 +45,63 @@ pub const fn latched(depth: usize) -> QosProfile {
     reliable(depth).durability(Durability::TransientLocal)
 }
 
-/// /clock: best effort, depth 1.
-pub const CLOCK: QosProfile = best_effort(1);
-/// /capsule/odom: reliable, 10.
-pub const ODOM: QosProfile = reliable(10);
-/// /capsule/camera/pose: reliable, 10.
-pub const CAMERA_POSE: QosProfile = reliable(10);
-/// /coverage: reliable, 10.
-pub const COVERAGE: QosProfile = reliable(10);
-/// /coverage/regions (per-region seen fractions, every step; the extended observation needs each
-/// step's): reliable, 10, as /coverage.
-pub const COVERAGE_REGIONS: QosProfile = reliable(10);
-/// /coverage/map: best effort, low rate (depth 1).
-pub const COVERAGE_MAP: QosProfile = best_effort(1);
-/// /stomach/mesh: reliable, transient local.
-pub const STOMACH_MESH: QosProfile = latched(1);
-/// /magnet/cmd_vel: reliable, 10.
-pub const CMD_VEL: QosProfile = reliable(10);
-/// /magnet/pose: reliable, 10.
-pub const MAGNET_POSE: QosProfile = reliable(10);
-/// /tf: ROS defaults (reliable, volatile, 100 as tf2_ros's broadcaster uses).
-pub const TF: QosProfile = reliable(100);
-/// /tf_static: ROS defaults for static transforms (reliable, transient local, depth 1 as tf2_ros).
-pub const TF_STATIC: QosProfile = latched(1);
-/// /episode: reliable, transient local.
-pub const EPISODE: QosProfile = latched(10);
-/// /training/policy_weights: reliable, transient local, depth 1 (a late worker gets the newest policy).
-pub const POLICY_WEIGHTS: QosProfile = latched(1);
-/// /training/rollouts: reliable, volatile, keep-all. Keep-last would let a busy learner's reader drop
-/// batches silently (its depth counts every worker's samples of the keyless topic together); keep-all
-/// keeps each until the learner takes it, and the workers' own pacing bounds how many wait.
-pub const ROLLOUTS: QosProfile = QosProfile::subscription_default()
-    .reliability(Reliability::Reliable { when_full: RELIABLE_BLOCK })
-    .durability(Durability::Volatile)
-    .history(History::KeepAll);
-
 #[cfg(test)]
 mod tests {
     use super::*;
+    use magscan_msgs::topics::*;
 
+    /// The profiles the table gives, spelled out in ros2-client's terms (the table before it moved
+    /// to magscan_msgs, field by field).
     #[test]
     fn table_matches_design() {
-        assert_eq!(CLOCK.reliability, Reliability::BestEffort);
-        assert_eq!(CLOCK.history, History::KeepLast { depth: 1 });
-        for q in [ODOM, CAMERA_POSE, COVERAGE, COVERAGE_REGIONS, CMD_VEL, MAGNET_POSE] {
-            assert!(matches!(q.reliability, Reliability::Reliable { .. }));
-            assert_eq!(q.durability, Durability::Volatile);
-            assert_eq!(q.history, History::KeepLast { depth: 10 });
+        let q = |t: Qos| profile(t);
+        let clock = q(CLOCK.qos());
+        assert_eq!(clock.reliability, Reliability::BestEffort);
+        assert_eq!(clock.history, History::KeepLast { depth: 1 });
+        for t in [ODOM.qos(), CAMERA_POSE.qos(), COVERAGE.qos(), COVERAGE_REGIONS.qos(), CMD_VEL.qos(), MAGNET_POSE.qos()] {
+            let p = q(t);
+            assert!(matches!(p.reliability, Reliability::Reliable { .. }));
+            assert_eq!(p.durability, Durability::Volatile);
+            assert_eq!(p.history, History::KeepLast { depth: 10 });
         }
-        for q in [STOMACH_MESH, EPISODE, TF_STATIC, POLICY_WEIGHTS] {
-            assert!(matches!(q.reliability, Reliability::Reliable { .. }));
-            assert_eq!(q.durability, Durability::TransientLocal);
+        for t in [STOMACH_MESH.qos(), EPISODE.qos(), INITIAL_POSE.qos(), TF_STATIC.qos(), POLICY_WEIGHTS.qos()] {
+            let p = q(t);
+            assert!(matches!(p.reliability, Reliability::Reliable { .. }));
+            assert_eq!(p.durability, Durability::TransientLocal);
         }
-        assert_eq!(COVERAGE_MAP.reliability, Reliability::BestEffort);
+        assert_eq!(q(COVERAGE_MAP.qos()).reliability, Reliability::BestEffort);
+
+        // Exactly the profiles of the named constants this table replaced.
+        let rollouts = QosProfile::subscription_default()
+            .reliability(Reliability::Reliable { when_full: RELIABLE_BLOCK })
+            .durability(Durability::Volatile)
+            .history(History::KeepAll);
+        let expected = [
+            (CLOCK.info(), best_effort(1)),
+            (ODOM.info(), reliable(10)),
+            (CAMERA_POSE.info(), reliable(10)),
+            (COVERAGE.info(), reliable(10)),
+            (COVERAGE_MAP.info(), best_effort(1)),
+            (COVERAGE_REGIONS.info(), reliable(10)),
+            (STOMACH_MESH.info(), latched(1)),
+            (CMD_VEL.info(), reliable(10)),
+            (MAGNET_POSE.info(), reliable(10)),
+            (INITIAL_POSE.info(), latched(10)),
+            (TF.info(), reliable(100)),
+            (TF_STATIC.info(), latched(1)),
+            (EPISODE.info(), latched(10)),
+            (POLICY_WEIGHTS.info(), latched(1)),
+            (ROLLOUTS.info(), rollouts),
+        ];
+        assert_eq!(expected.len(), ALL.len());
+        for (t, p) in expected {
+            assert_eq!(profile(t.qos), p, "/{}", t.name);
+        }
+        let reliable_10 = QosProfile::subscription_default()
+            .reliability(Reliability::Reliable { when_full: RELIABLE_BLOCK })
+            .durability(Durability::Volatile)
+            .history(History::KeepLast { depth: 10 });
+        assert_eq!(reliable(10), reliable_10);
+        assert_eq!(best_effort(3), reliable_10.reliability(Reliability::BestEffort).history(History::KeepLast { depth: 3 }));
     }
 }

@@ -11,27 +11,12 @@ use magscan_msgs::geometry_msgs::{PoseStamped, Transform, TransformStamped, Twis
 use magscan_msgs::nav_msgs::Odometry;
 use magscan_msgs::rosgraph_msgs::Clock;
 use magscan_msgs::tf2_msgs::TFMessage;
-use magscan_ros::{convert, drain, params, qos, Inbox, RosNode, Waiter};
+use magscan_msgs::topics;
+use magscan_ros::{convert, drain, params, Inbox, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 use sim_core::UnitQuaternion;
 
 use crate::{run, ActuatorIo, ActuatorNodeConfig, Input, Output, NODE_NAME};
-
-/// Topic names (before remapping).
-pub mod topics {
-    /// Velocity commands in.
-    pub const CMD_VEL: &str = "magnet/cmd_vel";
-    /// Capsule odometry in.
-    pub const ODOM: &str = "capsule/odom";
-    /// Sim clock in.
-    pub const CLOCK: &str = "clock";
-    /// Where the world placed the magnet at the episode start (sim → actuator, transient local).
-    pub const INITIAL_POSE: &str = "magnet/initial_pose";
-    /// Magnet pose out.
-    pub const POSE: &str = "magnet/pose";
-    /// Transforms out.
-    pub const TF: &str = "tf";
-}
 
 /// The DDS side of [`ActuatorIo`].
 pub struct DdsIo {
@@ -51,14 +36,14 @@ struct Subscriptions {
 }
 
 impl DdsIo {
-    /// Creates every endpoint with the QoS of the design's table.
+    /// Creates every endpoint from the topic table (`magscan_msgs::topics`).
     pub fn new(mut node: RosNode, frame: &str, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
-        let mut cmd = node.subscription::<Twist>(topics::CMD_VEL, qos::CMD_VEL)?;
-        let mut odom = node.subscription::<Odometry>(topics::ODOM, qos::ODOM)?;
-        let mut clock = node.subscription::<Clock>(topics::CLOCK, qos::CLOCK)?;
-        let mut initial = node.subscription::<PoseStamped>(topics::INITIAL_POSE, qos::EPISODE)?;
-        let pose = node.publisher::<PoseStamped>(topics::POSE, qos::MAGNET_POSE)?;
-        let tf = node.publisher::<TFMessage>(topics::TF, qos::TF)?;
+        let mut cmd = node.subscription_on(&topics::CMD_VEL)?;
+        let mut odom = node.subscription_on(&topics::ODOM)?;
+        let mut clock = node.subscription_on(&topics::CLOCK)?;
+        let mut initial = node.subscription_on(&topics::INITIAL_POSE)?;
+        let pose = node.publisher_on(&topics::MAGNET_POSE)?;
+        let tf = node.publisher_on(&topics::TF)?;
         let mut waiter = Waiter::new()?;
         waiter.register(&mut cmd)?;
         waiter.register(&mut odom)?;

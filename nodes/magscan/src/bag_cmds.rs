@@ -1,11 +1,12 @@
 //! `magscan compare` (the paper's Table II from bags) and `magscan play` (republish a bag over
-//! DDS). The logic lives in `recorder_node::{compare, play, dds}`; this file is the CLI surface.
+//! DDS). The logic lives in `magscan_bag::{compare, play}` and the DDS publisher in
+//! `recorder_node::dds`; this file is the CLI surface.
 
 use std::path::PathBuf;
 
 use anyhow::{bail, Context as _};
 use clap::Args;
-use recorder_node::compare;
+use magscan_bag::compare;
 
 /// `magscan compare BAG_A BAG_B... [--times 60,120,150] [--json] [--plot FILE.png]`
 #[derive(Args, Debug)]

@@ -9,26 +9,11 @@ use magscan_msgs::geometry_msgs::{PoseStamped, Twist, Vector3};
 use magscan_msgs::nav_msgs::Odometry;
 use magscan_msgs::sensor_msgs::PointCloud2;
 use magscan_msgs::{Coverage, Episode};
-use magscan_ros::{convert, drain, params, qos, Inbox, RosNode, Waiter};
+use magscan_msgs::topics;
+use magscan_ros::{convert, drain, params, Inbox, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 
 use crate::{coverage_percent, make_policy, observer, run, CapsuleObs, Command, Input, PolicyCore, PolicyIo, PolicyNodeConfig, NODE_NAME};
-
-/// Topic names (before remapping).
-pub mod topics {
-    /// Capsule odometry in.
-    pub const ODOM: &str = "capsule/odom";
-    /// Magnet pose in.
-    pub const MAGNET_POSE: &str = "magnet/pose";
-    /// Coverage in.
-    pub const COVERAGE: &str = "coverage";
-    /// Seen fraction per coarse region in (the extended observation's map).
-    pub const COVERAGE_REGIONS: &str = "coverage/regions";
-    /// Episodes in.
-    pub const EPISODE: &str = "episode";
-    /// Commands out.
-    pub const CMD_VEL: &str = "magnet/cmd_vel";
-}
 
 /// Capsule state from an Odometry (twist back to world frame, as the environment observes it).
 pub fn capsule_obs(o: &Odometry) -> CapsuleObs {
@@ -62,14 +47,14 @@ struct Subscriptions {
 }
 
 impl DdsIo {
-    /// Creates every endpoint with the design's QoS (/coverage/regions only when the observation
+    /// Creates every endpoint from the topic table, `magscan_msgs::topics` (/coverage/regions only when the observation
     /// needs it).
     pub fn new(mut node: RosNode, needs_regions: bool, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
-        let mut odom = node.subscription::<Odometry>(topics::ODOM, qos::ODOM)?;
-        let mut pose = node.subscription::<PoseStamped>(topics::MAGNET_POSE, qos::MAGNET_POSE)?;
-        let mut coverage = node.subscription::<Coverage>(topics::COVERAGE, qos::COVERAGE)?;
-        let mut episode = node.subscription::<Episode>(topics::EPISODE, qos::EPISODE)?;
-        let cmd = node.publisher::<Twist>(topics::CMD_VEL, qos::CMD_VEL)?;
+        let mut odom = node.subscription_on(&topics::ODOM)?;
+        let mut pose = node.subscription_on(&topics::MAGNET_POSE)?;
+        let mut coverage = node.subscription_on(&topics::COVERAGE)?;
+        let mut episode = node.subscription_on(&topics::EPISODE)?;
+        let cmd = node.publisher_on(&topics::CMD_VEL)?;
         let mut waiter = Waiter::new()?;
         waiter.register(&mut odom)?;
         waiter.register(&mut pose)?;
@@ -77,7 +62,7 @@ impl DdsIo {
         waiter.register(&mut episode)?;
         let regions = match needs_regions {
             true => {
-                let mut r = node.subscription::<PointCloud2>(topics::COVERAGE_REGIONS, qos::COVERAGE_REGIONS)?;
+                let mut r = node.subscription_on(&topics::COVERAGE_REGIONS)?;
                 waiter.register(&mut r)?;
                 Some(r)
             }

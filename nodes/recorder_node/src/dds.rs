@@ -3,8 +3,8 @@
 //! Recording subscribes with raw CDR passthrough ([`RawCdr`]): reliable (best effort for the
 //! best-effort topics of the design table, whose publishers offer nothing more), volatile or
 //! transient local as the topic's publishers offer, keep last `depth` (default 1000) so that a
-//! burst waits in the reader's cache until it is taken. Topics are those of docs/ARCHITECTURE.md's table
-//! (subscribed at once) plus any discovered later whose type magscan_msgs knows.
+//! burst waits in the reader's cache until it is taken. Topics are `magscan_bag::record::design_topics`
+//! (the topic table's, subscribed at once) plus any discovered later whose type magscan_msgs knows.
 
 use std::collections::BTreeMap;
 use std::path::PathBuf;
@@ -16,10 +16,11 @@ use magscan_ros::{params, RosNode, TypeName, Waiter};
 use ros2_client::log::LogLevel;
 use ros2_client::{Publisher, QosProfile, Subscription};
 
-use crate::qos::{design_qos_in, Durability, Reliability};
-use crate::raw::{ros_topic_from_dds, ros_type_from_dds, split_type_name, RawCdr};
-use crate::record::{check_config, default_bag_name, wall_ns, RecordStats, Recorder, RecorderConfig, TopicFilter, DESIGN_TOPICS};
-use crate::{BagReader, BagSummary};
+use magscan_bag::play::{PlayStats, Publish, Replay};
+use magscan_bag::qos::{design_qos_in, Durability, Reliability};
+use magscan_bag::raw::{ros_topic_from_dds, ros_type_from_dds, split_type_name, RawCdr};
+use magscan_bag::record::{check_config, design_topics, default_bag_name, wall_ns, RecordStats, Recorder, RecorderConfig, TopicFilter};
+use magscan_bag::{BagError, BagSummary};
 
 /// The node's name.
 pub const NODE_NAME: &str = "recorder_node";
@@ -89,15 +90,15 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
         subs.insert(topic.to_string(), sub);
         Ok(())
     };
-    for (topic, type_name) in DESIGN_TOPICS {
-        let topic = node.resolve(topic);
-        subscribe(&topic, type_name, &mut node, &mut recorder, &mut subs, &mut waiter)?;
+    for t in design_topics() {
+        let topic = node.resolve(t.name);
+        subscribe(&topic, t.type_name, &mut node, &mut recorder, &mut subs, &mut waiter)?;
     }
     node.log(LogLevel::Info, &format!("recording into {} ({} topics so far)", dir.display(), subs.len()));
 
     let discovery_every = Duration::from_secs_f64(config.discovery_interval_s);
     let mut last_discovery = Instant::now();
-    let write_error = |e: crate::BagError| e.to_string();
+    let write_error = |e: BagError| e.to_string();
     while !stop.load(Ordering::SeqCst) {
         waiter.wait(Duration::from_millis(50));
         take_all(&subs, &mut recorder).map_err(write_error)?;
@@ -117,7 +118,7 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
     Ok((summary, stats, closing.elapsed()))
 }
 
-fn take_all(subs: &BTreeMap<String, Subscription<RawCdr>>, recorder: &mut Recorder) -> Result<(), crate::BagError> {
+fn take_all(subs: &BTreeMap<String, Subscription<RawCdr>>, recorder: &mut Recorder) -> Result<(), BagError> {
     for (topic, sub) in subs {
         loop {
             match sub.take() {
@@ -137,48 +138,31 @@ fn take_all(subs: &BTreeMap<String, Subscription<RawCdr>>, recorder: &mut Record
 /// `magscan play`: republish every message of the bag on its topic with its recorded type and
 /// QoS profile class, at the recorded timing × 1/`rate`, until done or `stop` is set. The first
 /// message goes out `delay` after the publishers exist (time for subscribers to match, as
-/// `ros2 bag play --delay`).
+/// `ros2 bag play --delay`). What goes out when is [`Replay`]'s; this makes the publishers.
 pub fn play_bag(
     path: &std::path::Path,
     rate: f64,
     delay: Duration,
     net: magscan_ros::NetworkConfig,
     stop: Arc<AtomicBool>,
-) -> Result<crate::play::PlayStats, String> {
-    let rate = crate::play::check_rate(rate)?;
-    let reader = BagReader::open(path).map_err(|e| e.to_string())?;
-    let messages = reader.messages(None).map_err(|e| e.to_string())?;
+) -> Result<PlayStats, String> {
+    let replay = Replay::open(path, rate)?;
     let args = magscan_ros::RosArgs::parse(Vec::<String>::new()).map_err(|e| e.to_string())?;
     let mut node = RosNode::new("magscan_player", &args, &net, Vec::new())?;
-    let mut publishers: BTreeMap<String, Publisher<RawCdr>> = BTreeMap::new();
-    for m in &messages {
-        if !publishers.contains_key(&m.topic) {
-            let ty = static_type_name(&m.type_name).ok_or_else(|| format!("{}: topic {} has no usable type name {:?}", reader.name(), m.topic, m.type_name))?;
-            let publisher = node.publisher_as::<RawCdr>(&m.topic, ty, subscription_qos("/", &m.topic, 10))?;
-            publishers.insert(m.topic.clone(), publisher);
-        }
+    let mut publishers = Publishers(BTreeMap::new());
+    for (topic, type_name) in replay.topics() {
+        let ty = static_type_name(type_name).ok_or_else(|| format!("{}: topic {topic} has no usable type name {type_name:?}", replay.name()))?;
+        let publisher = node.publisher_as::<RawCdr>(topic, ty, subscription_qos("/", topic, 10))?;
+        publishers.0.insert(topic.to_string(), publisher);
     }
-    let pause = |d: Duration| {
-        let start = Instant::now();
-        while start.elapsed() < d && !stop.load(Ordering::SeqCst) {
-            std::thread::sleep(d.saturating_sub(start.elapsed()).min(Duration::from_millis(50)));
-        }
-    };
-    // Give subscribers time to match before the first message.
-    pause(delay);
-    let mut clock = crate::play::WallClock::start();
-    let result = crate::play::play(&messages, rate, &mut clock, |m| {
-        if stop.load(Ordering::SeqCst) {
-            return Err("stopped".to_string());
-        }
-        let raw = RawCdr::from_bag_bytes(&m.data).ok_or_else(|| format!("{}: a {} message is not little-endian CDR", m.topic, m.type_name))?;
-        publishers[&m.topic].publish(raw).map_err(|e| format!("cannot publish {}: {e:?}", m.topic))
-    })
-    .or_else(|e| if e == "stopped" { Ok(crate::play::PlayStats { published: 0, max_late: Duration::ZERO }) } else { Err(e) })?;
-    // Keep the writers a moment so that reliable subscribers can repair the last samples.
-    pause(LINGER);
-    Ok(result)
+    replay.run(&mut publishers, delay, &stop)
 }
 
-/// How long `play_bag` keeps its publishers after the last message.
-pub const LINGER: Duration = Duration::from_millis(500);
+/// The player's publishers, by topic.
+struct Publishers(BTreeMap<String, Publisher<RawCdr>>);
+
+impl Publish for Publishers {
+    fn publish(&mut self, topic: &str, payload: RawCdr) -> Result<(), String> {
+        self.0[topic].publish(payload).map_err(|e| format!("cannot publish {topic}: {e:?}"))
+    }
+}

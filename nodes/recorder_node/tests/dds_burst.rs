@@ -10,7 +10,7 @@ use magscan_msgs::builtin_interfaces::Time;
 use magscan_msgs::std_msgs::Header;
 use magscan_msgs::{Coverage, RosMessage};
 use magscan_ros::{NetworkConfig, RosArgs, RosNode};
-use recorder_node::BagReader;
+use magscan_bag::BagReader;
 
 const BURST: u32 = 5000;
 const CHUNK: u32 = 250;

@@ -11,39 +11,12 @@ use magscan_msgs::rosgraph_msgs::Clock;
 use magscan_msgs::sensor_msgs::PointCloud2;
 use magscan_msgs::tf2_msgs::TFMessage;
 use magscan_msgs::visualization_msgs::Marker;
-use magscan_ros::{convert, drain, params, qos, RosNode, Waiter};
+use magscan_msgs::topics;
+use magscan_ros::{convert, drain, params, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 use sim_core::Vec3;
 
 use crate::{run, Published, SimIo, SimNodeConfig, NODE_NAME};
-
-/// Topic names (before remapping).
-pub mod topics {
-    /// Sim clock.
-    pub const CLOCK: &str = "clock";
-    /// Capsule odometry.
-    pub const ODOM: &str = "capsule/odom";
-    /// Camera optical-centre pose.
-    pub const CAMERA_POSE: &str = "capsule/camera/pose";
-    /// Coverage.
-    pub const COVERAGE: &str = "coverage";
-    /// Coverage point cloud.
-    pub const COVERAGE_MAP: &str = "coverage/map";
-    /// Seen fraction per coarse region, every step.
-    pub const COVERAGE_REGIONS: &str = "coverage/regions";
-    /// Stomach mesh marker.
-    pub const MESH: &str = "stomach/mesh";
-    /// Transforms.
-    pub const TF: &str = "tf";
-    /// Static transforms.
-    pub const TF_STATIC: &str = "tf_static";
-    /// Episode start/end.
-    pub const EPISODE: &str = "episode";
-    /// Initial magnet pose of the episode.
-    pub const INITIAL_POSE: &str = "magnet/initial_pose";
-    /// Magnet pose in.
-    pub const MAGNET_POSE: &str = "magnet/pose";
-}
 
 /// Every endpoint of the sim node.
 pub struct DdsIo {
@@ -65,23 +38,23 @@ pub struct DdsIo {
 }
 
 impl DdsIo {
-    /// Creates every endpoint with the design's QoS.
+    /// Creates every endpoint from the topic table (`magscan_msgs::topics`).
     pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
-        let mut pose = node.subscription::<PoseStamped>(topics::MAGNET_POSE, qos::MAGNET_POSE)?;
+        let mut pose = node.subscription_on(&topics::MAGNET_POSE)?;
         let mut waiter = Waiter::new()?;
         waiter.register(&mut pose)?;
         Ok(DdsIo {
-            clock: node.publisher(topics::CLOCK, qos::CLOCK)?,
-            odom: node.publisher(topics::ODOM, qos::ODOM)?,
-            camera: node.publisher(topics::CAMERA_POSE, qos::CAMERA_POSE)?,
-            coverage: node.publisher(topics::COVERAGE, qos::COVERAGE)?,
-            map: node.publisher(topics::COVERAGE_MAP, qos::COVERAGE_MAP)?,
-            regions: node.publisher(topics::COVERAGE_REGIONS, qos::COVERAGE_REGIONS)?,
-            mesh: node.publisher(topics::MESH, qos::STOMACH_MESH)?,
-            tf: node.publisher(topics::TF, qos::TF)?,
-            tf_static: node.publisher(topics::TF_STATIC, qos::TF_STATIC)?,
-            episode: node.publisher(topics::EPISODE, qos::EPISODE)?,
-            initial: node.publisher(topics::INITIAL_POSE, qos::EPISODE)?,
+            clock: node.publisher_on(&topics::CLOCK)?,
+            odom: node.publisher_on(&topics::ODOM)?,
+            camera: node.publisher_on(&topics::CAMERA_POSE)?,
+            coverage: node.publisher_on(&topics::COVERAGE)?,
+            map: node.publisher_on(&topics::COVERAGE_MAP)?,
+            regions: node.publisher_on(&topics::COVERAGE_REGIONS)?,
+            mesh: node.publisher_on(&topics::STOMACH_MESH)?,
+            tf: node.publisher_on(&topics::TF)?,
+            tf_static: node.publisher_on(&topics::TF_STATIC)?,
+            episode: node.publisher_on(&topics::EPISODE)?,
+            initial: node.publisher_on(&topics::INITIAL_POSE)?,
             pose,
             waiter,
             node,
@@ -102,20 +75,20 @@ impl SimIo for DdsIo {
             Published::Clock(c) => {
                 let _ = self.clock.publish(c); // best effort
             }
-            Published::Odom(o) => report(&self.node, topics::ODOM, self.odom.publish(o).map_err(|e| format!("{e:?}"))),
-            Published::CameraPose(p) => report(&self.node, topics::CAMERA_POSE, self.camera.publish(p).map_err(|e| format!("{e:?}"))),
-            Published::Coverage(c) => report(&self.node, topics::COVERAGE, self.coverage.publish(c).map_err(|e| format!("{e:?}"))),
+            Published::Odom(o) => report(&self.node, topics::ODOM.name(), self.odom.publish(o).map_err(|e| format!("{e:?}"))),
+            Published::CameraPose(p) => report(&self.node, topics::CAMERA_POSE.name(), self.camera.publish(p).map_err(|e| format!("{e:?}"))),
+            Published::Coverage(c) => report(&self.node, topics::COVERAGE.name(), self.coverage.publish(c).map_err(|e| format!("{e:?}"))),
             Published::CoverageMap(c) => {
                 let _ = self.map.publish(c); // best effort
             }
             Published::CoverageRegions(c) => {
-                report(&self.node, topics::COVERAGE_REGIONS, self.regions.publish(c).map_err(|e| format!("{e:?}")))
+                report(&self.node, topics::COVERAGE_REGIONS.name(), self.regions.publish(c).map_err(|e| format!("{e:?}")))
             }
-            Published::Mesh(m) => report(&self.node, topics::MESH, self.mesh.publish(*m).map_err(|e| format!("{e:?}"))),
-            Published::Tf(t) => report(&self.node, topics::TF, self.tf.publish(t).map_err(|e| format!("{e:?}"))),
-            Published::TfStatic(t) => report(&self.node, topics::TF_STATIC, self.tf_static.publish(t).map_err(|e| format!("{e:?}"))),
-            Published::Episode(e) => report(&self.node, topics::EPISODE, self.episode.publish(e).map_err(|e| format!("{e:?}"))),
-            Published::InitialPose(p) => report(&self.node, topics::INITIAL_POSE, self.initial.publish(p).map_err(|e| format!("{e:?}"))),
+            Published::Mesh(m) => report(&self.node, topics::STOMACH_MESH.name(), self.mesh.publish(*m).map_err(|e| format!("{e:?}"))),
+            Published::Tf(t) => report(&self.node, topics::TF.name(), self.tf.publish(t).map_err(|e| format!("{e:?}"))),
+            Published::TfStatic(t) => report(&self.node, topics::TF_STATIC.name(), self.tf_static.publish(t).map_err(|e| format!("{e:?}"))),
+            Published::Episode(e) => report(&self.node, topics::EPISODE.name(), self.episode.publish(e).map_err(|e| format!("{e:?}"))),
+            Published::InitialPose(p) => report(&self.node, topics::INITIAL_POSE.name(), self.initial.publish(p).map_err(|e| format!("{e:?}"))),
         }
     }
 
@@ -142,17 +115,17 @@ impl SimIo for DdsIo {
         loop {
             let node = self.node.inner();
             let counts = [
-                (topics::CLOCK, self.clock.get_subscription_count(node)),
-                (topics::ODOM, self.odom.get_subscription_count(node)),
-                (topics::CAMERA_POSE, self.camera.get_subscription_count(node)),
-                (topics::COVERAGE, self.coverage.get_subscription_count(node)),
-                (topics::COVERAGE_MAP, self.map.get_subscription_count(node)),
-                (topics::COVERAGE_REGIONS, self.regions.get_subscription_count(node)),
-                (topics::MESH, self.mesh.get_subscription_count(node)),
-                (topics::TF, self.tf.get_subscription_count(node)),
-                (topics::TF_STATIC, self.tf_static.get_subscription_count(node)),
-                (topics::EPISODE, self.episode.get_subscription_count(node)),
-                (topics::INITIAL_POSE, self.initial.get_subscription_count(node)),
+                (topics::CLOCK.name(), self.clock.get_subscription_count(node)),
+                (topics::ODOM.name(), self.odom.get_subscription_count(node)),
+                (topics::CAMERA_POSE.name(), self.camera.get_subscription_count(node)),
+                (topics::COVERAGE.name(), self.coverage.get_subscription_count(node)),
+                (topics::COVERAGE_MAP.name(), self.map.get_subscription_count(node)),
+                (topics::COVERAGE_REGIONS.name(), self.regions.get_subscription_count(node)),
+                (topics::STOMACH_MESH.name(), self.mesh.get_subscription_count(node)),
+                (topics::TF.name(), self.tf.get_subscription_count(node)),
+                (topics::TF_STATIC.name(), self.tf_static.get_subscription_count(node)),
+                (topics::EPISODE.name(), self.episode.get_subscription_count(node)),
+                (topics::INITIAL_POSE.name(), self.initial.get_subscription_count(node)),
             ];
             let Some((missing, _)) = counts.iter().find(|(_, n)| *n == 0) else {
                 return Ok(());

@@ -14,7 +14,8 @@ use std::time::Duration;
 
 use magscan_msgs::geometry_msgs::{Twist, Vector3};
 use magscan_msgs::rosgraph_msgs::Clock;
-use magscan_ros::{drain, params, qos, RosNode, SetClock, Waiter};
+use magscan_msgs::topics;
+use magscan_ros::{drain, params, RosNode, SetClock, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 
 use crate::{run, run_script, KeyEvent, TeleopConfig, TeleopIo, TwistCmd, NODE_NAME};
@@ -119,8 +120,8 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
         other => return Err(format!("unexpected arguments {other:?} (usage: teleop_node [--keys FILE] [--ros-args ...])")),
     };
     let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
-    let cmd = node.publisher::<Twist>("magnet/cmd_vel", qos::CMD_VEL)?;
-    let mut clock_sub = node.subscription::<Clock>("clock", qos::CLOCK)?;
+    let cmd = node.publisher_on(&topics::CMD_VEL)?;
+    let mut clock_sub = node.subscription_on(&topics::CLOCK)?;
     let mut waiter = Waiter::new()?;
     waiter.register(&mut clock_sub)?;
     let stop = magscan_ros::stop_on_signal();

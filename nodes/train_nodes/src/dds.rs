@@ -12,18 +12,11 @@ use std::time::{Duration, Instant};
 use magscan_msgs::{PolicyWeights, RolloutBatch};
 use magscan_policy::distributed::{LearnerIo, Recv, WorkerIo, WorkerSummary};
 use magscan_policy::trainer::TrainSummary;
-use magscan_ros::{drain, params, qos, RosNode, Waiter};
+use magscan_msgs::topics;
+use magscan_ros::{drain, params, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 
 use crate::{run_learner, run_rollout, LearnerNodeConfig, RolloutNodeConfig, LEARNER_NODE, ROLLOUT_NODE};
-
-/// Topic names (before remapping).
-pub mod topics {
-    /// The learner's policy for the workers.
-    pub const POLICY_WEIGHTS: &str = "training/policy_weights";
-    /// The workers' experience for the learner.
-    pub const ROLLOUTS: &str = "training/rollouts";
-}
 
 /// How long a worker waits for the learner's subscription before publishing anyway.
 const MATCH_TIMEOUT: Duration = Duration::from_secs(30);
@@ -47,8 +40,8 @@ const HISTORY_SETTLE: Duration = Duration::from_millis(100);
 impl WorkerDds {
     /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
     pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<WorkerDds, String> {
-        let mut weights = node.subscription::<PolicyWeights>(topics::POLICY_WEIGHTS, qos::POLICY_WEIGHTS)?;
-        let batches = node.publisher::<RolloutBatch>(topics::ROLLOUTS, qos::ROLLOUTS)?;
+        let mut weights = node.subscription_on(&topics::POLICY_WEIGHTS)?;
+        let batches = node.publisher_on(&topics::ROLLOUTS)?;
         let mut waiter = Waiter::new()?;
         waiter.register(&mut weights)?;
         Ok(WorkerDds { node, weights, batches, waiter, stop, started: false })
@@ -92,7 +85,7 @@ impl WorkerIo for WorkerDds {
         while self.batches.get_subscription_count(self.node.inner()) == 0 && t0.elapsed() < MATCH_TIMEOUT && !self.stop.load(Ordering::SeqCst) {
             std::thread::sleep(Duration::from_millis(10));
         }
-        self.batches.publish(batch.clone()).map_err(|e| anyhow::anyhow!("cannot publish {}: {e:?}", topics::ROLLOUTS))
+        self.batches.publish(batch.clone()).map_err(|e| anyhow::anyhow!("cannot publish {}: {e:?}", topics::ROLLOUTS.name()))
     }
 }
 
@@ -110,8 +103,8 @@ pub struct LearnerDds {
 impl LearnerDds {
     /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
     pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<LearnerDds, String> {
-        let mut batches = node.subscription::<RolloutBatch>(topics::ROLLOUTS, qos::ROLLOUTS)?;
-        let weights = node.publisher::<PolicyWeights>(topics::POLICY_WEIGHTS, qos::POLICY_WEIGHTS)?;
+        let mut batches = node.subscription_on(&topics::ROLLOUTS)?;
+        let weights = node.publisher_on(&topics::POLICY_WEIGHTS)?;
         let mut waiter = Waiter::new()?;
         waiter.register(&mut batches)?;
         Ok(LearnerDds { node, batches, weights, waiter, stop, queue: VecDeque::new() })
@@ -137,7 +130,7 @@ impl LearnerIo for LearnerDds {
     }
 
     fn publish(&mut self, weights: &PolicyWeights) -> anyhow::Result<()> {
-        self.weights.publish(weights.clone()).map_err(|e| anyhow::anyhow!("cannot publish {}: {e:?}", topics::POLICY_WEIGHTS))
+        self.weights.publish(weights.clone()).map_err(|e| anyhow::anyhow!("cannot publish {}: {e:?}", topics::POLICY_WEIGHTS.name()))
     }
 
     fn log(&mut self, line: &str) {
@@ -158,7 +151,7 @@ pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop
     let name = node.name().to_string();
     let mut io = WorkerDds::new(node, stop)?;
     let c = &s.config;
-    io.node.log(LogLevel::Info, &format!("worker {} of {}: waiting for the learner's policy on {}", c.worker_index, c.workers, topics::POLICY_WEIGHTS));
+    io.node.log(LogLevel::Info, &format!("worker {} of {}: waiting for the learner's policy on {}", c.worker_index, c.workers, topics::POLICY_WEIGHTS.name()));
     let summary = run_rollout(c, &name, &mut io).map_err(|e| format!("{e:#}"))?;
     io.node.log(
         LogLevel::Info,

@@ -9,9 +9,9 @@ use std::collections::HashMap;
 use std::time::{Duration, Instant};
 
 use magscan_e2e::{sim_summaries, Graph, NodeKind};
-use magscan_msgs::geometry_msgs::{PoseStamped, Twist, Vector3};
-use magscan_msgs::nav_msgs::Odometry;
-use magscan_ros::{convert, drain, qos, RosArgs, RosNode, Waiter};
+use magscan_msgs::geometry_msgs::{Twist, Vector3};
+use magscan_msgs::topics;
+use magscan_ros::{convert, drain, RosArgs, RosNode, Waiter};
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -38,9 +38,9 @@ fn realtime_latency(domain: u16, steps: u64) -> Vec<f64> {
     let mut g = Graph::new(domain);
     g.start(NodeKind::Actuator, &["mode:=realtime".into()]);
     let mut node = RosNode::new("latency_probe", &RosArgs::default(), &g.net, vec![]).unwrap();
-    let mut odom = node.subscription::<Odometry>("/capsule/odom", qos::ODOM).unwrap();
-    let mut pose = node.subscription::<PoseStamped>("/magnet/pose", qos::MAGNET_POSE).unwrap();
-    let cmd = node.publisher::<Twist>("/magnet/cmd_vel", qos::CMD_VEL).unwrap();
+    let mut odom = node.subscription_on(&topics::ODOM).unwrap();
+    let mut pose = node.subscription_on(&topics::MAGNET_POSE).unwrap();
+    let cmd = node.publisher_on(&topics::CMD_VEL).unwrap();
     let mut w = Waiter::new().unwrap();
     w.register(&mut odom).unwrap();
     w.register(&mut pose).unwrap();
@@ -77,7 +77,7 @@ fn realtime_latency(domain: u16, steps: u64) -> Vec<f64> {
 fn first_command(domain: u16, order: [NodeKind; 3]) -> (f64, f64) {
     let mut g = Graph::new(domain);
     let mut node = RosNode::new("order_probe", &RosArgs::default(), &g.net, vec![]).unwrap();
-    let mut sub = node.subscription::<Twist>("/magnet/cmd_vel", qos::CMD_VEL).unwrap();
+    let mut sub = node.subscription_on(&topics::CMD_VEL).unwrap();
     let mut w = Waiter::new().unwrap();
     w.register(&mut sub).unwrap();
     let t_first = Instant::now();

@@ -1,8 +1,8 @@
 //! Bag writer/reader round trips (external readers: tests/python/test_bags_readers.py).
 
 use magscan_msgs::samples;
-use recorder_node::qos::{design_qos, parse_offered_qos_profiles, QosProfile};
-use recorder_node::{BagError, BagOptions, BagReader, BagWriter};
+use magscan_bag::qos::{design_qos, parse_offered_qos_profiles, QosProfile};
+use magscan_bag::{BagError, BagOptions, BagReader, BagWriter};
 
 #[test]
 fn every_sample_round_trips_through_a_bag() {

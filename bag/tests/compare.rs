@@ -6,9 +6,9 @@ use std::path::Path;
 use magscan_msgs::builtin_interfaces::Time;
 use magscan_msgs::std_msgs::Header;
 use magscan_msgs::{Coverage, Episode, RosMessage};
-use recorder_node::compare::*;
-use recorder_node::qos::design_qos;
-use recorder_node::{BagOptions, BagWriter};
+use magscan_bag::compare::*;
+use magscan_bag::qos::design_qos;
+use magscan_bag::{BagOptions, BagWriter};
 
 const STEP_NS: i64 = 100_000_000; // control step 0.1 s
 const START_NS: i64 = 1_000_000_000_000; // episode starts at sim time 1000 s

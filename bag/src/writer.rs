@@ -90,6 +90,7 @@ impl BagWriter {
         let (tail_sink, sink) = sink::create(file);
         let write_options = mcap::WriteOptions::new()
             .profile("ros2")
+            // The name from before the bag crate existed: bags stay byte for byte what they were.
             .library(concat!("magscan recorder_node ", env!("CARGO_PKG_VERSION")))
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(options.zstd_level)

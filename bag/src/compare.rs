@@ -16,9 +16,9 @@ use magscan_msgs::{Coverage, Episode, RosMessage};
 
 use crate::{BagError, BagReader};
 
-/// Coverage topic.
+/// Coverage topic (`magscan_msgs::topics::COVERAGE` in the root namespace).
 pub const COVERAGE_TOPIC: &str = "/coverage";
-/// Episode topic.
+/// Episode topic (`magscan_msgs::topics::EPISODE` in the root namespace).
 pub const EPISODE_TOPIC: &str = "/episode";
 
 /// The coverage curve of one bag's first episode.
@@ -266,5 +266,17 @@ pub fn dedup_names(curves: &mut [CoverageCurve]) {
         if *n > 1 {
             c.name = format!("{} ({n})", c.name);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use magscan_msgs::topics;
+
+    /// The topics read are the table's, in the root namespace (where `bags/record.sh` records).
+    #[test]
+    fn topics_are_the_tables_in_the_root_namespace() {
+        assert_eq!(super::COVERAGE_TOPIC, format!("/{}", topics::COVERAGE.name()));
+        assert_eq!(super::EPISODE_TOPIC, format!("/{}", topics::EPISODE.name()));
     }
 }

@@ -3,29 +3,26 @@
 
 use std::time::{SystemTime, UNIX_EPOCH};
 
+use magscan_msgs::topics::{self, TopicInfo};
 use serde::{Deserialize, Serialize};
 
 use crate::qos::design_qos_in;
 use crate::raw::RawCdr;
 use crate::{BagError, BagOptions, BagSummary, BagWriter};
 
-/// The topics of docs/ARCHITECTURE.md's node graph with their types (relative: resolved in the
-/// recorder's namespace): subscribed from the start (before any publisher is discovered) whenever the
-/// selection includes them.
-pub const DESIGN_TOPICS: &[(&str, &str)] = &[
-    ("clock", "rosgraph_msgs/msg/Clock"),
-    ("capsule/odom", "nav_msgs/msg/Odometry"),
-    ("capsule/camera/pose", "geometry_msgs/msg/PoseStamped"),
-    ("coverage", "magscan_msgs/msg/Coverage"),
-    ("coverage/map", "sensor_msgs/msg/PointCloud2"),
-    ("coverage/regions", "sensor_msgs/msg/PointCloud2"),
-    ("stomach/mesh", "visualization_msgs/msg/Marker"),
-    ("magnet/cmd_vel", "geometry_msgs/msg/Twist"),
-    ("magnet/pose", "geometry_msgs/msg/PoseStamped"),
-    ("tf", "tf2_msgs/msg/TFMessage"),
-    ("tf_static", "tf2_msgs/msg/TFMessage"),
-    ("episode", "magscan_msgs/msg/Episode"),
-];
+/// Topics of the table that the recorder does not subscribe to from the start: it records them
+/// once it discovers them, with ROS's default QoS (reliable, volatile, keep last 10), as it did
+/// before the table existed, so that bags stay byte for byte what they were. (/magnet/initial_pose
+/// is published transient local; recording it so would change the bags' channels and QoS.)
+pub const RECORDED_ON_DISCOVERY: &[&str] = &[topics::INITIAL_POSE.name(), topics::POLICY_WEIGHTS.name(), topics::ROLLOUTS.name()];
+
+/// The topics the recorder subscribes to from the start (before any publisher is discovered)
+/// whenever the selection includes them, with their types and design QoS: the table's
+/// (`magscan_msgs::topics::ALL`) but [`RECORDED_ON_DISCOVERY`], in table order (the order of the
+/// bag's channels). Names are relative: resolved in the recorder's namespace.
+pub fn design_topics() -> impl Iterator<Item = &'static TopicInfo> {
+    topics::ALL.iter().filter(|t| !RECORDED_ON_DISCOVERY.contains(&t.name))
+}
 
 /// ROS's own topics, never recorded unless listed explicitly.
 const INFRASTRUCTURE_TOPICS: &[&str] = &["/rosout", "/parameter_events", "/ros_discovery_info"];
@@ -204,6 +201,28 @@ mod tests {
 
     fn config(topics: &str, regex: &str) -> RecorderConfig {
         RecorderConfig { topics: topics.into(), regex: regex.into(), ..Default::default() }
+    }
+
+    /// The topics and order of the recorder's table before it was derived from
+    /// `magscan_msgs::topics`: the bag's channels come in this order.
+    #[test]
+    fn design_topics_are_the_recorders_table() {
+        let expected = [
+            ("clock", "rosgraph_msgs/msg/Clock"),
+            ("capsule/odom", "nav_msgs/msg/Odometry"),
+            ("capsule/camera/pose", "geometry_msgs/msg/PoseStamped"),
+            ("coverage", "magscan_msgs/msg/Coverage"),
+            ("coverage/map", "sensor_msgs/msg/PointCloud2"),
+            ("coverage/regions", "sensor_msgs/msg/PointCloud2"),
+            ("stomach/mesh", "visualization_msgs/msg/Marker"),
+            ("magnet/cmd_vel", "geometry_msgs/msg/Twist"),
+            ("magnet/pose", "geometry_msgs/msg/PoseStamped"),
+            ("tf", "tf2_msgs/msg/TFMessage"),
+            ("tf_static", "tf2_msgs/msg/TFMessage"),
+            ("episode", "magscan_msgs/msg/Episode"),
+        ];
+        let got: Vec<(&str, &str)> = design_topics().map(|t| (t.name, t.type_name)).collect();
+        assert_eq!(got, expected);
     }
 
     #[test]

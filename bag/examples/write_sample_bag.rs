@@ -2,8 +2,8 @@
 //! three messages each, log times 1 ms apart, publish time = log time − 0.5 ms.
 //! Usage: write_sample_bag BAG_DIR. Read by tests/python/test_bags_readers.py.
 
-use recorder_node::qos::QosProfile;
-use recorder_node::{BagOptions, BagWriter};
+use magscan_bag::qos::QosProfile;
+use magscan_bag::{BagOptions, BagWriter};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let dir = std::env::args().nth(1).ok_or("usage: write_sample_bag BAG_DIR")?;

@@ -7,8 +7,8 @@
 use std::time::{Duration, SystemTime, UNIX_EPOCH};
 
 use magscan_msgs::{builtin_interfaces::Time, std_msgs::Header, Coverage, RosMessage};
-use recorder_node::qos::design_qos;
-use recorder_node::{BagOptions, BagWriter};
+use magscan_bag::qos::design_qos;
+use magscan_bag::{BagOptions, BagWriter};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {
     let mut args = std::env::args().skip(1);

@@ -3,6 +3,7 @@
 //! Humble (which only knows integers) and Jazzy (which reads integers for bag versions below 9)
 //! read.
 
+use magscan_msgs::topics;
 use serde::{Deserialize, Serialize};
 
 /// `rmw_qos_history_policy_e`.
@@ -166,23 +167,65 @@ pub fn design_qos_in(namespace: &str, topic: &str) -> QosProfile {
     }
 }
 
-/// The offered QoS of magscan's topics (docs/ARCHITECTURE.md, "The node graph"; the same table as
-/// `magscan_ros::qos`); ROS defaults
-/// (reliable, volatile, keep last 10) for anything else.
+/// The offered QoS of magscan's topics (`magscan_msgs::topics`, for the recorder's
+/// [`design_topics`](crate::record::design_topics)); ROS defaults (reliable, volatile, keep last
+/// 10) for anything else. `topic` is absolute, in the root namespace (see [`design_qos_in`]).
 pub fn design_qos(topic: &str) -> QosProfile {
-    match topic {
-        "/clock" => QosProfile::best_effort(1),
-        "/coverage/map" => QosProfile::best_effort(1),
-        "/stomach/mesh" | "/tf_static" => QosProfile::latched(1),
-        "/episode" => QosProfile::latched(10),
-        "/tf" => QosProfile::reliable(100),
-        _ => QosProfile::reliable(10),
+    let relative = topic.strip_prefix('/');
+    crate::record::design_topics().find(|t| relative == Some(t.name)).map_or(QosProfile::reliable(10), |t| t.qos.into())
+}
+
+impl From<topics::Qos> for QosProfile {
+    fn from(qos: topics::Qos) -> QosProfile {
+        let (history, depth) = match qos.history {
+            topics::History::KeepLast(depth) => (History::KeepLast, depth),
+            topics::History::KeepAll => (History::KeepAll, 0),
+        };
+        let reliability = match qos.reliability {
+            topics::Reliability::Reliable => Reliability::Reliable,
+            topics::Reliability::BestEffort => Reliability::BestEffort,
+        };
+        let durability = match qos.durability {
+            topics::Durability::Volatile => Durability::Volatile,
+            topics::Durability::TransientLocal => Durability::TransientLocal,
+        };
+        QosProfile { history, depth, reliability, durability }
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The values of the recorder's QoS table before it was derived from `magscan_msgs::topics`:
+    /// what bags carry in `offered_qos_profiles`.
+    #[test]
+    fn design_qos_is_unchanged() {
+        let expected = [
+            ("/clock", QosProfile::best_effort(1)),
+            ("/capsule/odom", QosProfile::reliable(10)),
+            ("/capsule/camera/pose", QosProfile::reliable(10)),
+            ("/coverage", QosProfile::reliable(10)),
+            ("/coverage/map", QosProfile::best_effort(1)),
+            ("/coverage/regions", QosProfile::reliable(10)),
+            ("/stomach/mesh", QosProfile::latched(1)),
+            ("/magnet/cmd_vel", QosProfile::reliable(10)),
+            ("/magnet/pose", QosProfile::reliable(10)),
+            ("/magnet/initial_pose", QosProfile::reliable(10)),
+            ("/tf", QosProfile::reliable(100)),
+            ("/tf_static", QosProfile::latched(1)),
+            ("/episode", QosProfile::latched(10)),
+            ("/training/policy_weights", QosProfile::reliable(10)),
+            ("/training/rollouts", QosProfile::reliable(10)),
+            ("/rosout", QosProfile::reliable(10)),
+            ("clock", QosProfile::reliable(10)),
+        ];
+        for (topic, qos) in expected {
+            assert_eq!(design_qos(topic), qos, "{topic}");
+        }
+        let keep_all = QosProfile::from(magscan_msgs::topics::ROLLOUTS.qos());
+        assert_eq!((keep_all.history, keep_all.depth), (History::KeepAll, 0));
+    }
 
     #[test]
     fn design_qos_applies_inside_a_namespace() {
