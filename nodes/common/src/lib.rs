@@ -12,6 +12,7 @@ pub mod params;
 pub mod qos;
 pub mod regions;
 pub mod stamp;
+pub mod test_domains;
 
 pub use args::RosArgs;
 pub use clock::{Clock, ClockMode, ScaledWallClock, SetClock};

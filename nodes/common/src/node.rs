@@ -249,7 +249,7 @@ mod tests {
     #[test]
     fn regression_param_set_is_refused_with_a_reason_not_accepted_and_ignored() {
         let args = RosArgs::parse(["--ros-args", "-r", "__node:=param_probe"]).unwrap();
-        let node = RosNode::new("param_probe", &args, &NetworkConfig::loopback(72), vec![("seed".into(), ros2_client::ParameterValue::Integer(3))]).unwrap();
+        let node = RosNode::new("param_probe", &args, &NetworkConfig::loopback(crate::test_domains::ROS_NODE_PARAM_PROBE), vec![("seed".into(), ros2_client::ParameterValue::Integer(3))]).unwrap();
         let err = node.node.set_parameter("seed", ros2_client::ParameterValue::Integer(5)).unwrap_err();
         assert!(err.contains("read-only") && err.contains("seed"), "{err}");
         assert_eq!(node.node.get_parameter("seed"), Some(ros2_client::ParameterValue::Integer(3)), "the value is unchanged");
