@@ -3,6 +3,7 @@
 use clap::{Parser, Subcommand};
 
 mod bag_cmds;
+mod facts_cmds;
 mod learn_cmds;
 mod world_cmds;
 
@@ -34,6 +35,9 @@ enum Command {
     /// Time the learner's arithmetic on one core: one SAC update and one PPO minibatch (FLOPs, ms,
     /// GFLOP/s against this CPU's peak) and one inference.
     Bench(learn_cmds::BenchArgs),
+    /// The project's public facts (control step, actuator limits, stomach size, report times, test
+    /// DDS domains), read from their Rust homes; `--json` for scripts and the Python tests.
+    Facts(facts_cmds::FactsArgs),
 }
 
 fn main() {
@@ -48,6 +52,7 @@ fn main() {
         Command::Compare(a) => bag_cmds::compare(a),
         Command::Play(a) => bag_cmds::play(a),
         Command::Bench(a) => learn_cmds::bench(a),
+        Command::Facts(a) => facts_cmds::facts_cmd(a),
     };
     if let Err(e) = result {
         // One line naming the problem, never a panic.
