@@ -8,7 +8,7 @@ import os
 from dataclasses import dataclass, field
 from pathlib import Path
 
-REPO = Path(__file__).resolve().parents[2]
+from magscan_project import REPO
 PEERS = REPO.parent / "shared" / "peers" / "cyclone_localhost.xml"
 if not PEERS.exists():  # a checkout without shared/ beside it: the repo's copy of the same file
     PEERS = Path(__file__).resolve().parent / "cyclone_localhost.xml"

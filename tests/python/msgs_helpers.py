@@ -5,15 +5,12 @@ from __future__ import annotations
 
 import json
 import math
-import os
-import subprocess
-from pathlib import Path
 
 import numpy as np
 from rosbags.interfaces import Nodetype
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-REPO = Path(__file__).resolve().parents[2]
+from magscan_project import REPO, run_example
 
 NUMPY_DTYPES = {
     "bool": np.bool_, "byte": np.uint8, "char": np.uint8, "int8": np.int8, "uint8": np.uint8,
@@ -22,18 +19,9 @@ NUMPY_DTYPES = {
 }
 
 
-def cargo_run(package: str, example: str, *args: str) -> str:
-    """Run a Rust example of the workspace and return its stdout."""
-    # Release, like tests/run_all.sh's build, so nothing is compiled twice.
-    cmd = ["cargo", "run", "-q", "--release", "-p", package, "--example", example, "--", *args]
-    out = subprocess.run(cmd, cwd=REPO, check=True, capture_output=True, text=True,
-                         env={**os.environ, "CARGO_TERM_COLOR": "never"})
-    return out.stdout
-
-
 def rust_samples() -> list[dict]:
     """Every sample message of magscan_msgs: type, definition, JSON value, CDR hex."""
-    return [json.loads(line) for line in cargo_run("magscan_msgs", "cdr_samples").splitlines() if line]
+    return [json.loads(line) for line in run_example("cdr_samples").splitlines() if line]
 
 
 def typestore(store: Stores):

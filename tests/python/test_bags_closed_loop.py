@@ -13,15 +13,17 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
-from msgs_helpers import REPO, cargo_run
+from magscan_project import binary, facts, run_example
 
-STEPS = 1500  # one full episode: 150 s of sim time
+STEPS = facts()["episode_steps"]  # one full episode (150 s of sim time)
+DT = facts()["control_dt_s"]
+REPORT_TIMES = facts()["report_times_s"]  # 60, 120, 150 s
 
 
 @pytest.fixture(scope="module")
 def closed_loop(tmp_path_factory):
     bag = tmp_path_factory.mktemp("closed_loop") / "drl_like"
-    out = json.loads(cargo_run("recorder_node", "closed_loop_bag", str(bag), str(STEPS), "7").strip().splitlines()[-1])
+    out = json.loads(run_example("closed_loop_bag", str(bag), str(STEPS), "7").strip().splitlines()[-1])
     return bag, out
 
 
@@ -51,7 +53,7 @@ def test_rosbags_reads_every_message_and_the_coverage_trace(closed_loop):
                 coverage.append((msg.header.stamp.sec * 10**9 + msg.header.stamp.nanosec, msg.ratio))
     assert count == out["recorded"]
     coverage = unique_by_stamp(coverage)
-    assert [round(t / 1e8) for t, _ in coverage] == list(range(len(coverage)))
+    assert [round(t / (DT * 1e9)) for t, _ in coverage] == list(range(len(coverage)))
     assert len(coverage) == len(trace)
     for k, ((_t, ratio), published) in enumerate(zip(coverage, trace)):
         assert abs(100.0 * ratio - published) < 1e-9, f"step {k}: bag {100 * ratio} != sim {published}"
@@ -76,13 +78,13 @@ def test_magscan_compare_reports_the_sims_coverage(closed_loop, tmp_path):
     trace = out["coverage_trace"]
     png = tmp_path / "coverage.png"
     res = subprocess.run(
-        ["cargo", "run", "-q", "--release", "-p", "magscan", "--", "compare", str(bag), "--times", "60,120,150", "--json", "--plot", str(png)],
-        cwd=REPO, check=True, capture_output=True, text=True,
+        [binary("magscan"), "compare", str(bag), "--times", ",".join(map(str, REPORT_TIMES)), "--json", "--plot", str(png)],
+        check=True, capture_output=True, text=True,
     )
     report = json.loads(res.stdout)
-    assert report["times"] == [60, 120, 150]
+    assert report["times"] == REPORT_TIMES
     (entry,) = report["bags"]
     assert entry["name"] == bag.name
-    for t in (60, 120, 150):
-        assert abs(entry["coverage_at"][str(t)] - trace[t * 10]) < 1e-9
+    for t in REPORT_TIMES:
+        assert abs(entry["coverage_at"][str(t)] - trace[round(t / DT)]) < 1e-9
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"

@@ -18,19 +18,11 @@ from pathlib import Path
 import pytest
 from rosbags.highlevel import AnyReader
 
-from msgs_helpers import REPO
+from magscan_project import REPO, binary, domain, facts
 
-TOP_SPEED = 0.1  # m/s, sim_core::world::default_actuator().max_speed_mps
-DT = 0.1  # s, control step
-FOOTPRINT = (0.105, 0.140)  # m, the built-in stomach's x and y extent (sim_core::stomach::BUILTIN_SIZE_M)
-
-
-def binary(name: str) -> str:
-    for d in [os.environ.get("MAGSCAN_BIN_DIR"), os.environ.get("CARGO_TARGET_DIR") and Path(os.environ["CARGO_TARGET_DIR"]) / "release",
-              REPO / "target" / "release"]:
-        if d and (Path(d) / name).exists():
-            return str(Path(d) / name)
-    pytest.fail(f"{name} not built (cargo build --release -p {name})")
+TOP_SPEED = facts()["actuator"]["max_speed_mps"]  # m/s, the default actuator's
+DT = facts()["control_dt_s"]  # s, control step
+FOOTPRINT = tuple(facts()["stomach"]["builtin_size_m"][:2])  # m, the built-in stomach's x and y extent
 
 
 def stamp(h) -> float:
@@ -88,7 +80,7 @@ def test_regression_a_held_key_moves_the_magnet_at_its_top_speed(tmp_path):
     # shipped script's, so each lands in a known step (under heavy load one may land a step late).
     # The actuator ramps up and down at 0.5 m/s^2 (5 mm in the first step, 5 mm in the step after
     # k): the displacement is 15 steps at top speed, 150 mm (15 mm at the old 0.01 m/s).
-    bag = run_manual(tmp_path, "# held key\n2.47 J\n3.97 k\n", steps=60, rate=2.0, domain=63)
+    bag = run_manual(tmp_path, "# held key\n2.47 J\n3.97 k\n", steps=60, rate=2.0, domain=domain("PY_BAGS_MANUAL"))
     track = magnet_track(bag)
     ks = sorted(track)
     assert ks[0] == 0 and len(ks) >= 55, f"{len(ks)} poses"

@@ -16,7 +16,8 @@ from pathlib import Path
 import pytest
 from rosbags.highlevel import AnyReader
 
-from test_bags_manual import binary, run_manual, stamp
+from magscan_project import binary, domain
+from test_bags_manual import run_manual, stamp
 
 from cyclone_types import Clock, Coverage, PoseStamped, Time  # sets CYCLONEDDS_URI (loopback) first
 
@@ -27,7 +28,7 @@ from cyclonedds.topic import Topic  # noqa: E402
 from cyclonedds.util import duration  # noqa: E402
 
 RATE = 2.0
-DOMAIN_RECORD, DOMAIN_PLAY = 66, 67
+DOMAIN_RECORD, DOMAIN_PLAY = domain("PY_BAGS_PLAY", 0), domain("PY_BAGS_PLAY", 1)
 
 
 RELIABLE = Qos(Policy.Reliability.Reliable(max_blocking_time=duration(milliseconds=100)), Policy.History.KeepLast(1000), Policy.Durability.Volatile)

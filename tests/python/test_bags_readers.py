@@ -16,7 +16,8 @@ from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rosbags.highlevel import AnyReader
 
-from msgs_helpers import REPO, assert_equal, cargo_run, rust_samples
+from magscan_project import example, run_example
+from msgs_helpers import assert_equal, rust_samples
 
 SAMPLES = {s["type"]: s for s in rust_samples()}
 
@@ -28,7 +29,7 @@ def topic_of(typename: str) -> str:
 @pytest.fixture(scope="module")
 def sample_bag(tmp_path_factory) -> Path:
     bag = tmp_path_factory.mktemp("bags") / "every_type"
-    assert cargo_run("recorder_node", "write_sample_bag", str(bag)).strip() == str(3 * len(SAMPLES))
+    assert run_example("write_sample_bag", str(bag)).strip() == str(3 * len(SAMPLES))
     return bag
 
 
@@ -76,12 +77,8 @@ def test_mcap_ros2_decodes_every_message(sample_bag):
 def test_sigkill_leaves_a_readable_bag(tmp_path):
     """Kill a writer that streams 1000 msg/s, flushing every 200 ms: the bag opens in both
     readers and holds, in order, at least every message flushed before the kill."""
-    subprocess.run(["cargo", "build", "-q", "--release", "-p", "recorder_node", "--example", "crash_writer"], cwd=REPO, check=True)
-    # Honour CARGO_TARGET_DIR like cargo does (tests/run_all.sh builds the examples first).
-    target = Path(os.environ["CARGO_TARGET_DIR"]) if os.environ.get("CARGO_TARGET_DIR") else REPO / "target"
-    exe = target / "release" / "examples" / "crash_writer"
     bag = tmp_path / "killed"
-    proc = subprocess.Popen([str(exe), str(bag), "1000", "200"], stdout=subprocess.PIPE, text=True)
+    proc = subprocess.Popen([example("crash_writer"), str(bag), "1000", "200"], stdout=subprocess.PIPE, text=True)
     flushed = 0
     deadline = time.monotonic() + 30
     while flushed < 1000 and time.monotonic() < deadline:

@@ -21,7 +21,7 @@ from cyclonedds.sub import DataReader
 from cyclonedds.topic import Topic
 from cyclonedds.util import duration
 
-from test_interop_cyclone import binary
+from magscan_project import binary, domain
 
 JAZZY_GID_BYTES = 16  # rmw_dds_common/msg/Gid.msg in Jazzy: uint8[16] data (Humble: uint8[24])
 
@@ -58,12 +58,13 @@ def read_graph(domain: int, seconds: float) -> list:
 
 
 def test_graph_information_is_jazzys_16_byte_gid_layout_and_humble_is_warned(tmp_path):
-    env = dict(os.environ, ROS_DOMAIN_ID="82", ROS_DISTRO="humble")
+    dom = domain("PY_GRAPH_GIDS")
+    env = dict(os.environ, ROS_DOMAIN_ID=str(dom), ROS_DISTRO="humble")
     env.pop("ROS_AUTOMATIC_DISCOVERY_RANGE", None)
     log = tmp_path / "actuator.log"
     proc = subprocess.Popen([binary("magnet_actuator_node"), "--ros-args", "-p", "mode:=realtime"], env=env, stdout=open(log, "w"), stderr=subprocess.STDOUT)
     try:
-        samples = read_graph(82, 20.0)
+        samples = read_graph(dom, 20.0)
     finally:
         proc.terminate()
         proc.wait(timeout=10)

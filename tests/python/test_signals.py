@@ -13,16 +13,7 @@ import subprocess
 import time
 from pathlib import Path
 
-import pytest
-
-REPO = Path(__file__).resolve().parents[2]
-
-
-def binary(name: str) -> str:
-    for d in [os.environ.get("MAGSCAN_BIN_DIR"), REPO / "target" / "release"]:
-        if d and (Path(d) / name).exists():
-            return str(Path(d) / name)
-    pytest.fail(f"{name} not built (cargo build --release -p {name})")
+from magscan_project import REPO, binary, domain
 
 
 def wait_exit(pid: int, timeout: float):
@@ -54,7 +45,7 @@ def teleop_on_a_terminal(domain: int):
 
 
 def test_regression_teleop_ends_when_its_terminal_hangs_up():
-    pid, fd = teleop_on_a_terminal(78)
+    pid, fd = teleop_on_a_terminal(domain("PY_SIGNALS", 0))
     os.close(fd)  # the terminal goes away
     status = wait_exit(pid, 5.0)
     if status is None:
@@ -64,7 +55,7 @@ def test_regression_teleop_ends_when_its_terminal_hangs_up():
 
 
 def test_teleop_reads_keys_and_ends_on_ctrl_c():
-    pid, fd = teleop_on_a_terminal(79)
+    pid, fd = teleop_on_a_terminal(domain("PY_SIGNALS", 1))
     try:
         os.write(fd, b"i")
         time.sleep(0.3)
@@ -83,7 +74,7 @@ def test_a_launch_script_stops_its_nodes_on_sighup(tmp_path):
     # failed on a closed terminal was teleop_node ignoring the clean-up's SIGTERM (the test above).
     keys = tmp_path / "keys"
     keys.write_text("# a slow drive\n1.0 i\n50.0 k\n")
-    env = dict(os.environ, MAGSCAN_NO_BUILD="1", MAGSCAN_LOG_DIR=str(tmp_path / "logs"), ROS_DOMAIN_ID="80")
+    env = dict(os.environ, MAGSCAN_NO_BUILD="1", MAGSCAN_LOG_DIR=str(tmp_path / "logs"), ROS_DOMAIN_ID=str(domain("PY_SIGNALS", 2)))
     script = subprocess.Popen(["bash", str(REPO / "launch_scripts" / "manual.sh"), "--keys", str(keys), "--steps", "600"],
                               env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     started, t0 = {}, time.time()

@@ -43,7 +43,7 @@ fn magnet_x(trace: &std::path::Path) -> Vec<f64> {
 fn nan_and_inf_commands_are_rejected_and_stop_the_magnet_without_breaking_the_loop() {
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.csv");
-    let mut g = Graph::new(91);
+    let mut g = Graph::new(magscan_ros::test_domains::E2E_BAD_COMMANDS_NAN);
     g.start(NodeKind::Actuator, &["mode:=lockstep".into()]);
     let net = g.net;
     let driver = std::thread::spawn(move || {
@@ -84,7 +84,7 @@ fn nan_and_inf_commands_are_rejected_and_stop_the_magnet_without_breaking_the_lo
 fn a_lost_command_stream_stops_the_magnet_after_the_watchdog_timeout() {
     let dir = tempfile::tempdir().unwrap();
     let trace = dir.path().join("trace.csv");
-    let mut g = Graph::new(92);
+    let mut g = Graph::new(magscan_ros::test_domains::E2E_BAD_COMMANDS_WATCHDOG);
     g.start(NodeKind::Actuator, &["mode:=realtime".into()]);
     let net = g.net;
     let driver = std::thread::spawn(move || drive(&net, |k| (k < 20).then_some([0.05, 0.0]), Duration::from_secs(20), 50));

@@ -9,7 +9,7 @@ use magscan_e2e::{Graph, NodeKind};
 /// to /clock as builtin_interfaces/Time while sim_node publishes rosgraph_msgs/Clock (patches/README.md).
 #[test]
 fn clock_has_one_type_on_the_graph() {
-    let mut g = Graph::new(71);
+    let mut g = Graph::new(magscan_ros::test_domains::E2E_GRAPH_CLOCK_TYPE);
     g.start(NodeKind::Actuator, &["mode:=lockstep".into()]);
     g.start(NodeKind::Policy, &["mode:=lockstep".into(), "policy:=lawnmower".into()]);
     g.start(NodeKind::Sim, &["mode:=lockstep".into(), "steps:=300".into(), "publish_mesh:=false".into()]);

@@ -19,7 +19,7 @@ const CHUNK: u32 = 250;
 fn a_burst_is_recorded_without_loss() {
     let tmp = tempfile::tempdir().unwrap();
     let bag = tmp.path().join("burst");
-    let net = NetworkConfig::loopback(91);
+    let net = NetworkConfig::loopback(magscan_ros::test_domains::RECORDER_DDS_BURST);
     let stop = Arc::new(AtomicBool::new(false));
     let argv = vec!["--ros-args".into(), "-p".into(), format!("bag:={}", bag.display()), "-p".into(), "topics:=/coverage".into()];
     let recorder = {

@@ -99,8 +99,8 @@ fn ppo_with_two_worker_processes_equals_magscan_train_byte_for_byte() {
     let steps = 10_000;
     in_process(steps, &dir.path().join("whole"));
     let out = dir.path().join("split");
-    let mut ws: Vec<Child> = (0..2).map(|k| worker(110, steps, k, 2, &dir.path().join(format!("w{k}.log")))).collect();
-    let mut l = learner(110, steps, &out, &["workers:=2"], &dir.path().join("l.log"));
+    let mut ws: Vec<Child> = (0..2).map(|k| worker(magscan_ros::test_domains::TRAIN_TWO_WORKERS, steps, k, 2, &dir.path().join(format!("w{k}.log")))).collect();
+    let mut l = learner(magscan_ros::test_domains::TRAIN_TWO_WORKERS, steps, &out, &["workers:=2"], &dir.path().join("l.log"));
     assert!(finish(&mut l, Duration::from_secs(120), "learner"), "{}", log_of(&dir.path().join("l.log")));
     for (k, w) in ws.iter_mut().enumerate() {
         assert!(finish(w, Duration::from_secs(20), "worker"), "the learner's last message ends the workers: {}", log_of(&dir.path().join(format!("w{k}.log"))));
@@ -116,9 +116,9 @@ fn a_killed_worker_is_dropped_and_the_learner_finishes_with_the_rest() {
     let dir = tempfile::tempdir().unwrap();
     let steps = 12 * 4096;
     let out = dir.path().join("run");
-    let mut w0 = worker(111, steps, 0, 2, &dir.path().join("w0.log"));
-    let mut w1 = worker(111, steps, 1, 2, &dir.path().join("w1.log"));
-    let mut l = learner(111, steps, &out, &["workers:=2", "worker_timeout_s:=2.0"], &dir.path().join("l.log"));
+    let mut w0 = worker(magscan_ros::test_domains::TRAIN_KILLED_WORKER, steps, 0, 2, &dir.path().join("w0.log"));
+    let mut w1 = worker(magscan_ros::test_domains::TRAIN_KILLED_WORKER, steps, 1, 2, &dir.path().join("w1.log"));
+    let mut l = learner(magscan_ros::test_domains::TRAIN_KILLED_WORKER, steps, &out, &["workers:=2", "worker_timeout_s:=2.0"], &dir.path().join("l.log"));
     // Kill worker 1 once the run has made two updates.
     let t0 = Instant::now();
     while std::fs::read_to_string(out.join(CSV_FILE)).map(|t| t.lines().count()).unwrap_or(0) < 3 {
@@ -141,14 +141,14 @@ fn a_worker_that_joins_late_starts_from_the_current_weights() {
     let dir = tempfile::tempdir().unwrap();
     let steps = 16 * 4096;
     let out = dir.path().join("run");
-    let mut w0 = worker(112, steps, 0, 2, &dir.path().join("w0.log"));
-    let mut l = learner(112, steps, &out, &["workers:=2", "start_timeout_s:=1.0"], &dir.path().join("l.log"));
+    let mut w0 = worker(magscan_ros::test_domains::TRAIN_LATE_WORKER, steps, 0, 2, &dir.path().join("w0.log"));
+    let mut l = learner(magscan_ros::test_domains::TRAIN_LATE_WORKER, steps, &out, &["workers:=2", "start_timeout_s:=1.0"], &dir.path().join("l.log"));
     let t0 = Instant::now();
     while std::fs::read_to_string(out.join(CSV_FILE)).map(|t| t.lines().count()).unwrap_or(0) < 4 {
         assert!(t0.elapsed() < Duration::from_secs(60), "no progress with one worker: {}", log_of(&dir.path().join("l.log")));
         std::thread::sleep(Duration::from_millis(20));
     }
-    let mut w1 = worker(112, steps, 1, 2, &dir.path().join("w1.log"));
+    let mut w1 = worker(magscan_ros::test_domains::TRAIN_LATE_WORKER, steps, 1, 2, &dir.path().join("w1.log"));
     assert!(finish(&mut l, Duration::from_secs(120), "learner"), "{}", log_of(&dir.path().join("l.log")));
     assert!(finish(&mut w0, Duration::from_secs(20), "worker 0"));
     assert!(finish(&mut w1, Duration::from_secs(20), "worker 1"));
@@ -166,8 +166,8 @@ fn a_killed_learner_resumed_picks_its_workers_up_and_ends_with_the_uninterrupted
     let steps = 10 * 4096;
     in_process(steps, &dir.path().join("whole"));
     let out = dir.path().join("split");
-    let mut ws: Vec<Child> = (0..2).map(|k| worker(113, steps, k, 2, &dir.path().join(format!("w{k}.log")))).collect();
-    let mut l = learner(113, steps, &out, &["workers:=2"], &dir.path().join("l1.log"));
+    let mut ws: Vec<Child> = (0..2).map(|k| worker(magscan_ros::test_domains::TRAIN_RESUMED_LEARNER, steps, k, 2, &dir.path().join(format!("w{k}.log")))).collect();
+    let mut l = learner(magscan_ros::test_domains::TRAIN_RESUMED_LEARNER, steps, &out, &["workers:=2"], &dir.path().join("l1.log"));
     let t0 = Instant::now();
     while std::fs::read_to_string(out.join(CSV_FILE)).map(|t| t.lines().count()).unwrap_or(0) < 4 {
         assert!(t0.elapsed() < Duration::from_secs(60), "no progress: {}", log_of(&dir.path().join("l1.log")));
@@ -177,7 +177,7 @@ fn a_killed_learner_resumed_picks_its_workers_up_and_ends_with_the_uninterrupted
     l.wait().unwrap();
     assert!(!out.join(POLICY_FILE).exists(), "the learner finished before it was killed; the test proves nothing");
     let ckpt = out.join(CHECKPOINT_FILE);
-    let mut l = learner(113, steps, &out, &["workers:=2", &format!("resume:={}", ckpt.display())], &dir.path().join("l2.log"));
+    let mut l = learner(magscan_ros::test_domains::TRAIN_RESUMED_LEARNER, steps, &out, &["workers:=2", &format!("resume:={}", ckpt.display())], &dir.path().join("l2.log"));
     assert!(finish(&mut l, Duration::from_secs(120), "resumed learner"), "{}", log_of(&dir.path().join("l2.log")));
     for w in &mut ws {
         assert!(finish(w, Duration::from_secs(20), "worker"));
@@ -202,6 +202,7 @@ fn ppo_across_three_network_namespaces_equals_magscan_train() {
         .arg(&bin)
         .arg(&out)
         .arg(steps.to_string())
+        .arg(magscan_ros::test_domains::TRAIN_THREE_NAMESPACES.to_string())
         .current_dir(repo())
         .stdout(std::fs::File::create(dir.path().join("hosts.log")).unwrap())
         .stderr(std::fs::File::create(dir.path().join("hosts.err")).unwrap())
@@ -225,11 +226,11 @@ fn asynchronous_sac_over_dds_streams_transitions_to_the_learner() {
         .map(|k| {
             let mut args = vec!["-r".to_string(), format!("__node:=rollout_{k}")];
             args.extend(task(&[format!("worker_index:={k}"), "workers:=2".into(), "steps_per_batch:=16".into()]));
-            spawn(env!("CARGO_BIN_EXE_rollout_node"), 115, &args, &dir.path().join(format!("w{k}.log")))
+            spawn(env!("CARGO_BIN_EXE_rollout_node"), magscan_ros::test_domains::TRAIN_ASYNC_SAC, &args, &dir.path().join(format!("w{k}.log")))
         })
         .collect();
     let out = dir.path().join("run");
-    let mut l = spawn(env!("CARGO_BIN_EXE_learner_node"), 115, &task(&[format!("out:={}", out.display()), "workers:=2".into(), "publish_every:=5".into()]), &dir.path().join("l.log"));
+    let mut l = spawn(env!("CARGO_BIN_EXE_learner_node"), magscan_ros::test_domains::TRAIN_ASYNC_SAC, &task(&[format!("out:={}", out.display()), "workers:=2".into(), "publish_every:=5".into()]), &dir.path().join("l.log"));
     assert!(finish(&mut l, Duration::from_secs(120), "learner"), "{}", log_of(&dir.path().join("l.log")));
     for w in &mut ws {
         assert!(finish(w, Duration::from_secs(20), "worker"));

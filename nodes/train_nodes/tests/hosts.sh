@@ -5,9 +5,11 @@
 # test address (RFC 5737). The learner runs on host 1, workers on hosts 2 and 3, with discovery opened
 # deliberately (ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET), as the README's multi-host recipe does.
 #
-#   hosts.sh BIN_DIR OUT_DIR MAX_STEPS
+#   hosts.sh BIN_DIR OUT_DIR MAX_STEPS DOMAIN
+#
+# DOMAIN: the ROS_DOMAIN_ID, magscan_ros::test_domains::TRAIN_THREE_NAMESPACES (passed by tests/graph.rs).
 set -euo pipefail
-BIN="$1"; OUT="$2"; STEPS="$3"
+BIN="$1"; OUT="$2"; STEPS="$3"; DOMAIN="$4"
 if [ "$(readlink /proc/self/ns/net)" = "$(readlink /proc/1/ns/net)" ]; then
     echo "hosts.sh: refusing to run in the machine's own network namespace (run it under unshare -n)" >&2
     exit 1
@@ -35,7 +37,7 @@ done
 echo "learner at 192.0.2.1, workers at 192.0.2.2 and 192.0.2.3 (bridge br0)"
 # Opened deliberately, and only in these namespaces: run_all.sh exports ROS_LOCALHOST_ONLY=1, which would win.
 unset ROS_LOCALHOST_ONLY
-export ROS_DOMAIN_ID=114 ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
+export ROS_DOMAIN_ID="$DOMAIN" ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
 TASK=(-p task.env:=pendulum -p task.config:=configs/pendulum_ppo.yaml -p "task.max_steps:=$STEPS")
 for k in 0 1; do
     nsenter -t "${HOLDERS[$((k + 1))]}" -n "$BIN/rollout_node" --ros-args -r "__node:=rollout_$k" "${TASK[@]}" -p "worker_index:=$k" -p workers:=2 &
