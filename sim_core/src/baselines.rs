@@ -13,6 +13,31 @@ pub trait Policy: Send {
 
 use rand::{Rng, SeedableRng};
 
+/// `constant:AX,AY`: the same action every step (for demos and tests).
+#[derive(Clone, Debug, PartialEq)]
+pub struct ConstantPolicy(pub Vec<f32>);
+
+impl ConstantPolicy {
+    /// Parses `constant:AX,AY`.
+    pub fn parse(spec: &str) -> Result<ConstantPolicy, String> {
+        let body = spec.strip_prefix("constant:").unwrap_or(spec);
+        let a: Result<Vec<f32>, _> = body.split(',').map(|v| v.trim().parse::<f32>()).collect();
+        match a {
+            Ok(a) if a.len() == 2 => Ok(ConstantPolicy(a)),
+            _ => Err(format!("policy `{spec}`: expected constant:AX,AY with two numbers")),
+        }
+    }
+}
+
+impl Policy for ConstantPolicy {
+    fn act(&mut self, _obs: &[f32]) -> Vec<f32> {
+        self.0.clone()
+    }
+    fn name(&self) -> String {
+        "constant".to_string()
+    }
+}
+
 /// Uniformly random actions in [-1, 1]², a fresh seeded stream per episode.
 pub struct RandomPolicy {
     rng: rand_chacha::ChaCha8Rng,
@@ -55,8 +80,8 @@ pub struct LawnmowerConfig {
 }
 
 /// A scripted boustrophedon sweep of the magnet over the stomach's footprint: lines along y, then lines
-/// along x, repeated, each pass offset by half a line spacing. Reads the magnet position from the paper's
-/// observation (indices 10, 11).
+/// along x, repeated, each pass offset by half a line spacing. Reads the magnet position from the
+/// observation (`env::layout::MAGNET`).
 pub struct Lawnmower {
     waypoints: Vec<[f64; 2]>,
     next: usize,
@@ -93,7 +118,8 @@ impl Policy for Lawnmower {
         self.next = 0;
     }
     fn act(&mut self, obs: &[f32]) -> Vec<f32> {
-        let (mx, my) = (obs[10] as f64, obs[11] as f64);
+        let m = crate::env::layout::MAGNET.start;
+        let (mx, my) = (obs[m] as f64, obs[m + 1] as f64);
         loop {
             let w = self.waypoints[self.next % self.waypoints.len()];
             let (dx, dy) = (w[0] - mx, w[1] - my);
@@ -103,7 +129,7 @@ impl Policy for Lawnmower {
                 continue;
             }
             // Full speed towards the waypoint, slowing within one control step of it.
-            let speed = (d / 0.1).min(self.config.max_speed_mps);
+            let speed = (d / crate::world::CONTROL_DT).min(self.config.max_speed_mps);
             return vec![(dx / d * speed / self.config.max_speed_mps) as f32, (dy / d * speed / self.config.max_speed_mps) as f32];
         }
     }
@@ -114,7 +140,12 @@ impl Policy for Lawnmower {
 
 /// The lawnmower with default settings for an environment's stomach and actuator.
 pub fn lawnmower_for(env: &crate::env::CapsuleEnv) -> Lawnmower {
-    let (lo, hi) = env.world().mesh().bounds();
+    lawnmower_for_stomach(env.world().mesh(), env.config().world.actuator.max_speed_mps)
+}
+
+/// The lawnmower with default settings over `stomach`'s footprint, at most `max_speed_mps`.
+pub fn lawnmower_for_stomach(stomach: &crate::mesh::TriMesh, max_speed_mps: f64) -> Lawnmower {
+    let (lo, hi) = stomach.bounds();
     Lawnmower::new(LawnmowerConfig {
         footprint: [lo.x, lo.y, hi.x, hi.y],
         // Chosen by `cargo run --release -p sim_core --example lawnmower_scan` (seeds 0-4): lines 8 mm apart,
@@ -123,6 +154,6 @@ pub fn lawnmower_for(env: &crate::env::CapsuleEnv) -> Lawnmower {
         line_spacing_m: 0.008,
         inset_m: -0.03,
         tolerance_m: 0.001,
-        max_speed_mps: env.config().world.actuator.max_speed_mps,
+        max_speed_mps,
     })
 }

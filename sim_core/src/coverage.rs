@@ -223,7 +223,7 @@ impl Coverage {
 
     /// Coverage in percent: 100 · seen / total.
     pub fn percent(&self) -> f64 {
-        100.0 * self.seen_count as f64 / self.seen.len() as f64
+        percent(self.seen_count, self.seen.len())
     }
 
     /// The camera cone used.
@@ -347,4 +347,10 @@ mod tests {
         }
         assert!(last > 0);
     }
+}
+
+/// Coverage in percent of `seen` vertices out of `total`; the one expression, so a node that gets the
+/// counts (`/coverage`) computes the environment's value bit for bit.
+pub fn percent(seen: usize, total: usize) -> f64 {
+    100.0 * seen as f64 / total as f64
 }

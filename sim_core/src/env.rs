@@ -1,5 +1,7 @@
 //! The RL environment API shared by the capsule task and any other task (e.g. Pendulum in the trainer).
 
+pub use crate::episode::EndReason;
+
 /// What one `step` returns (gymnasium's 5-tuple).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Step {
@@ -22,8 +24,8 @@ pub struct StepInfo {
     pub time_s: f64,
     /// Coverage so far, percent (0 for tasks without coverage).
     pub coverage_pct: f64,
-    /// Why the episode ended, if it did ("time_limit", "capsule_speed", "capsule_bounds", "magnet_bounds").
-    pub reason: Option<String>,
+    /// Why the episode ended, if it did.
+    pub reason: Option<EndReason>,
 }
 
 /// A reinforcement-learning environment with continuous actions in [-1, 1]^action_dim.
@@ -189,8 +191,9 @@ impl<E: Environment> VecEnv<E> {
 // ---------------------------------------------------------------------------------------------------------
 
 use crate::actuator::Actuator;
+use crate::episode::Episode;
 use crate::physics::CapsuleState;
-use crate::world::{World, WorldConfig, WorldError, CONTROL_DT};
+use crate::world::{World, WorldConfig, WorldError};
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
 
@@ -218,16 +221,48 @@ impl std::str::FromStr for ObsSet {
     }
 }
 
+/// Cells of the extended observation's coarse coverage map per axis (x, y, z) over the stomach's
+/// bounding box; a vertex's region index is (ix · 4 + iy) · 2 + iz.
+pub const COARSE_GRID: [usize; 3] = [4, 4, 2];
 /// Number of regions in the extended observation's coarse coverage map.
-pub const COARSE_MAP_CELLS: usize = 32;
-const COARSE_GRID: [usize; 3] = [4, 4, 2];
+pub const COARSE_MAP_CELLS: usize = COARSE_GRID[0] * COARSE_GRID[1] * COARSE_GRID[2];
+
+/// Where each quantity sits in the observation vector (the paper's 13 values first; the extended set
+/// appends the rest). All SI; the quaternion is x, y, z, w.
+pub mod layout {
+    use std::ops::Range;
+    /// Capsule position, m.
+    pub const POSITION: Range<usize> = 0..3;
+    /// Capsule orientation quaternion x, y, z, w.
+    pub const ORIENTATION: Range<usize> = 3..7;
+    /// Capsule velocity in its own frame, m/s.
+    pub const BODY_VELOCITY: Range<usize> = 7..10;
+    /// EPM position, m.
+    pub const MAGNET: Range<usize> = 10..13;
+    /// Length of the paper's observation.
+    pub const PAPER_LEN: usize = 13;
+    /// Extended: elapsed fraction of the episode.
+    pub const TIME_FRACTION: usize = 13;
+    /// Extended: coverage fraction.
+    pub const COVERAGE_FRACTION: usize = 14;
+    /// Extended: seen fraction of each coarse region.
+    pub const COARSE_MAP: Range<usize> = 15..15 + super::COARSE_MAP_CELLS;
+}
 
 impl ObsSet {
+    /// The name configs, checkpoints and parameters use: `paper` or `extended`.
+    pub fn name(self) -> &'static str {
+        match self {
+            ObsSet::Paper => "paper",
+            ObsSet::Extended => "extended",
+        }
+    }
+
     /// Observation length.
     pub fn dim(self) -> usize {
         match self {
-            ObsSet::Paper => 13,
-            ObsSet::Extended => 15 + COARSE_MAP_CELLS,
+            ObsSet::Paper => layout::PAPER_LEN,
+            ObsSet::Extended => layout::COARSE_MAP.end,
         }
     }
 }
@@ -264,6 +299,7 @@ pub fn observe(inputs: &ObsInputs, set: ObsSet) -> Vec<f32> {
         .iter()
         .map(|&x| x as f32)
         .collect();
+    debug_assert_eq!(obs.len(), layout::PAPER_LEN);
     if set == ObsSet::Extended {
         obs.push((inputs.time_s / inputs.episode_s) as f32);
         obs.push((inputs.coverage_pct / 100.0) as f32);
@@ -271,6 +307,29 @@ pub fn observe(inputs: &ObsInputs, set: ObsSet) -> Vec<f32> {
         obs.extend_from_slice(inputs.coarse_map);
     }
     obs
+}
+
+/// The centre of each coarse region's cell, m (index as in [`coarse_regions`]).
+pub fn coarse_cell_centres(mesh: &crate::mesh::TriMesh) -> Vec<[f64; 3]> {
+    let (lo, hi) = mesh.bounds();
+    let g = COARSE_GRID;
+    (0..COARSE_MAP_CELLS)
+        .map(|i| {
+            let idx = [i / (g[1] * g[2]), (i / g[2]) % g[1], i % g[2]];
+            std::array::from_fn(|a| lo[a] + (idx[a] as f64 + 0.5) * (hi[a] - lo[a]) / g[a] as f64)
+        })
+        .collect()
+}
+
+/// An action in [-1, 1]² → the commanded horizontal magnet velocity, m/s: each component clamped, then
+/// scaled by the actuator's top speed `max_speed_mps`. A missing or non-finite component becomes 0
+/// (callers reject NaN before; this keeps the world finite regardless).
+pub fn action_to_velocity(action: &[f32], max_speed_mps: f64) -> [f64; 2] {
+    let a = |i: usize| {
+        let x = action.get(i).copied().unwrap_or(0.0) as f64;
+        if x.is_finite() { x.clamp(-1.0, 1.0) * max_speed_mps } else { 0.0 }
+    };
+    [a(0), a(1)]
 }
 
 /// Which coarse region each vertex belongs to (a 4 × 4 × 2 grid over the mesh's bounding box).
@@ -381,16 +440,15 @@ impl Default for EnvConfig {
     }
 }
 
-/// The capsule coverage environment: world + actuator + reward.
+/// The capsule coverage environment: the actuator in front of an [`Episode`] (world, bounds, reward),
+/// and the observation.
 pub struct CapsuleEnv {
     config: EnvConfig,
-    world: World,
+    episode: Episode,
     actuator: Actuator,
     regions: Vec<u8>,
     /// The extended observation's coarse map, kept up to date step by step.
     region_counts: RegionCounts,
-    lo: Vec3,
-    hi: Vec3,
 }
 
 impl CapsuleEnv {
@@ -413,15 +471,20 @@ impl CapsuleEnv {
 
     fn from_world(config: EnvConfig, world: World) -> CapsuleEnv {
         let regions = coarse_regions(world.mesh());
-        let (lo, hi) = world.mesh().bounds();
         let actuator = Actuator::new(config.world.actuator.clone(), world.magnet_position());
         let region_counts = RegionCounts::new(&regions, world.coverage().seen());
-        CapsuleEnv { config, world, actuator, regions, region_counts, lo, hi }
+        let episode = Episode::new(world, config.reward.clone(), config.max_steps);
+        CapsuleEnv { config, episode, actuator, regions, region_counts }
     }
 
     /// The world (capsule, magnet, coverage).
     pub fn world(&self) -> &World {
-        &self.world
+        self.episode.world()
+    }
+
+    /// The episode (bounds, report-time coverage).
+    pub fn episode(&self) -> &Episode {
+        &self.episode
     }
 
     /// The configuration.
@@ -432,58 +495,24 @@ impl CapsuleEnv {
     /// The current observation.
     pub fn observation(&self) -> Vec<f32> {
         let map = if self.config.observation == ObsSet::Extended { self.region_counts.fractions() } else { Vec::new() };
+        let world = self.episode.world();
         observe(
             &ObsInputs {
-                capsule: self.world.capsule_state(),
-                magnet: self.world.magnet_position(),
-                time_s: self.world.time_s(),
-                episode_s: self.config.max_steps as f64 * CONTROL_DT,
-                coverage_pct: self.world.coverage().percent(),
+                capsule: world.capsule_state(),
+                magnet: world.magnet_position(),
+                time_s: world.time_s(),
+                episode_s: self.episode.duration_s(),
+                coverage_pct: world.coverage().percent(),
                 coarse_map: &map,
             },
             self.config.observation,
         )
     }
 
-    /// Maps an action in [-1, 1]² to the commanded horizontal magnet velocity, m/s. NaN components become 0
-    /// (callers reject NaN before; this keeps the world finite regardless).
+    /// [`action_to_velocity`] with this environment's actuator speed limit.
     pub fn action_to_velocity(&self, action: &[f32]) -> [f64; 2] {
-        let s = self.config.world.actuator.max_speed_mps;
-        let a = |i: usize| {
-            let x = action.get(i).copied().unwrap_or(0.0) as f64;
-            if x.is_finite() { x.clamp(-1.0, 1.0) * s } else { 0.0 }
-        };
-        [a(0), a(1)]
+        action_to_velocity(action, self.config.world.actuator.max_speed_mps)
     }
-
-    fn out_of_bounds(&self) -> Option<&'static str> {
-        out_of_bounds(&self.world, &self.config.reward, &self.lo, &self.hi)
-    }
-}
-
-/// The bounds rules that end an episode (Algorithm 2's "out of bounds"), exactly as [`CapsuleEnv`]
-/// applies them after each step: `capsule_speed` (faster than `rules.max_capsule_speed_mps`),
-/// `capsule_bounds` (centre outside the stomach's bounding box `lo`..`hi` grown by
-/// `rules.capsule_bounds_margin_m`, or outside the stomach mesh), `magnet_bounds` (EPM farther than
-/// `rules.magnet_bounds_m` from the box's centre on x or y); `None` while inside. `lo`, `hi` are the
-/// mesh's bounds (`world.mesh().bounds()`).
-pub fn out_of_bounds(world: &World, rules: &RewardConfig, lo: &Vec3, hi: &Vec3) -> Option<&'static str> {
-    let s = world.capsule_state();
-    if !(s.linvel.norm() <= rules.max_capsule_speed_mps) {
-        return Some("capsule_speed");
-    }
-    let m = rules.capsule_bounds_margin_m;
-    let p = s.position;
-    let in_box = (0..3).all(|a| p[a] >= lo[a] - m && p[a] <= hi[a] + m);
-    if !in_box || !world.contains(&p) {
-        return Some("capsule_bounds");
-    }
-    let centre = (lo + hi) / 2.0;
-    let g = world.magnet_position();
-    if (g.x - centre.x).abs() > rules.magnet_bounds_m || (g.y - centre.y).abs() > rules.magnet_bounds_m {
-        return Some("magnet_bounds");
-    }
-    None
 }
 
 impl Environment for CapsuleEnv {
@@ -496,38 +525,26 @@ impl Environment for CapsuleEnv {
     }
 
     fn reset(&mut self, seed: u64) -> Vec<f32> {
-        self.world.reset(seed);
-        self.actuator = Actuator::new(self.config.world.actuator.clone(), self.world.magnet_position());
-        self.region_counts = RegionCounts::new(&self.regions, self.world.coverage().seen());
+        self.episode.reset(seed);
+        let world = self.episode.world();
+        self.actuator = Actuator::new(self.config.world.actuator.clone(), world.magnet_position());
+        self.region_counts = RegionCounts::new(&self.regions, world.coverage().seen());
         self.observation()
     }
 
     fn step(&mut self, action: &[f32]) -> Step {
         let cmd = self.action_to_velocity(action);
-        let capsule_z = self.world.capsule_state().position.z;
+        let capsule_z = self.episode.world().capsule_state().position.z;
         // The actuator only errs on non-finite commands, which action_to_velocity has already zeroed.
-        let _ = self.actuator.advance(cmd, capsule_z, CONTROL_DT);
-        let report = self.world.step_with_magnet(self.actuator.state.position);
-        self.region_counts.add_seen(&self.regions, self.world.coverage().newly_seen());
-        let r = &self.config.reward;
-        let mut reward = if report.gain_pct > r.gain_threshold_pct { r.gain_scale * report.gain_pct } else { r.idle_penalty };
-        let mut reason = None;
-        let mut terminated = false;
-        if let Some(why) = self.out_of_bounds() {
-            reward = r.out_of_bounds_penalty;
-            terminated = true;
-            reason = Some(why.to_string());
-        }
-        let truncated = !terminated && self.world.steps() >= self.config.max_steps;
-        if truncated {
-            reason = Some("time_limit".into());
-        }
+        let _ = self.actuator.advance(cmd, capsule_z, crate::world::CONTROL_DT);
+        let out = self.episode.step_with_magnet(self.actuator.state.position);
+        self.region_counts.add_seen(&self.regions, self.episode.world().coverage().newly_seen());
         Step {
             obs: self.observation(),
-            reward: reward as f32,
-            terminated,
-            truncated,
-            info: StepInfo { time_s: report.time_s, coverage_pct: report.coverage_pct, reason },
+            reward: out.reward as f32,
+            terminated: out.end.is_some_and(EndReason::is_out_of_bounds),
+            truncated: out.end == Some(EndReason::TimeLimit),
+            info: StepInfo { time_s: out.report.time_s, coverage_pct: out.report.coverage_pct, reason: out.end },
         }
     }
 }

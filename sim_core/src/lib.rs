@@ -12,6 +12,7 @@ pub mod constants;
 pub mod contact;
 pub mod coverage;
 pub mod env;
+pub mod episode;
 pub mod magnetics;
 pub mod mesh;
 pub mod physics;

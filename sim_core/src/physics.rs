@@ -194,7 +194,7 @@ impl CapsulePhysics {
         }
         world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
         let p = &mut world.integration_parameters;
-        p.dt = (0.1 / config.substeps as f64) as f32;
+        p.dt = (crate::world::CONTROL_DT / config.substeps as f64) as f32;
         // Objects are ~1 cm: rapier's tolerances scale with this.
         p.length_unit = 0.01;
         // We substep ourselves (the magnetic force depends on the pose), so one solver pass per substep.

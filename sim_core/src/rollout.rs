@@ -3,11 +3,10 @@
 
 use crate::baselines::Policy;
 use crate::env::{CapsuleEnv, Environment};
+pub use crate::episode::REPORT_TIMES_S;
+use crate::episode::EndReason;
 use serde::Serialize;
 use std::collections::BTreeMap;
-
-/// Times (s) at which coverage is reported, the paper's Table II.
-pub const REPORT_TIMES_S: [u32; 3] = [60, 120, 150];
 
 /// One control step of an episode, as the `--trace` CSV writes it.
 #[derive(Clone, Debug, PartialEq, Serialize)]
@@ -56,7 +55,7 @@ pub struct EpisodeResult {
     /// Control steps run.
     pub steps: u64,
     /// Why it ended.
-    pub reason: String,
+    pub reason: EndReason,
     /// Sum of rewards.
     pub total_reward: f64,
 }
@@ -65,7 +64,6 @@ pub struct EpisodeResult {
 pub fn run_episode(env: &mut CapsuleEnv, policy: &mut dyn Policy, seed: u64, mut on_step: impl FnMut(&TraceRow)) -> EpisodeResult {
     let mut obs = env.reset(seed);
     policy.reset(seed);
-    let mut coverage_at = BTreeMap::new();
     let mut total_reward = 0.0;
     loop {
         let action = policy.act(&obs);
@@ -86,19 +84,11 @@ pub fn run_episode(env: &mut CapsuleEnv, policy: &mut dyn Policy, seed: u64, mut
             reward: step.reward as f64,
         };
         on_step(&row);
-        for t in REPORT_TIMES_S {
-            // Step k ends at k·0.1 s; compare in integer steps to avoid float drift.
-            if w.steps() == t as u64 * 10 {
-                coverage_at.insert(t.to_string(), step.info.coverage_pct);
-            }
-        }
         obs = step.obs;
-        if step.terminated || step.truncated {
+        if let Some(reason) = step.info.reason {
             let final_coverage = step.info.coverage_pct;
-            for t in REPORT_TIMES_S {
-                coverage_at.entry(t.to_string()).or_insert(final_coverage);
-            }
-            return EpisodeResult { coverage_at, final_coverage, steps: w.steps(), reason: step.info.reason.unwrap_or_default(), total_reward };
+            let coverage_at = env.episode().report_coverage().finished_map(final_coverage);
+            return EpisodeResult { coverage_at, final_coverage, steps: w.steps(), reason, total_reward };
         }
     }
 }

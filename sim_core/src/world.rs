@@ -13,8 +13,12 @@ use rand::{Rng, SeedableRng};
 use serde::{Deserialize, Serialize};
 use std::sync::Arc;
 
-/// Control step, s (10 Hz, the paper's decision rate).
+/// Control step, s (10 Hz, the paper's decision rate). The one home of the step length: stamps
+/// (`magscan_ros::stamp`), the actuator, the physics substeps and the report times derive from it.
 pub const CONTROL_DT: f64 = 0.1;
+/// [`CONTROL_DT`] in nanoseconds, exact, for ROS stamps (step k is stamped k · 100 ms, never drifting).
+pub const CONTROL_DT_NS: i64 = 100_000_000;
+const _: () = assert!(CONTROL_DT_NS as f64 / 1e9 == CONTROL_DT, "CONTROL_DT_NS is CONTROL_DT");
 
 /// Everything that defines a world. Serde form is what configs and checkpoints carry.
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]

@@ -2,7 +2,7 @@
 //! reward rules, and coverage against an independent brute-force ray caster.
 
 use sim_core::baselines::{lawnmower_for, Policy};
-use sim_core::env::{BatchedStep, CapsuleEnv, EnvConfig, Environment, VecEnv};
+use sim_core::env::{BatchedStep, CapsuleEnv, EndReason, EnvConfig, Environment, VecEnv};
 use sim_core::mesh::TriMesh;
 use sim_core::rollout::run_episode;
 use sim_core::world::{World, WorldConfig};
@@ -216,7 +216,7 @@ fn reward_follows_algorithm_2_and_bounds_end_the_episode() {
         let gain = s.info.coverage_pct - before;
         if s.terminated {
             assert_eq!(s.reward, r.out_of_bounds_penalty as f32);
-            assert_eq!(s.info.reason.as_deref(), Some("magnet_bounds"));
+            assert_eq!(s.info.reason, Some(EndReason::MagnetBounds));
             assert!(saw_idle);
             let _ = saw_gain;
             return;
@@ -359,9 +359,9 @@ fn regression_a_capsule_in_a_tall_stomach_does_not_run_away_with_lift_off_dampin
         run_episode(&mut env, &mut policy, 0, |_| {})
     };
     let plain = run(false);
-    assert_eq!(plain.reason, "capsule_speed", "the undamped run shows the runaway");
+    assert_eq!(plain.reason, EndReason::CapsuleSpeed, "the undamped run shows the runaway");
     let damped = run(true);
-    assert_eq!((damped.reason.as_str(), damped.steps), ("time_limit", 1500));
+    assert_eq!((damped.reason, damped.steps), (EndReason::TimeLimit, 1500));
 }
 
 /// An undocumented `NOCCD` environment variable switched the capsule's CCD off.

@@ -9,6 +9,7 @@ use std::time::{Duration, Instant};
 
 use magscan_ros::NetworkConfig;
 use sim_core::baselines::Policy;
+pub use sim_core::env::EndReason;
 use sim_core::env::{CapsuleEnv, EnvConfig, Environment};
 use sim_core::world::WorldConfig;
 
@@ -120,8 +121,8 @@ pub fn actuator_stats(results: &[NodeResult]) -> magnet_actuator_node::Stats {
 pub struct Rollout {
     /// Coverage after each step, percent.
     pub coverage_trace: Vec<f64>,
-    /// `time_limit`, `capsule_speed`, `capsule_bounds`, `magnet_bounds`, or `""` when cut at `steps`.
-    pub reason: String,
+    /// Why the environment ended the episode; `None` when it was cut at `steps`.
+    pub reason: Option<EndReason>,
 }
 
 /// The in-process rollout (`CapsuleEnv`, the environment training and `magscan eval` use, stepped as
@@ -137,13 +138,13 @@ pub fn in_process_rollout_with(config: EnvConfig, seed: u64, steps: u64, mut pol
     let mut obs = env.reset(seed);
     policy.reset(seed);
     let mut coverage_trace = vec![env.world().coverage().percent()];
-    let mut reason = String::new();
+    let mut reason = None;
     for _ in 0..steps {
         let step = env.step(&policy.act(&obs));
         coverage_trace.push(step.info.coverage_pct);
         obs = step.obs;
-        if step.terminated || step.truncated {
-            reason = step.info.reason.unwrap_or_default();
+        if step.info.reason.is_some() {
+            reason = step.info.reason;
             break;
         }
     }

@@ -4,7 +4,7 @@
 use std::time::Duration;
 
 use magscan_e2e::{episode_probe, in_process_rollout, in_process_rollout_with, policy_with_mode, shipped_policy, sim_summaries, Graph, NodeKind};
-use sim_core::env::{EnvConfig, ObsSet};
+use sim_core::env::{EndReason, EnvConfig, ObsSet};
 use sim_core::world::WorldConfig;
 
 const POLICY: &str = "lawnmower";
@@ -21,7 +21,7 @@ fn lockstep_params(steps: u64) -> (Vec<String>, Vec<String>, Vec<String>) {
 fn lockstep_over_dds_reproduces_the_in_process_rollout_bit_for_bit() {
     let steps = 1500;
     let (sim, act, pol) = lockstep_params(steps);
-    let mut g = Graph::new(61);
+    let mut g = Graph::new(magscan_ros::test_domains::E2E_LOCKSTEP_BIT_FOR_BIT);
     g.start(NodeKind::Sim, &sim);
     g.start(NodeKind::Actuator, &act);
     g.start(NodeKind::Policy, &pol);
@@ -31,7 +31,7 @@ fn lockstep_over_dds_reproduces_the_in_process_rollout_bit_for_bit() {
     let reference = in_process_rollout(&WorldConfig::default(), 7, steps, POLICY);
     assert!(reference.coverage_trace.len() > 100, "the reference episode ended after {} steps", reference.coverage_trace.len());
     assert_same_trace(&dds[0].coverage_trace, &reference.coverage_trace);
-    assert_eq!(dds[0].reason, reference.reason);
+    assert_eq!(Some(dds[0].reason), reference.reason);
     let trace = &reference.coverage_trace;
     assert!(trace.last().unwrap() > &trace[0], "the capsule should have seen more of the wall");
 }
@@ -39,13 +39,13 @@ fn lockstep_over_dds_reproduces_the_in_process_rollout_bit_for_bit() {
 #[test]
 fn two_closed_loops_in_two_namespaces_on_one_domain_each_equal_their_in_process_rollout() {
     // Topics are relative, so `-r __ns:=/a` moves every topic of a loop (its /clock, /tf and
-    // /episode too) under /a; two loops with different seeds share domain 65 without cross-talk.
+    // /episode too) under /a; two loops with different seeds share one domain without cross-talk.
     let steps = 600;
     let (_, act, pol) = lockstep_params(steps);
     let graphs: Vec<(u64, Graph)> = [("/a", 7u64), ("/b", 8u64)]
         .into_iter()
         .map(|(ns, seed)| {
-            let mut g = Graph::new(65).in_namespace(ns);
+            let mut g = Graph::new(magscan_ros::test_domains::E2E_TWO_NAMESPACES).in_namespace(ns);
             let sim: Vec<String> = vec!["mode:=lockstep".into(), format!("steps:={steps}"), format!("seed:={seed}"), "coverage_map_period_s:=0.0".into(), "publish_mesh:=false".into()];
             g.start(NodeKind::Sim, &sim);
             g.start(NodeKind::Actuator, &act);
@@ -74,7 +74,7 @@ fn lockstep_with_a_sampling_checkpoint_equals_the_in_process_sampled_rollout() {
     // `magscan eval --action-mode sample:5 --seed 7`: the policy is reseeded from (5, episode seed 7).
     let (ckpt, mode, steps) = (shipped_policy("ppo"), "sample:5", 300);
     let (sim, act, _) = lockstep_params(steps);
-    let mut g = Graph::new(63);
+    let mut g = Graph::new(magscan_ros::test_domains::E2E_SAMPLING_CHECKPOINT);
     g.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={ckpt}"), format!("action_mode:={mode}")]);
     g.start(NodeKind::Actuator, &act);
     g.start(NodeKind::Sim, &sim);
@@ -82,7 +82,7 @@ fn lockstep_with_a_sampling_checkpoint_equals_the_in_process_sampled_rollout() {
     let dds = &sim_summaries(&results)[0];
     let reference = in_process_rollout_with(EnvConfig::default(), 7, steps, policy_with_mode(&ckpt, mode));
     assert_same_trace(&dds.coverage_trace, &reference.coverage_trace);
-    assert_eq!(dds.reason, if reference.reason.is_empty() { "time_limit" } else { reference.reason.as_str() });
+    assert_eq!(dds.reason, reference.reason.unwrap_or(EndReason::TimeLimit));
     // Sampling is not the mean: the deterministic policy's episode differs.
     let mean = in_process_rollout_with(EnvConfig::default(), 7, steps, policy_with_mode(&ckpt, "mean"));
     assert_ne!(mean.coverage_trace, reference.coverage_trace);
@@ -93,7 +93,7 @@ fn lockstep_with_an_extended_observation_checkpoint_equals_the_in_process_rollou
     // The extended observation: paper + episode time + coverage + the 32-region map (/coverage/regions).
     let (ckpt, steps) = (shipped_policy("ppo_extended"), 400);
     let (sim, act, _) = lockstep_params(steps);
-    let mut g = Graph::new(64);
+    let mut g = Graph::new(magscan_ros::test_domains::E2E_EXTENDED_OBSERVATION);
     g.start(NodeKind::Sim, &sim);
     g.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={ckpt}")]);
     g.start(NodeKind::Actuator, &act);
@@ -113,7 +113,7 @@ fn regression_lockstep_episodes_after_the_first_equal_their_in_process_rollouts(
     let (ckpt, mode, steps, episodes) = (shipped_policy("ppo"), "sample:5", 40, 5);
     let (mut sim, act, _) = lockstep_params(steps);
     sim.push(format!("episodes:={episodes}"));
-    let mut g = Graph::new(66);
+    let mut g = Graph::new(magscan_ros::test_domains::E2E_EPISODES_AFTER_THE_FIRST);
     g.start(NodeKind::Actuator, &act);
     g.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={ckpt}"), format!("action_mode:={mode}")]);
     g.start(NodeKind::Sim, &sim);
@@ -133,7 +133,7 @@ fn the_sim_ends_the_episode_on_the_environments_bounds_and_says_why_on_episode()
     // Full speed in +x: the magnet leaves ±0.15 m of the stomach's centre within two seconds.
     let policy = "constant:1,0";
     let (sim, act, _) = lockstep_params(300);
-    let mut g = Graph::new(62);
+    let mut g = Graph::new(magscan_ros::test_domains::E2E_BOUNDS_END);
     let probe = episode_probe(g.net, Duration::from_secs(60));
     g.start(NodeKind::Actuator, &act);
     g.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={policy}")]);
@@ -142,12 +142,12 @@ fn the_sim_ends_the_episode_on_the_environments_bounds_and_says_why_on_episode()
     let episodes = probe.join().unwrap();
     let dds = &sim_summaries(&results)[0];
     let reference = in_process_rollout(&WorldConfig::default(), 7, 300, policy);
-    assert_eq!(reference.reason, "magnet_bounds");
+    assert_eq!(reference.reason, Some(EndReason::MagnetBounds));
     assert!(reference.coverage_trace.len() < 40, "{} steps", reference.coverage_trace.len());
-    assert_eq!(dds.reason, "magnet_bounds");
+    assert_eq!(dds.reason, EndReason::MagnetBounds);
     assert_same_trace(&dds.coverage_trace, &reference.coverage_trace);
     let end = episodes.iter().find(|e| !e.reason.is_empty()).expect("an /episode end message");
-    assert_eq!(end.reason, "magnet_bounds");
+    assert_eq!(end.reason, EndReason::MagnetBounds.as_str());
     assert_eq!(end.seed, 7);
     assert_eq!(magscan_ros::convert::time_step(&end.end) as usize, reference.coverage_trace.len() - 1);
 }
@@ -158,7 +158,7 @@ fn every_start_order_reaches_a_running_loop() {
     let orders = [[Sim, Actuator, Policy], [Sim, Policy, Actuator], [Actuator, Sim, Policy], [Actuator, Policy, Sim], [Policy, Sim, Actuator], [Policy, Actuator, Sim]];
     let (sim, act, pol) = lockstep_params(20);
     for (i, order) in orders.iter().enumerate() {
-        let mut g = Graph::new(70 + i as u16);
+        let mut g = Graph::new(magscan_ros::test_domains::E2E_START_ORDERS.id(i as u16));
         for kind in order {
             let p = match kind {
                 Sim => &sim,

@@ -1,11 +1,11 @@
 //! Simulated time ↔ `builtin_interfaces/Time` (sec, nanosec), computed from the control-step index
 //! so every node gets the same stamp for the same step.
 
-/// Control step of the world, s (docs/ARCHITECTURE.md: 10 Hz).
-pub const CONTROL_DT_S: f64 = 0.1;
+/// Control step of the world, s (its home is `sim_core::world::CONTROL_DT`).
+pub use sim_core::world::CONTROL_DT as CONTROL_DT_S;
 
-/// Nanoseconds per control step (exact, so stamps never drift).
-pub const CONTROL_DT_NS: i64 = 100_000_000;
+/// Nanoseconds per control step (exact, so stamps never drift; `sim_core::world::CONTROL_DT_NS`).
+pub use sim_core::world::CONTROL_DT_NS;
 
 /// `(sec, nanosec)` of control step `k`.
 pub fn step_stamp(k: u64) -> (i32, u32) {

@@ -2,7 +2,7 @@
 
 use anyhow::{bail, Context};
 use clap::Args;
-use sim_core::baselines::{lawnmower_for, Policy, RandomPolicy};
+use magscan_policy::PolicySpec;
 use sim_core::camera::CameraPreset;
 use sim_core::env::{CapsuleEnv, EnvConfig, ObsSet};
 use sim_core::rollout::{mean_coverage_at, run_episode, TRACE_HEADER};
@@ -213,20 +213,12 @@ fn eval_world(
     a: &EvalArgs,
     world: sim_core::world::WorldConfig,
     observation: ObsSet,
-    checkpoint: Option<&magscan_policy::LoadedPolicy>,
+    spec: &PolicySpec,
     progress: &indicatif::ProgressBar,
 ) -> anyhow::Result<WorldEval> {
     let config = EnvConfig { world, observation, ..EnvConfig::default() };
     let mut env = CapsuleEnv::new(config)?;
-    let mut policy: Box<dyn Policy> = match (a.policy.as_str(), checkpoint) {
-        ("random", _) => Box::new(RandomPolicy::new(2)),
-        ("lawnmower", _) => Box::new(lawnmower_for(&env)),
-        (_, Some(p)) => {
-            p.check_dims(observation.dim(), 2)?;
-            Box::new(p.clone().with_mode(a.action_mode))
-        }
-        _ => unreachable!("checkpoint loaded by the caller"),
-    };
+    let mut policy = spec.build(observation, a.action_mode, env.world().mesh(), env.config().world.actuator.max_speed_mps)?;
     let mut trace = match &a.trace {
         Some(path) => {
             let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?);
@@ -283,24 +275,13 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
         "capsule" => {}
         other => bail!("unknown --env '{other}' (use capsule or pendulum)"),
     }
-    let mut observation: ObsSet = a.observation.parse().map_err(anyhow::Error::msg)?;
-    let mut checkpoint = None;
-    if matches!(a.policy.as_str(), "random" | "lawnmower") && a.action_mode != magscan_policy::ActionMode::Mean {
-        bail!("--action-mode applies to checkpoints, not to the scripted policy `{}`", a.policy);
-    }
-    if !matches!(a.policy.as_str(), "random" | "lawnmower") {
-        let p = magscan_policy::load_policy(&a.policy)?;
-        if p.env_kind() != "capsule" {
-            bail!("checkpoint {} was trained on `{}`, not capsule", a.policy, p.env_kind());
-        }
-        observation = p.obs_set().parse().map_err(anyhow::Error::msg)?;
-        checkpoint = Some(p);
-    }
+    let spec = PolicySpec::parse(&a.policy, a.action_mode)?;
+    let observation = spec.observation(a.observation.parse().map_err(anyhow::Error::msg)?)?;
     if let Some(set_path) = &a.stomach_set {
-        return eval_stomach_set(&a, set_path, observation, checkpoint.as_ref());
+        return eval_stomach_set(&a, set_path, observation, &spec);
     }
     let bar = if a.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(a.episodes as u64) };
-    let r = eval_world(&a, a.world.world_config()?, observation, checkpoint.as_ref(), &bar)?;
+    let r = eval_world(&a, a.world.world_config()?, observation, &spec, &bar)?;
     bar.finish_and_clear();
     let mean = mean_coverage_at(&r.episodes);
     let out = serde_json::json!({
@@ -332,7 +313,7 @@ fn eval_stomach_set(
     a: &EvalArgs,
     set_path: &std::path::Path,
     observation: ObsSet,
-    checkpoint: Option<&magscan_policy::LoadedPolicy>,
+    spec: &PolicySpec,
 ) -> anyhow::Result<()> {
     let set = sim_core::stomach::StomachSet::load(set_path).map_err(anyhow::Error::msg)?;
     let base = a.world.world_config()?;
@@ -340,7 +321,7 @@ fn eval_stomach_set(
     let mut rows = Vec::new();
     for entry in &set.entries {
         let world = sim_core::world::WorldConfig { stomach: entry.source.to_string(), stomach_scale: entry.scale, ..base.clone() };
-        let r = eval_world(a, world, observation, checkpoint, &bar).with_context(|| format!("stomach `{}`", entry.label))?;
+        let r = eval_world(a, world, observation, spec, &bar).with_context(|| format!("stomach `{}`", entry.label))?;
         rows.push((entry, r));
     }
     bar.finish_and_clear();

@@ -8,6 +8,7 @@ pub mod commands;
 pub mod config;
 pub mod cpu;
 pub mod distributed;
+pub mod factory;
 pub mod networks;
 pub mod pendulum;
 pub mod plots;
@@ -17,6 +18,7 @@ pub mod resume;
 pub mod sac;
 pub mod trainer;
 
+pub use factory::PolicySpec;
 pub use policy::{load_policy, ActionMode, LoadedPolicy};
 
 use sim_core::env::BatchedStep;

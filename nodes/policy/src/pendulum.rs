@@ -103,7 +103,7 @@ impl Environment for Pendulum {
             info: StepInfo {
                 time_s: f64::from(self.steps) * DT,
                 coverage_pct: 0.0,
-                reason: truncated.then(|| "time_limit".to_string()),
+                reason: truncated.then_some(sim_core::env::EndReason::TimeLimit),
             },
         }
     }

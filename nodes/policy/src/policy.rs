@@ -45,6 +45,16 @@ impl std::str::FromStr for ActionMode {
     }
 }
 
+impl std::fmt::Display for ActionMode {
+    /// The form [`ActionMode::from_str`](std::str::FromStr) reads: `mean` or `sample:SEED`.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            ActionMode::Mean => f.write_str("mean"),
+            ActionMode::Sample(seed) => write!(f, "sample:{seed}"),
+        }
+    }
+}
+
 /// A checkpoint's actor, ready to act.
 #[derive(Clone, Debug)]
 pub struct LoadedPolicy {

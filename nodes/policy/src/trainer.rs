@@ -10,6 +10,7 @@ use std::time::Instant;
 use anyhow::{bail, Context};
 use indicatif::{ProgressBar, ProgressStyle};
 use sim_core::env::{Environment, VecEnv};
+use sim_core::episode::ReportCoverage;
 
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
 use crate::config::{Behavior, Trainer};
@@ -36,8 +37,8 @@ pub const CSV_COLUMNS: [&str; 13] = [
     "entropy_coef",
 ];
 
-/// Times (s) at which coverage is recorded per episode.
-pub const COVERAGE_TIMES_S: [f64; 3] = [60.0, 120.0, 150.0];
+/// Times (s) at which coverage is recorded per episode (the `coverage_T` columns).
+pub use sim_core::episode::REPORT_TIMES_S as COVERAGE_TIMES_S;
 
 /// File names inside the output directory.
 pub const CSV_FILE: &str = "progress.csv";
@@ -233,7 +234,7 @@ pub struct Progress {
     pub start_step: u64,
     ep_return: Vec<f64>,
     ep_len: Vec<u64>,
-    ep_cov: Vec<[Option<f64>; 3]>,
+    ep_cov: Vec<ReportCoverage>,
     ep_actions: Vec<Vec<Vec<f32>>>,
     window: Window,
     recent_cov: Option<f64>,
@@ -308,7 +309,7 @@ impl Progress {
             start_step,
             ep_return: vec![0.0; n_envs],
             ep_len: vec![0; n_envs],
-            ep_cov: vec![[None; 3]; n_envs],
+            ep_cov: vec![ReportCoverage::default(); n_envs],
             ep_actions: vec![Vec::new(); n_envs],
             window: Window::default(),
             recent_cov: None,
@@ -328,7 +329,7 @@ impl Progress {
             }
             progress.ep_return = from_bits(&st.ep_return);
             progress.ep_len = st.ep_len.clone();
-            progress.ep_cov = st.ep_cov.iter().map(|c| c.map(|b| b.map(f64::from_bits))).collect();
+            progress.ep_cov = st.ep_cov.iter().map(|c| ReportCoverage::from_so_far(c.map(|b| b.map(f64::from_bits)))).collect();
             progress.window = Window {
                 returns: from_bits(&st.window_returns),
                 lengths: from_bits(&st.window_lengths),
@@ -359,22 +360,18 @@ impl Progress {
         }
         self.ep_return[i] += f64::from(s.reward);
         self.ep_len[i] += 1;
-        for (k, &t) in COVERAGE_TIMES_S.iter().enumerate() {
-            if self.ep_cov[i][k].is_none() && s.info.time_s >= t - 1e-6 {
-                self.ep_cov[i][k] = Some(s.info.coverage_pct);
-            }
-        }
+        self.ep_cov[i].record(s.info.time_s, s.info.coverage_pct);
         if s.terminated || s.truncated {
             self.window.returns.push(self.ep_return[i]);
             self.window.lengths.push(self.ep_len[i] as f64);
-            for k in 0..3 {
-                // An episode that ended early keeps its final coverage for the later times.
-                self.window.coverage[k].push(self.ep_cov[i][k].unwrap_or(s.info.coverage_pct));
+            // An episode that ended early keeps its final coverage for the later times.
+            for (window, c) in self.window.coverage.iter_mut().zip(self.ep_cov[i].finished(s.info.coverage_pct)) {
+                window.push(c);
             }
             self.recent_cov = self.opts.track_coverage.then_some(s.info.coverage_pct);
             self.ep_return[i] = 0.0;
             self.ep_len[i] = 0;
-            self.ep_cov[i] = [None; 3];
+            self.ep_cov[i] = ReportCoverage::default();
         }
     }
 
@@ -464,7 +461,7 @@ impl Progress {
             episode_counts: episode_counts.to_vec(),
             ep_return: to_bits(&self.ep_return),
             ep_len: self.ep_len.clone(),
-            ep_cov: self.ep_cov.iter().map(|c| c.map(|v| v.map(f64::to_bits))).collect(),
+            ep_cov: self.ep_cov.iter().map(|c| c.so_far().map(|v| v.map(f64::to_bits))).collect(),
             window_returns: to_bits(&w.returns),
             window_lengths: to_bits(&w.lengths),
             window_coverage: [0, 1, 2].map(|k| to_bits(&w.coverage[k])),

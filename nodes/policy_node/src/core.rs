@@ -35,7 +35,7 @@ pub enum Input {
         /// Magnet centre, m.
         position: Vec3,
     },
-    /// `/coverage` at `step` (percent so far, [`coverage_percent`] of its counts).
+    /// `/coverage` at `step` (percent so far, `sim_core::coverage::percent` of its counts).
     Coverage {
         /// Control step.
         step: u64,
@@ -56,12 +56,6 @@ pub enum Input {
         /// Seed of the world reset.
         seed: u64,
     },
-}
-
-/// Coverage in percent from `/coverage`'s counts, the same expression as
-/// `sim_core::coverage::Coverage::percent` (so the observation's coverage is bit-identical).
-pub fn coverage_percent(seen: u32, total: u32) -> f64 {
-    100.0 * seen as f64 / total as f64
 }
 
 /// Everything the observation of one step is built from.
@@ -218,19 +212,8 @@ impl PolicyCore {
         let action = self.policy.act(&obs);
         self.last_acted = Some(odom.step);
         self.commands += 1;
-        Some((odom.step, action_to_command(&action, self.max_speed_mps)))
+        Some((odom.step, sim_core::env::action_to_velocity(&action, self.max_speed_mps)))
     }
-}
-
-/// Action in [-1, 1]² → horizontal velocity command, m/s (the environment's mapping: clamp, then
-/// scale by the actuator's speed limit). A non-finite action becomes a stop.
-pub fn action_to_command(action: &[f32], max_speed_mps: f64) -> [f64; 2] {
-    // Same expression as `CapsuleEnv::action_to_velocity`.
-    let c = |i: usize| {
-        let x = action.get(i).copied().unwrap_or(0.0) as f64;
-        if x.is_finite() { x.clamp(-1.0, 1.0) * max_speed_mps } else { 0.0 }
-    };
-    [c(0), c(1)]
 }
 
 #[cfg(test)]
@@ -340,7 +323,6 @@ mod tests {
         assert!(c.handle(Input::Regions { step: 11, fractions: vec![0.5, 0.75] }).is_none());
         assert!(c.handle(Input::Coverage { step: 11, percent: 2.5 }).is_some());
         assert_eq!(*seen.lock().unwrap(), vec![vec![1.5, 0.0, 0.25, 0.5], vec![2.5, 1.0, 0.5, 0.75]]);
-        assert_eq!(coverage_percent(18088, 24822), 100.0 * 18088.0 / 24822.0);
     }
 
     fn odom(step: u64) -> Input {
@@ -364,7 +346,8 @@ mod tests {
         assert_eq!(c.handle(odom(1)), None);
         let (k, cmd) = c.handle(pose(1)).unwrap();
         assert_eq!(k, 1);
-        assert!((cmd[0] - 0.1f32 as f64 * 0.05).abs() < 1e-12, "action clamped to 1 → max speed: {cmd:?}");
+        // Echo acts [step / 10, 2]: the environment's own mapping of that action.
+        assert_eq!(cmd, sim_core::env::action_to_velocity(&[0.1, 2.0], 0.05));
         assert_eq!(c.commands, 2);
     }
 
@@ -377,10 +360,4 @@ mod tests {
         assert!(c.handle(odom(1)).is_none());
     }
 
-    #[test]
-    fn actions_map_like_the_environment() {
-        assert_eq!(action_to_command(&[0.5, -2.0], 0.05), [0.025, -0.05]);
-        assert_eq!(action_to_command(&[f32::NAN, f32::INFINITY], 0.05), [0.0, 0.0]);
-        assert_eq!(action_to_command(&[], 0.05), [0.0, 0.0]);
-    }
 }

@@ -11,15 +11,15 @@ pub mod dds;
 
 use std::time::Duration;
 
-use magscan_policy::ActionMode;
+use magscan_policy::{ActionMode, PolicySpec};
 use magscan_ros::ClockMode;
 use serde::{Deserialize, Serialize};
 use sim_core::baselines::Policy;
-use sim_core::env::{observe, CapsuleEnv, EnvConfig, ObsInputs, ObsSet};
+use sim_core::env::{layout, observe, ObsInputs, ObsSet};
 use sim_core::physics::CapsuleState;
-use sim_core::world::WorldConfig;
+use sim_core::world::{WorldConfig, CONTROL_DT};
 
-pub use crate::core::{action_to_command, coverage_percent, CapsuleObs, Command, Input, ObserveFn, PolicyCore, StepInputs};
+pub use crate::core::{CapsuleObs, Command, Input, ObserveFn, PolicyCore, StepInputs};
 
 /// The node's name.
 pub const NODE_NAME: &str = "policy_node";
@@ -38,6 +38,9 @@ pub struct PolicyNodeConfig {
     pub mode: ClockMode,
     /// Observation set for the scripted baselines (`paper` or `extended`; a checkpoint carries its own).
     pub obs_set: String,
+    /// Control steps per episode, as the sim's `steps` (the extended observation's time fraction is
+    /// the episode time over this length).
+    pub steps: u64,
     /// The world the sim runs: `world.actuator.max_speed_mps` scales actions (±1 → ± that speed, the
     /// environment's mapping) and the lawnmower needs the stomach's footprint.
     pub world: WorldConfig,
@@ -50,6 +53,7 @@ impl Default for PolicyNodeConfig {
             action_mode: "mean".to_string(),
             mode: ClockMode::Realtime,
             obs_set: "paper".to_string(),
+            steps: sim_core::env::EnvConfig::default().max_steps,
             world: WorldConfig::default(),
         }
     }
@@ -88,87 +92,50 @@ pub fn run(mut core: PolicyCore, io: &mut impl PolicyIo) -> u64 {
 }
 
 /// The policy named by `spec` acting in `action_mode` (`mean`, `sample`, `sample:SEED`), and the
-/// name of its observation set (a checkpoint's own; `obs_set` for the scripted ones).
+/// name of its observation set (a checkpoint's own; `obs_set` for the scripted ones): the project's one
+/// factory (`magscan_policy::PolicySpec`) on the stomach of `world` (the lawnmower sweeps its footprint).
 pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldConfig) -> Result<(Box<dyn Policy>, String), String> {
     let mode: ActionMode = action_mode.parse()?;
-    let scripted = matches!(spec, "random" | "lawnmower") || spec.starts_with("constant:");
-    if scripted && mode != ActionMode::Mean {
-        return Err(format!("action_mode `{action_mode}` applies to checkpoints, not to the scripted policy `{spec}`"));
-    }
-    match spec {
-        "random" => Ok((Box::new(sim_core::baselines::RandomPolicy::new(2)), obs_set.to_string())),
-        "lawnmower" => {
-            // The lawnmower sweeps the stomach's footprint: build the same environment to get it.
-            let env = CapsuleEnv::new(EnvConfig { world: world.clone(), ..EnvConfig::default() }).map_err(|e| format!("world: {e}"))?;
-            Ok((Box::new(sim_core::baselines::lawnmower_for(&env)), obs_set.to_string()))
-        }
-        s if s.starts_with("constant:") => Ok((Box::new(ConstantPolicy::parse(s)?), obs_set.to_string())),
-        path => {
-            let p = magscan_policy::load_policy(path).map_err(|e| format!("{e:#}"))?;
-            if p.env_kind() != "capsule" {
-                return Err(format!("{path}: a `{}` policy, not one for the capsule task", p.env_kind()));
-            }
-            let obs = p.obs_set().to_string();
-            let set: ObsSet = obs.parse().map_err(|e| format!("{path}: {e}"))?;
-            p.check_dims(set.dim(), 2).map_err(|e| format!("{path}: {e:#}"))?;
-            Ok((Box::new(p.with_mode(mode)), obs))
-        }
-    }
+    let spec = PolicySpec::parse(spec, mode).map_err(|e| format!("{e:#}"))?;
+    let observation = spec.observation(obs_set.parse()?).map_err(|e| format!("{e:#}"))?;
+    // Only the stomach's mesh: no physics world is needed for the footprint.
+    let source: sim_core::stomach::StomachSource = world.stomach.parse()?;
+    let stomach = sim_core::stomach::build(&source, world.stomach_scale).map_err(|e| format!("world: stomach: {e}"))?;
+    let policy = spec.build(observation, mode, &stomach, world.actuator.max_speed_mps).map_err(|e| format!("{e:#}"))?;
+    Ok((policy, observation.name().to_string()))
 }
 
-/// The environment's observation function for `obs_set` and whether it needs the coverage and the
-/// region map (`extended`): `sim_core::env::observe` on the state from the subscriptions, with the
-/// body-frame velocity taken as transmitted (bit-identical to the environment's `body_velocity`),
-/// the episode time from `/episode`'s start, the coverage from `/coverage`'s counts and the map from
-/// `/coverage/regions`.
-pub fn observer(obs_set: &str) -> Result<(ObserveFn, bool), String> {
+/// The environment's observation function for `obs_set` in episodes of `steps` control steps, and
+/// whether it needs the coverage and the region map (`extended`): `sim_core::env::observe` on the state
+/// from the subscriptions, with the body-frame velocity taken as transmitted (bit-identical to the
+/// environment's `body_velocity`), the episode time from `/episode`'s start, the coverage from
+/// `/coverage`'s counts and the map from `/coverage/regions`.
+pub fn observer(obs_set: &str, steps: u64) -> Result<(ObserveFn, bool), String> {
     let set: ObsSet = obs_set.parse()?;
-    let episode_s = EnvConfig::default().max_steps as f64 * sim_core::world::CONTROL_DT;
+    let episode_s = steps as f64 * CONTROL_DT;
     let f: ObserveFn = Box::new(move |i: &StepInputs| {
         let c = i.capsule;
         let inputs = ObsInputs {
             capsule: CapsuleState { position: c.position, orientation: c.orientation, linvel: c.linvel, angvel: c.angvel },
             magnet: *i.magnet,
-            time_s: i.episode_step as f64 * sim_core::world::CONTROL_DT,
+            time_s: i.episode_step as f64 * CONTROL_DT,
             episode_s,
             coverage_pct: i.coverage_pct,
             coarse_map: i.regions,
         };
         let mut obs = observe(&inputs, set);
-        for (k, v) in [c.body_linvel.x, c.body_linvel.y, c.body_linvel.z].into_iter().enumerate() {
-            obs[PAPER_BODY_VELOCITY + k] = v as f32;
+        for (slot, v) in obs[layout::BODY_VELOCITY].iter_mut().zip([c.body_linvel.x, c.body_linvel.y, c.body_linvel.z]) {
+            *slot = v as f32;
         }
         obs
     });
     Ok((f, set == ObsSet::Extended))
 }
 
-/// Index of the body-frame velocity in the paper observation (position 3, quaternion 4, velocity 3, EPM 3).
-const PAPER_BODY_VELOCITY: usize = 7;
-
-/// `constant:AX,AY`: the same action every step (for demos and tests).
-#[derive(Clone, Debug, PartialEq)]
-pub struct ConstantPolicy(pub Vec<f32>);
-
-impl ConstantPolicy {
-    /// Parses `constant:AX,AY`.
-    pub fn parse(spec: &str) -> Result<ConstantPolicy, String> {
-        let body = spec.strip_prefix("constant:").unwrap_or(spec);
-        let a: Result<Vec<f32>, _> = body.split(',').map(|v| v.trim().parse::<f32>()).collect();
-        match a {
-            Ok(a) if a.len() == 2 => Ok(ConstantPolicy(a)),
-            _ => Err(format!("policy `{spec}`: expected constant:AX,AY with two numbers")),
-        }
-    }
-}
-
-impl Policy for ConstantPolicy {
-    fn act(&mut self, _obs: &[f32]) -> Vec<f32> {
-        self.0.clone()
-    }
-    fn name(&self) -> String {
-        "constant".to_string()
-    }
+/// Coverage in percent from `/coverage`'s counts (`sim_core::coverage::percent`, so the observation's
+/// coverage is the environment's bit for bit).
+pub fn coverage_percent(seen: u32, total: u32) -> f64 {
+    sim_core::coverage::percent(seen as usize, total as usize)
 }
 
 #[cfg(test)]
@@ -188,7 +155,7 @@ mod tests {
         assert!(e.contains("bad.safetensors") && !e.contains('\n'), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
         assert!(make_policy("constant:1", "paper", "mean", &w).is_err());
-        assert!(observer("full").is_err());
+        assert!(observer("full", 1500).is_err());
     }
 
     fn shipped(name: &str) -> String {
@@ -209,8 +176,8 @@ mod tests {
         let (mut p, obs) = make_policy(&shipped("ppo"), "ignored", "sample:5", &w).unwrap();
         assert_eq!(obs, "paper");
         assert_eq!(p.name(), "ppo-sample");
+        use sim_core::env::{CapsuleEnv, EnvConfig, Environment};
         let mut env = CapsuleEnv::new(EnvConfig::default()).unwrap();
-        use sim_core::env::Environment;
         let o = env.reset(3);
         let act = |p: &mut Box<dyn Policy>, seed| {
             p.reset(seed);
@@ -227,9 +194,22 @@ mod tests {
 
     #[test]
     fn observation_equals_the_environments() {
-        use sim_core::env::{coarse_map, coarse_regions, Environment};
         for (name, set) in [("paper", ObsSet::Paper), ("extended", ObsSet::Extended)] {
-            let mut env = CapsuleEnv::new(EnvConfig { observation: set, ..EnvConfig::default() }).unwrap();
+            assert_observation_equals_the_environments(name, set, 1500);
+        }
+    }
+
+    #[test]
+    fn regression_the_extended_observation_uses_the_sims_episode_length() {
+        // sim_node -p steps:=600 runs 60 s episodes: the time fraction is over 600 steps, as in an
+        // environment with max_steps 600 (policy_node used to assume 1500).
+        assert_observation_equals_the_environments("extended", ObsSet::Extended, 600);
+    }
+
+    fn assert_observation_equals_the_environments(name: &str, set: ObsSet, steps: u64) {
+        use sim_core::env::{coarse_map, coarse_regions, CapsuleEnv, EnvConfig, Environment};
+        {
+            let mut env = CapsuleEnv::new(EnvConfig { observation: set, max_steps: steps, ..EnvConfig::default() }).unwrap();
             env.reset(3);
             for _ in 0..5 {
                 env.step(&[0.7, -0.2]);
@@ -248,7 +228,7 @@ mod tests {
             // What sim_node publishes on /coverage/regions, through the message.
             let cloud = magscan_ros::regions::regions_cloud(25, "world", &[[0.0; 3]; 32], &coarse_map(&coarse_regions(w.mesh()), cov.seen()));
             let regions = magscan_ros::regions::fractions_from_cloud(&cloud, sim_core::env::COARSE_MAP_CELLS).unwrap();
-            let (f, needs_coverage) = observer(name).unwrap();
+            let (f, needs_coverage) = observer(name, steps).unwrap();
             assert_eq!(needs_coverage, set == ObsSet::Extended);
             let inputs = StepInputs {
                 capsule: &c,

@@ -18,7 +18,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let steps: u64 = args.next().map_or(Ok(300), |s| s.parse())?;
     let seed: u64 = args.next().map_or(Ok(7), |s| s.parse())?;
     let policy = args.next().unwrap_or_else(|| "lawnmower".into());
-    let domain: u16 = args.next().map_or(Ok(93), |s| s.parse())?;
+    let domain: u16 = args.next().map_or(Ok(magscan_ros::test_domains::RECORDER_CLOSED_LOOP_BAG), |s| s.parse())?;
 
     let mut graph = Graph::new(domain);
     let stop_recorder = Arc::new(AtomicBool::new(false));

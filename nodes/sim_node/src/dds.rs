@@ -181,10 +181,10 @@ pub fn run_node(
 ) -> Result<Vec<crate::EpisodeSummary>, String> {
     let s = magscan_ros::startup_with(NODE_NAME, argv, SimNodeConfig::default(), net)?;
     check(&s.config)?;
-    let mut world = sim_core::world::World::new(&s.config.world).map_err(|e| format!("world: {e}"))?;
+    let world = sim_core::world::World::new(&s.config.world).map_err(|e| format!("world: {e}"))?;
     let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let mut io = DdsIo::new(node, stop)?;
-    let summaries = run(&s.config, &mut world, &mut io, out)?;
+    let summaries = run(&s.config, world, &mut io, &magscan_ros::ScaledWallClock::new(1.0), out)?;
     // Give reliable writers a moment to deliver the last samples before the participant goes.
     std::thread::sleep(Duration::from_millis(200));
     Ok(summaries)

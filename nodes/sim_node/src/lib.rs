@@ -28,27 +28,25 @@ pub mod dds;
 pub mod msgs;
 
 use std::io::Write;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use magscan_msgs::builtin_interfaces::Time;
 use magscan_msgs::geometry_msgs::PoseStamped;
-use magscan_msgs::{Coverage, Episode};
+use magscan_msgs::{Coverage, Episode as EpisodeMsg};
 use magscan_msgs::nav_msgs::Odometry;
 use magscan_msgs::rosgraph_msgs::Clock as ClockMsg;
 use magscan_msgs::sensor_msgs::PointCloud2;
 use magscan_msgs::tf2_msgs::TFMessage;
 use magscan_msgs::visualization_msgs::Marker;
-use magscan_ros::{convert, stamp::CONTROL_DT_S, Clock, ClockMode, ScaledWallClock, SetClock};
+use magscan_ros::{convert, Clock, ClockMode};
 use serde::{Deserialize, Serialize};
-use sim_core::env::{out_of_bounds, RewardConfig};
-use sim_core::world::{World, WorldConfig};
+use sim_core::env::RewardConfig;
+use sim_core::episode::{EndReason, Episode, Outcome, REPORT_TIMES_S};
+use sim_core::world::{World, WorldConfig, CONTROL_DT};
 use sim_core::{UnitQuaternion, Vec3};
 
 /// The node's name.
 pub const NODE_NAME: &str = "sim_node";
-
-/// Times at which coverage is reported (the paper's Table II), s.
-pub const REPORT_TIMES_S: [u64; 3] = [60, 120, 150];
 
 /// Parameters (`--ros-args -p seed:=3 -p world.stomach:=builtin:2 ...`).
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
@@ -135,7 +133,7 @@ pub enum Published {
     /// /tf_static
     TfStatic(TFMessage),
     /// /episode
-    Episode(Episode),
+    Episode(EpisodeMsg),
     /// /magnet/initial_pose
     InitialPose(PoseStamped),
 }
@@ -144,7 +142,8 @@ pub enum Published {
 pub trait SimIo {
     /// Publishes one message.
     fn publish(&mut self, m: Published);
-    /// Magnet poses `(step, position)` received within `timeout` (may return early, possibly empty).
+    /// Magnet poses `(step, position)` received within `timeout` of the node's clock (may return early,
+    /// possibly empty).
     fn poll_poses(&mut self, timeout: Duration) -> Vec<(u64, Vec3)>;
     /// Logs a line (stderr and /rosout).
     fn log(&mut self, warn: bool, msg: &str);
@@ -153,9 +152,8 @@ pub trait SimIo {
         false
     }
     /// Waits until every published topic has a subscriber; an error naming the first topic without one
-    /// after `timeout`.
-    fn wait_for_subscribers(&mut self, timeout: Duration) -> Result<(), String> {
-        let _ = timeout;
+    /// after `timeout`. The default has no subscribers to wait for.
+    fn wait_for_subscribers(&mut self, _timeout: Duration) -> Result<(), String> {
         Ok(())
     }
 }
@@ -167,8 +165,10 @@ pub struct EpisodeSummary {
     pub seed: u64,
     /// Coverage after each control step, percent (index 0 = after reset).
     pub coverage_trace: Vec<f64>,
+    /// Coverage at the report times (`sim_core::episode::REPORT_TIMES_S`), percent.
+    pub coverage_at: [f64; REPORT_TIMES_S.len()],
     /// Why it ended.
-    pub reason: String,
+    pub reason: EndReason,
     /// Wall time of the stepping loop (after the start handshake), s.
     pub loop_wall_s: f64,
     /// Where the loop's wall time went, s: stepping the world, publishing the state, and waiting for the
@@ -189,15 +189,9 @@ pub struct LoopSplit {
 }
 
 impl EpisodeSummary {
-    /// Coverage at `t_s` seconds (the last value if the episode ended earlier).
-    pub fn coverage_at(&self, t_s: u64) -> f64 {
-        let i = ((t_s as f64 / CONTROL_DT_S).round() as usize).min(self.coverage_trace.len().saturating_sub(1));
-        self.coverage_trace.get(i).copied().unwrap_or(0.0)
-    }
-
     /// The JSON line the node prints at the end of an episode.
     pub fn json(&self) -> String {
-        let at: Vec<String> = REPORT_TIMES_S.iter().map(|t| format!("\"{t}\":{}", self.coverage_at(*t))).collect();
+        let at: Vec<String> = REPORT_TIMES_S.iter().zip(self.coverage_at).map(|(t, c)| format!("\"{t}\":{c}")).collect();
         format!(
             "{{\"seed\":{},\"coverage_at\":{{{}}},\"final_coverage\":{},\"steps\":{},\"reason\":\"{}\"}}",
             self.seed,
@@ -209,9 +203,12 @@ impl EpisodeSummary {
     }
 }
 
-/// Runs the configured episodes. Coverage lines and a JSON summary per episode go to `report`.
-pub fn run(config: &SimNodeConfig, world: &mut World, io: &mut impl SimIo, report: &mut dyn Write) -> Result<Vec<EpisodeSummary>, String> {
-    let mut trace = match config.trace.as_str() {
+/// Runs the configured episodes on `world`. `wall` is the node's monotonic wall clock (s): it paces
+/// real time, times out lock-step waits and times the loop; tests pass a clock their transport advances
+/// in `poll_poses`, so nothing waits on wall time. Coverage lines and a JSON summary per episode go to
+/// `report`.
+pub fn run(config: &SimNodeConfig, world: World, io: &mut impl SimIo, wall: &dyn Clock, report: &mut dyn Write) -> Result<Vec<EpisodeSummary>, String> {
+    let trace = match config.trace.as_str() {
         "" => None,
         path => {
             let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| format!("trace {path}: {e}"))?);
@@ -227,23 +224,22 @@ pub fn run(config: &SimNodeConfig, world: &mut World, io: &mut impl SimIo, repor
     }
     io.publish(Published::TfStatic(msgs::tf_static()));
     let regions = msgs::Regions::of(world.mesh());
+    let episode = Episode::new(world, config.reward.clone(), config.steps).with_end_on_bounds(config.end_on_bounds);
+    let mut sim = Sim { config, episode, regions, io, wall, report, trace, k: 0, last_map_t: f64::NEG_INFINITY };
     let mut summaries = Vec::new();
-    let mut k: u64 = 0;
     let mut index = 0u32;
     while config.episodes == 0 || index < config.episodes {
-        let seed = config.seed + index as u64;
         let another_follows = config.episodes == 0 || index + 1 < config.episodes;
-        let s = run_episode(config, world, &regions, io, report, trace.as_mut(), seed, index, &mut k, another_follows)?;
-        summaries.push(s);
+        summaries.push(sim.run_episode(config.seed + index as u64, index, another_follows)?);
         index += 1;
-        if io.stop_requested() {
+        if sim.io.stop_requested() {
             break;
         }
         // Step k+1 belongs to the episode that ended at k (the actuator's answer to its last command),
         // so the next episode starts at k+2 and everything stamped before that is the old episode's.
-        k += 2;
+        sim.k += 2;
     }
-    if let Some(t) = trace.as_mut() {
+    if let Some(t) = sim.trace.as_mut() {
         t.flush().map_err(|e| format!("trace: {e}"))?;
     }
     Ok(summaries)
@@ -253,221 +249,202 @@ pub fn run(config: &SimNodeConfig, world: &mut World, io: &mut impl SimIo, repor
 /// round-trip form, so two traces compare bit for bit as text.
 pub const TRACE_HEADER: &str = "step,t,capsule_x,capsule_y,capsule_z,magnet_x,magnet_y,magnet_z,coverage";
 
-#[allow(clippy::too_many_arguments)]
-fn run_episode(
-    config: &SimNodeConfig,
-    world: &mut World,
-    regions: &msgs::Regions,
-    io: &mut impl SimIo,
-    report: &mut dyn Write,
-    mut trace: Option<&mut std::io::BufWriter<std::fs::File>>,
-    seed: u64,
-    index: u32,
-    k: &mut u64,
-    another_follows: bool,
-) -> Result<EpisodeSummary, String> {
-    world.reset(seed);
-    let (lo, hi) = world.mesh().bounds();
-    let k0 = *k;
-    let start = convert::step_time(k0);
-    io.publish(Published::Episode(msgs::episode(k0, index, seed, start, Time::default(), "")));
-    io.publish(Published::InitialPose(convert::pose_stamped(k0, msgs::WORLD_FRAME, &world.magnet_position(), &UnitQuaternion::identity())));
-    let mut coverage_trace = vec![world.coverage().percent()];
-    let mut last_map_t = f64::NEG_INFINITY;
-    publish_state(config, world, regions, io, *k, 0.0, &mut last_map_t);
-    write_trace(&mut trace, *k, world);
-    // Handshake: the actuator answers the initial pose with pose_k0.
-    wait_for_pose(config, world, regions, io, *k, *k, false, &mut last_map_t)?;
-    io.log(false, &format!("episode {index} (seed {seed}) running, {:?} mode", config.mode));
-    let wall_clock: Box<dyn Clock> = match config.mode {
-        ClockMode::Realtime => Box::new(OffsetClock { base: k0 as f64 * CONTROL_DT_S, inner: ScaledWallClock::new(config.rate) }),
-        ClockMode::Lockstep => Box::new(SetClock::at(k0 as f64 * CONTROL_DT_S)),
-    };
-    let loop_start = Instant::now();
-    let mut split = LoopSplit::default();
-    let mut latest: Option<(u64, Vec3)> = None;
-    let mut reason = "time_limit".to_string();
-    for i in 0..config.steps {
-        if io.stop_requested() {
-            reason = "shutdown".to_string();
-            break;
-        }
-        let waiting = Instant::now();
-        let next = match config.mode {
-            ClockMode::Lockstep => wait_for_pose(config, world, regions, io, *k, *k + 1, i > 0, &mut last_map_t)?,
-            ClockMode::Realtime => realtime_wait(config, io, wall_clock.as_ref(), *k + 1, &mut latest).unwrap_or_else(|| world.magnet_position()),
-        };
-        let stepping = Instant::now();
-        split.wait_s += (stepping - waiting).as_secs_f64();
-        let r = world.step_with_magnet(next);
-        *k += 1;
-        coverage_trace.push(r.coverage_pct);
-        let publishing = Instant::now();
-        split.world_s += (publishing - stepping).as_secs_f64();
-        publish_state(config, world, regions, io, *k, r.gain_pct, &mut last_map_t);
-        split.publish_s += publishing.elapsed().as_secs_f64();
-        write_trace(&mut trace, *k, world);
-        let t_episode = (i + 1) as f64 * CONTROL_DT_S;
-        for t in REPORT_TIMES_S {
-            if ((t as f64) - t_episode).abs() < 1e-9 {
-                let _ = writeln!(report, "coverage at {t} s: {:.2} %", r.coverage_pct);
+/// The node between episodes and within one: the episode being run, the transport, and the global
+/// step `k` (stamps are `k · CONTROL_DT`).
+struct Sim<'a, Io: SimIo> {
+    config: &'a SimNodeConfig,
+    episode: Episode,
+    regions: msgs::Regions,
+    io: &'a mut Io,
+    wall: &'a dyn Clock,
+    report: &'a mut dyn Write,
+    trace: Option<std::io::BufWriter<std::fs::File>>,
+    k: u64,
+    /// Sim time of the last /coverage/map, s.
+    last_map_t: f64,
+}
+
+impl<Io: SimIo> Sim<'_, Io> {
+    fn run_episode(&mut self, seed: u64, index: u32, another_follows: bool) -> Result<EpisodeSummary, String> {
+        self.episode.reset(seed);
+        let k0 = self.k;
+        let start = convert::step_time(k0);
+        self.io.publish(Published::Episode(msgs::episode(k0, index, seed, start, Time::default(), "")));
+        let magnet0 = self.episode.world().magnet_position();
+        self.io.publish(Published::InitialPose(convert::pose_stamped(k0, msgs::WORLD_FRAME, &magnet0, &UnitQuaternion::identity())));
+        let mut coverage_trace = vec![self.episode.world().coverage().percent()];
+        self.last_map_t = f64::NEG_INFINITY;
+        self.publish_state(0.0);
+        self.write_trace();
+        // Handshake: the actuator answers the initial pose with pose_k0.
+        self.wait_for_pose(k0, false)?;
+        self.io.log(false, &format!("episode {index} (seed {seed}) running, {:?} mode", self.config.mode));
+        let loop_start = self.wall.now_s();
+        let mut split = LoopSplit::default();
+        let mut latest: Option<(u64, Vec3)> = None;
+        let mut reason = EndReason::TimeLimit;
+        for _ in 0..self.config.steps {
+            if self.io.stop_requested() {
+                reason = EndReason::Shutdown;
+                break;
             }
-        }
-        if config.end_on_bounds {
-            if let Some(why) = out_of_bounds(world, &config.reward, &lo, &hi) {
-                reason = why.to_string();
-                // The later report times get the final coverage (as `magscan eval` reports them).
-                for t in REPORT_TIMES_S.iter().filter(|t| (**t as f64) > t_episode + 1e-9) {
-                    let _ = writeln!(report, "coverage at {t} s: {:.2} % (episode ended at {t_episode:.1} s: {why})", r.coverage_pct);
-                }
+            let waiting = self.wall.now_s();
+            let next = match self.config.mode {
+                ClockMode::Lockstep => self.wait_for_pose(self.k + 1, self.k > k0)?,
+                ClockMode::Realtime => self.realtime_wait(k0, loop_start, &mut latest).unwrap_or_else(|| self.episode.world().magnet_position()),
+            };
+            let stepping = self.wall.now_s();
+            split.wait_s += stepping - waiting;
+            let before = self.episode.report_coverage().so_far();
+            let out = self.episode.step_with_magnet(next);
+            self.k += 1;
+            coverage_trace.push(out.report.coverage_pct);
+            let publishing = self.wall.now_s();
+            split.world_s += publishing - stepping;
+            self.publish_state(out.report.gain_pct);
+            split.publish_s += self.wall.now_s() - publishing;
+            self.write_trace();
+            self.report_times(&before, &out);
+            if let Some(end) = out.end {
+                reason = end;
                 break;
             }
         }
-    }
-    let loop_wall_s = loop_start.elapsed().as_secs_f64();
-    // The step after the last one still gets its state published (done above); close the episode.
-    let end = convert::step_time(*k);
-    io.publish(Published::Episode(msgs::episode(*k, index, seed, start, end, &reason)));
-    let steps = coverage_trace.len() - 1;
-    io.log(
-        false,
-        &format!(
-            "episode {index} (seed {seed}) ended: {reason} after {steps} steps; stepping loop {loop_wall_s:.3} s wall \
-             (world {:.3} s, publishing {:.3} s, waiting for poses {:.3} s)",
-            split.world_s, split.publish_s, split.wait_s
-        ),
-    );
-    let summary = EpisodeSummary { seed, coverage_trace, reason, loop_wall_s, loop_split: split };
-    let _ = writeln!(report, "{}", summary.json());
-    let _ = report.flush();
-    if config.mode == ClockMode::Lockstep && another_follows && !io.stop_requested() {
-        // The policy answers the last state too (it cannot know it is the last) and a Twist carries
-        // no step: wait until the actuator has used that command (its pose k+1), so it cannot be
-        // paired with the next episode's first state.
-        if let Err(e) = wait_for_pose(config, world, regions, io, *k, *k + 1, true, &mut last_map_t) {
-            if !io.stop_requested() {
-                return Err(e);
-            }
-        }
-    }
-    Ok(summary)
-}
-
-fn write_trace(trace: &mut Option<&mut std::io::BufWriter<std::fs::File>>, k: u64, world: &World) {
-    if let Some(t) = trace.as_mut() {
-        let c = world.capsule_state().position;
-        let m = world.magnet_position();
-        let _ = writeln!(
-            t,
-            "{k},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}",
-            world.time_s(),
-            c.x,
-            c.y,
-            c.z,
-            m.x,
-            m.y,
-            m.z,
-            world.coverage().percent()
+        let loop_wall_s = self.wall.now_s() - loop_start;
+        // The step after the last one still gets its state published (done above); close the episode.
+        let end = convert::step_time(self.k);
+        self.io.publish(Published::Episode(msgs::episode(self.k, index, seed, start, end, reason.as_str())));
+        let steps = coverage_trace.len() - 1;
+        self.io.log(
+            false,
+            &format!(
+                "episode {index} (seed {seed}) ended: {reason} after {steps} steps; stepping loop {loop_wall_s:.3} s wall \
+                 (world {:.3} s, publishing {:.3} s, waiting for poses {:.3} s)",
+                split.world_s, split.publish_s, split.wait_s
+            ),
         );
-    }
-}
-
-/// Publishes everything about step k.
-fn publish_state(config: &SimNodeConfig, world: &World, regions: &msgs::Regions, io: &mut impl SimIo, k: u64, gain_pct: f64, last_map_t: &mut f64) {
-    let s = world.capsule_state();
-    let (cam_p, cam_q) = world.camera_pose();
-    let cov = world.coverage();
-    io.publish(Published::Clock(ClockMsg { clock: convert::step_time(k) }));
-    io.publish(Published::Odom(msgs::odometry(k, &s)));
-    io.publish(Published::CameraPose(convert::pose_stamped(k, msgs::WORLD_FRAME, &cam_p, &cam_q)));
-    io.publish(Published::Coverage(msgs::coverage(k, cov.seen_count(), cov.total(), gain_pct)));
-    io.publish(Published::CoverageRegions(regions.cloud(k, cov.seen())));
-    io.publish(Published::Tf(msgs::tf(k, &s)));
-    let t = k as f64 * CONTROL_DT_S;
-    if config.coverage_map_period_s > 0.0 && t - *last_map_t >= config.coverage_map_period_s - 1e-9 {
-        *last_map_t = t;
-        io.publish(Published::CoverageMap(msgs::coverage_map(k, world.mesh(), cov.seen())));
-    }
-}
-
-/// Lock-step (and the start handshake): waits for the pose stamped `want`, republishing state k.
-#[allow(clippy::too_many_arguments)]
-fn wait_for_pose(
-    config: &SimNodeConfig,
-    world: &World,
-    regions: &msgs::Regions,
-    io: &mut impl SimIo,
-    k: u64,
-    want: u64,
-    running: bool,
-    last_map_t: &mut f64,
-) -> Result<Vec3, String> {
-    let started = Instant::now();
-    let mut last_pub = Instant::now();
-    let mut last_warn = Instant::now();
-    let republish = Duration::from_secs_f64(config.republish_period_s.max(0.001));
-    loop {
-        let poses = io.poll_poses(republish.saturating_sub(last_pub.elapsed()).max(Duration::from_micros(100)));
-        if let Some((_, p)) = poses.into_iter().rev().find(|(s, _)| *s == want) {
-            return Ok(p);
-        }
-        if io.stop_requested() {
-            return Err("stopped while waiting for /magnet/pose".to_string());
-        }
-        if last_pub.elapsed() >= republish {
-            publish_state(config, world, regions, io, k, 0.0, last_map_t);
-            last_pub = Instant::now();
-        }
-        let waited = started.elapsed().as_secs_f64();
-        if running && waited > config.lockstep_timeout_s {
-            return Err(format!(
-                "lock-step: no /magnet/pose for step {want} within {} s (is magnet_actuator_node running, and a command source?)",
-                config.lockstep_timeout_s
-            ));
-        }
-        if last_warn.elapsed() >= Duration::from_secs(5) {
-            last_warn = Instant::now();
-            io.log(true, &format!("waiting for /magnet/pose stamped step {want} (magnet_actuator_node and a command source)"));
-        }
-    }
-}
-
-/// Real time: publishes /clock until t_{want}, collecting poses; returns the newest.
-fn realtime_wait(config: &SimNodeConfig, io: &mut impl SimIo, clock: &dyn Clock, want: u64, latest: &mut Option<(u64, Vec3)>) -> Option<Vec3> {
-    let t_next = want as f64 * CONTROL_DT_S;
-    let tick = config.clock_period_s.max(1e-4);
-    loop {
-        let now = clock.now_s();
-        if now >= t_next {
-            break;
-        }
-        let until = (((now / tick).floor() + 1.0) * tick).min(t_next);
-        let wall = ((until - now) / config.rate).max(0.0);
-        for (s, p) in io.poll_poses(Duration::from_secs_f64(wall)) {
-            if latest.is_none_or(|(ls, _)| s >= ls) {
-                *latest = Some((s, p));
+        let final_pct = coverage_trace.last().copied().unwrap_or(0.0);
+        let coverage_at = self.episode.report_coverage().finished(final_pct);
+        let summary = EpisodeSummary { seed, coverage_trace, coverage_at, reason, loop_wall_s, loop_split: split };
+        let _ = writeln!(self.report, "{}", summary.json());
+        let _ = self.report.flush();
+        if self.config.mode == ClockMode::Lockstep && another_follows && !self.io.stop_requested() {
+            // The policy answers the last state too (it cannot know it is the last) and a Twist carries
+            // no step: wait until the actuator has used that command (its pose k+1), so it cannot be
+            // paired with the next episode's first state.
+            if let Err(e) = self.wait_for_pose(self.k + 1, true) {
+                if !self.io.stop_requested() {
+                    return Err(e);
+                }
             }
         }
-        let now = clock.now_s();
-        if now < t_next {
-            io.publish(Published::Clock(ClockMsg { clock: Time::from_secs_f64(now) }));
+        Ok(summary)
+    }
+    /// The "coverage at T s" lines of the report times this step reached; when it left the bounds, the
+    /// later times too, with the final coverage (as `magscan eval` reports them).
+    fn report_times(&mut self, before: &[Option<f64>; REPORT_TIMES_S.len()], out: &Outcome) {
+        let now = self.episode.report_coverage().so_far();
+        for ((t, was), is) in REPORT_TIMES_S.iter().zip(before).zip(now) {
+            if was.is_none() && is.is_some() {
+                let _ = writeln!(self.report, "coverage at {t} s: {:.2} %", out.report.coverage_pct);
+            }
+        }
+        if let Some(why) = out.end.filter(|e| e.is_out_of_bounds()) {
+            let t_episode = out.report.time_s;
+            for (t, _) in REPORT_TIMES_S.iter().zip(now).filter(|(_, is)| is.is_none()) {
+                let _ = writeln!(self.report, "coverage at {t} s: {:.2} % (episode ended at {t_episode:.1} s: {why})", out.report.coverage_pct);
+            }
         }
     }
-    latest.map(|(_, p)| p)
-}
 
-/// A wall clock × factor starting at `base` s.
-struct OffsetClock {
-    base: f64,
-    inner: ScaledWallClock,
-}
-
-impl Clock for OffsetClock {
-    fn now_s(&self) -> f64 {
-        self.base + self.inner.now_s()
+    fn write_trace(&mut self) {
+        let (k, world) = (self.k, self.episode.world());
+        if let Some(t) = self.trace.as_mut() {
+            let c = world.capsule_state().position;
+            let m = world.magnet_position();
+            let _ = writeln!(t, "{k},{:?},{:?},{:?},{:?},{:?},{:?},{:?},{:?}", world.time_s(), c.x, c.y, c.z, m.x, m.y, m.z, world.coverage().percent());
+        }
     }
-    fn wait_until(&self, t_s: f64) {
-        self.inner.wait_until(t_s - self.base)
+
+    /// Publishes everything about step k.
+    fn publish_state(&mut self, gain_pct: f64) {
+        let (k, world) = (self.k, self.episode.world());
+        let s = world.capsule_state();
+        let (cam_p, cam_q) = world.camera_pose();
+        let cov = world.coverage();
+        self.io.publish(Published::Clock(ClockMsg { clock: convert::step_time(k) }));
+        self.io.publish(Published::Odom(msgs::odometry(k, &s)));
+        self.io.publish(Published::CameraPose(convert::pose_stamped(k, msgs::WORLD_FRAME, &cam_p, &cam_q)));
+        self.io.publish(Published::Coverage(msgs::coverage(k, cov.seen_count(), cov.total(), gain_pct)));
+        self.io.publish(Published::CoverageRegions(self.regions.cloud(k, cov.seen())));
+        self.io.publish(Published::Tf(msgs::tf(k, &s)));
+        let t = k as f64 * CONTROL_DT;
+        if self.config.coverage_map_period_s > 0.0 && t - self.last_map_t >= self.config.coverage_map_period_s - 1e-9 {
+            self.last_map_t = t;
+            self.io.publish(Published::CoverageMap(msgs::coverage_map(k, world.mesh(), cov.seen())));
+        }
+    }
+
+    /// Lock-step (and the start handshake): waits for the pose stamped `want`, republishing state k.
+    /// `running`: the loop is under way, so a silence longer than `lockstep_timeout_s` is an error.
+    fn wait_for_pose(&mut self, want: u64, running: bool) -> Result<Vec3, String> {
+        let started = self.wall.now_s();
+        let mut last_pub = started;
+        let mut last_warn = started;
+        let republish = self.config.republish_period_s.max(0.001);
+        loop {
+            let until_republish = republish - (self.wall.now_s() - last_pub);
+            let poses = self.io.poll_poses(Duration::from_secs_f64(until_republish.max(1e-4)));
+            if let Some((_, p)) = poses.into_iter().rev().find(|(s, _)| *s == want) {
+                return Ok(p);
+            }
+            if self.io.stop_requested() {
+                return Err("stopped while waiting for /magnet/pose".to_string());
+            }
+            let now = self.wall.now_s();
+            if now - last_pub >= republish {
+                self.publish_state(0.0);
+                last_pub = self.wall.now_s();
+            }
+            if running && now - started > self.config.lockstep_timeout_s {
+                return Err(format!(
+                    "lock-step: no /magnet/pose for step {want} within {} s (is magnet_actuator_node running, and a command source?)",
+                    self.config.lockstep_timeout_s
+                ));
+            }
+            if now - last_warn >= 5.0 {
+                last_warn = now;
+                self.io.log(true, &format!("waiting for /magnet/pose stamped step {want} (magnet_actuator_node and a command source)"));
+            }
+        }
+    }
+
+    /// Real time: publishes /clock until t_{k+1}, collecting poses; returns the newest. Sim time runs
+    /// at `rate` × the wall clock from `k0`'s time at `loop_start` (wall s).
+    fn realtime_wait(&mut self, k0: u64, loop_start: f64, latest: &mut Option<(u64, Vec3)>) -> Option<Vec3> {
+        let rate = self.config.rate;
+        let base = k0 as f64 * CONTROL_DT;
+        let sim_now = |wall: &dyn Clock| base + (wall.now_s() - loop_start) * rate;
+        let t_next = (self.k + 1) as f64 * CONTROL_DT;
+        let tick = self.config.clock_period_s.max(1e-4);
+        loop {
+            let now = sim_now(self.wall);
+            if now >= t_next {
+                break;
+            }
+            let until = (((now / tick).floor() + 1.0) * tick).min(t_next);
+            let wall = ((until - now) / rate).max(0.0);
+            for (s, p) in self.io.poll_poses(Duration::from_secs_f64(wall)) {
+                if latest.is_none_or(|(ls, _)| s >= ls) {
+                    *latest = Some((s, p));
+                }
+            }
+            let now = sim_now(self.wall);
+            if now < t_next {
+                self.io.publish(Published::Clock(ClockMsg { clock: Time::from_secs_f64(now) }));
+            }
+        }
+        latest.map(|(_, p)| p)
     }
 }
 
@@ -478,10 +455,12 @@ mod tests {
     /// Answers every odometry of step k with the magnet pose `path(k + 1)` (the handshake gets the
     /// initial pose back), and keeps what was published.
     struct FakeIo {
+        /// The node's wall clock: each poll advances it by its timeout, so no test waits.
+        clock: magscan_ros::SetClock,
         path: Box<dyn Fn(u64) -> Vec3>,
         initial: Option<Vec3>,
         pending: Vec<(u64, Vec3)>,
-        episodes: Vec<Episode>,
+        episodes: Vec<EpisodeMsg>,
         /// A step whose pose never comes (a stalled actuator).
         withheld: Option<u64>,
     }
@@ -503,18 +482,20 @@ mod tests {
                 _ => {}
             }
         }
-        fn poll_poses(&mut self, _timeout: Duration) -> Vec<(u64, Vec3)> {
+        fn poll_poses(&mut self, timeout: Duration) -> Vec<(u64, Vec3)> {
+            self.clock.advance(timeout.as_secs_f64());
             self.pending.clone() // the sim picks the step it waits for
         }
         fn log(&mut self, _warn: bool, _msg: &str) {}
     }
 
-    fn run_with_magnet_path(end_on_bounds: bool, steps: u64, path: Box<dyn Fn(u64) -> Vec3>) -> (EpisodeSummary, Vec<Episode>, String) {
+    fn run_with_magnet_path(end_on_bounds: bool, steps: u64, path: Box<dyn Fn(u64) -> Vec3>) -> (EpisodeSummary, Vec<EpisodeMsg>, String) {
         let config = SimNodeConfig { mode: ClockMode::Lockstep, steps, end_on_bounds, publish_mesh: false, ..SimNodeConfig::default() };
-        let mut world = World::new(&config.world).unwrap();
-        let mut io = FakeIo { path, initial: None, pending: Vec::new(), episodes: Vec::new(), withheld: None };
+        let world = World::new(&config.world).unwrap();
+        let clock = magscan_ros::SetClock::default();
+        let mut io = FakeIo { clock: clock.clone(), path, initial: None, pending: Vec::new(), episodes: Vec::new(), withheld: None };
         let mut report = Vec::new();
-        let s = run(&config, &mut world, &mut io, &mut report).unwrap();
+        let s = run(&config, world, &mut io, &clock, &mut report).unwrap();
         (s[0].clone(), io.episodes, String::from_utf8(report).unwrap())
     }
 
@@ -526,7 +507,7 @@ mod tests {
         // 1 cm further in +x every step, high above the stomach: past 0.15 m from the centre at step 16.
         let path = move |k: u64| Vec3::new(c.x + 0.01 * k as f64, c.y, 0.3);
         let (s, episodes, report) = run_with_magnet_path(true, 100, Box::new(path));
-        assert_eq!(s.reason, "magnet_bounds");
+        assert_eq!(s.reason, EndReason::MagnetBounds);
         assert_eq!(s.coverage_trace.len(), 17, "ended right after step 16");
         assert_eq!(episodes.len(), 2);
         assert_eq!(episodes[0].reason, "");
@@ -536,25 +517,58 @@ mod tests {
         assert!(report.contains("\"reason\":\"magnet_bounds\""), "{report}");
         // The rule switched off: the episode runs to its time limit.
         let (s, episodes, _) = run_with_magnet_path(false, 30, Box::new(path));
-        assert_eq!((s.reason.as_str(), s.coverage_trace.len()), ("time_limit", 31));
+        assert_eq!((s.reason, s.coverage_trace.len()), (EndReason::TimeLimit, 31));
         assert_eq!(episodes[1].reason, "time_limit");
     }
 
     #[test]
     fn the_next_episode_starts_two_steps_on_once_the_actuator_used_the_last_command() {
-        let config = SimNodeConfig { mode: ClockMode::Lockstep, steps: 5, episodes: 2, publish_mesh: false, lockstep_timeout_s: 0.2, ..SimNodeConfig::default() };
-        let mut world = World::new(&config.world).unwrap();
-        let still = world.magnet_position();
-        let fake = |withheld| FakeIo { path: Box::new(move |_| still), initial: None, pending: Vec::new(), episodes: Vec::new(), withheld };
+        // The default 10 s lock-step timeout: the injected clock passes it without a wall-clock wait.
+        let config = SimNodeConfig { mode: ClockMode::Lockstep, steps: 5, episodes: 2, publish_mesh: false, ..SimNodeConfig::default() };
+        let world = || World::new(&config.world).unwrap();
+        let still = world().magnet_position();
+        let clock = magscan_ros::SetClock::default();
+        let fake = |withheld| FakeIo { clock: clock.clone(), path: Box::new(move |_| still), initial: None, pending: Vec::new(), episodes: Vec::new(), withheld };
         let mut io = fake(None);
-        let s = run(&config, &mut world, &mut io, &mut Vec::new()).unwrap();
+        let s = run(&config, world(), &mut io, &clock, &mut Vec::new()).unwrap();
         assert_eq!(s.len(), 2);
         let starts: Vec<u64> = io.episodes.iter().filter(|e| e.reason.is_empty()).map(|e| convert::time_step(&e.start)).collect();
         assert_eq!(starts, vec![0, 7], "episode 0 ends at step 5, its last command moves the magnet to step 6");
         // Without the actuator's pose 6 (its answer to the last command), the next episode does not start.
         let mut io = fake(Some(6));
-        let e = run(&config, &mut world, &mut io, &mut Vec::new()).unwrap_err();
+        let e = run(&config, world(), &mut io, &clock, &mut Vec::new()).unwrap_err();
         assert!(e.contains("step 6"), "{e}");
         assert_eq!(io.episodes.iter().filter(|e| e.reason.is_empty()).count(), 1);
+    }
+
+    #[test]
+    fn real_time_paces_the_steps_by_the_injected_clock_and_publishes_clock_between_them() {
+        let config = SimNodeConfig { mode: ClockMode::Realtime, rate: 2.0, steps: 20, publish_mesh: false, ..SimNodeConfig::default() };
+        let world = World::new(&config.world).unwrap();
+        let still = world.magnet_position();
+        let clock = magscan_ros::SetClock::default();
+        struct Counting(FakeIo, Vec<f64>);
+        impl SimIo for Counting {
+            fn publish(&mut self, m: Published) {
+                if let Published::Clock(c) = &m {
+                    self.1.push(c.clock.sec as f64 + c.clock.nanosec as f64 * 1e-9);
+                }
+                self.0.publish(m)
+            }
+            fn poll_poses(&mut self, timeout: Duration) -> Vec<(u64, Vec3)> {
+                self.0.poll_poses(timeout)
+            }
+            fn log(&mut self, _warn: bool, _msg: &str) {}
+        }
+        let fake = FakeIo { clock: clock.clone(), path: Box::new(move |_| still), initial: None, pending: Vec::new(), episodes: Vec::new(), withheld: None };
+        let mut io = Counting(fake, Vec::new());
+        let s = run(&config, world, &mut io, &clock, &mut Vec::new()).unwrap();
+        assert_eq!((s[0].reason, s[0].coverage_trace.len()), (EndReason::TimeLimit, 21));
+        // 20 steps of 0.1 s at twice the wall clock: 1 s of (injected) wall time.
+        assert!((s[0].loop_wall_s - 1.0).abs() < 1e-6, "{}", s[0].loop_wall_s);
+        // /clock every clock_period_s between the steps' own stamps, never going back.
+        let stamps = &io.1;
+        assert!(stamps.windows(2).all(|w| w[1] >= w[0] - 1e-9), "{stamps:?}");
+        assert!(stamps.len() >= 200, "{} /clock messages for 2 s of sim time at 0.01 s", stamps.len());
     }
 }

@@ -135,11 +135,6 @@ pub fn coverage_map(k: u64, mesh: &TriMesh, seen: &[bool]) -> PointCloud2 {
     }
 }
 
-/// Cells of the environment's coarse map per axis (`sim_core::env`'s 4 × 4 × 2 grid over the mesh's
-/// bounding box; region index = (ix · 4 + iy) · 2 + iz). The test below checks it against
-/// `sim_core::env::coarse_regions`.
-const REGION_GRID: [usize; 3] = [4, 4, 2];
-
 /// The mesh's coarse regions (the extended observation's map) and their cells' centres.
 #[derive(Clone, Debug)]
 pub struct Regions {
@@ -152,15 +147,7 @@ pub struct Regions {
 impl Regions {
     /// The regions of `mesh`.
     pub fn of(mesh: &TriMesh) -> Regions {
-        let (lo, hi) = mesh.bounds();
-        let n = sim_core::env::COARSE_MAP_CELLS;
-        let centres = (0..n)
-            .map(|i| {
-                let idx = [i / (REGION_GRID[1] * REGION_GRID[2]), (i / REGION_GRID[2]) % REGION_GRID[1], i % REGION_GRID[2]];
-                std::array::from_fn(|a| lo[a] + (idx[a] as f64 + 0.5) * (hi[a] - lo[a]) / REGION_GRID[a] as f64)
-            })
-            .collect();
-        Regions { of_vertex: sim_core::env::coarse_regions(mesh), centres }
+        Regions { of_vertex: sim_core::env::coarse_regions(mesh), centres: sim_core::env::coarse_cell_centres(mesh) }
     }
 
     /// `/coverage/regions` at step `k`: the environment's `coarse_map` of `seen`.
@@ -182,7 +169,7 @@ mod tests {
         for (v, &i) in mesh.vertices.iter().zip(&r.of_vertex) {
             let c = r.centres[i as usize];
             for a in 0..3 {
-                let half = (hi[a] - lo[a]) / REGION_GRID[a] as f64 / 2.0;
+                let half = (hi[a] - lo[a]) / sim_core::env::COARSE_GRID[a] as f64 / 2.0;
                 assert!((v[a] - c[a]).abs() <= half * (1.0 + 1e-9), "vertex {v:?} of region {i} is outside its cell around {c:?}");
             }
         }

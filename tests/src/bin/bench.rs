@@ -149,7 +149,7 @@ fn main() {
         let mut loops = Vec::new();
         let mut totals = Vec::new();
         for i in 0..o.runs {
-            let (l, t, c, split) = lockstep_episode(150 + i, &o.policy);
+            let (l, t, c, split) = lockstep_episode(magscan_ros::test_domains::BENCH_LOCKSTEP.id(i % magscan_ros::test_domains::BENCH_LOCKSTEP.count), &o.policy);
             println!("lock-step episode {i}: loop {l:.3} s, with startup {t:.3} s, final coverage {c:.2} %");
             // Per step: the sim's world step and publishing, then the wait for the pose, which holds
             // sim → policy (state), the policy's inference, policy → actuator (/magnet/cmd_vel), the
@@ -172,7 +172,7 @@ fn main() {
         );
     }
     if run("latency") {
-        let mut lat = realtime_latency(140, o.latency_steps);
+        let mut lat = realtime_latency(magscan_ros::test_domains::BENCH_LATENCY, o.latency_steps);
         let n = lat.len();
         let slow = lat.iter().filter(|l| **l > 0.010).count();
         println!(
@@ -187,7 +187,7 @@ fn main() {
         use NodeKind::*;
         let orders = [[Sim, Actuator, Policy], [Sim, Policy, Actuator], [Actuator, Sim, Policy], [Actuator, Policy, Sim], [Policy, Sim, Actuator], [Policy, Actuator, Sim]];
         for (i, o) in orders.iter().enumerate() {
-            let (from_last, from_first) = first_command(170 + i as u16, *o);
+            let (from_last, from_first) = first_command(magscan_ros::test_domains::BENCH_START_ORDERS.id(i as u16), *o);
             println!(
                 "start order {o:?}: first command {:.0} ms after the last node started ({:.0} ms after the first; starts 500 ms apart)",
                 1e3 * from_last,
