@@ -48,7 +48,10 @@ pub const fn latched(depth: usize) -> QosProfile {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use magscan_msgs::topics::*;
+    use magscan_msgs::topics::{
+        CAMERA_POSE, CLOCK, CMD_VEL, COVERAGE, COVERAGE_MAP, COVERAGE_REGIONS, EPISODE, INITIAL_POSE, MAGNET_POSE, ODOM,
+        POLICY_WEIGHTS, ROLLOUTS, STOMACH_MESH, TF, TF_STATIC, ALL,
+    };
 
     /// The profiles the table gives, spelled out in ros2-client's terms (the table before it moved
     /// to magscan_msgs, field by field).
