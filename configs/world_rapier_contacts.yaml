@@ -1,5 +1,5 @@
 # The default world with parry's default trimesh contact routine instead of the in-reach one: the world as it
-# was before issue 11, to compare figures against (README, "Speed"). Everything else is configs/world.yaml.
+# was before issue 11, to compare figures against (docs/RESULTS.md, "Speed"). Everything else is configs/world.yaml.
 stomach: builtin            # builtin | builtin:SEED | a mesh file (.obj, .stl, .ply)
 stomach_scale: 1.0          # 0.001 for a mesh in millimetres
 camera: vrcaps              # vrcaps (77°, 25 mm) | pillcam (140°, 30 mm)

@@ -54,7 +54,7 @@ if [ -n "$BAG" ]; then
     SIM_EXTRA+=(-p "wait_for_subscribers:=true")
 fi
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args "${NS[@]}" -p "mode:=$MODE"
-start_node policy_node "$BIN/policy_node" --ros-args "${NS[@]}" -p "mode:=$MODE" -p "policy:=$POLICY" -p "action_mode:=$ACTION_MODE"
+start_node policy_node "$BIN/policy_node" --ros-args "${NS[@]}" -p "mode:=$MODE" -p "policy:=$POLICY" -p "action_mode:=$ACTION_MODE" -p "steps:=$STEPS"
 start_node sim_node "$BIN/sim_node" --ros-args "${NS[@]}" -p "mode:=$MODE" -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS" "${SIM_EXTRA[@]}"
 # Echo the sim's coverage lines as they come.
 tail -n +1 -f "$LOG_DIR/sim_node.out" --pid "${PIDS[-1]}" &

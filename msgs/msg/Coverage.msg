@@ -1,4 +1,4 @@
-# Camera coverage of the stomach wall after one control step (magscan DESIGN.md, "Coverage").
+# Camera coverage of the stomach wall after one control step (docs/ARCHITECTURE.md, "Coverage").
 # A mesh vertex counts as seen once it has been within the camera's range and field of view
 # with nothing in between; seen vertices stay seen until the episode ends.
 

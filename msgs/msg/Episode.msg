@@ -1,4 +1,4 @@
-# Start and end of one scanning episode (magscan DESIGN.md). Published on /episode with
+# Start and end of one scanning episode (docs/ARCHITECTURE.md). Published on /episode with
 # transient-local durability when an episode starts and again when it ends.
 
 # stamp: simulation time of publication; frame_id: empty.

@@ -23,7 +23,7 @@
 //! kept its GJK warm-start direction; and parry's GJK, whose tolerances are absolute, reports speculative
 //! contacts up to ~0.2 mm beyond its margin on millimetre triangles, which the exact test leaves out. So
 //! contacts differ from the plain rapier world in small ways, the trajectories of the two worlds are not
-//! bit-equal; the README ("Speed") states how far the results differ.
+//! bit-equal; docs/RESULTS.md ("Speed") states how far the results differ.
 
 use rapier3d::parry::bounding_volume::Aabb;
 use rapier3d::parry::math::{Pose, Real, Vector};

@@ -37,7 +37,7 @@ pub struct PhysicsConfig {
     /// EPM dipole moment, A·m² (world frame). A 50 mm N52 cube (M ≈ 1.15e6 A/m, V = 1.25e-4 m³) is ≈ 144 A·m²;
     /// the default 2 A·m² (pointing down) is a 12 mm N52 cube held 7 cm above the capsule, chosen so the
     /// capsule is nearly weightless on the stomach floor and tilts by tens of degrees when the magnet is a few
-    /// centimetres off-axis (a large EPM far away holds the capsule upright; see README "Physics defaults").
+    /// centimetres off-axis (a large EPM far away holds the capsule upright; see docs/ARCHITECTURE.md, "Physics defaults and why").
     pub epm_moment_am2: [f64; 3],
     /// Fluid density, kg/m³ (default: water at 37 °C).
     pub fluid_density_kg_m3: f64,

@@ -464,3 +464,17 @@ fn incremental_region_counts_give_the_full_recount_of_the_coarse_map() {
         }
     }
 }
+
+/// The action mapping the environment and policy_node share: each axis is clamped to ±1 and scaled by
+/// the top speed; a non-finite or missing component commands no motion on that axis (the policy_node
+/// test this replaces restated the formula instead of calling it).
+#[test]
+fn action_to_velocity_scales_clamps_and_zeroes_non_finite_components() {
+    use sim_core::env::action_to_velocity;
+    assert_eq!(action_to_velocity(&[0.5, -0.25], 0.1), [0.05, -0.025]);
+    assert_eq!(action_to_velocity(&[3.0, -7.0], 0.1), [0.1, -0.1]);
+    assert_eq!(action_to_velocity(&[f32::NAN, f32::INFINITY], 0.1), [0.0, 0.0]);
+    assert_eq!(action_to_velocity(&[f32::NEG_INFINITY, 1.0], 0.1), [0.0, 0.1]);
+    assert_eq!(action_to_velocity(&[0.2], 0.1), [0.2f32 as f64 * 0.1, 0.0]);
+    assert_eq!(action_to_velocity(&[], 0.1), [0.0, 0.0]);
+}

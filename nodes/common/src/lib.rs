@@ -17,7 +17,7 @@ pub mod test_domains;
 pub use args::RosArgs;
 pub use clock::{Clock, ClockMode, ScaledWallClock, SetClock};
 pub use net::{DiscoveryRange, NetworkConfig};
-pub use node::{drain, type_name_of, Inbox, RosNode, TypeName, Waiter};
+pub use node::{drain, type_name_of, Inbox, RosNode, Stopped, TypeName, Waiter};
 
 /// Everything a node's `main` needs before it builds its node: the parsed ROS arguments, the node
 /// name and namespace, and its config with defaults overridden by `-p` / `--params-file`.

@@ -208,6 +208,11 @@ impl Waiter {
     }
 }
 
+/// The node was asked to stop (Ctrl-C, SIGTERM or its owner's stop flag): its run loop ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("the node was asked to stop")]
+pub struct Stopped;
+
 /// A node's inputs from its subscriptions, handed to its `run` loop one at a time (the `recv` of
 /// every node's transport): `fill` queues what the subscriptions hold; when nothing is queued the
 /// inbox waits up to the timeout for data on any subscription registered with its [`Waiter`].
@@ -223,11 +228,10 @@ impl<T> Inbox<T> {
         Inbox { pending: VecDeque::new(), waiter, stop }
     }
 
-    /// The next input (`Ok(None)` when nothing came within `timeout`); `Err(())` once stopped.
-    #[allow(clippy::result_unit_err)]
-    pub fn recv(&mut self, timeout: Duration, mut fill: impl FnMut(&mut VecDeque<T>)) -> Result<Option<T>, ()> {
+    /// The next input (`Ok(None)` when nothing came within `timeout`); [`Stopped`] once stopped.
+    pub fn recv(&mut self, timeout: Duration, mut fill: impl FnMut(&mut VecDeque<T>)) -> Result<Option<T>, Stopped> {
         if self.stop.load(Ordering::SeqCst) {
-            return Err(());
+            return Err(Stopped);
         }
         if self.pending.is_empty() {
             fill(&mut self.pending);
@@ -286,6 +290,6 @@ mod tests {
         assert!(t0.elapsed() >= Duration::from_millis(25), "waited for data");
         assert_eq!(fills, 3, "filled before and after the wait");
         stop.store(true, Ordering::SeqCst);
-        assert_eq!(inbox.recv(Duration::from_millis(1), |_| panic!("no fill once stopped")), Err(()));
+        assert_eq!(inbox.recv(Duration::from_millis(1), |_| panic!("no fill once stopped")), Err(Stopped));
     }
 }

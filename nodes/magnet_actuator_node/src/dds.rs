@@ -78,7 +78,7 @@ impl Subscriptions {
 }
 
 impl ActuatorIo for DdsIo {
-    fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, ()> {
+    fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, magscan_ros::Stopped> {
         let subs = &self.subs;
         self.inbox.recv(timeout, |q| subs.fill(q))
     }

@@ -16,9 +16,8 @@ pub const NODE_NAME: &str = "magnet_actuator_node";
 
 /// The transport: inputs in, outputs out.
 pub trait ActuatorIo {
-    /// The next input; `Ok(None)` when nothing arrived within `timeout`; `Err(())` to stop the node.
-    #[allow(clippy::result_unit_err)]
-    fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, ()>;
+    /// The next input; `Ok(None)` when nothing arrived within `timeout`; [`magscan_ros::Stopped`] to stop the node.
+    fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, magscan_ros::Stopped>;
     /// Publishes a pose or logs a warning.
     fn emit(&mut self, output: &Output);
 }

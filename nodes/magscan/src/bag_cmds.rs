@@ -14,9 +14,10 @@ pub struct CompareArgs {
     /// Bag directories (or .mcap files) to compare, labelled by their names.
     #[arg(required = true, num_args = 1..)]
     pub bags: Vec<PathBuf>,
-    /// Times since the episode start (s) at which to report coverage.
-    #[arg(long, default_value = "60,120,150")]
-    pub times: String,
+    /// Times since the episode start (s) at which to report coverage, comma-separated [default: 60,120,150,
+    /// `sim_core::episode::REPORT_TIMES_S`].
+    #[arg(long)]
+    pub times: Option<String>,
     /// Print JSON: {"times":[…],"bags":[{"name":…,"coverage_at":{"60":…}}]}.
     #[arg(long)]
     pub json: bool,
@@ -27,7 +28,10 @@ pub struct CompareArgs {
 
 /// Run `magscan compare`.
 pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
-    let times = compare::parse_times(&args.times).map_err(anyhow::Error::msg)?;
+    let times = match &args.times {
+        Some(t) => compare::parse_times(t).map_err(anyhow::Error::msg)?,
+        None => sim_core::episode::REPORT_TIMES_S.map(|t| t as f64).to_vec(),
+    };
     if let Some(plot) = &args.plot {
         if plot.exists() {
             bail!("{} already exists; not overwriting it", plot.display());

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Re-measures the shipped capsule policies (the figures in nodes/policy/README.md and the README):
+# Re-measures the shipped capsule policies (the figures in nodes/policy/README.md and docs/RESULTS.md):
 # 20 episodes from seeds 1000000.. (training used seeds from 0), for each policy in both action modes
 # (mean = deterministic; sample = ML-Agents' default inference), on the default stomach and on unseen
 # seeded shapes (builtin:1..5, 4 episodes each = 20). Writes eval_*.json beside each policy.

@@ -99,7 +99,7 @@ impl Subscriptions {
 }
 
 impl PolicyIo for DdsIo {
-    fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, ()> {
+    fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, magscan_ros::Stopped> {
         let (subs, node) = (&self.subs, &self.node);
         self.inbox.recv(timeout, |q| subs.fill(node, q))
     }

@@ -61,9 +61,8 @@ impl Default for PolicyNodeConfig {
 
 /// The transport.
 pub trait PolicyIo {
-    /// The next input within `timeout`; `Err(())` to stop.
-    #[allow(clippy::result_unit_err)]
-    fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, ()>;
+    /// The next input within `timeout`; [`magscan_ros::Stopped`] to stop.
+    fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, magscan_ros::Stopped>;
     /// True once a command would reach a subscriber (so no command is lost to discovery).
     fn command_ready(&mut self) -> bool {
         true

@@ -2,26 +2,13 @@
 //! publishes, and publishes every sim topic of docs/ARCHITECTURE.md's node graph. [`run`] is the node behind a
 //! [`SimIo`] and an injected [`Clock`]; [`dds`] is the ROS 2 transport.
 //!
-//! Per control step k (global index; stamps are `k · 0.1 s`): publish /clock, /capsule/odom,
-//! /capsule/camera/pose, /coverage, /coverage/regions (the extended observation's per-region map,
-//! `magscan_ros::regions`), /tf (and /coverage/map at a low rate), then obtain the magnet
-//! pose for step k+1 and call `World::step_with_magnet`.
-//! * lock-step: wait until `/magnet/pose` stamped k+1 arrives (republishing state k while waiting, so
-//!   late joiners catch up; subscribers deduplicate by stamp);
-//! * real time × `rate`: step when the clock reaches t_{k+1}, with the newest pose received.
-//!
-//! An episode ends after `steps` control steps (`time_limit`) or, as in the in-process environment,
-//! as soon as a step leaves the environment's bounds (`sim_core::env::out_of_bounds` with the
-//! `reward.*` parameters: `capsule_speed`, `capsule_bounds`, `magnet_bounds`); `/episode` carries
-//! the reason.
-//!
-//! An episode starts with `/episode` (transient local) and `/magnet/initial_pose` (transient local:
-//! where `World::reset` put the magnet, so the actuator starts from exactly the same point), and the
-//! sim waits until the actuator answers with `pose_k0` before the first step. When an episode ends
-//! at step K the next one starts at K+2: the policy answers state K too, and in lock-step the sim
-//! waits for the actuator's pose K+1 (it has then used that last command) before the next start, so
-//! a command is never paired with another episode's state; anything stamped before an episode's
-//! start belongs to an earlier one.
+//! Per control step k (global index; stamps are `k · CONTROL_DT`): publish /clock, /capsule/odom,
+//! /capsule/camera/pose, /coverage, /coverage/regions, /tf (and /coverage/map at a low rate), then
+//! obtain the magnet pose for step k+1 (lock-step: wait for it; real time: the newest when the
+//! clock reaches t_{k+1}) and step the `sim_core::episode::Episode`, which owns the step's order,
+//! reward, bounds and end reason, exactly as in process. The lock-step and episode protocol (start
+//! handshake, republishing, dedupe by stamp, the next episode at K+2) is told once, in
+//! docs/ARCHITECTURE.md, "The lock-step and episode protocol".
 #![warn(missing_docs)]
 
 pub mod dds;
