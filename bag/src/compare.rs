@@ -53,6 +53,20 @@ pub enum CompareError {
         /// Decoder error.
         message: String,
     },
+    /// Drawing the plot failed.
+    #[error("{}: {message}", path.display())]
+    Plot {
+        /// The PNG.
+        path: std::path::PathBuf,
+        /// The drawing error.
+        message: String,
+    },
+    /// A `--times` entry that is not a number.
+    #[error("--times: {0:?} is not a number of seconds")]
+    TimeNotNumber(String),
+    /// A `--times` entry that is negative or not finite.
+    #[error("--times: {0:?} must be a finite time >= 0 s")]
+    TimeOutOfRange(String),
 }
 
 /// Extract the first episode's coverage curve from a bag.
@@ -203,9 +217,9 @@ pub fn report_table(times: &[f64], curves: &[CoverageCurve]) -> String {
 }
 
 /// Draw every curve into a PNG (coverage % against time s), with the compare times marked.
-pub fn plot_png(path: &Path, times: &[f64], curves: &[CoverageCurve]) -> Result<(), String> {
+pub fn plot_png(path: &Path, times: &[f64], curves: &[CoverageCurve]) -> Result<(), CompareError> {
     use plotters::prelude::*;
-    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let fail = |e: &dyn std::fmt::Display| CompareError::Plot { path: path.to_path_buf(), message: e.to_string() };
     let t_max = curves.iter().map(|c| c.duration()).chain(times.iter().copied()).fold(1.0, f64::max);
     let root = BitMapBackend::new(path, (960, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
@@ -245,12 +259,12 @@ pub fn plot_png(path: &Path, times: &[f64], curves: &[CoverageCurve]) -> Result<
 }
 
 /// Parse `--times 60,120,150`.
-pub fn parse_times(text: &str) -> Result<Vec<f64>, String> {
+pub fn parse_times(text: &str) -> Result<Vec<f64>, CompareError> {
     text.split(',')
         .map(|s| {
-            let t: f64 = s.trim().parse().map_err(|_| format!("--times: {s:?} is not a number of seconds"))?;
+            let t: f64 = s.trim().parse().map_err(|_| CompareError::TimeNotNumber(s.to_string()))?;
             if !t.is_finite() || t < 0.0 {
-                return Err(format!("--times: {s:?} must be a finite time >= 0 s"));
+                return Err(CompareError::TimeOutOfRange(s.to_string()));
             }
             Ok(t)
         })

@@ -8,7 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::{Duration, Instant};
 
 use crate::raw::RawCdr;
-use crate::{BagMessage, BagReader};
+use crate::{BagError, BagMessage, BagReader};
 
 /// The wall clock of a replay.
 pub trait PlayClock {
@@ -41,11 +41,11 @@ impl PlayClock for WallClock {
 }
 
 /// Check a `--rate`.
-pub fn check_rate(rate: f64) -> Result<f64, String> {
+pub fn check_rate(rate: f64) -> Result<f64, PlayError> {
     if rate.is_finite() && rate > 0.0 {
         Ok(rate)
     } else {
-        Err(format!("--rate {rate}: must be a finite factor > 0"))
+        Err(PlayError::Rate(rate))
     }
 }
 
@@ -93,8 +93,8 @@ pub const LINGER: Duration = Duration::from_millis(500);
 /// transport before [`Replay::run`].
 pub trait Publish {
     /// Publish one message's CDR payload (without its encapsulation header) on `topic`; the error
-    /// is one line.
-    fn publish(&mut self, topic: &str, payload: RawCdr) -> Result<(), String>;
+    /// is one line ([`PlayError::Publish`]).
+    fn publish(&mut self, topic: &str, payload: RawCdr) -> Result<(), PlayError>;
 }
 
 /// A bag opened for replay: every message in recorded order, and the replay speed.
@@ -109,16 +109,50 @@ pub struct Replay {
 /// Why a replay ended early: stopped from outside, or a message that could not go out.
 enum Halt {
     Stopped,
-    Failed(String),
+    Failed(PlayError),
+}
+
+impl From<BagError> for PlayError {
+    fn from(e: BagError) -> Self {
+        PlayError::Bag(e)
+    }
+}
+
+/// Why a replay could not open or run (one line).
+#[derive(Debug, thiserror::Error)]
+pub enum PlayError {
+    /// A `--rate` that is not a finite factor > 0.
+    #[error("--rate {0}: must be a finite factor > 0")]
+    Rate(f64),
+    /// The bag could not be read. (Not `#[from]`: the bag error's own source would then be printed
+    /// twice by `{:#}`; its message already includes it.)
+    #[error("{0}")]
+    Bag(BagError),
+    /// A message whose payload is not little-endian CDR.
+    #[error("{topic}: a {type_name} message is not little-endian CDR")]
+    NotCdr {
+        /// Topic.
+        topic: String,
+        /// Its type.
+        type_name: String,
+    },
+    /// The transport could not publish a message.
+    #[error("cannot publish {topic}: {message}")]
+    Publish {
+        /// Topic.
+        topic: String,
+        /// The transport's error.
+        message: String,
+    },
 }
 
 impl Replay {
     /// Reads the bag (directory or `.mcap`) at `path` for a replay at `rate` × the recorded speed;
     /// a bad rate or an unreadable bag is a one-line error.
-    pub fn open(path: &Path, rate: f64) -> Result<Replay, String> {
+    pub fn open(path: &Path, rate: f64) -> Result<Replay, PlayError> {
         let rate = check_rate(rate)?;
-        let reader = BagReader::open(path).map_err(|e| e.to_string())?;
-        let messages = reader.messages(None).map_err(|e| e.to_string())?;
+        let reader = BagReader::open(path)?;
+        let messages = reader.messages(None)?;
         Ok(Replay { name: reader.name(), messages, rate, linger: LINGER })
     }
 
@@ -153,7 +187,7 @@ impl Replay {
     /// Waits `delay` (time for subscribers to match, as `ros2 bag play --delay`), publishes every
     /// message on `out` at its recorded timing × 1/rate, then keeps the publishers a moment ([`LINGER`]). Once
     /// `stop` is set, the replay ends at the next message and reports nothing published.
-    pub fn run(&self, out: &mut dyn Publish, delay: Duration, stop: &AtomicBool) -> Result<PlayStats, String> {
+    pub fn run(&self, out: &mut dyn Publish, delay: Duration, stop: &AtomicBool) -> Result<PlayStats, PlayError> {
         let pause = |d: Duration| {
             let start = Instant::now();
             while start.elapsed() < d && !stop.load(Ordering::SeqCst) {
@@ -166,7 +200,7 @@ impl Replay {
             if stop.load(Ordering::SeqCst) {
                 return Err(Halt::Stopped);
             }
-            let raw = RawCdr::from_bag_bytes(&m.data).ok_or_else(|| Halt::Failed(format!("{}: a {} message is not little-endian CDR", m.topic, m.type_name)))?;
+            let raw = RawCdr::from_bag_bytes(&m.data).ok_or_else(|| Halt::Failed(PlayError::NotCdr { topic: m.topic.clone(), type_name: m.type_name.clone() }))?;
             out.publish(&m.topic, raw).map_err(Halt::Failed)
         });
         let stats = match result {
@@ -220,7 +254,7 @@ mod tests {
         let mut published = Vec::new();
         let stats = play(&messages, 4.0, &mut clock, |m| {
             published.push(m.log_time);
-            Ok::<(), ()>(())
+            Ok::<(), std::convert::Infallible>(())
         })
         .unwrap();
         assert_eq!(published, [5_000_000_000, 5_100_000_000, 5_300_000_000]);
@@ -246,7 +280,7 @@ mod tests {
     struct Recording(Vec<(String, Vec<u8>)>);
 
     impl Publish for Recording {
-        fn publish(&mut self, topic: &str, payload: RawCdr) -> Result<(), String> {
+        fn publish(&mut self, topic: &str, payload: RawCdr) -> Result<(), PlayError> {
             self.0.push((topic.to_string(), payload.0));
             Ok(())
         }
@@ -278,7 +312,7 @@ mod tests {
 
         let stopped = replay.run(&mut Recording::default(), Duration::ZERO, &AtomicBool::new(true)).unwrap();
         assert_eq!(stopped.published, 0, "a stopped replay reports nothing published");
-        assert!(Replay::open(&dir, 0.0).unwrap_err().contains("--rate"));
+        assert!(Replay::open(&dir, 0.0).unwrap_err().to_string().contains("--rate"));
     }
 
     #[test]
@@ -286,6 +320,6 @@ mod tests {
         assert!(check_rate(0.0).is_err());
         assert!(check_rate(-1.0).is_err());
         assert!(check_rate(f64::NAN).is_err());
-        assert_eq!(check_rate(2.5), Ok(2.5));
+        assert_eq!(check_rate(2.5).ok(), Some(2.5));
     }
 }

@@ -116,21 +116,43 @@ pub fn offered_qos_profiles_yaml(profiles: &[QosProfile]) -> String {
     serde_norway::to_string(&records).expect("QoS records serialize to YAML")
 }
 
+/// Why an `offered_qos_profiles` string did not parse.
+#[derive(Debug, thiserror::Error)]
+pub enum QosParseError {
+    /// Not YAML.
+    #[error("offered_qos_profiles: {0}")]
+    Yaml(serde_norway::Error),
+    /// A field that is not an integer.
+    #[error("offered_qos_profiles: bad {0}")]
+    Bad(String),
+    /// A field name that is not one of the policy's names.
+    #[error("offered_qos_profiles: unknown {key} {value:?}")]
+    Unknown {
+        /// The field.
+        key: String,
+        /// Its value.
+        value: String,
+    },
+    /// A field that is missing.
+    #[error("offered_qos_profiles: missing {0}")]
+    Missing(String),
+}
+
 /// Parse an `offered_qos_profiles` string back (integers, or Jazzy's strings).
-pub fn parse_offered_qos_profiles(yaml: &str) -> Result<Vec<QosProfile>, String> {
+pub fn parse_offered_qos_profiles(yaml: &str) -> Result<Vec<QosProfile>, QosParseError> {
     if yaml.trim().is_empty() {
         return Ok(Vec::new());
     }
-    let values: Vec<serde_norway::Value> = serde_norway::from_str(yaml).map_err(|e| format!("offered_qos_profiles: {e}"))?;
-    let field = |v: &serde_norway::Value, key: &str, names: &[&str]| -> Result<i64, String> {
+    let values: Vec<serde_norway::Value> = serde_norway::from_str(yaml).map_err(QosParseError::Yaml)?;
+    let field = |v: &serde_norway::Value, key: &str, names: &[&str]| -> Result<i64, QosParseError> {
         match &v[key] {
-            serde_norway::Value::Number(n) => n.as_i64().ok_or_else(|| format!("offered_qos_profiles: bad {key}")),
+            serde_norway::Value::Number(n) => n.as_i64().ok_or_else(|| QosParseError::Bad(key.to_string())),
             serde_norway::Value::String(s) => names
                 .iter()
                 .position(|n| n.eq_ignore_ascii_case(s))
                 .map(|i| i as i64)
-                .ok_or_else(|| format!("offered_qos_profiles: unknown {key} {s:?}")),
-            _ => Err(format!("offered_qos_profiles: missing {key}")),
+                .ok_or_else(|| QosParseError::Unknown { key: key.to_string(), value: s.clone() }),
+            _ => Err(QosParseError::Missing(key.to_string())),
         }
     };
     values

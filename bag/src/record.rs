@@ -62,12 +62,12 @@ pub struct TopicFilter {
 
 impl TopicFilter {
     /// From the config; a bad regular expression is a one-line error.
-    pub fn new(config: &RecorderConfig) -> Result<TopicFilter, String> {
+    pub fn new(config: &RecorderConfig) -> Result<TopicFilter, RecordConfigError> {
         let list = config.topics.split(',').map(str::trim).filter(|t| !t.is_empty()).map(String::from).collect();
         let regex = if config.regex.is_empty() {
             None
         } else {
-            Some(regex::Regex::new(&config.regex).map_err(|e| format!("regex {:?}: {}", config.regex, e.to_string().replace('\n', " ")))?)
+            Some(regex::Regex::new(&config.regex).map_err(|error| RecordConfigError::Regex { regex: config.regex.clone(), error })?)
         };
         Ok(TopicFilter { list, regex, namespace: "/".into() })
     }
@@ -95,14 +95,38 @@ impl TopicFilter {
     }
 }
 
+/// Why a recorder config was refused (one line).
+#[derive(Debug, thiserror::Error)]
+pub enum RecordConfigError {
+    /// `depth` out of range.
+    #[error("depth must be in 1..=1000000 samples, got {0}")]
+    Depth(i64),
+    /// An interval that is not a positive number of seconds.
+    #[error("{name} must be a positive number of seconds, got {value}")]
+    NotPositive {
+        /// The field.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+    },
+    /// A regular expression that does not compile (its multi-line message on one line).
+    #[error("regex {regex:?}: {}", error.to_string().replace('\n', " "))]
+    Regex {
+        /// The expression.
+        regex: String,
+        /// Why.
+        error: regex::Error,
+    },
+}
+
 /// Check the config: one-line errors.
-pub fn check_config(c: &RecorderConfig) -> Result<(), String> {
+pub fn check_config(c: &RecorderConfig) -> Result<(), RecordConfigError> {
     if c.depth < 1 || c.depth > 1_000_000 {
-        return Err(format!("depth must be in 1..=1000000 samples, got {}", c.depth));
+        return Err(RecordConfigError::Depth(c.depth));
     }
     for (name, v) in [("flush_interval_s", c.flush_interval_s), ("discovery_interval_s", c.discovery_interval_s)] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(format!("{name} must be a positive number of seconds, got {v}"));
+            return Err(RecordConfigError::NotPositive { name, value: v });
         }
     }
     TopicFilter::new(c).map(|_| ())
@@ -234,15 +258,15 @@ mod tests {
         assert!(list.matches("/coverage") && list.matches("/episode") && !list.matches("/clock"));
         let re = TopicFilter::new(&config("/clock", "^/capsule/")).unwrap();
         assert!(re.matches("/capsule/odom") && re.matches("/clock") && !re.matches("/coverage"));
-        let err = TopicFilter::new(&config("", "(")).unwrap_err();
+        let err = TopicFilter::new(&config("", "(")).unwrap_err().to_string();
         assert!(err.starts_with("regex \"(\":") && !err.contains('\n'), "{err}");
     }
 
     #[test]
     fn bad_configs_are_one_line_errors() {
         assert!(check_config(&RecorderConfig::default()).is_ok());
-        assert!(check_config(&RecorderConfig { depth: 0, ..Default::default() }).unwrap_err().contains("depth"));
-        assert!(check_config(&RecorderConfig { flush_interval_s: f64::NAN, ..Default::default() }).unwrap_err().contains("flush_interval_s"));
+        assert!(check_config(&RecorderConfig { depth: 0, ..Default::default() }).unwrap_err().to_string().contains("depth"));
+        assert!(check_config(&RecorderConfig { flush_interval_s: f64::NAN, ..Default::default() }).unwrap_err().to_string().contains("flush_interval_s"));
     }
 
     #[test]

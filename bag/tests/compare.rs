@@ -165,7 +165,7 @@ fn reports_have_the_cli_contract_shape() {
     assert_eq!(rows[1], ["drl", "72.87 %", "94.66 %", "98.04 %"]);
     // manual at 120 s: 58.84 + (80 − 58.84) · 60/70 = 76.977…
     assert_eq!(rows[2], ["manual", "58.84 %", "76.98 %", "-"]);
-    assert!(parse_times("60,abc").unwrap_err().contains("\"abc\""));
+    assert!(parse_times("60,abc").unwrap_err().to_string().contains("\"abc\""));
     assert!(parse_times("-1").is_err());
 }
 

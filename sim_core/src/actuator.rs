@@ -49,7 +49,7 @@ pub struct ActuatorConfig {
 impl ActuatorConfig {
     /// Checks every limit is finite and in range and the workspace is not empty; names the first bad value.
     /// The one check of an actuator config, used by the world and by `magnet_actuator_node`.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), crate::error::ConfigError> {
         let a = self;
         let vals = [
             ("max_speed_mps", a.max_speed_mps),
@@ -58,20 +58,20 @@ impl ActuatorConfig {
         ];
         for (n, v) in vals {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("actuator.{n} must be a positive number, got {v}"));
+                return Err(crate::error::ConfigError::NotPositive { section: "actuator", name: n, value: v });
             }
         }
         if !a.gap_m.is_finite() || !a.fixed_z_m.is_finite() {
-            return Err("actuator.gap_m and fixed_z_m must be finite".into());
+            return Err(crate::error::ConfigError::ActuatorHeightNotFinite);
         }
         for (n, v) in [("lift_gain_s", a.lift_gain_s), ("lift_deadband_mps", a.lift_deadband_mps)] {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("actuator.{n} must be a non-negative number, got {v}"));
+                return Err(crate::error::ConfigError::Negative { section: "actuator", name: n, value: v });
             }
         }
         for i in 0..3 {
             if !(a.workspace_min[i].is_finite() && a.workspace_max[i].is_finite() && a.workspace_min[i] <= a.workspace_max[i]) {
-                return Err(format!("actuator workspace axis {i} is empty or not finite"));
+                return Err(crate::error::ConfigError::WorkspaceAxis(i));
             }
         }
         Ok(())

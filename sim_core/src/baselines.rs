@@ -19,12 +19,12 @@ pub struct ConstantPolicy(pub Vec<f32>);
 
 impl ConstantPolicy {
     /// Parses `constant:AX,AY`.
-    pub fn parse(spec: &str) -> Result<ConstantPolicy, String> {
+    pub fn parse(spec: &str) -> Result<ConstantPolicy, crate::error::ParseError> {
         let body = spec.strip_prefix("constant:").unwrap_or(spec);
         let a: Result<Vec<f32>, _> = body.split(',').map(|v| v.trim().parse::<f32>()).collect();
         match a {
             Ok(a) if a.len() == 2 => Ok(ConstantPolicy(a)),
-            _ => Err(format!("policy `{spec}`: expected constant:AX,AY with two numbers")),
+            _ => Err(crate::error::ParseError::ConstantPolicy(spec.to_string())),
         }
     }
 }

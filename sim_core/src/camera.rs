@@ -24,12 +24,12 @@ pub enum CameraPreset {
 }
 
 impl std::str::FromStr for CameraPreset {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::error::ParseError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "vrcaps" => Ok(CameraPreset::Vrcaps),
             "pillcam" => Ok(CameraPreset::Pillcam),
-            other => Err(format!("unknown camera preset '{other}' (use vrcaps or pillcam)")),
+            other => Err(crate::error::ParseError::CameraPreset(other.to_string())),
         }
     }
 }

@@ -51,6 +51,39 @@ pub struct BatchedStep {
     pub final_obs: Option<Vec<f32>>,
 }
 
+/// Why a [`VecEnv`] refused a share, counts or a replay.
+#[derive(Debug, thiserror::Error)]
+pub enum EnvError {
+    /// The share does not fit the set.
+    #[error("environments {first}..{end} do not fit a set of {total}")]
+    Share {
+        /// First environment of the share.
+        first: usize,
+        /// One past the last environment of the share.
+        end: usize,
+        /// Size of the whole set.
+        total: usize,
+    },
+    /// Not one episode count per environment.
+    #[error("{counts} episode counts for {envs} environments")]
+    EpisodeCounts {
+        /// Counts given.
+        counts: usize,
+        /// Environments.
+        envs: usize,
+    },
+    /// The replayed episode ended before its last action.
+    #[error("environment {env}: the replayed episode ended at action {action} of {actions}")]
+    ReplayEnded {
+        /// The environment.
+        env: usize,
+        /// The action at which it ended.
+        action: usize,
+        /// Actions to replay.
+        actions: usize,
+    },
+}
+
 /// Several environments stepped in parallel over a rayon pool, with automatic reset.
 ///
 /// Episode `k` of environment `i` is reset with seed `base_seed + i + k * n_envs`, so a batch is
@@ -79,9 +112,9 @@ impl<E: Environment> VecEnv<E> {
 
     /// Environments `first..first + envs.len()` of a set of `total` seeded from `base_seed`, as
     /// [`VecEnv::new`] would seed them in the whole set. Errors when the share does not fit.
-    pub fn share(envs: Vec<E>, base_seed: u64, threads: usize, first: usize, total: usize) -> Result<Self, String> {
+    pub fn share(envs: Vec<E>, base_seed: u64, threads: usize, first: usize, total: usize) -> Result<Self, EnvError> {
         if envs.is_empty() || first + envs.len() > total {
-            return Err(format!("environments {first}..{} do not fit a set of {total}", first + envs.len()));
+            return Err(EnvError::Share { first, end: first + envs.len(), total });
         }
         let mut v = Self::new(envs, base_seed, threads);
         v.first = first;
@@ -121,9 +154,9 @@ impl<E: Environment> VecEnv<E> {
 
     /// Sets the finished-episode counts (exact resume: the next `reset_all` starts each environment's
     /// current episode again). Errors when the length is not the number of environments.
-    pub fn set_episode_counts(&mut self, counts: Vec<u64>) -> Result<(), String> {
+    pub fn set_episode_counts(&mut self, counts: Vec<u64>) -> Result<(), EnvError> {
         if counts.len() != self.envs.len() {
-            return Err(format!("{} episode counts for {} environments", counts.len(), self.envs.len()));
+            return Err(EnvError::EpisodeCounts { counts: counts.len(), envs: self.envs.len() });
         }
         self.episode_counts = counts;
         Ok(())
@@ -132,12 +165,12 @@ impl<E: Environment> VecEnv<E> {
     /// Steps environment `i` through `actions` without auto-reset and returns its last observation
     /// (`None` when `actions` is empty); exact resume rebuilds an episode in progress this way, since
     /// environments are deterministic. Errors when the episode ends before the last action.
-    pub fn replay(&mut self, i: usize, actions: &[Vec<f32>]) -> Result<Option<Vec<f32>>, String> {
+    pub fn replay(&mut self, i: usize, actions: &[Vec<f32>]) -> Result<Option<Vec<f32>>, EnvError> {
         let mut last = None;
         for (k, a) in actions.iter().enumerate() {
             let step = self.envs[i].step(a);
             if (step.terminated || step.truncated) && k + 1 < actions.len() {
-                return Err(format!("environment {i}: the replayed episode ended at action {k} of {}", actions.len()));
+                return Err(EnvError::ReplayEnded { env: i, action: k, actions: actions.len() });
             }
             last = Some(step.obs);
         }
@@ -211,12 +244,12 @@ pub enum ObsSet {
 }
 
 impl std::str::FromStr for ObsSet {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
+    type Err = crate::error::ParseError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
         match s {
             "paper" => Ok(ObsSet::Paper),
             "extended" => Ok(ObsSet::Extended),
-            o => Err(format!("unknown observation set '{o}' (use paper or extended)")),
+            o => Err(crate::error::ParseError::ObsSet(o.to_string())),
         }
     }
 }

@@ -59,9 +59,9 @@ impl std::fmt::Display for EndReason {
 }
 
 impl std::str::FromStr for EndReason {
-    type Err = String;
-    fn from_str(s: &str) -> Result<Self, String> {
-        EndReason::ALL.into_iter().find(|r| r.as_str() == s).ok_or_else(|| format!("unknown end reason `{s}`"))
+    type Err = crate::error::ParseError;
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        EndReason::ALL.into_iter().find(|r| r.as_str() == s).ok_or_else(|| crate::error::ParseError::EndReason(s.to_string()))
     }
 }
 

@@ -13,6 +13,7 @@ pub mod contact;
 pub mod coverage;
 pub mod env;
 pub mod episode;
+pub mod error;
 pub mod magnetics;
 pub mod mesh;
 pub mod physics;

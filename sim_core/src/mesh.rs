@@ -6,7 +6,7 @@
 
 use crate::Vec3;
 use std::collections::HashMap;
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 /// A triangle mesh in metres, counter-clockwise triangles seen from outside.
 #[derive(Clone, Debug, PartialEq)]
@@ -18,7 +18,7 @@ pub struct TriMesh {
 }
 
 /// Why a mesh was refused.
-#[derive(Debug, thiserror::Error, PartialEq)]
+#[derive(Debug, thiserror::Error)]
 pub enum MeshError {
     /// No vertices or no triangles.
     #[error("mesh is empty ({vertices} vertices, {triangles} triangles)")]
@@ -53,9 +53,94 @@ pub enum MeshError {
     /// A vertex is used by no triangle (its coverage could never be decided sensibly).
     #[error("vertex {0} belongs to no triangle")]
     Unreferenced(usize),
-    /// The file could not be read or parsed.
-    #[error("{0}")]
-    Parse(String),
+    /// The stomach scale is not a positive number.
+    #[error("stomach scale must be a positive number, got {0}")]
+    Scale(f64),
+    /// The file could not be read.
+    #[error("cannot read {}: {error}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why (not the `source`: the message already includes it).
+        error: std::io::Error,
+    },
+    /// The file could not be parsed.
+    #[error("{}: {error}", path.display())]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        error: MeshFormatError,
+    },
+    /// The file parsed, but its mesh was refused.
+    #[error("{}: {error}", path.display())]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// Why the mesh was refused.
+        error: Box<MeshError>,
+    },
+}
+
+/// Why a mesh file could not be parsed.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshFormatError {
+    /// The extension is not .obj, .stl or .ply.
+    #[error("unknown mesh format '.{0}' (use .obj, .stl or .ply)")]
+    UnknownExtension(String),
+    /// An OBJ face index that is not a number or points before the first vertex.
+    #[error("bad face index '{0}'")]
+    FaceIndex(String),
+    /// An OBJ vertex coordinate that is not a number.
+    #[error("line {0}: bad vertex")]
+    Vertex(usize),
+    /// An OBJ vertex with fewer than 3 coordinates.
+    #[error("line {0}: a vertex needs 3 coordinates")]
+    VertexCoordinates(usize),
+    /// A problem on an OBJ line.
+    #[error("line {line}: {error}")]
+    Line {
+        /// 1-based line number.
+        line: usize,
+        /// The problem.
+        error: Box<MeshFormatError>,
+    },
+    /// An OBJ face with fewer than 3 vertices.
+    #[error("line {0}: a face needs at least 3 vertices")]
+    FaceVertices(usize),
+    /// `stl_io` refused the file.
+    #[error("bad STL: {0}")]
+    Stl(std::io::Error),
+    /// A PLY header without `end_header`.
+    #[error("PLY without end_header")]
+    PlyNoEndHeader,
+    /// A PLY header that is not UTF-8.
+    #[error("PLY header is not text")]
+    PlyHeaderNotText,
+    /// A PLY element count that is not a number.
+    #[error("bad element count")]
+    PlyElementCount,
+    /// A PLY property before any element.
+    #[error("property before element")]
+    PlyPropertyBeforeElement,
+    /// A PLY format other than ascii or binary_little_endian.
+    #[error("unsupported PLY format '{0}'")]
+    PlyFormat(String),
+    /// An ascii PLY body that is not UTF-8.
+    #[error("PLY body is not text")]
+    PlyBodyNotText,
+    /// A PLY face with fewer than 3 vertices.
+    #[error("a PLY face needs at least 3 vertices")]
+    PlyFaceVertices,
+    /// The PLY body has fewer values than the header announces.
+    #[error("PLY body ends early")]
+    PlyBodyEndsEarly,
+    /// An ascii PLY value that is not a number.
+    #[error("bad PLY number '{0}'")]
+    PlyNumber(String),
+    /// A PLY property type this reader does not know.
+    #[error("unsupported PLY type '{0}'")]
+    PlyType(String),
 }
 
 impl TriMesh {
@@ -162,51 +247,48 @@ impl TriMesh {
     /// Loads an OBJ, STL or PLY file (by extension), scales it by `scale` and validates it.
     pub fn load(path: &Path, scale: f64) -> Result<TriMesh, MeshError> {
         if !(scale.is_finite() && scale > 0.0) {
-            return Err(MeshError::Parse(format!("stomach scale must be a positive number, got {scale}")));
+            return Err(MeshError::Scale(scale));
         }
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
-        let bytes = std::fs::read(path).map_err(|e| MeshError::Parse(format!("cannot read {}: {e}", path.display())))?;
+        let bytes = std::fs::read(path).map_err(|error| MeshError::Read { path: path.to_path_buf(), error })?;
         let mesh = match ext.as_str() {
             "obj" => parse_obj(&String::from_utf8_lossy(&bytes)),
             "stl" => parse_stl(&bytes),
             "ply" => parse_ply(&bytes),
-            _ => Err(format!("unknown mesh format '.{ext}' (use .obj, .stl or .ply)")),
+            _ => Err(MeshFormatError::UnknownExtension(ext.clone())),
         }
-        .map_err(|e| MeshError::Parse(format!("{}: {e}", path.display())))?;
-        mesh.scaled(scale).validated().map_err(|e| match e {
-            MeshError::Parse(s) => MeshError::Parse(s),
-            other => MeshError::Parse(format!("{}: {other}", path.display())),
-        })
+        .map_err(|error| MeshError::Format { path: path.to_path_buf(), error })?;
+        mesh.scaled(scale).validated().map_err(|e| MeshError::Invalid { path: path.to_path_buf(), error: Box::new(e) })
     }
 }
 
-fn parse_index(tok: &str, n: usize) -> Result<u32, String> {
+fn parse_index(tok: &str, n: usize) -> Result<u32, MeshFormatError> {
     let first = tok.split('/').next().unwrap_or("");
-    let i: i64 = first.parse().map_err(|_| format!("bad face index '{tok}'"))?;
+    let i: i64 = first.parse().map_err(|_| MeshFormatError::FaceIndex(tok.to_string()))?;
     let idx = if i < 0 { n as i64 + i } else { i - 1 };
     if idx < 0 {
-        return Err(format!("bad face index '{tok}'"));
+        return Err(MeshFormatError::FaceIndex(tok.to_string()));
     }
     Ok(idx as u32)
 }
 
-fn parse_obj(text: &str) -> Result<TriMesh, String> {
+fn parse_obj(text: &str) -> Result<TriMesh, MeshFormatError> {
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();
     for (line_no, line) in text.lines().enumerate() {
         let mut it = line.split_whitespace();
         match it.next() {
             Some("v") => {
-                let c: Vec<f64> = it.take(3).map(|t| t.parse::<f64>()).collect::<Result<_, _>>().map_err(|_| format!("line {}: bad vertex", line_no + 1))?;
+                let c: Vec<f64> = it.take(3).map(|t| t.parse::<f64>()).collect::<Result<_, _>>().map_err(|_| MeshFormatError::Vertex(line_no + 1))?;
                 if c.len() != 3 {
-                    return Err(format!("line {}: a vertex needs 3 coordinates", line_no + 1));
+                    return Err(MeshFormatError::VertexCoordinates(line_no + 1));
                 }
                 vertices.push(Vec3::new(c[0], c[1], c[2]));
             }
             Some("f") => {
-                let idx: Vec<u32> = it.map(|t| parse_index(t, vertices.len())).collect::<Result<_, _>>().map_err(|e| format!("line {}: {e}", line_no + 1))?;
+                let idx: Vec<u32> = it.map(|t| parse_index(t, vertices.len())).collect::<Result<_, _>>().map_err(|e| MeshFormatError::Line { line: line_no + 1, error: Box::new(e) })?;
                 if idx.len() < 3 {
-                    return Err(format!("line {}: a face needs at least 3 vertices", line_no + 1));
+                    return Err(MeshFormatError::FaceVertices(line_no + 1));
                 }
                 for k in 1..idx.len() - 1 {
                     triangles.push([idx[0], idx[k], idx[k + 1]]);
@@ -218,9 +300,9 @@ fn parse_obj(text: &str) -> Result<TriMesh, String> {
     Ok(TriMesh { vertices, triangles })
 }
 
-fn parse_stl(bytes: &[u8]) -> Result<TriMesh, String> {
+fn parse_stl(bytes: &[u8]) -> Result<TriMesh, MeshFormatError> {
     let mut cursor = std::io::Cursor::new(bytes);
-    let indexed = stl_io::read_stl(&mut cursor).map_err(|e| format!("bad STL: {e}"))?;
+    let indexed = stl_io::read_stl(&mut cursor).map_err(MeshFormatError::Stl)?;
     let vertices = indexed.vertices.iter().map(|v| Vec3::new(v[0] as f64, v[1] as f64, v[2] as f64)).collect();
     let triangles = indexed.faces.iter().map(|f| f.vertices.map(|i| i as u32)).collect();
     Ok(TriMesh { vertices, triangles })
@@ -228,9 +310,9 @@ fn parse_stl(bytes: &[u8]) -> Result<TriMesh, String> {
 
 /// PLY reader for the common cases: ascii or binary_little_endian, vertex x/y/z of float/double (other
 /// vertex properties skipped), faces as a list of int/uint indices with a uchar/int count.
-fn parse_ply(bytes: &[u8]) -> Result<TriMesh, String> {
-    let header_end = bytes.windows(10).position(|w| w == b"end_header").ok_or("PLY without end_header")?;
-    let header = std::str::from_utf8(&bytes[..header_end]).map_err(|_| "PLY header is not text")?;
+fn parse_ply(bytes: &[u8]) -> Result<TriMesh, MeshFormatError> {
+    let header_end = bytes.windows(10).position(|w| w == b"end_header").ok_or(MeshFormatError::PlyNoEndHeader)?;
+    let header = std::str::from_utf8(&bytes[..header_end]).map_err(|_| MeshFormatError::PlyHeaderNotText)?;
     let mut body_start = header_end + 10;
     while body_start < bytes.len() && (bytes[body_start] == b'\r' || bytes[body_start] == b'\n') {
         body_start += 1;
@@ -245,22 +327,22 @@ fn parse_ply(bytes: &[u8]) -> Result<TriMesh, String> {
         let t: Vec<&str> = line.split_whitespace().collect();
         match t.as_slice() {
             ["format", f, ..] => format = f,
-            ["element", name, count] => elements.push((name.to_string(), count.parse().map_err(|_| "bad element count")?, vec![])),
+            ["element", name, count] => elements.push((name.to_string(), count.parse().map_err(|_| MeshFormatError::PlyElementCount)?, vec![])),
             ["property", "list", ct, it, name] => {
-                elements.last_mut().ok_or("property before element")?.2.push((name.to_string(), it.to_string(), Some(ct.to_string())))
+                elements.last_mut().ok_or(MeshFormatError::PlyPropertyBeforeElement)?.2.push((name.to_string(), it.to_string(), Some(ct.to_string())))
             }
-            ["property", ty, name] => elements.last_mut().ok_or("property before element")?.2.push((name.to_string(), ty.to_string(), None)),
+            ["property", ty, name] => elements.last_mut().ok_or(MeshFormatError::PlyPropertyBeforeElement)?.2.push((name.to_string(), ty.to_string(), None)),
             _ => {}
         }
     }
     let ascii = match format {
         "ascii" => true,
         "binary_little_endian" => false,
-        other => return Err(format!("unsupported PLY format '{other}'")),
+        other => return Err(MeshFormatError::PlyFormat(other.to_string())),
     };
     let mut reader = PlyReader { bytes: &bytes[body_start..], pos: 0, ascii, tokens: Vec::new() };
     if ascii {
-        reader.tokens = std::str::from_utf8(reader.bytes).map_err(|_| "PLY body is not text")?.split_whitespace().map(str::to_string).collect();
+        reader.tokens = std::str::from_utf8(reader.bytes).map_err(|_| MeshFormatError::PlyBodyNotText)?.split_whitespace().map(str::to_string).collect();
     }
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();
@@ -289,7 +371,7 @@ fn parse_ply(bytes: &[u8]) -> Result<TriMesh, String> {
                 vertices.push(Vec3::new(xyz[0], xyz[1], xyz[2]));
             } else if name == "face" {
                 if face.len() < 3 {
-                    return Err("a PLY face needs at least 3 vertices".into());
+                    return Err(MeshFormatError::PlyFaceVertices);
                 }
                 for k in 1..face.len() - 1 {
                     triangles.push([face[0], face[k], face[k + 1]]);
@@ -308,20 +390,20 @@ struct PlyReader<'a> {
 }
 
 impl PlyReader<'_> {
-    fn read(&mut self, ty: &str) -> Result<f64, String> {
+    fn read(&mut self, ty: &str) -> Result<f64, MeshFormatError> {
         if self.ascii {
-            let tok = self.tokens.get(self.pos).ok_or("PLY body ends early")?;
+            let tok = self.tokens.get(self.pos).ok_or(MeshFormatError::PlyBodyEndsEarly)?;
             self.pos += 1;
-            return tok.parse().map_err(|_| format!("bad PLY number '{tok}'"));
+            return tok.parse().map_err(|_| MeshFormatError::PlyNumber(tok.clone()));
         }
         let size = match ty {
             "char" | "uchar" | "int8" | "uint8" => 1,
             "short" | "ushort" | "int16" | "uint16" => 2,
             "int" | "uint" | "float" | "int32" | "uint32" | "float32" => 4,
             "double" | "float64" => 8,
-            other => return Err(format!("unsupported PLY type '{other}'")),
+            other => return Err(MeshFormatError::PlyType(other.to_string())),
         };
-        let b = self.bytes.get(self.pos..self.pos + size).ok_or("PLY body ends early")?;
+        let b = self.bytes.get(self.pos..self.pos + size).ok_or(MeshFormatError::PlyBodyEndsEarly)?;
         self.pos += size;
         Ok(match ty {
             "char" | "int8" => b[0] as i8 as f64,
@@ -374,7 +456,7 @@ mod tests {
     fn nan_vertex_is_refused() {
         let mut m = tetra();
         m.vertices[2].y = f64::NAN;
-        assert_eq!(m.validated(), Err(MeshError::NonFiniteVertex(2)));
+        assert!(matches!(m.validated(), Err(MeshError::NonFiniteVertex(2))));
     }
 
     #[test]

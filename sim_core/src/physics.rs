@@ -12,6 +12,7 @@
 
 use crate::camera::OPTICAL_CENTRE_OFFSET_M;
 use crate::contact::WallContactDispatcher;
+use crate::error::ConfigError;
 use crate::constants::{GRAVITY, WATER_DENSITY_37C, WATER_VISCOSITY_37C};
 use crate::magnetics;
 use crate::mesh::TriMesh;
@@ -103,7 +104,7 @@ impl PhysicsConfig {
         std::f64::consts::PI * r * r * 2.0 * self.cylinder_half_height() + 4.0 / 3.0 * std::f64::consts::PI * r.powi(3)
     }
     /// Checks every value is finite and in range; names the first bad one.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), ConfigError> {
         let positive = [
             ("capsule_length_m", self.capsule_length_m),
             ("capsule_diameter_m", self.capsule_diameter_m),
@@ -112,7 +113,7 @@ impl PhysicsConfig {
         ];
         for (name, v) in positive {
             if !(v.is_finite() && v > 0.0) {
-                return Err(format!("physics.{name} must be a positive number, got {v}"));
+                return Err(ConfigError::NotPositive { section: "physics", name, value: v });
             }
         }
         let non_negative = [
@@ -123,17 +124,17 @@ impl PhysicsConfig {
         ];
         for (name, v) in non_negative {
             if !(v.is_finite() && v >= 0.0) {
-                return Err(format!("physics.{name} must be a non-negative number, got {v}"));
+                return Err(ConfigError::Negative { section: "physics", name, value: v });
             }
         }
         if !self.capsule_moment_am2.is_finite() || self.epm_moment_am2.iter().any(|c| !c.is_finite()) {
-            return Err("physics magnetic moments must be finite".into());
+            return Err(ConfigError::MomentNotFinite);
         }
         if self.capsule_length_m < self.capsule_diameter_m {
-            return Err("physics.capsule_length_m must be at least capsule_diameter_m".into());
+            return Err(ConfigError::CapsuleTooShort);
         }
         if self.substeps == 0 || self.substeps > 10_000 {
-            return Err(format!("physics.substeps must be in 1..=10000, got {}", self.substeps));
+            return Err(ConfigError::Substeps(self.substeps));
         }
         Ok(())
     }
@@ -186,7 +187,7 @@ fn from_glam(v: Vector) -> Vec3 {
 
 impl CapsulePhysics {
     /// Builds the world: the stomach as a fixed trimesh collider, the capsule as a dynamic body at `start`.
-    pub fn new(config: PhysicsConfig, stomach: &TriMesh, start: &CapsuleState) -> Result<CapsulePhysics, String> {
+    pub fn new(config: PhysicsConfig, stomach: &TriMesh, start: &CapsuleState) -> Result<CapsulePhysics, ConfigError> {
         config.check()?;
         let mut world = PhysicsWorld::new();
         if config.wall_contacts == WallContacts::InReach {
@@ -204,7 +205,7 @@ impl CapsulePhysics {
         // point to as free space, so the collider gets the triangles reversed (normals pointing inwards).
         let inward: Vec<[u32; 3]> = stomach.triangles.iter().map(|t| [t[0], t[2], t[1]]).collect();
         let wall = ColliderBuilder::trimesh_with_flags(verts, inward, TriMeshFlags::FIX_INTERNAL_EDGES)
-            .map_err(|e| format!("stomach mesh rejected by the physics engine: {e}"))?
+            .map_err(ConfigError::PhysicsMesh)?
             .friction(config.wall_friction as f32)
             .restitution(config.wall_restitution as f32)
             .build();

@@ -7,6 +7,7 @@
 //! so vertices are spread evenly over the wall. 170 rings × 146 vertices + 2 poles = 24,822 vertices, as in
 //! the paper. The result is scaled to the VR-Caps box (105 × 140 × 45 mm) and centred at the origin.
 
+use crate::error::ParseError;
 use crate::mesh::{MeshError, TriMesh};
 use crate::Vec3;
 use rand::{Rng, SeedableRng};
@@ -31,13 +32,13 @@ pub enum StomachSource {
 }
 
 impl std::str::FromStr for StomachSource {
-    type Err = String;
+    type Err = ParseError;
     /// Parses `builtin`, `builtin:SEED` or a file path.
-    fn from_str(s: &str) -> Result<Self, String> {
+    fn from_str(s: &str) -> Result<Self, ParseError> {
         if s == "builtin" {
             Ok(StomachSource::Builtin(None))
         } else if let Some(seed) = s.strip_prefix("builtin:") {
-            seed.parse().map(|v| StomachSource::Builtin(Some(v))).map_err(|_| format!("bad stomach seed '{seed}' in '{s}'"))
+            seed.parse().map(|v| StomachSource::Builtin(Some(v))).map_err(|_| ParseError::StomachSeed { seed: seed.to_string(), spec: s.to_string() })
         } else {
             Ok(StomachSource::File(PathBuf::from(s)))
         }
@@ -65,7 +66,7 @@ pub fn build_with_collision(source: &StomachSource, scale: f64) -> Result<(TriMe
     match source {
         StomachSource::Builtin(seed) => {
             if !(scale.is_finite() && scale > 0.0) {
-                return Err(MeshError::Parse(format!("stomach scale must be a positive number, got {scale}")));
+                return Err(MeshError::Scale(scale));
             }
             Ok((procedural(*seed).scaled(scale), Some(procedural_collision(*seed).scaled(scale))))
         }
@@ -319,16 +320,64 @@ pub struct StomachSet {
     pub entries: Vec<StomachSetEntry>,
 }
 
+/// Why a stomach set file was refused.
+#[derive(Debug, thiserror::Error)]
+pub enum StomachSetError {
+    /// The file could not be read.
+    #[error("cannot read stomach set {}: {error}", path.display())]
+    Read {
+        /// The set file.
+        path: PathBuf,
+        /// Why (not the `source`: the message already includes it).
+        error: std::io::Error,
+    },
+    /// A problem in the file.
+    #[error("stomach set {}: {error}", path.display())]
+    InFile {
+        /// The set file.
+        path: PathBuf,
+        /// The problem.
+        error: Box<StomachSetError>,
+    },
+    /// A scale that is not a positive number.
+    #[error("line {line}: scale `{scale}` is not a positive number")]
+    Scale {
+        /// 1-based line number.
+        line: usize,
+        /// The scale text.
+        scale: String,
+    },
+    /// More than `STOMACH [SCALE]` on a line.
+    #[error("line {line}: unexpected `{extra}` (expected `STOMACH [SCALE]`)")]
+    Unexpected {
+        /// 1-based line number.
+        line: usize,
+        /// The first extra word.
+        extra: String,
+    },
+    /// A stomach spec that does not parse.
+    #[error("line {line}: {error}")]
+    Source {
+        /// 1-based line number.
+        line: usize,
+        /// Why.
+        error: ParseError,
+    },
+    /// No stomach in the file.
+    #[error("lists no stomach")]
+    Empty,
+}
+
 impl StomachSet {
     /// Reads and parses a set file; errors are one line naming the file and line.
-    pub fn load(path: &std::path::Path) -> Result<StomachSet, String> {
-        let text = std::fs::read_to_string(path).map_err(|e| format!("cannot read stomach set {}: {e}", path.display()))?;
+    pub fn load(path: &std::path::Path) -> Result<StomachSet, StomachSetError> {
+        let text = std::fs::read_to_string(path).map_err(|error| StomachSetError::Read { path: path.to_path_buf(), error })?;
         let base = path.parent().map(std::path::Path::to_path_buf).unwrap_or_default();
-        Self::parse(&text, &base).map_err(|e| format!("stomach set {}: {e}", path.display()))
+        Self::parse(&text, &base).map_err(|e| StomachSetError::InFile { path: path.to_path_buf(), error: Box::new(e) })
     }
 
     /// Parses set-file text; relative mesh paths are joined to `base`.
-    pub fn parse(text: &str, base: &std::path::Path) -> Result<StomachSet, String> {
+    pub fn parse(text: &str, base: &std::path::Path) -> Result<StomachSet, StomachSetError> {
         let mut entries = Vec::new();
         for (n, raw) in text.lines().enumerate() {
             let line = raw.split('#').next().unwrap_or("").trim();
@@ -341,20 +390,20 @@ impl StomachSet {
                 None => 1.0,
                 Some(s) => match s.parse::<f64>() {
                     Ok(v) if v.is_finite() && v > 0.0 => v,
-                    _ => return Err(format!("line {}: scale `{s}` is not a positive number", n + 1)),
+                    _ => return Err(StomachSetError::Scale { line: n + 1, scale: s.to_string() }),
                 },
             };
             if let Some(extra) = parts.next() {
-                return Err(format!("line {}: unexpected `{extra}` (expected `STOMACH [SCALE]`)", n + 1));
+                return Err(StomachSetError::Unexpected { line: n + 1, extra: extra.to_string() });
             }
-            let source = match spec.parse::<StomachSource>().map_err(|e| format!("line {}: {e}", n + 1))? {
+            let source = match spec.parse::<StomachSource>().map_err(|error| StomachSetError::Source { line: n + 1, error })? {
                 StomachSource::File(p) if p.is_relative() => StomachSource::File(base.join(p)),
                 other => other,
             };
             entries.push(StomachSetEntry { source, scale, label: spec.to_string() });
         }
         if entries.is_empty() {
-            return Err("lists no stomach".into());
+            return Err(StomachSetError::Empty);
         }
         Ok(StomachSet { entries })
     }
@@ -373,7 +422,7 @@ mod set_tests {
         assert_eq!((set.entries[1].scale, set.entries[1].label.as_str()), (0.001, "meshes/bean.obj"));
         assert_eq!(set.entries[2].source, StomachSource::File(PathBuf::from("/abs/x.stl")));
         for (bad, needle) in [("builtin:x", "line 1"), ("builtin\nb.obj -1", "line 2"), ("a.obj 1 2", "unexpected `2`"), ("# nothing\n", "no stomach")] {
-            let e = StomachSet::parse(bad, std::path::Path::new("")).unwrap_err();
+            let e = StomachSet::parse(bad, std::path::Path::new("")).unwrap_err().to_string();
             assert!(e.contains(needle) && !e.contains('\n'), "{bad:?}: {e}");
         }
     }

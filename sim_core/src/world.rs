@@ -4,6 +4,7 @@
 use crate::actuator::{Actuator, ActuatorConfig, HeightMode};
 use crate::camera::{CameraModel, CameraPreset};
 use crate::coverage::{Coverage, CoverageGeometry};
+use crate::error::ConfigError;
 use crate::mesh::TriMesh;
 use crate::physics::{CapsulePhysics, CapsuleState, PhysicsConfig};
 use crate::stomach::StomachSource;
@@ -76,9 +77,12 @@ pub enum WorldError {
     /// `{:#}` printed its message twice.)
     #[error("stomach: {0}")]
     Mesh(crate::mesh::MeshError),
-    /// A configuration value is invalid.
-    #[error("{0}")]
-    Config(String),
+    /// A configuration value is invalid. (`transparent`: the message is the config error's, once.)
+    #[error(transparent)]
+    Config(#[from] crate::error::ConfigError),
+    /// The stomach spec does not parse.
+    #[error(transparent)]
+    Stomach(#[from] crate::error::ParseError),
 }
 
 impl From<crate::mesh::MeshError> for WorldError {
@@ -121,7 +125,7 @@ pub struct World {
 impl World {
     /// Builds the world for `config` (loads or generates the stomach, builds BVHs).
     pub fn new(config: &WorldConfig) -> Result<World, WorldError> {
-        let source: StomachSource = config.stomach.parse().map_err(WorldError::Config)?;
+        let source: StomachSource = config.stomach.parse()?;
         let (mesh, collision) = crate::stomach::build_with_collision(&source, config.stomach_scale)?;
         let mesh = Arc::new(mesh);
         let collision = collision.map(Arc::new).unwrap_or_else(|| mesh.clone());
@@ -131,10 +135,10 @@ impl World {
     /// Builds the world around an already built, validated coverage mesh and the collision surface (the same
     /// mesh or a coarser one), shared between batched environments.
     pub fn with_meshes(config: &WorldConfig, mesh: Arc<TriMesh>, collision: Arc<TriMesh>) -> Result<World, WorldError> {
-        config.physics.check().map_err(WorldError::Config)?;
-        config.actuator.check().map_err(WorldError::Config)?;
+        config.physics.check()?;
+        config.actuator.check()?;
         if !(config.start_jitter_m.is_finite() && config.start_jitter_m >= 0.0) {
-            return Err(WorldError::Config(format!("start_jitter_m must be a non-negative number, got {}", config.start_jitter_m)));
+            return Err(ConfigError::StartJitter(config.start_jitter_m).into());
         }
         let camera = config.camera.model();
         let geometry = CoverageGeometry::new(&mesh, camera.range_m);
@@ -142,10 +146,10 @@ impl World {
         let start_candidates = Arc::new(start_candidates(&mesh, &geometry, clearance));
         let inside = geometry.clone();
         if start_candidates.is_empty() {
-            return Err(WorldError::Config(format!("the stomach has no room for the capsule (no interior point {:.1} mm from the wall)", clearance * 1e3)));
+            return Err(ConfigError::NoRoom { clearance_mm: clearance * 1e3 }.into());
         }
         let start = CapsuleState { position: start_candidates[0], orientation: UnitQuaternion::identity(), linvel: Vec3::zeros(), angvel: Vec3::zeros() };
-        let physics = CapsulePhysics::new(config.physics.clone(), &collision, &start).map_err(WorldError::Config)?;
+        let physics = CapsulePhysics::new(config.physics.clone(), &collision, &start)?;
         let mut world = World {
             config: config.clone(),
             coverage: Coverage::new(geometry, camera),

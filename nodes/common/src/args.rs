@@ -37,6 +37,41 @@ pub enum ArgsError {
     BadLogLevel(String),
 }
 
+/// Why a `--params-file` could not be used (one line, names the file).
+#[derive(Debug, thiserror::Error)]
+pub enum ParamsFileError {
+    /// The file could not be read.
+    #[error("--params-file {}: {error}", path.display())]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// Why (not the `source`: the message already includes it).
+        error: std::io::Error,
+    },
+    /// The file is not YAML.
+    #[error("--params-file {}: not valid YAML: {error}", path.display())]
+    Yaml {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        error: serde_norway::Error,
+    },
+    /// The top level is not a mapping.
+    #[error("--params-file {}: top level must be a mapping of node names", path.display())]
+    NotMapping {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A node's section without `ros__parameters`.
+    #[error("--params-file {}: section `{section}` has no `ros__parameters`", path.display())]
+    NoParameters {
+        /// The file.
+        path: PathBuf,
+        /// The section.
+        section: String,
+    },
+}
+
 /// Parsed ROS arguments.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct RosArgs {
@@ -145,25 +180,21 @@ impl RosArgs {
 
     /// All parameters for node `node_name` in `namespace`: params files first (in order; `/**` and
     /// the node's own section), then `-p` (later wins), as a map from dotted name to value.
-    pub fn collect_params(&self, node_name: &str, namespace: &str) -> Result<BTreeMap<String, serde_json::Value>, String> {
+    pub fn collect_params(&self, node_name: &str, namespace: &str) -> Result<BTreeMap<String, serde_json::Value>, ParamsFileError> {
         let mut map = BTreeMap::new();
         for file in &self.params_files {
-            let text = std::fs::read_to_string(file)
-                .map_err(|e| format!("--params-file {}: {e}", file.display()))?;
-            let doc: serde_json::Value = serde_norway::from_str(&text)
-                .map_err(|e| format!("--params-file {}: not valid YAML: {e}", file.display()))?;
-            let obj = doc
-                .as_object()
-                .ok_or_else(|| format!("--params-file {}: top level must be a mapping of node names", file.display()))?;
+            let text = std::fs::read_to_string(file).map_err(|error| ParamsFileError::Read { path: file.clone(), error })?;
+            let doc: serde_json::Value = serde_norway::from_str(&text).map_err(|error| ParamsFileError::Yaml { path: file.clone(), error })?;
+            let obj = doc.as_object().ok_or_else(|| ParamsFileError::NotMapping { path: file.clone() })?;
             let fqn = format!("{}/{}", namespace.trim_end_matches('/'), node_name);
             for (key, section) in obj {
                 let matches = key == "/**" || key == node_name || key == &fqn || key == &format!("/{node_name}") || key == &format!("/**/{node_name}");
                 if !matches {
                     continue;
                 }
-                let params = section.get("ros__parameters").ok_or_else(|| {
-                    format!("--params-file {}: section `{key}` has no `ros__parameters`", file.display())
-                })?;
+                let params = section
+                    .get("ros__parameters")
+                    .ok_or_else(|| ParamsFileError::NoParameters { path: file.clone(), section: key.clone() })?;
                 flatten("", params, &mut map);
             }
         }

@@ -17,7 +17,24 @@ pub mod test_domains;
 pub use args::RosArgs;
 pub use clock::{Clock, ClockMode, ScaledWallClock, SetClock};
 pub use net::{DiscoveryRange, NetworkConfig};
-pub use node::{drain, type_name_of, Inbox, RosNode, Stopped, TypeName, Waiter};
+pub use node::{drain, type_name_of, Inbox, NodeError, RosNode, Stopped, TypeName, Waiter};
+
+/// Why a node could not start (one line).
+#[derive(Debug, thiserror::Error)]
+pub enum StartupError {
+    /// The network environment variables are invalid.
+    #[error(transparent)]
+    Net(#[from] net::NetError),
+    /// The command line does not parse.
+    #[error(transparent)]
+    Args(#[from] args::ArgsError),
+    /// A `--params-file` could not be used.
+    #[error(transparent)]
+    ParamsFile(#[from] args::ParamsFileError),
+    /// A parameter is unknown or has the wrong type.
+    #[error(transparent)]
+    Params(#[from] params::ParamsError),
+}
 
 /// Everything a node's `main` needs before it builds its node: the parsed ROS arguments, the node
 /// name and namespace, and its config with defaults overridden by `-p` / `--params-file`.
@@ -32,7 +49,7 @@ pub struct Startup<C> {
 
 /// Parses `argv` (without the program name) for node `default_name` with config `defaults`.
 /// Every error is one line naming the problem.
-pub fn startup<C>(default_name: &str, argv: Vec<String>, defaults: C) -> Result<Startup<C>, String>
+pub fn startup<C>(default_name: &str, argv: Vec<String>, defaults: C) -> Result<Startup<C>, StartupError>
 where
     C: serde::Serialize + serde::de::DeserializeOwned,
 {
@@ -41,11 +58,11 @@ where
 
 /// Like [`startup`] with an explicit network (tests run several node graphs in one process, one
 /// domain each).
-pub fn startup_with<C>(default_name: &str, argv: Vec<String>, defaults: C, net: NetworkConfig) -> Result<Startup<C>, String>
+pub fn startup_with<C>(default_name: &str, argv: Vec<String>, defaults: C, net: NetworkConfig) -> Result<Startup<C>, StartupError>
 where
     C: serde::Serialize + serde::de::DeserializeOwned,
 {
-    let args = RosArgs::parse(argv).map_err(|e| e.to_string())?;
+    let args = RosArgs::parse(argv)?;
     let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
     let ns = args.namespace.clone().unwrap_or_else(|| "/".to_string());
     let overrides = args.collect_params(&name, &ns)?;
@@ -53,10 +70,11 @@ where
     Ok(Startup { args, config, net })
 }
 
-/// Runs `body`; on error prints `program: error: MESSAGE` (one line) and exits 1.
-pub fn exit_on_error(program: &str, result: Result<(), String>) {
+/// Runs `body`; on error prints `program: error: MESSAGE` (one line) and exits 1. The message is the
+/// error's alternate form (`{:#}`), so an `anyhow::Error` prints its whole context chain.
+pub fn exit_on_error<E: std::fmt::Display>(program: &str, result: Result<(), E>) {
     if let Err(e) = result {
-        eprintln!("{program}: error: {}", e.replace('\n', " "));
+        eprintln!("{program}: error: {}", format!("{e:#}").replace('\n', " "));
         std::process::exit(1);
     }
 }

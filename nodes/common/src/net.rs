@@ -23,6 +23,28 @@ pub struct NetworkConfig {
     pub range: DiscoveryRange,
 }
 
+/// Why the network could not be configured or the DDS participant created (one line).
+#[derive(Debug, thiserror::Error)]
+pub enum NetError {
+    /// `ROS_DOMAIN_ID` is not a usable domain.
+    #[error("ROS_DOMAIN_ID=`{0}` is not an integer in 0..={MAX_DOMAIN_ID}")]
+    DomainId(String),
+    /// `ROS_AUTOMATIC_DISCOVERY_RANGE` is not one we support.
+    #[error("ROS_AUTOMATIC_DISCOVERY_RANGE=`{0}` is not supported (use LOCALHOST, the default, or SUBNET)")]
+    DiscoveryRange(String),
+    /// RustDDS could not create the participant.
+    #[error("cannot create DDS participant on domain {domain_id}: {detail}")]
+    Participant {
+        /// The domain.
+        domain_id: u16,
+        /// RustDDS's error (debug form).
+        detail: String,
+    },
+    /// ros2-client could not create its context.
+    #[error("cannot create ROS context: {0}")]
+    Context(String),
+}
+
 /// Largest domain id for which the default RTPS port mapping stays below 65535 (ROS 2 docs).
 pub const MAX_DOMAIN_ID: u16 = 232;
 
@@ -33,17 +55,17 @@ impl NetworkConfig {
     }
 
     /// From the process environment.
-    pub fn from_env() -> Result<NetworkConfig, String> {
+    pub fn from_env() -> Result<NetworkConfig, NetError> {
         Self::from_lookup(|k| std::env::var(k).ok())
     }
 
     /// From any variable lookup (testable).
-    pub fn from_lookup(get: impl Fn(&str) -> Option<String>) -> Result<NetworkConfig, String> {
+    pub fn from_lookup(get: impl Fn(&str) -> Option<String>) -> Result<NetworkConfig, NetError> {
         let domain_id = match get("ROS_DOMAIN_ID").filter(|s| !s.trim().is_empty()) {
             None => 0,
             Some(s) => match s.trim().parse::<u16>() {
                 Ok(d) if d <= MAX_DOMAIN_ID => d,
-                _ => return Err(format!("ROS_DOMAIN_ID=`{s}` is not an integer in 0..={MAX_DOMAIN_ID}")),
+                _ => return Err(NetError::DomainId(s)),
             },
         };
         let localhost_only = get("ROS_LOCALHOST_ONLY").is_some_and(|s| s.trim() == "1");
@@ -53,9 +75,7 @@ impl NetworkConfig {
             Some(s) if s.is_empty() || s == "SYSTEM_DEFAULT" || s == "LOCALHOST" => DiscoveryRange::Localhost,
             Some(s) if s == "SUBNET" => DiscoveryRange::Subnet,
             Some(s) => {
-                return Err(format!(
-                    "ROS_AUTOMATIC_DISCOVERY_RANGE=`{s}` is not supported (use LOCALHOST, the default, or SUBNET)"
-                ))
+                return Err(NetError::DiscoveryRange(s))
             }
         };
         Ok(NetworkConfig { domain_id, range })
@@ -70,13 +90,13 @@ impl NetworkConfig {
     }
 
     /// A ros2-client context on a RustDDS participant restricted as configured.
-    pub fn context(&self) -> Result<ros2_client::Context, String> {
+    pub fn context(&self) -> Result<ros2_client::Context, NetError> {
         let mut b = rustdds::DomainParticipantBuilder::new(self.domain_id);
         if let Some(nets) = self.only_networks() {
             b = b.with_only_networks(nets);
         }
-        let dp = b.build().map_err(|e| format!("cannot create DDS participant on domain {}: {e:?}", self.domain_id))?;
-        ros2_client::Context::from_domain_participant(dp).map_err(|e| format!("cannot create ROS context: {e:?}"))
+        let dp = b.build().map_err(|e| NetError::Participant { domain_id: self.domain_id, detail: format!("{e:?}") })?;
+        ros2_client::Context::from_domain_participant(dp).map_err(|e| NetError::Context(format!("{e:?}")))
     }
 }
 
@@ -85,7 +105,7 @@ mod tests {
     use super::*;
     use std::collections::HashMap;
 
-    fn cfg(vars: &[(&str, &str)]) -> Result<NetworkConfig, String> {
+    fn cfg(vars: &[(&str, &str)]) -> Result<NetworkConfig, NetError> {
         let m: HashMap<String, String> = vars.iter().map(|(a, b)| (a.to_string(), b.to_string())).collect();
         NetworkConfig::from_lookup(|k| m.get(k).cloned())
     }
@@ -112,7 +132,7 @@ mod tests {
     #[test]
     fn domain_id_is_honoured_and_checked() {
         assert_eq!(cfg(&[("ROS_DOMAIN_ID", "42")]).unwrap().domain_id, 42);
-        assert!(cfg(&[("ROS_DOMAIN_ID", "233")]).unwrap_err().contains("ROS_DOMAIN_ID"));
+        assert!(cfg(&[("ROS_DOMAIN_ID", "233")]).unwrap_err().to_string().contains("ROS_DOMAIN_ID"));
         assert!(cfg(&[("ROS_DOMAIN_ID", "x")]).is_err());
     }
 }

@@ -31,6 +31,77 @@ pub fn type_name_of<M: RosMessage>() -> TypeName {
     (pkg, name)
 }
 
+/// Why a node, an endpoint or a waiter could not be made (one line; ros2-client's errors in their
+/// debug form, as `detail`).
+#[derive(Debug, thiserror::Error)]
+pub enum NodeError {
+    /// No DDS participant or ROS context.
+    #[error(transparent)]
+    Net(#[from] crate::net::NetError),
+    /// The node name or namespace is not a valid ROS name.
+    #[error("bad node name `{namespace}/{name}`: {detail}")]
+    NodeName {
+        /// Namespace.
+        namespace: String,
+        /// Node name.
+        name: String,
+        /// ros2-client's error.
+        detail: String,
+    },
+    /// ros2-client could not create the node.
+    #[error("cannot create node {name}: {detail}")]
+    Node {
+        /// Node name.
+        name: String,
+        /// ros2-client's error.
+        detail: String,
+    },
+    /// ros2-client could not create the spinner.
+    #[error("cannot create spinner: {0}")]
+    Spinner(String),
+    /// The spinner thread could not start.
+    #[error("cannot start spinner thread: {0}")]
+    SpinnerThread(std::io::Error),
+    /// The (remapped) topic is not a valid ROS name.
+    #[error("bad topic name `{topic}`: {detail}")]
+    TopicName {
+        /// The remapped topic.
+        topic: String,
+        /// ros2-client's error.
+        detail: String,
+    },
+    /// ros2-client could not create the topic.
+    #[error("cannot create topic {topic}: {detail}")]
+    Topic {
+        /// The remapped topic.
+        topic: String,
+        /// ros2-client's error.
+        detail: String,
+    },
+    /// ros2-client could not create the publisher.
+    #[error("cannot publish {topic}: {detail}")]
+    Publisher {
+        /// The topic as given.
+        topic: String,
+        /// ros2-client's error.
+        detail: String,
+    },
+    /// ros2-client could not create the subscription.
+    #[error("cannot subscribe {topic}: {detail}")]
+    Subscription {
+        /// The topic as given.
+        topic: String,
+        /// ros2-client's error.
+        detail: String,
+    },
+    /// The mio poll could not be created.
+    #[error("mio poll: {0}")]
+    Poll(std::io::Error),
+    /// A subscription could not be registered with the poll.
+    #[error("mio register: {0}")]
+    Register(std::io::Error),
+}
+
 /// A running ROS node (context + node + spinner thread).
 pub struct RosNode {
     node: ros2_client::Node,
@@ -47,7 +118,7 @@ impl RosNode {
         args: &RosArgs,
         net: &NetworkConfig,
         parameters: Vec<(String, ros2_client::ParameterValue)>,
-    ) -> Result<RosNode, String> {
+    ) -> Result<RosNode, NodeError> {
         let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
         let namespace = args.namespace.clone().unwrap_or_else(|| "/".to_string());
         let context = net.context()?;
@@ -69,10 +140,10 @@ impl RosNode {
             }
             Err(format!("parameter `{name}` is read-only: the node reads it once at start-up (restart it with -p {name}:=VALUE)"))
         }));
-        let node_name = NodeName::new(&namespace, &name).map_err(|e| format!("bad node name `{namespace}/{name}`: {e:?}"))?;
-        let mut node = context.new_node(node_name, options).map_err(|e| format!("cannot create node {name}: {e:?}"))?;
+        let node_name = NodeName::new(&namespace, &name).map_err(|e| NodeError::NodeName { namespace: namespace.clone(), name: name.clone(), detail: format!("{e:?}") })?;
+        let mut node = context.new_node(node_name, options).map_err(|e| NodeError::Node { name: name.clone(), detail: format!("{e:?}") })?;
         started.store(true, Ordering::SeqCst);
-        let spinner = node.spinner().map_err(|e| format!("cannot create spinner: {e:?}"))?;
+        let spinner = node.spinner().map_err(|e| NodeError::Spinner(format!("{e:?}")))?;
         std::thread::Builder::new()
             .name(format!("{name}-spinner"))
             .spawn(move || {
@@ -80,7 +151,7 @@ impl RosNode {
                     log::warn!("spinner stopped: {e:?}");
                 }
             })
-            .map_err(|e| format!("cannot start spinner thread: {e}"))?;
+            .map_err(NodeError::SpinnerThread)?;
         Ok(RosNode { node, name, args: args.clone(), _context: context })
     }
 
@@ -104,44 +175,44 @@ impl RosNode {
         self.args.resolve_topic(&self.name, &self.namespace(), topic)
     }
 
-    fn topic(&mut self, topic: &str, ty: TypeName, qos: &QosProfile) -> Result<ros2_client::dds::rustdds::Topic, String> {
+    fn topic(&mut self, topic: &str, ty: TypeName, qos: &QosProfile) -> Result<ros2_client::dds::rustdds::Topic, NodeError> {
         let remapped = self.resolve(topic);
         let (ns, base) = match remapped.rsplit_once('/') {
             Some((ns, base)) => (if ns.is_empty() { "/" } else { ns }, base),
             None => ("/", remapped.as_str()),
         };
-        let name = Name::new(ns, base).map_err(|e| format!("bad topic name `{remapped}`: {e:?}"))?;
+        let name = Name::new(ns, base).map_err(|e| NodeError::TopicName { topic: remapped.clone(), detail: format!("{e:?}") })?;
         self.node
             .create_topic(&name, MessageTypeName::new(ty.0, ty.1), qos)
-            .map_err(|e| format!("cannot create topic {remapped}: {e:?}"))
+            .map_err(|e| NodeError::Topic { topic: remapped.clone(), detail: format!("{e:?}") })
     }
 
     /// A publisher of `M` on `topic` (remapped) with exactly `qos`.
-    pub fn publisher<M: RosMessage>(&mut self, topic: &str, qos: QosProfile) -> Result<Publisher<M>, String> {
+    pub fn publisher<M: RosMessage>(&mut self, topic: &str, qos: QosProfile) -> Result<Publisher<M>, NodeError> {
         self.publisher_as(topic, type_name_of::<M>(), qos)
     }
 
     /// A subscription to `M` on `topic` (remapped) with exactly `qos`.
-    pub fn subscription<M: RosMessage + 'static>(&mut self, topic: &str, qos: QosProfile) -> Result<Subscription<M>, String> {
+    pub fn subscription<M: RosMessage + 'static>(&mut self, topic: &str, qos: QosProfile) -> Result<Subscription<M>, NodeError> {
         self.subscription_as(topic, type_name_of::<M>(), qos)
     }
 
     /// A publisher on a topic of the table (`magscan_msgs::topics`), with its name (relative,
     /// resolved and remapped here), message type and QoS.
-    pub fn publisher_on<M: RosMessage>(&mut self, topic: &Topic<M>) -> Result<Publisher<M>, String> {
+    pub fn publisher_on<M: RosMessage>(&mut self, topic: &Topic<M>) -> Result<Publisher<M>, NodeError> {
         self.publisher(topic.name(), crate::qos::profile(topic.qos()))
     }
 
     /// A subscription to a topic of the table (`magscan_msgs::topics`), with its name (relative,
     /// resolved and remapped here), message type and QoS.
-    pub fn subscription_on<M: RosMessage + 'static>(&mut self, topic: &Topic<M>) -> Result<Subscription<M>, String> {
+    pub fn subscription_on<M: RosMessage + 'static>(&mut self, topic: &Topic<M>) -> Result<Subscription<M>, NodeError> {
         self.subscription(topic.name(), crate::qos::profile(topic.qos()))
     }
 
     /// A publisher on `topic` (remapped) with exactly `qos`, under an explicit type name.
-    pub fn publisher_as<M: Serialize>(&mut self, topic: &str, ty: TypeName, qos: QosProfile) -> Result<Publisher<M>, String> {
+    pub fn publisher_as<M: Serialize>(&mut self, topic: &str, ty: TypeName, qos: QosProfile) -> Result<Publisher<M>, NodeError> {
         let t = self.topic(topic, ty, &qos)?;
-        self.node.create_publisher(&t, Some(qos)).map_err(|e| format!("cannot publish {topic}: {e:?}"))
+        self.node.create_publisher(&t, Some(qos)).map_err(|e| NodeError::Publisher { topic: topic.to_string(), detail: format!("{e:?}") })
     }
 
     /// A subscription on `topic` (remapped) with exactly `qos`, under an explicit type name.
@@ -150,9 +221,9 @@ impl RosNode {
         topic: &str,
         ty: TypeName,
         qos: QosProfile,
-    ) -> Result<Subscription<M>, String> {
+    ) -> Result<Subscription<M>, NodeError> {
         let t = self.topic(topic, ty, &qos)?;
-        self.node.create_subscription(&t, Some(qos)).map_err(|e| format!("cannot subscribe {topic}: {e:?}"))
+        self.node.create_subscription(&t, Some(qos)).map_err(|e| NodeError::Subscription { topic: topic.to_string(), detail: format!("{e:?}") })
     }
 
     /// Logs to /rosout and stderr, unless `level` is below the node's `--log-level`.
@@ -185,17 +256,17 @@ pub struct Waiter {
 
 impl Waiter {
     /// An empty waiter.
-    pub fn new() -> Result<Waiter, String> {
-        Ok(Waiter { poll: Poll::new().map_err(|e| format!("mio poll: {e}"))?, events: Events::with_capacity(64), next: 0 })
+    pub fn new() -> Result<Waiter, NodeError> {
+        Ok(Waiter { poll: Poll::new().map_err(NodeError::Poll)?, events: Events::with_capacity(64), next: 0 })
     }
 
     /// Registers a subscription.
-    pub fn register<S: Source>(&mut self, source: &mut S) -> Result<(), String> {
+    pub fn register<S: Source>(&mut self, source: &mut S) -> Result<(), NodeError> {
         self.next += 1;
         self.poll
             .registry()
             .register(source, Token(self.next), Interest::READABLE)
-            .map_err(|e| format!("mio register: {e}"))
+            .map_err(NodeError::Register)
     }
 
     /// Waits up to `timeout` for data on any registered subscription.

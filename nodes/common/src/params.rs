@@ -9,6 +9,39 @@ use ros2_client::ParameterValue;
 use serde::{de::DeserializeOwned, Serialize};
 use serde_json::Value;
 
+/// Why parameters could not be applied to a node's config (one line).
+#[derive(Debug, thiserror::Error)]
+pub enum ParamsError {
+    /// The defaults do not serialize to JSON.
+    #[error("{node}: config not serializable: {error}")]
+    NotSerializable {
+        /// Node name.
+        node: String,
+        /// Why.
+        error: serde_json::Error,
+    },
+    /// No parameter of that name.
+    #[error("unknown parameter `{name}` for {node} (known: {known})")]
+    Unknown {
+        /// The name given.
+        name: String,
+        /// Node name.
+        node: String,
+        /// The known names, comma-separated.
+        known: String,
+    },
+    /// A value of the wrong type.
+    #[error("bad parameter value for {node}: {error} (given: {given})")]
+    BadValue {
+        /// Node name.
+        node: String,
+        /// Why.
+        error: serde_json::Error,
+        /// The overrides given.
+        given: String,
+    },
+}
+
 /// Applies `overrides` (dotted name → value) to `defaults` and returns the new config.
 ///
 /// Errors (one line): an unknown parameter (listing the known ones), or a value of the wrong type.
@@ -16,22 +49,22 @@ pub fn apply_params<C: Serialize + DeserializeOwned>(
     node_name: &str,
     defaults: &C,
     overrides: &BTreeMap<String, Value>,
-) -> Result<C, String> {
-    let mut tree = serde_json::to_value(defaults).map_err(|e| format!("{node_name}: config not serializable: {e}"))?;
+) -> Result<C, ParamsError> {
+    let mut tree = serde_json::to_value(defaults).map_err(|error| ParamsError::NotSerializable { node: node_name.to_string(), error })?;
     let known = param_names(&tree);
     for (name, value) in overrides {
         if name == "use_sim_time" {
             // A standard ROS parameter every node accepts; our nodes always follow /clock.
             continue;
         }
-        let slot = lookup_mut(&mut tree, name).ok_or_else(|| {
-            format!("unknown parameter `{name}` for {node_name} (known: {})", known.join(", "))
+        let slot = lookup_mut(&mut tree, name).ok_or_else(|| ParamsError::Unknown {
+            name: name.clone(),
+            node: node_name.to_string(),
+            known: known.join(", "),
         })?;
         *slot = coerce(slot, value.clone());
     }
-    serde_json::from_value(tree.clone()).map_err(|e| {
-        format!("bad parameter value for {node_name}: {e} (given: {})", describe(overrides))
-    })
+    serde_json::from_value(tree.clone()).map_err(|error| ParamsError::BadValue { node: node_name.to_string(), error, given: describe(overrides) })
 }
 
 /// The config as flat `(name, value)` ROS parameters, for declaring them on the node.
@@ -126,17 +159,17 @@ mod tests {
     #[test]
     fn unknown_parameter_is_one_line_error_listing_known() {
         let o = BTreeMap::from([("sede".to_string(), json!(2))]);
-        let e = apply_params("sim_node", &cfg(), &o).unwrap_err();
+        let e = apply_params("sim_node", &cfg(), &o).unwrap_err().to_string();
         assert!(e.starts_with("unknown parameter `sede` for sim_node"), "{e}");
         assert!(e.contains("inner.gap_m") && !e.contains('\n'), "{e}");
         let o = BTreeMap::from([("inner".to_string(), json!(2))]);
-        assert!(apply_params("n", &cfg(), &o).unwrap_err().contains("unknown parameter `inner`"));
+        assert!(apply_params("n", &cfg(), &o).unwrap_err().to_string().contains("unknown parameter `inner`"));
     }
 
     #[test]
     fn wrong_type_is_an_error() {
         let o = BTreeMap::from([("seed".to_string(), json!("x"))]);
-        let e = apply_params("n", &cfg(), &o).unwrap_err();
+        let e = apply_params("n", &cfg(), &o).unwrap_err().to_string();
         assert!(e.contains("bad parameter value") && !e.contains('\n'), "{e}");
     }
 

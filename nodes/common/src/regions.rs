@@ -37,16 +37,25 @@ pub fn regions_cloud(k: u64, frame: &str, centres: &[[f64; 3]], fractions: &[f32
     }
 }
 
+/// A `/coverage/regions` cloud of another layout than [`regions_cloud`]'s.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("/coverage/regions: expected {expected} little-endian points of x, y, z, seen_fraction (float32), got {points} points of {point_step} bytes")]
+pub struct RegionsError {
+    /// Regions expected.
+    pub expected: usize,
+    /// Points in the cloud.
+    pub points: usize,
+    /// Bytes per point in the cloud.
+    pub point_step: u32,
+}
+
 /// The per-region seen fractions of a `/coverage/regions` cloud with exactly `regions` points;
 /// a cloud of another layout is a one-line error.
-pub fn fractions_from_cloud(c: &PointCloud2, regions: usize) -> Result<Vec<f32>, String> {
+pub fn fractions_from_cloud(c: &PointCloud2, regions: usize) -> Result<Vec<f32>, RegionsError> {
     let has_field = c.fields.iter().any(|f| f.name == "seen_fraction" && f.offset as usize == FRACTION_OFFSET && f.datatype == PointField::FLOAT32);
     let n = (c.width as usize) * (c.height as usize);
     if !has_field || c.is_bigendian || c.point_step != POINT_STEP || n != regions || c.data.len() != n * POINT_STEP as usize {
-        return Err(format!(
-            "/coverage/regions: expected {regions} little-endian points of x, y, z, seen_fraction (float32), got {n} points of {} bytes",
-            c.point_step
-        ));
+        return Err(RegionsError { expected: regions, points: n, point_step: c.point_step });
     }
     Ok(c.data
         .chunks_exact(POINT_STEP as usize)
@@ -69,7 +78,7 @@ mod tests {
         let got = fractions_from_cloud(&back, 32).unwrap();
         assert_eq!(got.iter().map(|f| f.to_bits()).collect::<Vec<_>>(), fractions.iter().map(|f| f.to_bits()).collect::<Vec<_>>());
         assert_eq!(crate::convert::time_step(&back.header.stamp), 12);
-        let e = fractions_from_cloud(&back, 16).unwrap_err();
+        let e = fractions_from_cloud(&back, 16).unwrap_err().to_string();
         assert!(e.contains("expected 16") && !e.contains('\n'), "{e}");
         let mut short = back.clone();
         short.data.truncate(100);

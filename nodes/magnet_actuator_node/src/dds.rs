@@ -38,17 +38,17 @@ struct Subscriptions {
 impl DdsIo {
     /// Creates every endpoint from the topic table (`magscan_msgs::topics`).
     pub fn new(mut node: RosNode, frame: &str, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
-        let mut cmd = node.subscription_on(&topics::CMD_VEL)?;
-        let mut odom = node.subscription_on(&topics::ODOM)?;
-        let mut clock = node.subscription_on(&topics::CLOCK)?;
-        let mut initial = node.subscription_on(&topics::INITIAL_POSE)?;
-        let pose = node.publisher_on(&topics::MAGNET_POSE)?;
-        let tf = node.publisher_on(&topics::TF)?;
-        let mut waiter = Waiter::new()?;
-        waiter.register(&mut cmd)?;
-        waiter.register(&mut odom)?;
-        waiter.register(&mut clock)?;
-        waiter.register(&mut initial)?;
+        let mut cmd = node.subscription_on(&topics::CMD_VEL).map_err(|e| e.to_string())?;
+        let mut odom = node.subscription_on(&topics::ODOM).map_err(|e| e.to_string())?;
+        let mut clock = node.subscription_on(&topics::CLOCK).map_err(|e| e.to_string())?;
+        let mut initial = node.subscription_on(&topics::INITIAL_POSE).map_err(|e| e.to_string())?;
+        let pose = node.publisher_on(&topics::MAGNET_POSE).map_err(|e| e.to_string())?;
+        let tf = node.publisher_on(&topics::TF).map_err(|e| e.to_string())?;
+        let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
+        waiter.register(&mut cmd).map_err(|e| e.to_string())?;
+        waiter.register(&mut odom).map_err(|e| e.to_string())?;
+        waiter.register(&mut clock).map_err(|e| e.to_string())?;
+        waiter.register(&mut initial).map_err(|e| e.to_string())?;
         let subs = Subscriptions { cmd, odom, clock, initial };
         Ok(DdsIo { node, subs, pose, tf, inbox: Inbox::new(waiter, stop), frame: frame.to_string() })
     }
@@ -106,14 +106,14 @@ impl ActuatorIo for DdsIo {
 
 /// The node's `main`: parse `--ros-args`, build the node, run until Ctrl-C / SIGTERM.
 pub fn main(argv: Vec<String>) -> Result<(), String> {
-    run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
+    run_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal()).map(|_| ())
 }
 
 /// The whole node on network `net` until `stop` is set; returns the counters.
 pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<crate::Stats, String> {
-    let s = magscan_ros::startup_with(NODE_NAME, argv, crate::default_config(), net)?;
+    let s = magscan_ros::startup_with(NODE_NAME, argv, crate::default_config(), net).map_err(|e| e.to_string())?;
     check(&s.config)?;
-    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
     let mut io = DdsIo::new(node, &s.config.frame_id, stop)?;
     io.node.log(LogLevel::Info, &format!("ready ({:?} mode, watchdog {} s)", s.config.mode, s.config.cmd_timeout_s));
     let stats = run(s.config, &mut io);
@@ -132,7 +132,7 @@ fn check(c: &ActuatorNodeConfig) -> Result<(), String> {
         return Err(format!("realtime_wait_s must be a non-negative number of seconds, got {}", c.realtime_wait_s));
     }
     // The same check the world applies (it used to test the speeds only, not the gap or the workspace).
-    c.actuator.check()
+    c.actuator.check().map_err(|e| e.to_string())
 }
 
 #[cfg(test)]

@@ -6,7 +6,7 @@
 use std::collections::{BTreeMap, HashMap};
 use std::path::Path;
 
-use anyhow::{anyhow, bail, Context};
+use crate::error::Error;
 use safetensors::tensor::{Dtype, SafeTensors, TensorView};
 
 use crate::config::{Activation, Behavior};
@@ -84,24 +84,24 @@ impl Checkpoint {
     }
 
     /// A tensor by name with an expected shape.
-    pub fn get(&self, name: &str, shape: &[usize]) -> anyhow::Result<Vec<f32>> {
-        let (s, v) = self.tensors.get(name).ok_or_else(|| anyhow!("tensor `{name}` is missing"))?;
+    pub fn get(&self, name: &str, shape: &[usize]) -> crate::Result<Vec<f32>> {
+        let (s, v) = self.tensors.get(name).ok_or_else(|| Error::Checkpoint(format!("tensor `{name}` is missing")))?;
         if s != shape {
-            bail!("tensor `{name}` has shape {s:?}, expected {shape:?}");
+            fail!(Checkpoint, "tensor `{name}` has shape {s:?}, expected {shape:?}");
         }
         Ok(v.clone())
     }
 
     /// The MLP under `prefix`, checking that its first layer takes `d_in` inputs, its last gives
     /// `d_out` outputs, and consecutive shapes chain.
-    pub fn get_layers(&self, prefix: &str, d_in: usize, d_out: usize) -> anyhow::Result<Vec<PlainLinear>> {
+    pub fn get_layers(&self, prefix: &str, d_in: usize, d_out: usize) -> crate::Result<Vec<PlainLinear>> {
         let mut layers = Vec::new();
         let mut expected_in = d_in;
         for i in 0.. {
             let wname = format!("{prefix}.layers.{i}.weight");
             let Some((shape, w)) = self.tensors.get(&wname) else { break };
             if shape.len() != 2 || shape[1] != expected_in {
-                bail!("tensor `{wname}` has shape {shape:?}, expected [_, {expected_in}]");
+                fail!(Checkpoint, "tensor `{wname}` has shape {shape:?}, expected [_, {expected_in}]");
             }
             let out = shape[0];
             let b = self.get(&format!("{prefix}.layers.{i}.bias"), &[out])?;
@@ -109,10 +109,10 @@ impl Checkpoint {
             expected_in = out;
         }
         if layers.is_empty() {
-            bail!("tensor `{prefix}.layers.0.weight` is missing");
+            fail!(Checkpoint, "tensor `{prefix}.layers.0.weight` is missing");
         }
         if expected_in != d_out {
-            bail!("network `{prefix}` outputs {expected_in} values, expected {d_out}");
+            fail!(Checkpoint, "network `{prefix}` outputs {expected_in} values, expected {d_out}");
         }
         Ok(layers)
     }
@@ -124,13 +124,13 @@ impl Checkpoint {
 
     /// Writes the checkpoint (to a temporary file renamed into place, so a crash never leaves a
     /// half-written checkpoint).
-    pub fn save(&self, path: &Path) -> anyhow::Result<()> {
+    pub fn save(&self, path: &Path) -> crate::Result<()> {
         write_atomically(path, &self.to_bytes()?)
     }
 
     /// The checkpoint as safetensors bytes (what [`Checkpoint::save`] writes; distributed training
     /// sends them in `PolicyWeights`).
-    pub fn to_bytes(&self) -> anyhow::Result<Vec<u8>> {
+    pub fn to_bytes(&self) -> crate::Result<Vec<u8>> {
         let mut raw: Vec<(String, Dtype, Vec<usize>, Vec<u8>)> = Vec::new();
         for (name, (shape, v)) in &self.tensors {
             raw.push((name.clone(), Dtype::F32, shape.clone(), v.iter().flat_map(|x| x.to_le_bytes()).collect()));
@@ -169,25 +169,25 @@ impl Checkpoint {
     }
 
     /// Reads a checkpoint; every failure is one line naming the file.
-    pub fn load(path: &Path) -> anyhow::Result<Self> {
+    pub fn load(path: &Path) -> crate::Result<Self> {
         let shown = path.display();
-        let bytes = std::fs::read(path).map_err(|e| anyhow!("cannot read checkpoint {shown}: {e}"))?;
-        Self::from_bytes(&bytes).map_err(|e| anyhow!("checkpoint {shown}: {e:#}"))
+        let bytes = std::fs::read(path).map_err(|e| Error::Checkpoint(format!("cannot read checkpoint {shown}: {e}")))?;
+        Self::from_bytes(&bytes).map_err(|e| e.context(format!("checkpoint {shown}")))
     }
 
     /// Reads a checkpoint from safetensors bytes; errors are one line.
-    pub fn from_bytes(bytes: &[u8]) -> anyhow::Result<Self> {
-        let st = SafeTensors::deserialize(bytes).map_err(|e| anyhow!("not a valid safetensors file ({e})"))?;
-        let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| anyhow!("not a valid safetensors file ({e})"))?;
+    pub fn from_bytes(bytes: &[u8]) -> crate::Result<Self> {
+        let st = SafeTensors::deserialize(bytes).map_err(|e| Error::Checkpoint(format!("not a valid safetensors file ({e})")))?;
+        let (_, header) = SafeTensors::read_metadata(bytes).map_err(|e| Error::Checkpoint(format!("not a valid safetensors file ({e})")))?;
         let md = header.metadata().clone().unwrap_or_default();
-        let field = |k: &str| md.get(k).cloned().ok_or_else(|| anyhow!("metadata `{k}` is missing (not a magscan policy?)"));
+        let field = |k: &str| md.get(k).cloned().ok_or_else(|| Error::Checkpoint(format!("metadata `{k}` is missing (not a magscan policy?)")));
         let format = field("format")?;
         if format != FORMAT {
-            bail!("unsupported format `{format}`, expected `{FORMAT}`");
+            fail!(Checkpoint, "unsupported format `{format}`, expected `{FORMAT}`");
         }
-        let num = |k: &str| -> anyhow::Result<u64> { field(k)?.parse().map_err(|_| anyhow!("metadata `{k}` is not a number")) };
+        let num = |k: &str| -> crate::Result<u64> { field(k)?.parse().map_err(|_| Error::Checkpoint(format!("metadata `{k}` is not a number"))) };
         let behavior: Behavior =
-            serde_json::from_str(&field("config")?).map_err(|e| anyhow!("metadata `config` is not a valid config ({e})"))?;
+            serde_json::from_str(&field("config")?).map_err(|e| Error::Checkpoint(format!("metadata `config` is not a valid config ({e})")))?;
         let meta = CheckpointMeta {
             algo: field("algo")?,
             env_kind: field("env_kind")?,
@@ -217,13 +217,13 @@ impl Checkpoint {
                         .collect();
                     f64_tensors.insert(name, v);
                 }
-                other => bail!("tensor `{name}` has unsupported dtype {other:?}"),
+                other => fail!(Checkpoint, "tensor `{name}` has unsupported dtype {other:?}"),
             }
         }
-        let mut stat = |k: &str, len: usize| -> anyhow::Result<Vec<f64>> {
-            let v = f64_tensors.remove(k).ok_or_else(|| anyhow!("tensor `{k}` is missing"))?;
+        let mut stat = |k: &str, len: usize| -> crate::Result<Vec<f64>> {
+            let v = f64_tensors.remove(k).ok_or_else(|| Error::Checkpoint(format!("tensor `{k}` is missing")))?;
             if v.len() != len {
-                bail!("tensor `{k}` has {} values, expected {len}", v.len());
+                fail!(Checkpoint, "tensor `{k}` has {} values, expected {len}", v.len());
             }
             Ok(v)
         };
@@ -239,7 +239,7 @@ impl Checkpoint {
 
 /// Writes `bytes` to `path` so that a crash or SIGKILL at any moment leaves either the old file or the
 /// new one: a temporary file beside it, fsync, rename over the old one, fsync of the directory.
-pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
+pub fn write_atomically(path: &Path, bytes: &[u8]) -> crate::Result<()> {
     use std::io::Write;
     let mut tmp_name = path.file_name().map(|f| f.to_os_string()).unwrap_or_default();
     tmp_name.push(".tmp");
@@ -249,8 +249,8 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
         f.write_all(bytes)?;
         f.sync_all()
     };
-    write().with_context(|| format!("cannot write {}", tmp.display()))?;
-    std::fs::rename(&tmp, path).with_context(|| format!("cannot write {}", path.display()))?;
+    write().map_err(|e| Error::file("cannot write", &tmp, e))?;
+    std::fs::rename(&tmp, path).map_err(|e| Error::file("cannot write", &path, e))?;
     if let Some(dir) = path.parent().filter(|d| !d.as_os_str().is_empty()) {
         // The rename is durable once the directory entry is; some filesystems refuse to open a directory.
         if let Ok(d) = std::fs::File::open(dir) {
@@ -263,7 +263,7 @@ pub fn write_atomically(path: &Path, bytes: &[u8]) -> anyhow::Result<()> {
 /// The same safetensors bytes with the header's keys in sorted order. safetensors writes the metadata
 /// from a `HashMap`, whose order changes from one map to the next, so two saves of one checkpoint
 /// differed byte for byte; sorted, the same training command gives the same file.
-fn sorted_header(mut bytes: Vec<u8>) -> anyhow::Result<Vec<u8>> {
+fn sorted_header(mut bytes: Vec<u8>) -> crate::Result<Vec<u8>> {
     let n = u64::from_le_bytes(bytes[..8].try_into()?) as usize;
     let mut header: BTreeMap<String, serde_json::Value> = serde_json::from_slice(&bytes[8..8 + n])?;
     if let Some(metadata) = header.get_mut("__metadata__") {
@@ -271,7 +271,7 @@ fn sorted_header(mut bytes: Vec<u8>) -> anyhow::Result<Vec<u8>> {
         *metadata = serde_json::to_value(entries)?;
     }
     let sorted = serde_json::to_vec(&header)?;
-    anyhow::ensure!(sorted.len() <= n, "checkpoint header grew when sorted");
+    ensure!(sorted.len() <= n, Checkpoint, "checkpoint header grew when sorted");
     bytes[8..8 + sorted.len()].copy_from_slice(&sorted);
     bytes[8 + sorted.len()..8 + n].fill(b' '); // safetensors pads its header with spaces too
     Ok(bytes)

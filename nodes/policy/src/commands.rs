@@ -4,7 +4,7 @@
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::{bail, Context};
+use crate::error::{Context, Error};
 use serde::Serialize;
 use sim_core::env::{CapsuleEnv, EnvConfig, Environment};
 
@@ -31,11 +31,11 @@ impl EnvKind {
     }
 
     /// Parses "capsule" or "pendulum".
-    pub fn parse(s: &str) -> anyhow::Result<Self> {
+    pub fn parse(s: &str) -> crate::Result<Self> {
         match s {
             "capsule" => Ok(EnvKind::Capsule),
             "pendulum" => Ok(EnvKind::Pendulum),
-            other => bail!("unknown environment `{other}`, expected `capsule` or `pendulum`"),
+            other => fail!(Config, "unknown environment `{other}`, expected `capsule` or `pendulum`"),
         }
     }
 }
@@ -76,9 +76,9 @@ pub fn train_env(
     resume: Option<&Path>,
     progress: bool,
     provenance: Option<(&str, &str)>,
-) -> anyhow::Result<TrainSummary> {
+) -> crate::Result<TrainSummary> {
     if resume.is_none() && out.join(CSV_FILE).exists() {
-        bail!("{} already holds a run; choose another --out or pass --resume", out.display());
+        fail!(Run, "{} already holds a run; choose another --out or pass --resume", out.display());
     }
     if let Some((config_text, command_line)) = provenance {
         write_provenance(out, resume.is_some(), config_text, command_line)?;
@@ -94,7 +94,7 @@ pub fn train_env(
     let n = behavior.env_settings.num_envs;
     match env {
         EnvSpec::Pendulum if behavior.env_settings.reward.is_some() || !behavior.env_settings.stomachs.is_empty() => {
-            bail!("env_settings.reward and env_settings.stomachs apply to the capsule task only, not to pendulum")
+            fail!(Config, "env_settings.reward and env_settings.stomachs apply to the capsule task only, not to pendulum")
         }
         EnvSpec::Pendulum => trainer::train(vec![Pendulum::new(); n], behavior, &opts),
         EnvSpec::Capsule(c) => trainer::train(capsule_envs(c, &behavior.env_settings)?, behavior, &opts),
@@ -103,26 +103,26 @@ pub fn train_env(
 
 /// Writes what reproduces a run beside it: the config (`config.yaml`, or `config.resumed.yaml` for a
 /// resumed segment) and the command line, appended to `command.txt`. Creates `out`.
-pub fn write_provenance(out: &Path, resumed: bool, config_text: &str, command_line: &str) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+pub fn write_provenance(out: &Path, resumed: bool, config_text: &str, command_line: &str) -> crate::Result<()> {
+    std::fs::create_dir_all(out).map_err(|e| Error::file("cannot create", &out, e))?;
     let config_copy = out.join(if resumed { "config.resumed.yaml" } else { "config.yaml" });
-    std::fs::write(&config_copy, config_text).with_context(|| format!("cannot write {}", config_copy.display()))?;
+    std::fs::write(&config_copy, config_text).map_err(|e| Error::file("cannot write", &config_copy, e))?;
     let cmd = out.join("command.txt");
     let mut text = std::fs::read_to_string(&cmd).unwrap_or_default();
     text.push_str(command_line);
     text.push('\n');
-    std::fs::write(&cmd, text).with_context(|| format!("cannot write {}", cmd.display()))
+    std::fs::write(&cmd, text).map_err(|e| Error::file("cannot write", &cmd, e))
 }
 
 /// The training environments of the capsule task: `num_envs` copies of `config`, with the reward of
 /// `env_settings.reward` and each environment's stomach from `env_settings.stomachs` (if given).
-pub fn capsule_envs(config: &EnvConfig, settings: &crate::config::EnvSettings) -> anyhow::Result<Vec<CapsuleEnv>> {
+pub fn capsule_envs(config: &EnvConfig, settings: &crate::config::EnvSettings) -> crate::Result<Vec<CapsuleEnv>> {
     capsule_envs_range(config, settings, 0..settings.num_envs)
 }
 
 /// Environments `range` of [`capsule_envs`] (a rollout worker's share): environment `i` gets the
 /// stomach it gets in the whole set.
-pub fn capsule_envs_range(config: &EnvConfig, settings: &crate::config::EnvSettings, range: std::ops::Range<usize>) -> anyhow::Result<Vec<CapsuleEnv>> {
+pub fn capsule_envs_range(config: &EnvConfig, settings: &crate::config::EnvSettings, range: std::ops::Range<usize>) -> crate::Result<Vec<CapsuleEnv>> {
     let mut c = config.clone();
     if let Some(reward) = &settings.reward {
         c.reward = reward.clone();
@@ -148,15 +148,15 @@ pub fn train_command(
     resume: Option<&Path>,
     max_steps: Option<u64>,
     command_line: &str,
-) -> anyhow::Result<TrainSummary> {
+) -> crate::Result<TrainSummary> {
     let mut behavior = load_config(config)?;
     if let Some(n) = max_steps {
         if n == 0 {
-            bail!("--max-steps must be positive");
+            fail!(Config, "--max-steps must be positive");
         }
         behavior.max_steps = n;
     }
-    let text = std::fs::read_to_string(config).with_context(|| format!("cannot read config {}", config.display()))?;
+    let text = std::fs::read_to_string(config).map_err(|e| Error::file("cannot read config", &config, e))?;
     train_env(env, &behavior, out, resume, true, Some((&text, command_line)))
 }
 
@@ -170,10 +170,10 @@ pub struct PendulumEval {
 }
 
 /// Evaluates a Pendulum checkpoint over `episodes` deterministic episodes (seeds `seed`, `seed+1`, ...).
-pub fn eval_pendulum(ckpt: &Path, episodes: usize, seed: u64) -> anyhow::Result<PendulumEval> {
+pub fn eval_pendulum(ckpt: &Path, episodes: usize, seed: u64) -> crate::Result<PendulumEval> {
     let mut policy = crate::load_policy(ckpt)?;
     if policy.env_kind() != "pendulum" {
-        bail!("checkpoint {} was trained on `{}`, not pendulum", ckpt.display(), policy.env_kind());
+        fail!(Checkpoint, "checkpoint {} was trained on `{}`, not pendulum", ckpt.display(), policy.env_kind());
     }
     let mut env = Pendulum::new();
     policy.check_dims(env.obs_dim(), env.action_dim())?;
@@ -202,9 +202,9 @@ pub fn sweep_command(
     out: &Path,
     max_steps: Option<u64>,
     command_line: &str,
-) -> anyhow::Result<Vec<(f64, TrainSummary)>> {
+) -> crate::Result<Vec<(f64, TrainSummary)>> {
     if lrs.is_empty() {
-        bail!("--lr needs at least one learning rate");
+        fail!(Config, "--lr needs at least one learning rate");
     }
     let algo = behavior.trainer.name();
     let mut b = behavior.clone();
@@ -214,7 +214,7 @@ pub fn sweep_command(
         // At least 20 points per curve: a short study with the full run's summary_freq draws 3 points.
         b.summary_freq = b.summary_freq.min(m / 20).max(1);
     }
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+    std::fs::create_dir_all(out).map_err(|e| Error::file("cannot create", &out, e))?;
     let mut results = Vec::new();
     for &lr in lrs {
         let run = out.join(format!("{algo}_lr{lr:e}"));
@@ -231,7 +231,7 @@ pub fn sweep_command(
 }
 
 /// Draws `out/ppo_vs_sac.png` when `out` holds sweep runs of both algorithms.
-pub fn compare_if_both(out: &Path) -> anyhow::Result<()> {
+pub fn compare_if_both(out: &Path) -> crate::Result<()> {
     let pick = |algo: &str, preferred: f64| -> Option<(String, PathBuf)> {
         let preferred = out.join(format!("{algo}_lr{preferred:e}")).join(CSV_FILE);
         if preferred.exists() {

@@ -22,7 +22,7 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use anyhow::{anyhow, bail, Context};
+use crate::error::Error;
 use serde::{Deserialize, Serialize};
 use sim_core::env::RewardConfig;
 
@@ -252,48 +252,48 @@ fn default_summary_freq() -> u64 {
 }
 
 /// Parses a trainer YAML text; `origin` names it in errors.
-pub fn parse_config(text: &str, origin: &str) -> anyhow::Result<Behavior> {
-    let raw: RawFile = serde_norway::from_str(text).map_err(|e| anyhow!("{origin}: {e}"))?;
+pub fn parse_config(text: &str, origin: &str) -> crate::Result<Behavior> {
+    let raw: RawFile = serde_norway::from_str(text).map_err(|e| Error::Config(format!("{origin}: {e}")))?;
     if raw.default_settings.is_some() {
-        bail!("{origin}: default_settings is not supported; put the settings under the behaviour");
+        fail!(Config, "{origin}: default_settings is not supported; put the settings under the behaviour");
     }
     if raw.behaviors.len() != 1 {
-        bail!("{origin}: expected exactly one behaviour under `behaviors`, found {}", raw.behaviors.len());
+        fail!(Config, "{origin}: expected exactly one behaviour under `behaviors`, found {}", raw.behaviors.len());
     }
     let (name, b) = raw.behaviors.into_iter().next().expect("one behaviour");
     let at = format!("{origin}: behaviors.{name}");
     let hyper = b.hyperparameters.unwrap_or(serde_norway::Value::Mapping(Default::default()));
     let trainer = match b.trainer_type.as_str() {
         "ppo" => Trainer::Ppo(
-            serde_norway::from_value(hyper).map_err(|e| anyhow!("{at}.hyperparameters: {e}"))?,
+            serde_norway::from_value(hyper).map_err(|e| Error::Config(format!("{at}.hyperparameters: {e}")))?,
         ),
         "sac" => Trainer::Sac(
-            serde_norway::from_value(hyper).map_err(|e| anyhow!("{at}.hyperparameters: {e}"))?,
+            serde_norway::from_value(hyper).map_err(|e| Error::Config(format!("{at}.hyperparameters: {e}")))?,
         ),
-        other => bail!("{at}.trainer_type: unknown trainer `{other}`, expected `ppo` or `sac`"),
+        other => fail!(Config, "{at}.trainer_type: unknown trainer `{other}`, expected `ppo` or `sac`"),
     };
     if b.network_settings.memory.as_ref().is_some_and(|m| !m.is_null()) {
-        bail!("{at}.network_settings.memory: recurrent networks are not supported");
+        fail!(Config, "{at}.network_settings.memory: recurrent networks are not supported");
     }
     if b.network_settings.hidden_units == 0 || b.network_settings.num_layers == 0 {
-        bail!("{at}.network_settings: hidden_units and num_layers must be positive");
+        fail!(Config, "{at}.network_settings: hidden_units and num_layers must be positive");
     }
     if b.max_steps == 0 || b.summary_freq == 0 || b.time_horizon == 0 {
-        bail!("{at}: max_steps, summary_freq and time_horizon must be positive");
+        fail!(Config, "{at}: max_steps, summary_freq and time_horizon must be positive");
     }
     if raw.env_settings.num_envs == 0 || raw.env_settings.num_threads == 0 {
-        bail!("{origin}: env_settings.num_envs and num_threads must be positive");
+        fail!(Config, "{origin}: env_settings.num_envs and num_threads must be positive");
     }
     if raw.env_settings.stomachs.len() > raw.env_settings.num_envs {
-        bail!(
+        fail!(Config, 
             "{origin}: env_settings.stomachs lists {} shapes but num_envs is {}: every shape needs an environment",
             raw.env_settings.stomachs.len(),
             raw.env_settings.num_envs
         );
     }
     match &trainer {
-        Trainer::Ppo(h) => h.validate().map_err(|e| anyhow!("{at}.hyperparameters: {e}"))?,
-        Trainer::Sac(h) => h.validate().map_err(|e| anyhow!("{at}.hyperparameters: {e}"))?,
+        Trainer::Ppo(h) => h.validate().map_err(|e| Error::Config(format!("{at}.hyperparameters: {e}")))?,
+        Trainer::Sac(h) => h.validate().map_err(|e| Error::Config(format!("{at}.hyperparameters: {e}")))?,
     }
     let _ = (b.keep_checkpoints, b.threaded, b.even_checkpoints);
     Ok(Behavior {
@@ -310,8 +310,8 @@ pub fn parse_config(text: &str, origin: &str) -> anyhow::Result<Behavior> {
 }
 
 /// Reads and parses a trainer YAML file.
-pub fn load_config(path: &Path) -> anyhow::Result<Behavior> {
+pub fn load_config(path: &Path) -> crate::Result<Behavior> {
     let text = std::fs::read_to_string(path)
-        .with_context(|| format!("cannot read config {}", path.display()))?;
+        .map_err(|e| Error::file("cannot read config", &path, e))?;
     parse_config(&text, &path.display().to_string())
 }

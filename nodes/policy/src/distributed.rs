@@ -31,7 +31,7 @@
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::time::{Duration, Instant};
 
-use anyhow::{bail, Context};
+use crate::error::Context;
 use magscan_msgs::{PolicyWeights, RolloutBatch};
 use sim_core::env::{BatchedStep, Environment, Step, StepInfo, VecEnv};
 
@@ -63,7 +63,7 @@ pub trait WorkerIo {
     /// The newest policy received since the last call, waiting up to `timeout` for one.
     fn weights(&mut self, timeout: Duration) -> Recv<PolicyWeights>;
     /// Sends a batch to the learner.
-    fn publish(&mut self, batch: &RolloutBatch) -> anyhow::Result<()>;
+    fn publish(&mut self, batch: &RolloutBatch) -> crate::Result<()>;
 }
 
 /// The learner's side of the graph.
@@ -71,7 +71,7 @@ pub trait LearnerIo {
     /// The next batch from any worker, waiting up to `timeout`.
     fn batch(&mut self, timeout: Duration) -> Recv<RolloutBatch>;
     /// Sends a policy to every worker (late ones included).
-    fn publish(&mut self, weights: &PolicyWeights) -> anyhow::Result<()>;
+    fn publish(&mut self, weights: &PolicyWeights) -> crate::Result<()>;
     /// Logs one line (stderr, and /rosout on the graph).
     fn log(&mut self, line: &str);
 }
@@ -90,12 +90,12 @@ pub struct Share {
 impl Share {
     /// Worker `index`'s share when `workers` workers split `total` environments in contiguous runs
     /// (the first `total % workers` get one more). Errors name the problem.
-    pub fn of(index: usize, workers: usize, total: usize) -> anyhow::Result<Share> {
+    pub fn of(index: usize, workers: usize, total: usize) -> crate::Result<Share> {
         if workers == 0 || index >= workers {
-            bail!("worker_index {index} is not below workers {workers}");
+            fail!(Distributed, "worker_index {index} is not below workers {workers}");
         }
         if workers > total {
-            bail!("{workers} workers cannot split env_settings.num_envs = {total} environments");
+            fail!(Distributed, "{workers} workers cannot split env_settings.num_envs = {total} environments");
         }
         let (base, extra) = (total / workers, total % workers);
         let first = index * base + index.min(extra);
@@ -142,16 +142,16 @@ fn on_own_compute_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
 
 /// Runs a rollout worker on `envs` (its share, in order) until the learner says training is over
 /// or the process is asked to stop.
-pub fn run_worker<E: Environment, Io: WorkerIo + Send>(envs: Vec<E>, behavior: &Behavior, o: &WorkerOptions, io: &mut Io) -> anyhow::Result<WorkerSummary> {
+pub fn run_worker<E: Environment, Io: WorkerIo + Send>(envs: Vec<E>, behavior: &Behavior, o: &WorkerOptions, io: &mut Io) -> crate::Result<WorkerSummary> {
     if envs.len() != o.share.count {
-        bail!("{} environments given for a share of {}", envs.len(), o.share.count);
+        fail!(Config, "{} environments given for a share of {}", envs.len(), o.share.count);
     }
     if o.share.total != behavior.env_settings.num_envs {
-        bail!("the share is of {} environments, the config has env_settings.num_envs = {}", o.share.total, behavior.env_settings.num_envs);
+        fail!(Distributed, "the share is of {} environments, the config has env_settings.num_envs = {}", o.share.total, behavior.env_settings.num_envs);
     }
     on_own_compute_thread(move || {
         let es = &behavior.env_settings;
-        let venv = VecEnv::share(envs, es.seed, es.num_threads, o.share.first, o.share.total).map_err(anyhow::Error::msg)?;
+        let venv = VecEnv::share(envs, es.seed, es.num_threads, o.share.first, o.share.total)?;
         match &behavior.trainer {
             Trainer::Ppo(_) => ppo_worker(venv, behavior, o, io),
             Trainer::Sac(_) => sac_worker(venv, o, io),
@@ -159,7 +159,7 @@ pub fn run_worker<E: Environment, Io: WorkerIo + Send>(envs: Vec<E>, behavior: &
     })
 }
 
-fn ppo_worker<E: Environment>(mut venv: VecEnv<E>, behavior: &Behavior, o: &WorkerOptions, io: &mut impl WorkerIo) -> anyhow::Result<WorkerSummary> {
+fn ppo_worker<E: Environment>(mut venv: VecEnv<E>, behavior: &Behavior, o: &WorkerOptions, io: &mut impl WorkerIo) -> crate::Result<WorkerSummary> {
     let Trainer::Ppo(h) = &behavior.trainer else { unreachable!("called for PPO") };
     let started = Instant::now();
     let mut summary = WorkerSummary::default();
@@ -246,7 +246,7 @@ fn ppo_rollout<E: Environment>(venv: &mut VecEnv<E>, obs: &mut Vec<Vec<f32>>, pp
     b
 }
 
-fn sac_worker<E: Environment>(mut venv: VecEnv<E>, o: &WorkerOptions, io: &mut impl WorkerIo) -> anyhow::Result<WorkerSummary> {
+fn sac_worker<E: Environment>(mut venv: VecEnv<E>, o: &WorkerOptions, io: &mut impl WorkerIo) -> crate::Result<WorkerSummary> {
     let started = Instant::now();
     let mut summary = WorkerSummary::default();
     let mut obs = venv.reset_all();
@@ -373,7 +373,7 @@ struct LearnerState {
 
 impl LearnerState {
     /// The state a resumed checkpoint carries (a fresh one for a new run or an in-process checkpoint).
-    fn of(resumed: Option<&Checkpoint>) -> anyhow::Result<LearnerState> {
+    fn of(resumed: Option<&Checkpoint>) -> crate::Result<LearnerState> {
         Ok(match resumed {
             Some(ck) => resume::get_distributed(ck)?.unwrap_or_default(),
             None => LearnerState::default(),
@@ -382,15 +382,15 @@ impl LearnerState {
 }
 
 /// Checks that a batch is well formed for this run; the error is one line naming the problem.
-pub fn validate(b: &RolloutBatch, obs_dim: usize, act_dim: usize, n_total: usize) -> anyhow::Result<()> {
+pub fn validate(b: &RolloutBatch, obs_dim: usize, act_dim: usize, n_total: usize) -> crate::Result<()> {
     let (m, t) = (b.num_envs as usize, b.steps as usize);
     let rows = m * t;
     let who = &b.worker;
     if b.obs_dim as usize != obs_dim || b.action_dim as usize != act_dim {
-        bail!("batch from {who}: {} observations and {} actions, the run has {obs_dim} and {act_dim}", b.obs_dim, b.action_dim);
+        fail!(Distributed, "batch from {who}: {} observations and {} actions, the run has {obs_dim} and {act_dim}", b.obs_dim, b.action_dim);
     }
     if m == 0 || t == 0 || b.first_env as usize + m > n_total {
-        bail!("batch from {who}: environments {}..{} of {n_total}", b.first_env, b.first_env as usize + m);
+        fail!(Distributed, "batch from {who}: environments {}..{} of {n_total}", b.first_env, b.first_env as usize + m);
     }
     let lens = [
         ("observations", b.observations.len(), rows * obs_dim),
@@ -406,11 +406,11 @@ pub fn validate(b: &RolloutBatch, obs_dim: usize, act_dim: usize, n_total: usize
     ];
     for (name, got, want) in lens {
         if got != want {
-            bail!("batch from {who}: {name} has {got} values, expected {want}");
+            fail!(Distributed, "batch from {who}: {name} has {got} values, expected {want}");
         }
     }
     if b.final_index.iter().any(|&r| r as usize >= rows) || b.final_index.windows(2).any(|w| w[0] >= w[1]) {
-        bail!("batch from {who}: final_index is not increasing within the batch");
+        fail!(Distributed, "batch from {who}: final_index is not increasing within the batch");
     }
     Ok(())
 }
@@ -446,7 +446,7 @@ fn final_rows(b: &RolloutBatch) -> HashMap<usize, usize> {
 /// Runs the learner of `behavior` for environments with `obs_dim` observations and `act_dim`
 /// actions, writing the run into `opts.out_dir` exactly as `magscan train` does (CSV with
 /// [`EXTRA_COLUMNS`], curves, checkpoints, policy, training.txt); resumes from `opts.resume`.
-pub fn run_learner<Io: LearnerIo + Send>(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, obs_dim: usize, act_dim: usize, io: &mut Io) -> anyhow::Result<TrainSummary> {
+pub fn run_learner<Io: LearnerIo + Send>(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, obs_dim: usize, act_dim: usize, io: &mut Io) -> crate::Result<TrainSummary> {
     on_own_compute_thread(move || match &behavior.trainer {
         Trainer::Ppo(_) => ppo_learner(behavior, opts, lo, obs_dim, act_dim, io),
         Trainer::Sac(_) => sac_learner(behavior, opts, lo, obs_dim, act_dim, io),
@@ -454,7 +454,7 @@ pub fn run_learner<Io: LearnerIo + Send>(behavior: &Behavior, opts: &TrainOption
 }
 
 /// Weights message for version `version` at `step`.
-fn weights_msg(ck: &Checkpoint, version: u64, step: u64) -> anyhow::Result<PolicyWeights> {
+fn weights_msg(ck: &Checkpoint, version: u64, step: u64) -> crate::Result<PolicyWeights> {
     Ok(PolicyWeights { version, step, checkpoint: ck.to_bytes()? })
 }
 
@@ -483,13 +483,13 @@ fn learner_checkpoint(progress: &Progress, algo: &dyn Algorithm, step: u64, base
 }
 
 /// Saves the learner's checkpoint.
-fn save_checkpoint(progress: &Progress, algo: &dyn Algorithm, step: u64, base_seed: u64, counts: &[u64], state: &LearnerState, opts: &TrainOptions) -> anyhow::Result<()> {
+fn save_checkpoint(progress: &Progress, algo: &dyn Algorithm, step: u64, base_seed: u64, counts: &[u64], state: &LearnerState, opts: &TrainOptions) -> crate::Result<()> {
     learner_checkpoint(progress, algo, step, base_seed, counts, state).save(&opts.out_dir.join(CHECKPOINT_FILE))
 }
 
 /// Ends a learner's run: tells the workers, logs where the time went, writes the final files.
 #[allow(clippy::too_many_arguments)]
-fn end_learner(io: &mut impl LearnerIo, progress: Progress, algo: &dyn Algorithm, step: u64, base_seed: u64, counts: &[u64], state: &LearnerState, times: &LearnerTimes, started: Instant, stopped: bool) -> anyhow::Result<TrainSummary> {
+fn end_learner(io: &mut impl LearnerIo, progress: Progress, algo: &dyn Algorithm, step: u64, base_seed: u64, counts: &[u64], state: &LearnerState, times: &LearnerTimes, started: Instant, stopped: bool) -> crate::Result<TrainSummary> {
     if let Err(e) = io.publish(&finished_msg(state.version, step)) {
         io.log(&format!("cannot tell the workers that training is over: {e:#}"));
     }
@@ -498,7 +498,7 @@ fn end_learner(io: &mut impl LearnerIo, progress: Progress, algo: &dyn Algorithm
     progress.finish(ck, step, stopped)
 }
 
-fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, obs_dim: usize, act_dim: usize, io: &mut impl LearnerIo) -> anyhow::Result<TrainSummary> {
+fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, obs_dim: usize, act_dim: usize, io: &mut impl LearnerIo) -> crate::Result<TrainSummary> {
     let Trainer::Ppo(h) = &behavior.trainer else { unreachable!("called for PPO") };
     let n_total = behavior.env_settings.num_envs;
     let Opened { mut progress, resumed, base_seed, episode_counts } = Progress::open(behavior, opts, obs_dim, act_dim, n_total, &EXTRA_COLUMNS)?;
@@ -537,8 +537,8 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
             match times.receive(io) {
                 Recv::Got(b) => {
                     if let Err(e) = validate(&b, obs_dim, act_dim, n_total).and_then(|_| {
-                        anyhow::ensure!(b.steps as usize == steps_per_env && !b.log_probs.is_empty(), "batch from {}: not a PPO rollout of {steps_per_env} steps", b.worker);
-                        anyhow::ensure!(b.log_probs.len() == b.rewards.len() && b.values.len() == b.rewards.len() && b.final_values.len() == b.final_index.len(), "batch from {}: PPO arrays of unequal length", b.worker);
+                        ensure!(b.steps as usize == steps_per_env && !b.log_probs.is_empty(), Distributed, "batch from {}: not a PPO rollout of {steps_per_env} steps", b.worker);
+                        ensure!(b.log_probs.len() == b.rewards.len() && b.values.len() == b.rewards.len() && b.final_values.len() == b.final_index.len(), Distributed, "batch from {}: PPO arrays of unequal length", b.worker);
                         Ok(())
                     }) {
                         io.log(&format!("dropped a batch: {e:#}"));
@@ -656,7 +656,7 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
     end_learner(io, progress, &ppo, step, base_seed, &counts, &state, &times, started, stopped)
 }
 
-fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, obs_dim: usize, act_dim: usize, io: &mut impl LearnerIo) -> anyhow::Result<TrainSummary> {
+fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, obs_dim: usize, act_dim: usize, io: &mut impl LearnerIo) -> crate::Result<TrainSummary> {
     let Trainer::Sac(h) = &behavior.trainer else { unreachable!("called for SAC") };
     let n_total = behavior.env_settings.num_envs;
     let Opened { mut progress, resumed, base_seed, episode_counts } = Progress::open(behavior, opts, obs_dim, act_dim, n_total, &EXTRA_COLUMNS)?;
@@ -669,7 +669,7 @@ fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
     let mut counts = episode_counts.unwrap_or_else(|| vec![0; n_total]);
     let max_steps = behavior.max_steps;
     let mut step = progress.start_step;
-    let publish = |sac: &Sac, step: u64, io: &mut dyn LearnerIo| -> anyhow::Result<u64> {
+    let publish = |sac: &Sac, step: u64, io: &mut dyn LearnerIo| -> crate::Result<u64> {
         let version = sac.updates_done();
         io.publish(&weights_msg(&sac.worker_checkpoint(meta(behavior, opts, obs_dim, act_dim, step)), version, step)?)?;
         Ok(version)

@@ -3,6 +3,8 @@
 //! validation, and [`LoadedPolicy`], a trained checkpoint as a [`sim_core::baselines::Policy`].
 #![warn(missing_docs)]
 
+#[macro_use]
+pub mod error;
 pub mod checkpoint;
 pub mod commands;
 pub mod config;
@@ -18,6 +20,7 @@ pub mod resume;
 pub mod sac;
 pub mod trainer;
 
+pub use error::{Error, Result};
 pub use factory::PolicySpec;
 pub use policy::{load_policy, ActionMode, LoadedPolicy};
 

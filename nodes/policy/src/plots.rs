@@ -2,7 +2,7 @@
 
 use std::path::Path;
 
-use anyhow::{anyhow, Context};
+use crate::error::{Context, Error};
 use plotters::prelude::*;
 
 use crate::trainer::read_csv;
@@ -22,19 +22,19 @@ pub const CURVES: [(&str, &str); 7] = [
 pub type Series = (String, Vec<(f64, f64)>);
 
 /// The (step, value) points of `column` in a progress CSV (rows without a value are skipped).
-pub fn column(path: &Path, name: &str) -> anyhow::Result<Vec<(f64, f64)>> {
+pub fn column(path: &Path, name: &str) -> crate::Result<Vec<(f64, f64)>> {
     let (header, rows) = read_csv(path)?;
-    let c = header.iter().position(|h| h == name).ok_or_else(|| anyhow!("{} has no column `{name}`", path.display()))?;
+    let c = header.iter().position(|h| h == name).ok_or_else(|| Error::Run(format!("{} has no column `{name}`", path.display())))?;
     Ok(rows.iter().filter_map(|r| Some((r.first().copied().flatten()?, r.get(c).copied().flatten()?))).collect())
 }
 
 /// Draws several series on one chart.
-pub fn draw_lines(path: &Path, title: &str, y_label: &str, series: &[Series]) -> anyhow::Result<()> {
+pub fn draw_lines(path: &Path, title: &str, y_label: &str, series: &[Series]) -> crate::Result<()> {
     draw_into(&BitMapBackend::new(path, (900, 560)).into_drawing_area(), title, y_label, series)
         .with_context(|| format!("cannot draw {}", path.display()))
 }
 
-fn draw_into<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, title: &str, y_label: &str, series: &[Series]) -> anyhow::Result<()>
+fn draw_into<DB: DrawingBackend>(area: &DrawingArea<DB, plotters::coord::Shift>, title: &str, y_label: &str, series: &[Series]) -> crate::Result<()>
 where
     DB::ErrorType: 'static,
 {
@@ -47,15 +47,15 @@ fn draw_into_with_x<DB: DrawingBackend>(
     x_label: &str,
     y_label: &str,
     series: &[Series],
-) -> anyhow::Result<()>
+) -> crate::Result<()>
 where
     DB::ErrorType: 'static,
 {
-    area.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    area.fill(&WHITE).map_err(|e| Error::Plot(format!("{e}")))?;
     let pts: Vec<&(f64, f64)> = series.iter().flat_map(|(_, s)| s.iter()).collect();
     if pts.is_empty() {
-        area.titled(&format!("{title} (no data)"), ("sans-serif", 22)).map_err(|e| anyhow!("{e}"))?;
-        area.present().map_err(|e| anyhow!("{e}"))?;
+        area.titled(&format!("{title} (no data)"), ("sans-serif", 22)).map_err(|e| Error::Plot(format!("{e}")))?;
+        area.present().map_err(|e| Error::Plot(format!("{e}")))?;
         return Ok(());
     }
     let (x0, x1) = pts.iter().fold((f64::MAX, f64::MIN), |(a, b), p| (a.min(p.0), b.max(p.0)));
@@ -72,18 +72,18 @@ where
         .x_label_area_size(40)
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, (y0 - pad)..(y1 + pad))
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(|e| Error::Plot(format!("{e}")))?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
         .draw()
-        .map_err(|e| anyhow!("{e}"))?;
+        .map_err(|e| Error::Plot(format!("{e}")))?;
     for (i, (label, s)) in series.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
         chart
             .draw_series(LineSeries::new(s.iter().copied(), color.stroke_width(2)))
-            .map_err(|e| anyhow!("{e}"))?
+            .map_err(|e| Error::Plot(format!("{e}")))?
             .label(label.as_str())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
     }
@@ -93,15 +93,15 @@ where
             .background_style(WHITE.mix(0.8))
             .border_style(BLACK)
             .draw()
-            .map_err(|e| anyhow!("{e}"))?;
+            .map_err(|e| Error::Plot(format!("{e}")))?;
     }
-    area.present().map_err(|e| anyhow!("{e}"))?;
+    area.present().map_err(|e| Error::Plot(format!("{e}")))?;
     Ok(())
 }
 
 /// One PNG per curve of one run, into `dir`.
-pub fn plot_run(csv: &Path, dir: &Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+pub fn plot_run(csv: &Path, dir: &Path) -> crate::Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::file("cannot create", &dir, e))?;
     for (name, label) in CURVES {
         let s = column(csv, name)?;
         draw_lines(&dir.join(format!("{name}.png")), name, label, &[(String::new(), s)])?;
@@ -119,10 +119,10 @@ pub fn plot_run(csv: &Path, dir: &Path) -> anyhow::Result<()> {
 }
 
 /// One PNG per curve overlaying several runs (e.g. learning rates), into `dir`.
-pub fn plot_overlay(runs: &[(String, std::path::PathBuf)], dir: &Path, prefix: &str) -> anyhow::Result<()> {
-    std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
+pub fn plot_overlay(runs: &[(String, std::path::PathBuf)], dir: &Path, prefix: &str) -> crate::Result<()> {
+    std::fs::create_dir_all(dir).map_err(|e| Error::file("cannot create", &dir, e))?;
     for (name, label) in CURVES {
-        let series = runs.iter().map(|(l, p)| Ok((l.clone(), column(p, name)?))).collect::<anyhow::Result<Vec<_>>>()?;
+        let series = runs.iter().map(|(l, p)| Ok((l.clone(), column(p, name)?))).collect::<crate::Result<Vec<_>>>()?;
         draw_lines(&dir.join(format!("{prefix}{name}.png")), &format!("{prefix}{name}"), label, &series)?;
     }
     Ok(())
@@ -130,24 +130,24 @@ pub fn plot_overlay(runs: &[(String, std::path::PathBuf)], dir: &Path, prefix: &
 
 /// The paper's Figures 4-6 style: reward, episode length, entropy, policy loss and value loss of
 /// several runs (PPO vs SAC) in one PNG.
-pub fn plot_comparison(runs: &[(String, std::path::PathBuf)], path: &Path) -> anyhow::Result<()> {
+pub fn plot_comparison(runs: &[(String, std::path::PathBuf)], path: &Path) -> crate::Result<()> {
     let root = BitMapBackend::new(path, (1500, 900)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| anyhow!("{e}"))?;
+    root.fill(&WHITE).map_err(|e| Error::Plot(format!("{e}")))?;
     let panels = root.split_evenly((2, 3));
     let names = ["cumulative_reward", "episode_length", "entropy", "policy_loss", "value_loss", "coverage_150"];
     for (panel, name) in panels.iter().zip(names) {
-        let series = runs.iter().map(|(l, p)| Ok((l.clone(), column(p, name)?))).collect::<anyhow::Result<Vec<_>>>()?;
+        let series = runs.iter().map(|(l, p)| Ok((l.clone(), column(p, name)?))).collect::<crate::Result<Vec<_>>>()?;
         draw_into(panel, name, name, &series)?;
     }
-    root.present().map_err(|e| anyhow!("{e}"))?;
+    root.present().map_err(|e| Error::Plot(format!("{e}")))?;
     Ok(())
 }
 
 /// Wall time (s) and environment steps of a run directory, from its `training.txt` (the sum over the
 /// run's segments; each line reads "N steps (M this run) in S s, ...").
-pub fn run_wall_time(dir: &Path) -> anyhow::Result<(f64, f64)> {
+pub fn run_wall_time(dir: &Path) -> crate::Result<(f64, f64)> {
     let path = dir.join(crate::trainer::TRAINING_LOG_FILE);
-    let text = std::fs::read_to_string(&path).with_context(|| format!("cannot read {}", path.display()))?;
+    let text = std::fs::read_to_string(&path).map_err(|e| Error::file("cannot read", &path, e))?;
     let (mut wall, mut steps) = (0.0, 0.0);
     for line in text.lines() {
         let num_before = |marker: &str| -> Option<f64> {
@@ -159,7 +159,7 @@ pub fn run_wall_time(dir: &Path) -> anyhow::Result<(f64, f64)> {
             wall += s;
         }
     }
-    anyhow::ensure!(wall > 0.0 && steps > 0.0, "{} has no \"N steps (M this run) in S s\" line", path.display());
+    ensure!(wall > 0.0 && steps > 0.0, Run, "{} has no \"N steps (M this run) in S s\" line", path.display());
     Ok((wall, steps))
 }
 
@@ -167,8 +167,8 @@ pub fn run_wall_time(dir: &Path) -> anyhow::Result<(f64, f64)> {
 /// (hours, each run's mean rate from its `training.txt`): `{column}_by_steps.png` and
 /// `{column}_by_wall.png` in `out` for every column given (the paper's Figure 6, at equal steps and at
 /// equal time).
-pub fn plot_runs_by_steps_and_wall(runs: &[(String, std::path::PathBuf)], columns: &[&str], out: &Path) -> anyhow::Result<()> {
-    std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+pub fn plot_runs_by_steps_and_wall(runs: &[(String, std::path::PathBuf)], columns: &[&str], out: &Path) -> crate::Result<()> {
+    std::fs::create_dir_all(out).map_err(|e| Error::file("cannot create", &out, e))?;
     for name in columns {
         let mut by_steps = Vec::new();
         let mut by_wall = Vec::new();

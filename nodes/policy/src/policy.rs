@@ -9,7 +9,7 @@
 
 use std::path::Path;
 
-use anyhow::bail;
+
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -29,18 +29,34 @@ pub enum ActionMode {
     Sample(u64),
 }
 
+/// An action mode that does not parse.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum ActionModeError {
+    /// `sample:SEED` with a seed that is not an unsigned integer.
+    #[error("action mode `{mode}`: seed `{seed}` is not an unsigned integer")]
+    Seed {
+        /// The whole mode.
+        mode: String,
+        /// The seed text.
+        seed: String,
+    },
+    /// Not `mean`, `sample` or `sample:SEED`.
+    #[error("unknown action mode `{0}`, expected `mean`, `sample` or `sample:SEED`")]
+    Unknown(String),
+}
+
 impl std::str::FromStr for ActionMode {
-    type Err = String;
+    type Err = ActionModeError;
 
     /// `mean`, or `sample` (seed 0), or `sample:SEED`.
-    fn from_str(s: &str) -> Result<Self, String> {
+    fn from_str(s: &str) -> Result<Self, ActionModeError> {
         match s.split_once(':') {
             None if s == "mean" => Ok(ActionMode::Mean),
             None if s == "sample" => Ok(ActionMode::Sample(0)),
             Some(("sample", seed)) => {
-                seed.parse().map(ActionMode::Sample).map_err(|_| format!("action mode `{s}`: seed `{seed}` is not an unsigned integer"))
+                seed.parse().map(ActionMode::Sample).map_err(|_| ActionModeError::Seed { mode: s.to_string(), seed: seed.to_string() })
             }
-            _ => Err(format!("unknown action mode `{s}`, expected `mean`, `sample` or `sample:SEED`")),
+            _ => Err(ActionModeError::Unknown(s.to_string())),
         }
     }
 }
@@ -70,20 +86,20 @@ pub struct LoadedPolicy {
 }
 
 /// Loads a checkpoint written by `magscan train`; errors are one line naming the file and problem.
-pub fn load_policy(path: impl AsRef<Path>) -> anyhow::Result<LoadedPolicy> {
+pub fn load_policy(path: impl AsRef<Path>) -> crate::Result<LoadedPolicy> {
     let path = path.as_ref();
     let ck = Checkpoint::load(path)?;
-    LoadedPolicy::from_checkpoint(&ck).map_err(|e| anyhow::anyhow!("checkpoint {}: {e:#}", path.display()))
+    LoadedPolicy::from_checkpoint(&ck).map_err(|e| e.context(format!("checkpoint {}", path.display())))
 }
 
 impl LoadedPolicy {
     /// The actor of an in-memory checkpoint.
-    pub fn from_checkpoint(ck: &Checkpoint) -> anyhow::Result<Self> {
+    pub fn from_checkpoint(ck: &Checkpoint) -> crate::Result<Self> {
         let m = &ck.meta;
         let outputs = match m.algo.as_str() {
             "ppo" => m.action_dim,
             "sac" => 2 * m.action_dim,
-            other => bail!("unknown algorithm `{other}`"),
+            other => fail!(Checkpoint, "unknown algorithm `{other}`"),
         };
         let actor = ck.get_layers("actor", m.obs_dim, outputs)?;
         let ppo_log_std = if m.algo == "ppo" { ck.get("actor.log_std", &[m.action_dim])? } else { Vec::new() };
@@ -141,9 +157,9 @@ impl LoadedPolicy {
     }
 
     /// Fails with one line when the policy does not fit an environment's dimensions.
-    pub fn check_dims(&self, obs_dim: usize, action_dim: usize) -> anyhow::Result<()> {
+    pub fn check_dims(&self, obs_dim: usize, action_dim: usize) -> crate::Result<()> {
         if self.meta.obs_dim != obs_dim || self.meta.action_dim != action_dim {
-            bail!(
+            fail!(Checkpoint, 
                 "policy expects {} observations and {} actions, the environment has {obs_dim} and {action_dim}",
                 self.meta.obs_dim,
                 self.meta.action_dim

@@ -29,6 +29,7 @@ use serde::{Deserialize, Serialize};
 use sim_core::env::BatchedStep;
 
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
+use crate::error::Error;
 use crate::config::{Behavior, Schedule, Trainer};
 use crate::networks::{self, clip_grad_norm, gaussian_log_prob, plain_device, scalar, tensor2, to_vec, Mlp, RunningNorm};
 use crate::resume;
@@ -107,18 +108,18 @@ pub const ADAM_EPSILON: f32 = 1e-8;
 
 impl PpoHyperparameters {
     /// Checks ranges; the message names the key.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> crate::Result<()> {
         if self.batch_size == 0 || self.buffer_size < self.batch_size {
-            return Err(format!("batch_size ({}) must be positive and at most buffer_size ({})", self.batch_size, self.buffer_size));
+            fail!(Config, "batch_size ({}) must be positive and at most buffer_size ({})", self.batch_size, self.buffer_size);
         }
         if self.num_epoch == 0 {
-            return Err("num_epoch must be positive".into());
+            fail!(Config, "num_epoch must be positive");
         }
         if !(self.learning_rate > 0.0) || !(self.epsilon > 0.0) || !(0.0..=1.0).contains(&self.lambd) {
-            return Err("learning_rate and epsilon must be positive, lambd in [0, 1]".into());
+            fail!(Config, "learning_rate and epsilon must be positive, lambd in [0, 1]");
         }
         if self.shared_critic {
-            return Err("shared_critic: true is not supported".into());
+            fail!(Config, "shared_critic: true is not supported");
         }
         Ok(())
     }
@@ -167,7 +168,7 @@ pub struct PpoNets {
 
 impl PpoNets {
     /// The networks stored in a checkpoint, on the training device.
-    fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior) -> anyhow::Result<PpoNets> {
+    fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior) -> crate::Result<PpoNets> {
         let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
         let device = networks::train_device();
         let act = behavior.network_settings.activation;
@@ -305,7 +306,7 @@ impl Ppo {
     /// Restores the networks and normalisation from a checkpoint and, when it carries a training state
     /// ([`crate::resume`]), the Adam moments, the RNG and the partial rollout, so training continues
     /// exactly; an older checkpoint without one starts with a fresh optimizer.
-    pub fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior, h: &PpoHyperparameters, n_envs: usize, seed: u64) -> anyhow::Result<Self> {
+    pub fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior, h: &PpoHyperparameters, n_envs: usize, seed: u64) -> crate::Result<Self> {
         let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
         let nets = PpoNets::from_checkpoint(ck, behavior)?;
         let Some(state) = resume::get_part::<PpoState>(ck, true)? else {
@@ -315,12 +316,12 @@ impl Ppo {
         let mut ppo = Self::with_nets(behavior, h, nets, ck.norm.clone(), o, a, n_envs, seed);
         ppo.optim = resume::get_optimizer(ck, "adam", ppo.optim)?;
         ppo.rng = state.rng.restore()?;
-        anyhow::ensure!(state.rollout_lens.len() == n_envs, "training state has {} environments' rollouts, the run {n_envs}", state.rollout_lens.len());
+        ensure!(state.rollout_lens.len() == n_envs, TrainingState, "training state has {} environments' rollouts, the run {n_envs}", state.rollout_lens.len());
         for (i, &n) in state.rollout_lens.iter().enumerate() {
             let (_, obs) = resume::get_array(ck, &format!("rollout{i}.obs"), o)?;
             let (_, actions) = resume::get_array(ck, &format!("rollout{i}.action"), a)?;
             let (_, scalars) = resume::get_array(ck, &format!("rollout{i}.scalars"), ROLLOUT_SCALARS)?;
-            anyhow::ensure!(obs.len() == n * o && actions.len() == n * a && scalars.len() == n * ROLLOUT_SCALARS, "training state rollout {i} is inconsistent");
+            ensure!(obs.len() == n * o && actions.len() == n * a && scalars.len() == n * ROLLOUT_SCALARS, TrainingState, "training state rollout {i} is inconsistent");
             ppo.rollout[i] = (0..n)
                 .map(|t| {
                     let c = &scalars[t * ROLLOUT_SCALARS..(t + 1) * ROLLOUT_SCALARS];
@@ -479,10 +480,10 @@ impl Ppo {
     }
 
     /// A rollout worker's PPO (acting only) for `n_total` environments, from [`Ppo::worker_checkpoint`].
-    pub fn for_worker(ck: &Checkpoint, behavior: &Behavior, h: &PpoHyperparameters, n_total: usize) -> anyhow::Result<Self> {
+    pub fn for_worker(ck: &Checkpoint, behavior: &Behavior, h: &PpoHyperparameters, n_total: usize) -> crate::Result<Self> {
         let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
         let nets = PpoNets::from_checkpoint(ck, behavior)?;
-        let state = resume::get_part::<PpoState>(ck, true)?.ok_or_else(|| anyhow::anyhow!("policy weights lack the sampling RNG"))?;
+        let state = resume::get_part::<PpoState>(ck, true)?.ok_or_else(|| Error::Checkpoint(format!("policy weights lack the sampling RNG")))?;
         let mut ppo = Self::with_nets(behavior, h, nets, ck.norm.clone(), o, a, n_total, behavior.env_settings.seed);
         ppo.rng = state.rng.restore()?;
         Ok(ppo)

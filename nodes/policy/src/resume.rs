@@ -16,7 +16,7 @@
 //! Floats in the JSON part are stored as their bit patterns (`f64::to_bits`), so nothing depends on
 //! decimal round trips.
 
-use anyhow::{anyhow, Context};
+use crate::error::{Context, Error};
 use burn::module::{Module, ModuleVisitor, Param, ParamId};
 use burn::optim::ModuleOptimizer;
 use burn::tensor::{Bytes, Tensor};
@@ -43,12 +43,12 @@ impl RngState {
     }
 
     /// A generator at exactly this position.
-    pub fn restore(&self) -> anyhow::Result<ChaCha8Rng> {
+    pub fn restore(&self) -> crate::Result<ChaCha8Rng> {
         use rand::SeedableRng;
-        let seed: [u8; 32] = self.seed.as_slice().try_into().map_err(|_| anyhow!("RNG seed has {} bytes, expected 32", self.seed.len()))?;
+        let seed: [u8; 32] = self.seed.as_slice().try_into().map_err(|_| Error::TrainingState(format!("RNG seed has {} bytes, expected 32", self.seed.len())))?;
         let mut rng = ChaCha8Rng::from_seed(seed);
         rng.set_stream(self.stream);
-        rng.set_word_pos(self.word_pos.parse().map_err(|_| anyhow!("RNG word position `{}` is not a number", self.word_pos))?);
+        rng.set_word_pos(self.word_pos.parse().map_err(|_| Error::TrainingState(format!("RNG word position `{}` is not a number", self.word_pos)))?);
         Ok(rng)
     }
 }
@@ -68,7 +68,7 @@ pub fn param_ids<M: Module>(module: &M) -> Vec<u64> {
 
 /// Gives a module's parameters the ids `ids` (in visiting order), keeping values and grad flags, so an
 /// optimizer record saved for the original module applies to this one.
-pub fn with_param_ids<M: Module>(module: M, ids: &[u64]) -> anyhow::Result<M> {
+pub fn with_param_ids<M: Module>(module: M, ids: &[u64]) -> crate::Result<M> {
     use burn::module::ModuleMapper;
     struct SetIds<'a> {
         ids: &'a [u64],
@@ -84,7 +84,7 @@ pub fn with_param_ids<M: Module>(module: M, ids: &[u64]) -> anyhow::Result<M> {
         }
     }
     let count = param_ids(&module).len();
-    anyhow::ensure!(count == ids.len(), "training state has {} parameter ids, the network {count}", ids.len());
+    ensure!(count == ids.len(), TrainingState, "training state has {} parameter ids, the network {count}", ids.len());
     let mut mapper = SetIds { ids, next: 0 };
     Ok(module.map(&mut mapper))
 }
@@ -96,9 +96,9 @@ pub fn put_optimizer(ck: &mut Checkpoint, name: &str, optim: &ModuleOptimizer) {
 }
 
 /// Restores blob `name` into a fresh optimizer.
-pub fn get_optimizer(ck: &Checkpoint, name: &str, fresh: ModuleOptimizer) -> anyhow::Result<ModuleOptimizer> {
-    let bytes = ck.blobs.get(name).ok_or_else(|| anyhow!("training state lacks `{name}`"))?;
-    fresh.from_bytes(Bytes::from_bytes_vec(bytes.clone())).map_err(|e| anyhow!("training state `{name}`: {e:?}"))
+pub fn get_optimizer(ck: &Checkpoint, name: &str, fresh: ModuleOptimizer) -> crate::Result<ModuleOptimizer> {
+    let bytes = ck.blobs.get(name).ok_or_else(|| Error::TrainingState(format!("training state lacks `{name}`")))?;
+    fresh.from_bytes(Bytes::from_bytes_vec(bytes.clone())).map_err(|e| Error::TrainingState(format!("training state `{name}`: {e:?}")))
 }
 
 /// Stores an f32 array of the training state (tensor `state.{name}`, shape `[rows, cols]`).
@@ -108,15 +108,15 @@ pub fn put_array(ck: &mut Checkpoint, name: &str, rows: usize, cols: usize, valu
 }
 
 /// An f32 array of the training state with `cols` columns; returns (rows, values).
-pub fn get_array(ck: &Checkpoint, name: &str, cols: usize) -> anyhow::Result<(usize, Vec<f32>)> {
+pub fn get_array(ck: &Checkpoint, name: &str, cols: usize) -> crate::Result<(usize, Vec<f32>)> {
     let key = format!("{STATE_PREFIX}{name}");
-    let (shape, v) = ck.tensors.get(&key).ok_or_else(|| anyhow!("training state lacks `{name}`"))?;
-    anyhow::ensure!(shape.len() == 2 && shape[1] == cols, "training state `{name}` has shape {shape:?}, expected [_, {cols}]");
+    let (shape, v) = ck.tensors.get(&key).ok_or_else(|| Error::TrainingState(format!("training state lacks `{name}`")))?;
+    ensure!(shape.len() == 2 && shape[1] == cols, TrainingState, "training state `{name}` has shape {shape:?}, expected [_, {cols}]");
     Ok((shape[0], v.clone()))
 }
 
 /// The JSON part of the training state, parsed (`None` for checkpoints written before exact resume).
-pub fn state_of<T: for<'de> Deserialize<'de>>(ck: &Checkpoint) -> anyhow::Result<Option<T>> {
+pub fn state_of<T: for<'de> Deserialize<'de>>(ck: &Checkpoint) -> crate::Result<Option<T>> {
     ck.state.as_deref().map(|s| serde_json::from_str(s).context("training state is not valid")).transpose()
 }
 
@@ -140,7 +140,7 @@ pub fn set_distributed(ck: &mut Checkpoint, value: serde_json::Value) {
 }
 
 /// The distributed learner's part of the training state (`None` when absent).
-pub fn get_distributed<T: for<'de> Deserialize<'de>>(ck: &Checkpoint) -> anyhow::Result<Option<T>> {
+pub fn get_distributed<T: for<'de> Deserialize<'de>>(ck: &Checkpoint) -> crate::Result<Option<T>> {
     let Some(doc) = state_of::<StateDoc>(ck)? else { return Ok(None) };
     if doc.distributed.is_null() {
         return Ok(None);
@@ -160,7 +160,7 @@ pub fn set_part(ck: &mut Checkpoint, learner: bool, value: serde_json::Value) {
 }
 
 /// One part of the checkpoint's training state (`None` when the checkpoint has none).
-pub fn get_part<T: for<'de> Deserialize<'de>>(ck: &Checkpoint, learner: bool) -> anyhow::Result<Option<T>> {
+pub fn get_part<T: for<'de> Deserialize<'de>>(ck: &Checkpoint, learner: bool) -> crate::Result<Option<T>> {
     let Some(doc) = state_of::<StateDoc>(ck)? else { return Ok(None) };
     let v = if learner { doc.learner } else { doc.trainer };
     if v.is_null() {

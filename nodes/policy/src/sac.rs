@@ -93,21 +93,21 @@ pub const LOG_STD_MAX: f64 = 2.0;
 
 impl SacHyperparameters {
     /// Checks ranges; the message names the key.
-    pub fn validate(&self) -> Result<(), String> {
+    pub fn validate(&self) -> crate::Result<()> {
         if self.batch_size == 0 || self.buffer_size < self.batch_size {
-            return Err(format!("batch_size ({}) must be positive and at most buffer_size ({})", self.batch_size, self.buffer_size));
+            fail!(Config, "batch_size ({}) must be positive and at most buffer_size ({})", self.batch_size, self.buffer_size);
         }
         if !(self.tau > 0.0 && self.tau <= 1.0) {
-            return Err(format!("tau ({}) must be in (0, 1]", self.tau));
+            fail!(Config, "tau ({}) must be in (0, 1]", self.tau);
         }
         if !(self.steps_per_update > 0.0) {
-            return Err("steps_per_update must be positive".into());
+            fail!(Config, "steps_per_update must be positive");
         }
         if !(self.learning_rate > 0.0) || !(self.init_entcoef > 0.0) {
-            return Err("learning_rate and init_entcoef must be positive".into());
+            fail!(Config, "learning_rate and init_entcoef must be positive");
         }
         if self.target_entropy.is_some_and(|t| !t.is_finite()) {
-            return Err("target_entropy must be a finite number of nats".into());
+            fail!(Config, "target_entropy must be a finite number of nats");
         }
         Ok(())
     }
@@ -280,13 +280,13 @@ impl Sac {
     /// training state ([`crate::resume`]), everything else: Adam moments, the RNG, the update counters and
     /// the replay buffer, so training continues exactly as if it had never stopped. An older checkpoint
     /// without one starts with fresh optimizers and an empty buffer (`buffer_init_steps` applies again).
-    pub fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior, h: &SacHyperparameters, seed: u64) -> anyhow::Result<Self> {
+    pub fn from_checkpoint(ck: &Checkpoint, behavior: &Behavior, h: &SacHyperparameters, seed: u64) -> crate::Result<Self> {
         let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
         let d = networks::train_device();
         let p = plain_device();
         let act = behavior.network_settings.activation;
         let actor = Mlp::import(&ck.get_layers("actor", o, 2 * a)?, act, &d);
-        let twin = |prefix: &str, dev| -> anyhow::Result<TwinQ> {
+        let twin = |prefix: &str, dev| -> crate::Result<TwinQ> {
             Ok(TwinQ {
                 q1: Mlp::import(&ck.get_layers(&format!("{prefix}1"), o + a, 1)?, act, dev),
                 q2: Mlp::import(&ck.get_layers(&format!("{prefix}2"), o + a, 1)?, act, dev),
@@ -310,11 +310,11 @@ impl Sac {
         sac.updates_done = state.updates_done;
         sac.start_step = state.start_step;
         let r = &mut sac.replay;
-        anyhow::ensure!(state.replay_len <= r.cap, "training state holds {} transitions, buffer_size is {}", state.replay_len, r.cap);
+        ensure!(state.replay_len <= r.cap, TrainingState, "training state holds {} transitions, buffer_size is {}", state.replay_len, r.cap);
         let n = state.replay_len;
-        let fill = |name: &str, cols: usize, dst: &mut Vec<f32>| -> anyhow::Result<()> {
+        let fill = |name: &str, cols: usize, dst: &mut Vec<f32>| -> crate::Result<()> {
             let (rows, v) = resume::get_array(ck, name, cols)?;
-            anyhow::ensure!(rows == n, "training state `{name}` has {rows} rows, expected {n}");
+            ensure!(rows == n, TrainingState, "training state `{name}` has {rows} rows, expected {n}");
             dst[..n * cols].copy_from_slice(&v);
             Ok(())
         };
@@ -563,7 +563,7 @@ pub struct SacExplorer {
 
 impl SacExplorer {
     /// An explorer acting with the weights `ck` ([`Sac::worker_checkpoint`]) and noise from `seed`.
-    pub fn new(ck: &Checkpoint, seed: u64) -> anyhow::Result<Self> {
+    pub fn new(ck: &Checkpoint, seed: u64) -> crate::Result<Self> {
         let mut e = SacExplorer {
             actor: Mlp { layers: Vec::new(), activation: Activation::Relu },
             norm: ck.norm.clone(),
@@ -576,12 +576,12 @@ impl SacExplorer {
     }
 
     /// Acts with newer weights from now on (the RNG goes on).
-    pub fn set_weights(&mut self, ck: &Checkpoint) -> anyhow::Result<()> {
+    pub fn set_weights(&mut self, ck: &Checkpoint) -> crate::Result<()> {
         let (o, a) = (ck.meta.obs_dim, ck.meta.action_dim);
         self.actor = Mlp::import(&ck.get_layers("actor", o, 2 * a)?, ck.activation(), &plain_device());
         self.norm = ck.norm.clone();
         self.act_dim = a;
-        let state = resume::get_part::<ExplorerState>(ck, true)?.ok_or_else(|| anyhow::anyhow!("policy weights lack the exploration state"))?;
+        let state = resume::get_part::<ExplorerState>(ck, true)?.ok_or_else(|| Error::Checkpoint(format!("policy weights lack the exploration state")))?;
         self.random_until = state.random_until;
         Ok(())
     }

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use anyhow::{bail, Context};
+use crate::error::Error;
 use indicatif::{ProgressBar, ProgressStyle};
 use sim_core::env::{Environment, VecEnv};
 use sim_core::episode::ReportCoverage;
@@ -163,8 +163,8 @@ impl Window {
 
 /// Keeps the header and the rows up to `step` of a progress CSV (a resumed run writes the later rows
 /// again, identically), rewriting it atomically.
-fn truncate_csv_after(path: &Path, step: u64) -> anyhow::Result<()> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+fn truncate_csv_after(path: &Path, step: u64) -> crate::Result<()> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::file("cannot read", &path, e))?;
     let mut kept = String::new();
     for (i, line) in text.lines().enumerate() {
         let row_step = line.split(',').next().and_then(|c| c.trim().parse::<u64>().ok());
@@ -194,14 +194,14 @@ pub fn build_algorithm(
     act_dim: usize,
     n_envs: usize,
     resume: Option<&Checkpoint>,
-) -> anyhow::Result<Box<dyn Algorithm>> {
+) -> crate::Result<Box<dyn Algorithm>> {
     let seed = behavior.env_settings.seed;
     if let Some(ck) = resume {
         if ck.meta.algo != behavior.trainer.name() {
-            bail!("checkpoint was trained with {}, the config asks for {}", ck.meta.algo, behavior.trainer.name());
+            fail!(Checkpoint, "checkpoint was trained with {}, the config asks for {}", ck.meta.algo, behavior.trainer.name());
         }
         if ck.meta.obs_dim != obs_dim || ck.meta.action_dim != act_dim {
-            bail!(
+            fail!(Checkpoint, 
                 "checkpoint has {} observations and {} actions, the environment {obs_dim} and {act_dim}",
                 ck.meta.obs_dim,
                 ck.meta.action_dim
@@ -217,7 +217,7 @@ pub fn build_algorithm(
 }
 
 /// Trains `behavior` on `envs` (as many as `env_settings.num_envs`); see the module docs.
-pub fn train<E: Environment + 'static>(envs: Vec<E>, behavior: &Behavior, opts: &TrainOptions) -> anyhow::Result<TrainSummary> {
+pub fn train<E: Environment + 'static>(envs: Vec<E>, behavior: &Behavior, opts: &TrainOptions) -> crate::Result<TrainSummary> {
     on_compute_thread(move || train_on_this_thread(envs, behavior, opts))
 }
 
@@ -261,13 +261,13 @@ pub struct Opened {
 impl Progress {
     /// Opens (or, with `opts.resume`, continues) the run in `opts.out_dir` for `n_envs` environments;
     /// `extra_columns` follow the fixed CSV columns (the distributed learner's worker counts).
-    pub fn open(behavior: &Behavior, opts: &TrainOptions, obs_dim: usize, act_dim: usize, n_envs: usize, extra_columns: &[&str]) -> anyhow::Result<Opened> {
+    pub fn open(behavior: &Behavior, opts: &TrainOptions, obs_dim: usize, act_dim: usize, n_envs: usize, extra_columns: &[&str]) -> crate::Result<Opened> {
         let out = &opts.out_dir;
         let csv_path = out.join(CSV_FILE);
         if opts.resume.is_none() && csv_path.exists() {
-            bail!("{} already holds a run; choose another --out or pass --resume", out.display());
+            fail!(Run, "{} already holds a run; choose another --out or pass --resume", out.display());
         }
-        std::fs::create_dir_all(out).with_context(|| format!("cannot create {}", out.display()))?;
+        std::fs::create_dir_all(out).map_err(|e| Error::file("cannot create", &out, e))?;
         let resumed = match &opts.resume {
             Some(p) => Some(Checkpoint::load(p)?),
             None => None,
@@ -289,7 +289,7 @@ impl Progress {
             .create(true)
             .append(true)
             .open(&csv_path)
-            .with_context(|| format!("cannot write {}", csv_path.display()))?;
+            .map_err(|e| Error::file("cannot write", &csv_path, e))?;
         if !append {
             let header: Vec<&str> = CSV_COLUMNS.iter().copied().chain(extra_columns.iter().copied()).collect();
             writeln!(csv, "{}", header.join(","))?;
@@ -322,7 +322,7 @@ impl Progress {
         };
         let mut episode_counts = None;
         if let (Some(st), Some(ck)) = (&saved, &resumed) {
-            anyhow::ensure!(st.ep_len.len() == n_envs && st.ep_return.len() == n_envs && st.ep_cov.len() == n_envs, "training state is for another num_envs");
+            ensure!(st.ep_len.len() == n_envs && st.ep_return.len() == n_envs && st.ep_cov.len() == n_envs, TrainingState, "training state is for another num_envs");
             for i in 0..n_envs {
                 let (rows, flat) = resume::get_array(ck, &format!("env{i}.actions"), act_dim)?;
                 progress.ep_actions[i] = flat.chunks(act_dim.max(1)).take(rows).map(<[f32]>::to_vec).collect();
@@ -383,7 +383,7 @@ impl Progress {
 
     /// Writes a CSV row when `step` reached the next summary (or the budget), with `learning_rate`
     /// and the values of the extra columns.
-    pub fn summarise_if_due(&mut self, step: u64, learning_rate: f64, extra: &[String]) -> anyhow::Result<()> {
+    pub fn summarise_if_due(&mut self, step: u64, learning_rate: f64, extra: &[String]) -> crate::Result<()> {
         if step < self.next_summary && step < self.behavior.max_steps {
             return Ok(());
         }
@@ -478,7 +478,7 @@ impl Progress {
 
     /// Ends the run: the final checkpoint, the policy (unless interrupted), the curves and a line in
     /// `training.txt`.
-    pub fn finish(self, ck: Checkpoint, step: u64, interrupted: bool) -> anyhow::Result<TrainSummary> {
+    pub fn finish(self, ck: Checkpoint, step: u64, interrupted: bool) -> crate::Result<TrainSummary> {
         self.bar.finish_and_clear();
         let out = &self.opts.out_dir;
         let wall_s = self.started.elapsed().as_secs_f64();
@@ -505,7 +505,7 @@ impl Progress {
             .create(true)
             .append(true)
             .open(&log_path)
-            .with_context(|| format!("cannot write {}", log_path.display()))?;
+            .map_err(|e| Error::file("cannot write", &log_path, e))?;
         writeln!(log, "{}\n{}", summary.line(), crate::cpu::describe())?;
         Ok(summary)
     }
@@ -517,9 +517,9 @@ pub fn interrupted() -> bool {
     INTERRUPTED.load(Ordering::SeqCst)
 }
 
-fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behavior, opts: &TrainOptions) -> anyhow::Result<TrainSummary> {
+fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behavior, opts: &TrainOptions) -> crate::Result<TrainSummary> {
     if envs.len() != behavior.env_settings.num_envs || envs.is_empty() {
-        bail!("{} environments given, the config asks for env_settings.num_envs = {}", envs.len(), behavior.env_settings.num_envs);
+        fail!(Config, "{} environments given, the config asks for env_settings.num_envs = {}", envs.len(), behavior.env_settings.num_envs);
     }
     let n_envs = behavior.env_settings.num_envs;
     let (obs_dim, act_dim) = (envs[0].obs_dim(), envs[0].action_dim());
@@ -528,10 +528,10 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
     let mut algo = build_algorithm(behavior, obs_dim, act_dim, n_envs, resumed.as_ref())?;
     let mut obs = match episode_counts {
         Some(counts) => {
-            venv.set_episode_counts(counts).map_err(|e| anyhow::anyhow!("training state: {e}"))?;
+            venv.set_episode_counts(counts).map_err(|e| Error::TrainingState(format!("training state: {e}")))?;
             let mut obs = venv.reset_all();
             for (i, o) in obs.iter_mut().enumerate() {
-                if let Some(last) = venv.replay(i, progress.episode_actions(i)).map_err(|e| anyhow::anyhow!("training state: {e}"))? {
+                if let Some(last) = venv.replay(i, progress.episode_actions(i)).map_err(|e| Error::TrainingState(format!("training state: {e}")))? {
                     *o = last;
                 }
             }
@@ -594,8 +594,8 @@ pub fn evaluate<E: Environment>(env: &mut E, policy: &mut dyn sim_core::baseline
 }
 
 /// Reads a progress CSV into (header, rows of optional values).
-pub fn read_csv(path: &Path) -> anyhow::Result<(Vec<String>, Vec<Vec<Option<f64>>>)> {
-    let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
+pub fn read_csv(path: &Path) -> crate::Result<(Vec<String>, Vec<Vec<Option<f64>>>)> {
+    let text = std::fs::read_to_string(path).map_err(|e| Error::file("cannot read", &path, e))?;
     let mut lines = text.lines();
     let header: Vec<String> = lines.next().unwrap_or_default().split(',').map(str::to_string).collect();
     let rows = lines

@@ -45,7 +45,7 @@ impl WorkerIo for ChannelWorker {
         Recv::Got(guard.1.clone().expect("a sequence number comes with weights"))
     }
 
-    fn publish(&mut self, batch: &RolloutBatch) -> anyhow::Result<()> {
+    fn publish(&mut self, batch: &RolloutBatch) -> magscan_policy::Result<()> {
         self.sent += 1;
         let _ = self.tx.send(batch.clone()); // the learner may be gone at the end
         Ok(())
@@ -66,7 +66,7 @@ impl LearnerIo for ChannelLearner {
         }
     }
 
-    fn publish(&mut self, weights: &PolicyWeights) -> anyhow::Result<()> {
+    fn publish(&mut self, weights: &PolicyWeights) -> magscan_policy::Result<()> {
         let mut g = self.bus.latest.lock().unwrap();
         *g = (g.0 + 1, Some(weights.clone()));
         self.bus.changed.notify_all();

@@ -316,7 +316,7 @@ fn sampled_actions_follow_the_policy_distribution_and_replay_per_episode() {
     assert_eq!("sample".parse::<ActionMode>(), Ok(ActionMode::Sample(0)));
     assert_eq!("sample:42".parse::<ActionMode>(), Ok(ActionMode::Sample(42)));
     for bad in ["sample:-1", "noisy", "mean:3"] {
-        let e = bad.parse::<ActionMode>().unwrap_err();
+        let e = bad.parse::<ActionMode>().unwrap_err().to_string();
         assert!(e.contains(bad) && !e.contains('\n'), "{e}");
     }
 
@@ -363,7 +363,7 @@ fn sac_target_entropy_defaults_to_minus_the_action_dimension_and_is_checked() {
     // Checkpoints of configs without the key keep their bytes: the key is not written.
     assert!(!serde_json::to_string(&without).unwrap().contains("target_entropy"));
     let bad = magscan_policy::sac::SacHyperparameters { target_entropy: Some(f64::NAN), ..Default::default() };
-    assert!(bad.validate().unwrap_err().contains("target_entropy"));
+    assert!(bad.validate().unwrap_err().to_string().contains("target_entropy"));
 }
 
 #[test]

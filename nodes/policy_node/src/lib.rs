@@ -90,17 +90,34 @@ pub fn run(mut core: PolicyCore, io: &mut impl PolicyIo) -> u64 {
     core.commands
 }
 
+/// Why a policy or observer could not be made (one line).
+#[derive(Debug, thiserror::Error)]
+pub enum PolicyNodeError {
+    /// The action mode does not parse.
+    #[error(transparent)]
+    ActionMode(#[from] magscan_policy::policy::ActionModeError),
+    /// An observation set or stomach name does not parse.
+    #[error(transparent)]
+    Parse(#[from] sim_core::error::ParseError),
+    /// The policy spec or checkpoint was refused (the whole context chain, on one line).
+    #[error(transparent)]
+    Policy(#[from] magscan_policy::Error),
+    /// The stomach could not be built.
+    #[error("world: stomach: {0}")]
+    Stomach(sim_core::mesh::MeshError),
+}
+
 /// The policy named by `spec` acting in `action_mode` (`mean`, `sample`, `sample:SEED`), and the
 /// name of its observation set (a checkpoint's own; `obs_set` for the scripted ones): the project's one
 /// factory (`magscan_policy::PolicySpec`) on the stomach of `world` (the lawnmower sweeps its footprint).
-pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldConfig) -> Result<(Box<dyn Policy>, String), String> {
+pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldConfig) -> Result<(Box<dyn Policy>, String), PolicyNodeError> {
     let mode: ActionMode = action_mode.parse()?;
-    let spec = PolicySpec::parse(spec, mode).map_err(|e| format!("{e:#}"))?;
-    let observation = spec.observation(obs_set.parse()?).map_err(|e| format!("{e:#}"))?;
+    let spec = PolicySpec::parse(spec, mode)?;
+    let observation = spec.observation(obs_set.parse()?)?;
     // Only the stomach's mesh: no physics world is needed for the footprint.
     let source: sim_core::stomach::StomachSource = world.stomach.parse()?;
-    let stomach = sim_core::stomach::build(&source, world.stomach_scale).map_err(|e| format!("world: stomach: {e}"))?;
-    let policy = spec.build(observation, mode, &stomach, world.actuator.max_speed_mps).map_err(|e| format!("{e:#}"))?;
+    let stomach = sim_core::stomach::build(&source, world.stomach_scale).map_err(PolicyNodeError::Stomach)?;
+    let policy = spec.build(observation, mode, &stomach, world.actuator.max_speed_mps)?;
     Ok((policy, observation.name().to_string()))
 }
 
@@ -109,7 +126,7 @@ pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldCo
 /// from the subscriptions, with the body-frame velocity taken as transmitted (bit-identical to the
 /// environment's `body_velocity`), the episode time from `/episode`'s start, the coverage from
 /// `/coverage`'s counts and the map from `/coverage/regions`.
-pub fn observer(obs_set: &str, steps: u64) -> Result<(ObserveFn, bool), String> {
+pub fn observer(obs_set: &str, steps: u64) -> Result<(ObserveFn, bool), PolicyNodeError> {
     let set: ObsSet = obs_set.parse()?;
     let episode_s = steps as f64 * CONTROL_DT;
     let f: ObserveFn = Box::new(move |i: &StepInputs| {
@@ -144,13 +161,13 @@ mod tests {
     #[test]
     fn missing_or_corrupt_checkpoints_are_one_line_errors() {
         let w = WorldConfig::default();
-        let e = make_policy("/nonexistent/policy.safetensors", "paper", "mean", &w).err().unwrap();
+        let e = make_policy("/nonexistent/policy.safetensors", "paper", "mean", &w).err().unwrap().to_string();
         assert!(e.contains("/nonexistent/policy.safetensors") && !e.contains('\n'), "{e}");
         let dir = std::env::temp_dir().join(format!("magscan_policy_node_{}", std::process::id()));
         std::fs::create_dir_all(&dir).unwrap();
         let bad = dir.join("bad.safetensors");
         std::fs::write(&bad, b"not a checkpoint").unwrap();
-        let e = make_policy(bad.to_str().unwrap(), "paper", "mean", &w).err().unwrap();
+        let e = make_policy(bad.to_str().unwrap(), "paper", "mean", &w).err().unwrap().to_string();
         assert!(e.contains("bad.safetensors") && !e.contains('\n'), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
         assert!(make_policy("constant:1", "paper", "mean", &w).is_err());
@@ -165,10 +182,10 @@ mod tests {
     fn action_modes_are_parsed_and_refused_for_scripted_policies() {
         let w = WorldConfig::default();
         for bad in ["sample:x", "median", "sample:-1"] {
-            let e = make_policy(&shipped("ppo"), "paper", bad, &w).err().unwrap();
+            let e = make_policy(&shipped("ppo"), "paper", bad, &w).err().unwrap().to_string();
             assert!(e.contains(bad) && !e.contains('\n'), "{e}");
         }
-        let e = make_policy("lawnmower", "paper", "sample:3", &w).err().unwrap();
+        let e = make_policy("lawnmower", "paper", "sample:3", &w).err().unwrap().to_string();
         assert!(e.contains("lawnmower") && e.contains("checkpoints"), "{e}");
         assert!(make_policy("lawnmower", "paper", "mean", &w).is_ok());
         // A sampling policy: reseeded per episode, so the same episode seed gives the same actions.

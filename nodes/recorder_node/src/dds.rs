@@ -16,7 +16,7 @@ use magscan_ros::{params, RosNode, TypeName, Waiter};
 use ros2_client::log::LogLevel;
 use ros2_client::{Publisher, QosProfile, Subscription};
 
-use magscan_bag::play::{PlayStats, Publish, Replay};
+use magscan_bag::play::{PlayError, PlayStats, Publish, Replay};
 use magscan_bag::qos::{design_qos_in, Durability, Reliability};
 use magscan_bag::raw::{ros_topic_from_dds, ros_type_from_dds, split_type_name, RawCdr};
 use magscan_bag::record::{check_config, design_topics, default_bag_name, wall_ns, RecordStats, Recorder, RecorderConfig, TopicFilter};
@@ -47,7 +47,7 @@ fn static_type_name(type_name: &str) -> Option<TypeName> {
 
 /// The node's `main`: parse `--ros-args`, record until Ctrl-C / SIGTERM, close the bag.
 pub fn main(argv: Vec<String>) -> Result<(), String> {
-    let (summary, stats, close_time) = run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal())?;
+    let (summary, stats, close_time) = run_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal())?;
     eprintln!(
         "[INFO] [{NODE_NAME}]: closed {} in {:.3} s: {} messages on {} topics, {} bytes{}",
         summary.dir.display(),
@@ -63,17 +63,17 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
 /// Record on network `net` until `stop` is set; returns the bag summary, the counters and the
 /// time it took to close the bag.
 pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<(BagSummary, RecordStats, Duration), String> {
-    let s = magscan_ros::startup_with(NODE_NAME, argv, RecorderConfig::default(), net)?;
-    check_config(&s.config)?;
+    let s = magscan_ros::startup_with(NODE_NAME, argv, RecorderConfig::default(), net).map_err(|e| e.to_string())?;
+    check_config(&s.config).map_err(|e| e.to_string())?;
     let config = s.config.clone();
     let dir = PathBuf::from(if config.bag.is_empty() { default_bag_name(wall_ns() / 1_000_000_000) } else { config.bag.clone() });
-    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&config))?;
+    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&config)).map_err(|e| e.to_string())?;
     let namespace = node.namespace();
-    let filter = TopicFilter::new(&config)?.in_namespace(&namespace);
+    let filter = TopicFilter::new(&config).map_err(|e| e.to_string())?.in_namespace(&namespace);
     let mut recorder = Recorder::create(&dir, &config).map_err(|e| e.to_string())?.in_namespace(&namespace);
     // A second participant only to read DDS discovery (RosNode does not expose its context).
-    let discovery = s.net.context()?;
-    let mut waiter = Waiter::new()?;
+    let discovery = s.net.context().map_err(|e| e.to_string())?;
+    let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
     let mut subs: BTreeMap<String, Subscription<RawCdr>> = BTreeMap::new();
     let depth = config.depth as usize;
 
@@ -85,8 +85,8 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
             return Ok(());
         }
         let ty = static_type_name(type_name).ok_or_else(|| format!("bad type name {type_name}"))?;
-        let mut sub = node.subscription_as::<RawCdr>(topic, ty, subscription_qos(&namespace, topic, depth))?;
-        waiter.register(&mut sub)?;
+        let mut sub = node.subscription_as::<RawCdr>(topic, ty, subscription_qos(&namespace, topic, depth)).map_err(|e| e.to_string())?;
+        waiter.register(&mut sub).map_err(|e| e.to_string())?;
         subs.insert(topic.to_string(), sub);
         Ok(())
     };
@@ -146,23 +146,23 @@ pub fn play_bag(
     net: magscan_ros::NetworkConfig,
     stop: Arc<AtomicBool>,
 ) -> Result<PlayStats, String> {
-    let replay = Replay::open(path, rate)?;
+    let replay = Replay::open(path, rate).map_err(|e| e.to_string())?;
     let args = magscan_ros::RosArgs::parse(Vec::<String>::new()).map_err(|e| e.to_string())?;
-    let mut node = RosNode::new("magscan_player", &args, &net, Vec::new())?;
+    let mut node = RosNode::new("magscan_player", &args, &net, Vec::new()).map_err(|e| e.to_string())?;
     let mut publishers = Publishers(BTreeMap::new());
     for (topic, type_name) in replay.topics() {
         let ty = static_type_name(type_name).ok_or_else(|| format!("{}: topic {topic} has no usable type name {type_name:?}", replay.name()))?;
-        let publisher = node.publisher_as::<RawCdr>(topic, ty, subscription_qos("/", topic, 10))?;
+        let publisher = node.publisher_as::<RawCdr>(topic, ty, subscription_qos("/", topic, 10)).map_err(|e| e.to_string())?;
         publishers.0.insert(topic.to_string(), publisher);
     }
-    replay.run(&mut publishers, delay, &stop)
+    replay.run(&mut publishers, delay, &stop).map_err(|e| e.to_string())
 }
 
 /// The player's publishers, by topic.
 struct Publishers(BTreeMap<String, Publisher<RawCdr>>);
 
 impl Publish for Publishers {
-    fn publish(&mut self, topic: &str, payload: RawCdr) -> Result<(), String> {
-        self.0[topic].publish(payload).map_err(|e| format!("cannot publish {topic}: {e:?}"))
+    fn publish(&mut self, topic: &str, payload: RawCdr) -> Result<(), PlayError> {
+        self.0[topic].publish(payload).map_err(|e| PlayError::Publish { topic: topic.to_string(), message: format!("{e:?}") })
     }
 }

@@ -40,21 +40,21 @@ pub struct DdsIo {
 impl DdsIo {
     /// Creates every endpoint from the topic table (`magscan_msgs::topics`).
     pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
-        let mut pose = node.subscription_on(&topics::MAGNET_POSE)?;
-        let mut waiter = Waiter::new()?;
-        waiter.register(&mut pose)?;
+        let mut pose = node.subscription_on(&topics::MAGNET_POSE).map_err(|e| e.to_string())?;
+        let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
+        waiter.register(&mut pose).map_err(|e| e.to_string())?;
         Ok(DdsIo {
-            clock: node.publisher_on(&topics::CLOCK)?,
-            odom: node.publisher_on(&topics::ODOM)?,
-            camera: node.publisher_on(&topics::CAMERA_POSE)?,
-            coverage: node.publisher_on(&topics::COVERAGE)?,
-            map: node.publisher_on(&topics::COVERAGE_MAP)?,
-            regions: node.publisher_on(&topics::COVERAGE_REGIONS)?,
-            mesh: node.publisher_on(&topics::STOMACH_MESH)?,
-            tf: node.publisher_on(&topics::TF)?,
-            tf_static: node.publisher_on(&topics::TF_STATIC)?,
-            episode: node.publisher_on(&topics::EPISODE)?,
-            initial: node.publisher_on(&topics::INITIAL_POSE)?,
+            clock: node.publisher_on(&topics::CLOCK).map_err(|e| e.to_string())?,
+            odom: node.publisher_on(&topics::ODOM).map_err(|e| e.to_string())?,
+            camera: node.publisher_on(&topics::CAMERA_POSE).map_err(|e| e.to_string())?,
+            coverage: node.publisher_on(&topics::COVERAGE).map_err(|e| e.to_string())?,
+            map: node.publisher_on(&topics::COVERAGE_MAP).map_err(|e| e.to_string())?,
+            regions: node.publisher_on(&topics::COVERAGE_REGIONS).map_err(|e| e.to_string())?,
+            mesh: node.publisher_on(&topics::STOMACH_MESH).map_err(|e| e.to_string())?,
+            tf: node.publisher_on(&topics::TF).map_err(|e| e.to_string())?,
+            tf_static: node.publisher_on(&topics::TF_STATIC).map_err(|e| e.to_string())?,
+            episode: node.publisher_on(&topics::EPISODE).map_err(|e| e.to_string())?,
+            initial: node.publisher_on(&topics::INITIAL_POSE).map_err(|e| e.to_string())?,
             pose,
             waiter,
             node,
@@ -110,7 +110,7 @@ impl SimIo for DdsIo {
         self.stop.load(Ordering::SeqCst)
     }
 
-    fn wait_for_subscribers(&mut self, timeout: Duration) -> Result<(), String> {
+    fn wait_for_subscribers(&mut self, timeout: Duration) -> Result<(), crate::SimNodeError> {
         let start = std::time::Instant::now();
         loop {
             let node = self.node.inner();
@@ -131,7 +131,7 @@ impl SimIo for DdsIo {
                 return Ok(());
             };
             if start.elapsed() >= timeout || self.stop_requested() {
-                return Err(format!("wait_for_subscribers: nobody subscribed to {missing} within {:.1} s", timeout.as_secs_f64()));
+                return Err(crate::SimNodeError::Transport(format!("wait_for_subscribers: nobody subscribed to {missing} within {:.1} s", timeout.as_secs_f64())));
             }
             std::thread::sleep(Duration::from_millis(5));
         }
@@ -142,7 +142,7 @@ impl SimIo for DdsIo {
 pub fn main(argv: Vec<String>) -> Result<(), String> {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
-    run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal(), &mut out).map(|_| ())
+    run_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal(), &mut out).map(|_| ())
 }
 
 /// The whole node on network `net` until its episodes are done or `stop` is set.
@@ -152,12 +152,12 @@ pub fn run_node(
     stop: Arc<AtomicBool>,
     out: &mut dyn std::io::Write,
 ) -> Result<Vec<crate::EpisodeSummary>, String> {
-    let s = magscan_ros::startup_with(NODE_NAME, argv, SimNodeConfig::default(), net)?;
+    let s = magscan_ros::startup_with(NODE_NAME, argv, SimNodeConfig::default(), net).map_err(|e| e.to_string())?;
     check(&s.config)?;
     let world = sim_core::world::World::new(&s.config.world).map_err(|e| format!("world: {e}"))?;
-    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
     let mut io = DdsIo::new(node, stop)?;
-    let summaries = run(&s.config, world, &mut io, &magscan_ros::ScaledWallClock::new(1.0), out)?;
+    let summaries = run(&s.config, world, &mut io, &magscan_ros::ScaledWallClock::new(1.0), out).map_err(|e| e.to_string())?;
     // Give reliable writers a moment to deliver the last samples before the participant goes.
     std::thread::sleep(Duration::from_millis(200));
     Ok(summaries)

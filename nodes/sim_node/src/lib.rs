@@ -125,6 +125,36 @@ pub enum Published {
     InitialPose(PoseStamped),
 }
 
+/// Why the sim node's run ended in error (one line).
+#[derive(Debug, thiserror::Error)]
+pub enum SimNodeError {
+    /// The trace file could not be created or written.
+    #[error("trace {path}: {error}")]
+    Trace {
+        /// The trace path.
+        path: String,
+        /// Why.
+        error: std::io::Error,
+    },
+    /// The trace could not be flushed at the end.
+    #[error("trace: {0}")]
+    TraceFlush(std::io::Error),
+    /// Stopped during the start handshake or lock-step.
+    #[error("stopped while waiting for /magnet/pose")]
+    Stopped,
+    /// No pose within the lock-step timeout.
+    #[error("lock-step: no /magnet/pose for step {step} within {timeout_s} s (is magnet_actuator_node running, and a command source?)")]
+    LockStep {
+        /// The step waited for.
+        step: u64,
+        /// `lockstep_timeout_s`.
+        timeout_s: f64,
+    },
+    /// The transport failed (e.g. a topic without subscribers after the timeout).
+    #[error("{0}")]
+    Transport(String),
+}
+
 /// The transport.
 pub trait SimIo {
     /// Publishes one message.
@@ -140,7 +170,7 @@ pub trait SimIo {
     }
     /// Waits until every published topic has a subscriber; an error naming the first topic without one
     /// after `timeout`. The default has no subscribers to wait for.
-    fn wait_for_subscribers(&mut self, _timeout: Duration) -> Result<(), String> {
+    fn wait_for_subscribers(&mut self, _timeout: Duration) -> Result<(), SimNodeError> {
         Ok(())
     }
 }
@@ -194,12 +224,12 @@ impl EpisodeSummary {
 /// real time, times out lock-step waits and times the loop; tests pass a clock their transport advances
 /// in `poll_poses`, so nothing waits on wall time. Coverage lines and a JSON summary per episode go to
 /// `report`.
-pub fn run(config: &SimNodeConfig, world: World, io: &mut impl SimIo, wall: &dyn Clock, report: &mut dyn Write) -> Result<Vec<EpisodeSummary>, String> {
+pub fn run(config: &SimNodeConfig, world: World, io: &mut impl SimIo, wall: &dyn Clock, report: &mut dyn Write) -> Result<Vec<EpisodeSummary>, SimNodeError> {
     let trace = match config.trace.as_str() {
         "" => None,
         path => {
-            let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(|e| format!("trace {path}: {e}"))?);
-            writeln!(f, "{TRACE_HEADER}").map_err(|e| format!("trace {path}: {e}"))?;
+            let mut f = std::io::BufWriter::new(std::fs::File::create(path).map_err(|error| SimNodeError::Trace { path: path.to_string(), error })?);
+            writeln!(f, "{TRACE_HEADER}").map_err(|error| SimNodeError::Trace { path: path.to_string(), error })?;
             Some(f)
         }
     };
@@ -227,7 +257,7 @@ pub fn run(config: &SimNodeConfig, world: World, io: &mut impl SimIo, wall: &dyn
         sim.k += 2;
     }
     if let Some(t) = sim.trace.as_mut() {
-        t.flush().map_err(|e| format!("trace: {e}"))?;
+        t.flush().map_err(SimNodeError::TraceFlush)?;
     }
     Ok(summaries)
 }
@@ -252,7 +282,7 @@ struct Sim<'a, Io: SimIo> {
 }
 
 impl<Io: SimIo> Sim<'_, Io> {
-    fn run_episode(&mut self, seed: u64, index: u32, another_follows: bool) -> Result<EpisodeSummary, String> {
+    fn run_episode(&mut self, seed: u64, index: u32, another_follows: bool) -> Result<EpisodeSummary, SimNodeError> {
         self.episode.reset(seed);
         let k0 = self.k;
         let start = convert::step_time(k0);
@@ -374,7 +404,7 @@ impl<Io: SimIo> Sim<'_, Io> {
 
     /// Lock-step (and the start handshake): waits for the pose stamped `want`, republishing state k.
     /// `running`: the loop is under way, so a silence longer than `lockstep_timeout_s` is an error.
-    fn wait_for_pose(&mut self, want: u64, running: bool) -> Result<Vec3, String> {
+    fn wait_for_pose(&mut self, want: u64, running: bool) -> Result<Vec3, SimNodeError> {
         let started = self.wall.now_s();
         let mut last_pub = started;
         let mut last_warn = started;
@@ -386,7 +416,7 @@ impl<Io: SimIo> Sim<'_, Io> {
                 return Ok(p);
             }
             if self.io.stop_requested() {
-                return Err("stopped while waiting for /magnet/pose".to_string());
+                return Err(SimNodeError::Stopped);
             }
             let now = self.wall.now_s();
             if now - last_pub >= republish {
@@ -394,10 +424,7 @@ impl<Io: SimIo> Sim<'_, Io> {
                 last_pub = self.wall.now_s();
             }
             if running && now - started > self.config.lockstep_timeout_s {
-                return Err(format!(
-                    "lock-step: no /magnet/pose for step {want} within {} s (is magnet_actuator_node running, and a command source?)",
-                    self.config.lockstep_timeout_s
-                ));
+                return Err(SimNodeError::LockStep { step: want, timeout_s: self.config.lockstep_timeout_s });
             }
             if now - last_warn >= 5.0 {
                 last_warn = now;
@@ -523,7 +550,7 @@ mod tests {
         assert_eq!(starts, vec![0, 7], "episode 0 ends at step 5, its last command moves the magnet to step 6");
         // Without the actuator's pose 6 (its answer to the last command), the next episode does not start.
         let mut io = fake(Some(6));
-        let e = run(&config, world(), &mut io, &clock, &mut Vec::new()).unwrap_err();
+        let e = run(&config, world(), &mut io, &clock, &mut Vec::new()).unwrap_err().to_string();
         assert!(e.contains("step 6"), "{e}");
         assert_eq!(io.episodes.iter().filter(|e| e.reason.is_empty()).count(), 1);
     }

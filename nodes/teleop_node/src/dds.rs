@@ -110,7 +110,7 @@ impl TeleopIo for DdsIo {
 
 /// `teleop_node [--keys FILE] [--ros-args -p speed:=0.05 ...]`.
 pub fn main(argv: Vec<String>) -> Result<(), String> {
-    let s = magscan_ros::startup(NODE_NAME, argv, TeleopConfig::default())?;
+    let s = magscan_ros::startup(NODE_NAME, argv, TeleopConfig::default()).map_err(|e| e.to_string())?;
     let script = match s.args.user_args.as_slice() {
         [] => None,
         [flag, file] if flag == "--keys" => {
@@ -119,11 +119,11 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
         }
         other => return Err(format!("unexpected arguments {other:?} (usage: teleop_node [--keys FILE] [--ros-args ...])")),
     };
-    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
-    let cmd = node.publisher_on(&topics::CMD_VEL)?;
-    let mut clock_sub = node.subscription_on(&topics::CLOCK)?;
-    let mut waiter = Waiter::new()?;
-    waiter.register(&mut clock_sub)?;
+    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
+    let cmd = node.publisher_on(&topics::CMD_VEL).map_err(|e| e.to_string())?;
+    let mut clock_sub = node.subscription_on(&topics::CLOCK).map_err(|e| e.to_string())?;
+    let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
+    waiter.register(&mut clock_sub).map_err(|e| e.to_string())?;
     let stop = magscan_ros::stop_on_signal();
     let keys = if script.is_none() { Some(spawn_key_reader()?) } else { None };
     let mut io = DdsIo { node, cmd, clock_sub, waiter, clock: SetClock::at(0.0), keys, stop };

@@ -40,10 +40,10 @@ const HISTORY_SETTLE: Duration = Duration::from_millis(100);
 impl WorkerDds {
     /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
     pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<WorkerDds, String> {
-        let mut weights = node.subscription_on(&topics::POLICY_WEIGHTS)?;
-        let batches = node.publisher_on(&topics::ROLLOUTS)?;
-        let mut waiter = Waiter::new()?;
-        waiter.register(&mut weights)?;
+        let mut weights = node.subscription_on(&topics::POLICY_WEIGHTS).map_err(|e| e.to_string())?;
+        let batches = node.publisher_on(&topics::ROLLOUTS).map_err(|e| e.to_string())?;
+        let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
+        waiter.register(&mut weights).map_err(|e| e.to_string())?;
         Ok(WorkerDds { node, weights, batches, waiter, stop, started: false })
     }
 }
@@ -80,12 +80,12 @@ impl WorkerIo for WorkerDds {
         }
     }
 
-    fn publish(&mut self, batch: &RolloutBatch) -> anyhow::Result<()> {
+    fn publish(&mut self, batch: &RolloutBatch) -> magscan_policy::Result<()> {
         let t0 = Instant::now();
         while self.batches.get_subscription_count(self.node.inner()) == 0 && t0.elapsed() < MATCH_TIMEOUT && !self.stop.load(Ordering::SeqCst) {
             std::thread::sleep(Duration::from_millis(10));
         }
-        self.batches.publish(batch.clone()).map_err(|e| anyhow::anyhow!("cannot publish {}: {e:?}", topics::ROLLOUTS.name()))
+        self.batches.publish(batch.clone()).map_err(|e| magscan_policy::Error::Transport(format!("cannot publish {}: {e:?}", topics::ROLLOUTS.name())))
     }
 }
 
@@ -103,10 +103,10 @@ pub struct LearnerDds {
 impl LearnerDds {
     /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
     pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<LearnerDds, String> {
-        let mut batches = node.subscription_on(&topics::ROLLOUTS)?;
-        let weights = node.publisher_on(&topics::POLICY_WEIGHTS)?;
-        let mut waiter = Waiter::new()?;
-        waiter.register(&mut batches)?;
+        let mut batches = node.subscription_on(&topics::ROLLOUTS).map_err(|e| e.to_string())?;
+        let weights = node.publisher_on(&topics::POLICY_WEIGHTS).map_err(|e| e.to_string())?;
+        let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
+        waiter.register(&mut batches).map_err(|e| e.to_string())?;
         Ok(LearnerDds { node, batches, weights, waiter, stop, queue: VecDeque::new() })
     }
 }
@@ -129,8 +129,8 @@ impl LearnerIo for LearnerDds {
         }
     }
 
-    fn publish(&mut self, weights: &PolicyWeights) -> anyhow::Result<()> {
-        self.weights.publish(weights.clone()).map_err(|e| anyhow::anyhow!("cannot publish {}: {e:?}", topics::POLICY_WEIGHTS.name()))
+    fn publish(&mut self, weights: &PolicyWeights) -> magscan_policy::Result<()> {
+        self.weights.publish(weights.clone()).map_err(|e| magscan_policy::Error::Transport(format!("cannot publish {}: {e:?}", topics::POLICY_WEIGHTS.name())))
     }
 
     fn log(&mut self, line: &str) {
@@ -140,14 +140,14 @@ impl LearnerIo for LearnerDds {
 
 /// `rollout_node`'s `main`.
 pub fn rollout_main(argv: Vec<String>) -> Result<(), String> {
-    run_rollout_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
+    run_rollout_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal()).map(|_| ())
 }
 
 /// The rollout node on network `net` until the learner ends training or `stop` is set.
 pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<WorkerSummary, String> {
-    let s = magscan_ros::startup_with(ROLLOUT_NODE, argv, RolloutNodeConfig::default(), net)?;
+    let s = magscan_ros::startup_with(ROLLOUT_NODE, argv, RolloutNodeConfig::default(), net).map_err(|e| e.to_string())?;
     s.config.task.load().map_err(|e| format!("{e:#}"))?; // a bad config is an error before any DDS traffic
-    let node = RosNode::new(ROLLOUT_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let node = RosNode::new(ROLLOUT_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
     let name = node.name().to_string();
     let mut io = WorkerDds::new(node, stop)?;
     let c = &s.config;
@@ -171,16 +171,16 @@ pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop
 
 /// `learner_node`'s `main`.
 pub fn learner_main(argv: Vec<String>) -> Result<(), String> {
-    run_learner_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
+    run_learner_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal()).map(|_| ())
 }
 
 /// The learner node on network `net` until the budget is reached or `stop` is set (then it saves a
 /// checkpoint to resume from).
 pub fn run_learner_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<TrainSummary, String> {
     let command_line = std::iter::once(LEARNER_NODE.to_string()).chain(argv.iter().cloned()).collect::<Vec<_>>().join(" ");
-    let s = magscan_ros::startup_with(LEARNER_NODE, argv, LearnerNodeConfig::default(), net)?;
+    let s = magscan_ros::startup_with(LEARNER_NODE, argv, LearnerNodeConfig::default(), net).map_err(|e| e.to_string())?;
     s.config.task.load().map_err(|e| format!("{e:#}"))?;
-    let node = RosNode::new(LEARNER_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let node = RosNode::new(LEARNER_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
     let mut io = LearnerDds::new(node, stop)?;
     io.node.log(LogLevel::Info, &format!("learner: {} worker(s) expected, writing {}", s.config.workers, s.config.out));
     let summary = run_learner(&s.config, &command_line, &mut io).map_err(|e| format!("{e:#}"))?;

@@ -54,11 +54,11 @@ fn main() -> Result<(), String> {
         [flag, n] if flag == "--batches" => n.parse().map_err(|_| format!("--batches: `{n}` is not a count"))?,
         _ => return Err("usage: train_bench [--batches N]".into()),
     };
-    let net = NetworkConfig::from_env()?;
+    let net = NetworkConfig::from_env().map_err(|e| e.to_string())?;
     let stop = Arc::new(AtomicBool::new(false));
     let ros_args = RosArgs::parse(Vec::<String>::new()).map_err(|e| e.to_string())?;
-    let mut learner = LearnerDds::new(RosNode::new("bench_learner", &ros_args, &net, Vec::new())?, stop.clone())?;
-    let mut worker = WorkerDds::new(RosNode::new("bench_worker", &ros_args, &net, Vec::new())?, stop)?;
+    let mut learner = LearnerDds::new(RosNode::new("bench_learner", &ros_args, &net, Vec::new()).map_err(|e| e.to_string())?, stop.clone())?;
+    let mut worker = WorkerDds::new(RosNode::new("bench_worker", &ros_args, &net, Vec::new()).map_err(|e| e.to_string())?, stop)?;
     println!("{:<52} {:>10} {:>12} {:>8}", "batch", "bytes", "batches/s", "MB/s");
     let shapes = [
         ("Pendulum PPO: 2 of 4 envs x 1024 steps", synthetic(2, 1024, 3, 1, true)),
