@@ -1,11 +1,13 @@
 #!/usr/bin/env bash
 # Re-records both shipped bags from scratch and prints `magscan compare` of the two (the paper's Table II):
-#   1. the DRL run: launch_scripts/closed_loop.sh, lock-step, the shipped policy, seed $DRL_SEED;
+#   1. the DRL run: launch_scripts/closed_loop.sh, lock-step, the shipped policy, $DRL_EPISODES episodes from seed
+#      $DRL_SEED (seeds $DRL_SEED, $DRL_SEED+1, ...), so Table II has its spread;
 #   2. the manual run: launch_scripts/manual.sh replaying bags/manual_person.keys (real time, 150 s), seed $MANUAL_SEED.
 #
-#   bags/record.sh [OUT_DIR]        (default: bags/ of this checkout; takes about 3 minutes)
+#   bags/record.sh [OUT_DIR]        (default: bags/ of this checkout; takes about 4 minutes)
 #
 # Environment: DRL_POLICY (default: the policy named in nodes/policy/trained/MAIN_POLICY), DRL_SEED (4242),
+# DRL_EPISODES (20),
 # DRL_ARGS (extra closed_loop.sh options, e.g. DRL_ARGS="--action-mode sample:1"), DRL_NAME (drl_ppo_seed$DRL_SEED),
 # MANUAL_SEED (4242),
 # MANUAL_KEYS (bags/manual_person.keys), MAP_PERIOD (/coverage/map every S s of sim time, 10), and
@@ -15,12 +17,13 @@
 set -euo pipefail
 SELF="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)/$(basename "${BASH_SOURCE[0]}")"
 REPO="$(cd "$(dirname "$SELF")/.." && pwd)"
-if [ "${1:-}" = -h ] || [ "${1:-}" = --help ]; then sed -n 2,14p "$SELF" | sed 's/^# \{0,1\}//'; exit 0; fi
+if [ "${1:-}" = -h ] || [ "${1:-}" = --help ]; then sed -n 2,16p "$SELF" | sed 's/^# \{0,1\}//'; exit 0; fi
 [ $# -le 1 ] || { echo "record.sh: at most one argument (OUT_DIR)" >&2; exit 2; }
 OUT="$(mkdir -p "${1:-$REPO/bags}" && cd "${1:-$REPO/bags}" && pwd)"
 cd "$REPO"
 DRL_POLICY="${DRL_POLICY:-$REPO/nodes/policy/trained/$(cat "$REPO/nodes/policy/trained/MAIN_POLICY")/policy.safetensors}"
 DRL_SEED="${DRL_SEED:-4242}"
+DRL_EPISODES="${DRL_EPISODES:-20}"
 MANUAL_SEED="${MANUAL_SEED:-4242}"
 MANUAL_KEYS="${MANUAL_KEYS:-$REPO/bags/manual_person.keys}"
 MAP_PERIOD="${MAP_PERIOD:-10}"
@@ -50,19 +53,20 @@ LOGS="${MAGSCAN_LOG_DIR:-$REPO/runs/record/$(date +%Y%m%d-%H%M%S)}"
 
 MAP_ARGS=(--map-period "$MAP_PERIOD")
 
-echo "== DRL run: $DRL_POLICY, seed $DRL_SEED, lock-step${DRL_ARGS:+, $DRL_ARGS}"
+echo "== DRL run: $DRL_POLICY, $DRL_EPISODES episodes from seed $DRL_SEED, lock-step${DRL_ARGS:+, $DRL_ARGS}"
 MAGSCAN_LOG_DIR="$LOGS/drl" bash "$REPO/launch_scripts/closed_loop.sh" --policy "$DRL_POLICY" --seed "$DRL_SEED" \
-    --mode lockstep --steps "$STEPS" --bag "$STAGE/$DRL_NAME" "${MAP_ARGS[@]}" "${DRL_EXTRA[@]}"
+    --mode lockstep --steps "$STEPS" --episodes "$DRL_EPISODES" --bag "$STAGE/$DRL_NAME" "${MAP_ARGS[@]}" "${DRL_EXTRA[@]}"
 echo "== manual run: teleop_node replaying $MANUAL_KEYS, seed $MANUAL_SEED, real time (150 s)"
 MAGSCAN_LOG_DIR="$LOGS/manual" bash "$REPO/launch_scripts/manual.sh" --keys "$MANUAL_KEYS" --seed "$MANUAL_SEED" \
     --steps "$STEPS" --bag "$STAGE/$MANUAL_NAME" --map-period "$MAP_PERIOD"
 
+declare -A EPISODES_OF=(["$DRL_NAME"]="$DRL_EPISODES" ["$MANUAL_NAME"]=1)
 for name in "$DRL_NAME" "$MANUAL_NAME"; do
     [ -f "$STAGE/$name/metadata.yaml" ] || { echo "record.sh: $name was not recorded" >&2; exit 1; }
     rm -rf "${OUT:?}/$name"
     mv "$STAGE/$name" "$OUT/$name"
     bytes=$(stat -c %s "$OUT/$name/${name}_0.mcap")
-    echo "$OUT/$name: $bytes bytes, $((bytes * 10 / STEPS)) bytes per simulated second"
+    echo "$OUT/$name: $bytes bytes, $((bytes * 10 / (STEPS * ${EPISODES_OF[$name]}))) bytes per simulated second"
 done
 echo "== magscan compare"
 "$REPO/target/release/magscan" compare "$OUT/$DRL_NAME" "$OUT/$MANUAL_NAME" --times 60,120,150

@@ -4,17 +4,17 @@
 #
 #   launch_scripts/closed_loop.sh [--policy CKPT|random|lawnmower] [--seed S] [--mode lockstep|realtime]
 #                                 [--rate F] [--bag DIR] [--steps N] [--action-mode mean|sample[:SEED]]
-#                                 [--map-period S] [--namespace NS]
+#                                 [--map-period S] [--namespace NS] [--episodes N]
 # Defaults: the shipped policy named in nodes/policy/trained/MAIN_POLICY acting by sampling (sample:0, ML-Agents' default inference; `mean` for the
 # deterministic action; scripted policies only have `mean`), seed 0, lock-step, /coverage/map every 10 s
-# of sim time when recording (--bag), else the sim's default.
+# of sim time when recording (--bag), else the sim's default; one episode (--episodes N: seeds S, S+1, ...).
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 # The main command's policy: the shipped policy named in nodes/policy/trained/MAIN_POLICY (its one home).
 POLICY="lawnmower"
 MAIN_POLICY="$REPO/nodes/policy/trained/$(cat "$REPO/nodes/policy/trained/MAIN_POLICY")/policy.safetensors"
 [ -f "$MAIN_POLICY" ] && POLICY="$MAIN_POLICY"
-SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=""; MAP_PERIOD=""; NS=()
+SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=""; MAP_PERIOD=""; NS=(); EPISODES=1
 usage() { sed -n 2,10p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [ $# -gt 0 ]; do
     case "$1" in
@@ -26,6 +26,7 @@ while [ $# -gt 0 ]; do
         --steps) STEPS="${2:?--steps needs a value}"; shift 2 ;;
         --action-mode) ACTION_MODE="${2:?--action-mode needs a value}"; shift 2 ;;
         --map-period) MAP_PERIOD="${2:?--map-period needs a value}"; shift 2 ;;
+        --episodes) EPISODES="${2:?--episodes needs a value}"; shift 2 ;;
         --namespace) [ -n "${2:-}" ] || { echo "closed_loop.sh: --namespace needs a value" >&2; exit 2; }; NS=(-r "__ns:=/${2#/}"); shift 2 ;;
         -h|--help) usage ;;
         *) echo "closed_loop.sh: unknown option $1" >&2; usage ;;
@@ -37,7 +38,7 @@ if [ -n "$BAG" ] && [ -e "$BAG" ]; then echo "closed_loop.sh: $BAG exists; not o
 if [ -z "$ACTION_MODE" ]; then
     case "$POLICY" in random|lawnmower|constant:*) ACTION_MODE=mean ;; *) ACTION_MODE=sample:0 ;; esac
 fi
-SIM_EXTRA=()
+SIM_EXTRA=(-p "episodes:=$EPISODES")
 [ -z "$MAP_PERIOD" ] && [ -n "$BAG" ] && MAP_PERIOD=10
 [ -n "$MAP_PERIOD" ] && SIM_EXTRA+=(-p "coverage_map_period_s:=$MAP_PERIOD")
 

@@ -1,13 +1,15 @@
-//! The paper's Table II from bags: coverage (%) at given times since the episode start, from the
+//! The paper's Table II from bags: coverage (%) at given times since each episode's start, from the
 //! `/coverage` topic (magscan_msgs/Coverage), linearly interpolated between the recorded control
-//! steps, and a coverage-vs-time PNG.
+//! steps; per bag the mean and standard deviation over the episodes it holds; and a coverage-vs-time
+//! PNG.
 //!
 //! Time base: the Coverage header stamp (simulation time at the end of the control step) minus
 //! the episode's start, from `/episode` (magscan_msgs/Episode) when recorded. Without `/episode`
-//! the start is the first Coverage stamp (sim_node publishes the episode's first state, step 0, at
-//! the start). Only the bag's first episode is used; an episode ends at its Episode `end`, or where
-//! the coverage ratio drops (a reset). At a time after the episode ended the coverage is the final
-//! value (seen vertices stay seen); at a time the recording does not reach it is `None`.
+//! the start is the first Coverage stamp of the episode (sim_node publishes the episode's first
+//! state, step 0, at the start). An episode ends at its Episode `end`, where the next episode starts,
+//! or where the coverage ratio drops (a reset). At a time after the episode ended the coverage is the
+//! final value (seen vertices stay seen); at a time the recording does not reach it is `None`.
+//! Copies of one state (same stamp: the sim republishes while it waits) count once.
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -55,8 +57,53 @@ pub enum CompareError {
     },
 }
 
+/// The coverage of every episode a bag holds, in episode order.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BagCoverage {
+    /// Bag name (its directory name).
+    pub name: String,
+    /// One curve per episode (at least one).
+    pub episodes: Vec<CoverageCurve>,
+}
+
+impl BagCoverage {
+    /// The values of the episodes that reach `t`.
+    fn values_at(&self, t: f64) -> Vec<f64> {
+        self.episodes.iter().filter_map(|c| c.at(t)).collect()
+    }
+
+    /// Mean coverage (%) at `t` over the episodes that reach it (`None` if none does).
+    pub fn mean_at(&self, t: f64) -> Option<f64> {
+        let v = self.values_at(t);
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+
+    /// Sample standard deviation (n − 1) of the coverage (%) at `t` over the episodes that reach it
+    /// (`None` for fewer than two).
+    pub fn std_at(&self, t: f64) -> Option<f64> {
+        let v = self.values_at(t);
+        if v.len() < 2 {
+            return None;
+        }
+        let mean = v.iter().sum::<f64>() / v.len() as f64;
+        Some((v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / (v.len() - 1) as f64).sqrt())
+    }
+
+    /// Mean final coverage (%) over the episodes.
+    pub fn mean_final(&self) -> Option<f64> {
+        let v: Vec<f64> = self.episodes.iter().filter_map(|c| c.points.last().map(|p| p.1)).collect();
+        (!v.is_empty()).then(|| v.iter().sum::<f64>() / v.len() as f64)
+    }
+}
+
 /// Extract the first episode's coverage curve from a bag.
 pub fn coverage_curve(path: &Path) -> Result<CoverageCurve, CompareError> {
+    let mut bag = bag_coverage(path)?;
+    Ok(bag.episodes.swap_remove(0))
+}
+
+/// Extract every episode's coverage curve from a bag.
+pub fn bag_coverage(path: &Path) -> Result<BagCoverage, CompareError> {
     let reader = BagReader::open(path)?;
     let name = reader.name();
     let mut coverages = Vec::new();
@@ -100,40 +147,77 @@ pub fn coverage_curve(path: &Path) -> Result<CoverageCurve, CompareError> {
     if coverages.is_empty() {
         return Err(CompareError::NoCoverage(name));
     }
-    Ok(curve_from_messages(name, &coverages, &episodes))
+    let episodes = curves_from_messages(&name, &coverages, &episodes);
+    Ok(BagCoverage { name, episodes })
 }
 
-/// The first episode's curve from decoded messages (see the module docs for the rules).
-pub fn curve_from_messages(name: String, coverages: &[Coverage], episodes: &[Episode]) -> CoverageCurve {
-    let first_episode = episodes.iter().min_by_key(|e| e.index);
-    let (start_ns, mut end_ns) = match first_episode {
-        Some(e) => {
-            // The latest message about that episode carries its end, if it ended.
-            let end = episodes.iter().filter(|x| x.index == e.index).map(|x| x.end.to_nanos()).max().filter(|&t| t > 0);
-            (e.start.to_nanos(), end)
-        }
-        None => (coverages[0].header.stamp.to_nanos(), None),
-    };
+/// One episode's curve: the coverages from index `from` on, stamped at or after `start_ns` (and at or
+/// before `end_ns`, before `next_start_ns`), until the ratio drops. Returns the curve and the index
+/// where the next episode's coverages may begin.
+fn one_curve(name: &str, coverages: &[Coverage], from: usize, start_ns: i64, mut end_ns: Option<i64>, next_start_ns: Option<i64>) -> (CoverageCurve, usize) {
     let mut points: Vec<(f64, f64)> = Vec::new();
     let mut last_ratio = f64::NEG_INFINITY;
     let mut last_stamp = i64::MIN;
-    for c in coverages {
+    let mut i = from;
+    while i < coverages.len() {
+        let c = &coverages[i];
         let stamp = c.header.stamp.to_nanos();
+        if next_start_ns.is_some_and(|next| stamp >= next) || end_ns.is_some_and(|end| stamp > end) {
+            break;
+        }
+        i += 1;
         if stamp < start_ns || stamp <= last_stamp {
             continue; // before the episode, or a duplicate
         }
-        if end_ns.is_some_and(|end| stamp > end) {
-            break;
-        }
         if c.ratio < last_ratio {
             end_ns = Some(last_stamp); // reset: the next episode began
+            i -= 1;
             break;
         }
         points.push(((stamp - start_ns) as f64 * 1e-9, 100.0 * c.ratio));
         last_ratio = c.ratio;
         last_stamp = stamp;
     }
-    CoverageCurve { name, points, ended: end_ns.is_some() }
+    let ended = end_ns.is_some() || next_start_ns.is_some();
+    (CoverageCurve { name: name.to_string(), points, ended }, i)
+}
+
+/// Every episode's curve from decoded messages (see the module docs for the rules): the episodes of
+/// `/episode` in index order when recorded, else the runs between coverage resets. Episodes with no
+/// coverage are left out; there is always at least one curve for non-empty `coverages`.
+pub fn curves_from_messages(name: &str, coverages: &[Coverage], episodes: &[Episode]) -> Vec<CoverageCurve> {
+    // (index, start, end) per episode; the latest message about an episode carries its end.
+    let mut spans: BTreeMap<u32, (i64, Option<i64>)> = BTreeMap::new();
+    for e in episodes {
+        let end = Some(e.end.to_nanos()).filter(|&t| t > 0);
+        let span = spans.entry(e.index).or_insert((e.start.to_nanos(), None));
+        span.1 = span.1.max(end);
+    }
+    let mut curves = Vec::new();
+    if spans.is_empty() {
+        let mut from = 0;
+        while from < coverages.len() {
+            let start_ns = coverages[from].header.stamp.to_nanos();
+            let (curve, next) = one_curve(name, coverages, from, start_ns, None, None);
+            curves.push(curve);
+            from = next.max(from + 1);
+        }
+    } else {
+        let spans: Vec<(i64, Option<i64>)> = spans.into_values().collect();
+        for (k, &(start_ns, end_ns)) in spans.iter().enumerate() {
+            let next_start_ns = spans.get(k + 1).map(|s| s.0);
+            let (curve, _) = one_curve(name, coverages, 0, start_ns, end_ns, next_start_ns);
+            if !curve.points.is_empty() {
+                curves.push(curve);
+            }
+        }
+    }
+    if curves.is_empty() {
+        // /episode recorded, but no coverage inside any of its episodes: fall back to the stamps.
+        let start_ns = coverages[0].header.stamp.to_nanos();
+        curves.push(one_curve(name, coverages, 0, start_ns, None, None).0);
+    }
+    curves
 }
 
 impl CoverageCurve {
@@ -167,46 +251,64 @@ pub fn time_key(t: f64) -> String {
     }
 }
 
-/// `{"times":[…],"bags":[{"name":…,"coverage_at":{"60":…}, "final_coverage":…, "duration_s":…}]}`
-pub fn report_json(times: &[f64], curves: &[CoverageCurve]) -> serde_json::Value {
-    let bags: Vec<serde_json::Value> = curves
+/// `{"times":[…],"bags":[{"name":…,"episodes":N,"coverage_at":{"60":mean,…},"std_at":{"60":sd|null,…},
+/// "final_coverage":mean,"duration_s":…,"episode_coverage_at":[{"60":…},…]}]}`: `coverage_at` is the mean
+/// over the bag's episodes, `std_at` their sample standard deviation (null for one episode), and
+/// `duration_s` the longest episode's recorded span.
+pub fn report_json(times: &[f64], bags: &[BagCoverage]) -> serde_json::Value {
+    let at_map = |f: &dyn Fn(f64) -> Option<f64>| -> serde_json::Map<String, serde_json::Value> {
+        times.iter().map(|&t| (time_key(t), serde_json::json!(f(t)))).collect()
+    };
+    let rows: Vec<serde_json::Value> = bags
         .iter()
-        .map(|c| {
-            let at: serde_json::Map<String, serde_json::Value> = times.iter().map(|&t| (time_key(t), serde_json::json!(c.at(t)))).collect();
+        .map(|b| {
+            let per_episode: Vec<serde_json::Value> = b.episodes.iter().map(|c| serde_json::Value::Object(at_map(&|t| c.at(t)))).collect();
             serde_json::json!({
-                "name": c.name,
-                "coverage_at": at,
-                "final_coverage": c.points.last().map(|p| p.1),
-                "duration_s": c.duration(),
+                "name": b.name,
+                "episodes": b.episodes.len(),
+                "coverage_at": at_map(&|t| b.mean_at(t)),
+                "std_at": at_map(&|t| b.std_at(t)),
+                "final_coverage": b.mean_final(),
+                "duration_s": b.episodes.iter().map(CoverageCurve::duration).fold(0.0, f64::max),
+                "episode_coverage_at": per_episode,
             })
         })
         .collect();
-    serde_json::json!({ "times": times, "bags": bags })
+    serde_json::json!({ "times": times, "bags": rows })
 }
 
-/// A plain-text table: one row per bag, one column per time.
-pub fn report_table(times: &[f64], curves: &[CoverageCurve]) -> String {
-    let width = curves.iter().map(|c| c.name.len()).max().unwrap_or(3).max(3);
-    let mut out = format!("{:<width$}", "bag");
+/// A plain-text table: one row per bag (its episode count, then the mean coverage at each time,
+/// `± sd` when the bag holds more than one episode).
+pub fn report_table(times: &[f64], bags: &[BagCoverage]) -> String {
+    let width = bags.iter().map(|c| c.name.len()).max().unwrap_or(3).max(3);
+    let cell = |b: &BagCoverage, t: f64| match (b.mean_at(t), b.std_at(t)) {
+        (None, _) => "-".to_string(),
+        (Some(m), None) => format!("{m:.2} %"),
+        (Some(m), Some(sd)) => format!("{m:.2} ± {sd:.2} %"),
+    };
+    let col = bags.iter().flat_map(|b| times.iter().map(|&t| cell(b, t).chars().count())).max().unwrap_or(0).max(9);
+    let mut out = format!("{:<width$}  {:>8}", "bag", "episodes");
     for &t in times {
-        out += &format!("  {:>9}", format!("{} s", time_key(t)));
+        out += &format!("  {:>col$}", format!("{} s", time_key(t)));
     }
     out.push('\n');
-    for c in curves {
-        out += &format!("{:<width$}", c.name);
+    for b in bags {
+        out += &format!("{:<width$}  {:>8}", b.name, b.episodes.len());
         for &t in times {
-            out += &format!("  {:>9}", c.at(t).map_or("-".to_string(), |v| format!("{v:.2} %")));
+            out += &format!("  {:>col$}", cell(b, t));
         }
         out.push('\n');
     }
     out
 }
 
-/// Draw every curve into a PNG (coverage % against time s), with the compare times marked.
-pub fn plot_png(path: &Path, times: &[f64], curves: &[CoverageCurve]) -> Result<(), String> {
+/// Draw each bag's mean curve (every control step, over the episodes that reach it) into a PNG
+/// (coverage % against time s), with the compare times marked.
+pub fn plot_png(path: &Path, times: &[f64], bags: &[BagCoverage]) -> Result<(), String> {
     use plotters::prelude::*;
     let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
-    let t_max = curves.iter().map(|c| c.duration()).chain(times.iter().copied()).fold(1.0, f64::max);
+    let duration = |b: &BagCoverage| b.episodes.iter().map(CoverageCurve::duration).fold(0.0, f64::max);
+    let t_max = bags.iter().map(duration).chain(times.iter().copied()).fold(1.0, f64::max);
     let root = BitMapBackend::new(path, (960, 600)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
     let mut chart = ChartBuilder::on(&root)
@@ -225,12 +327,23 @@ pub fn plot_png(path: &Path, times: &[f64], curves: &[CoverageCurve]) -> Result<
     for &t in times {
         chart.draw_series(LineSeries::new([(t, 0.0), (t, 100.0)], BLACK.mix(0.25))).map_err(|e| fail(&e))?;
     }
-    for (i, c) in curves.iter().enumerate() {
+    for (i, b) in bags.iter().enumerate() {
         let color = Palette99::pick(i).to_rgba();
+        // One episode: its own points; several: the mean at every control step.
+        let points: Vec<(f64, f64)> = if b.episodes.len() == 1 {
+            b.episodes[0].points.clone()
+        } else {
+            let steps = (duration(b) * 10.0).round() as usize;
+            (0..=steps).filter_map(|k| {
+                let t = k as f64 / 10.0;
+                b.mean_at(t).map(|m| (t, m))
+            }).collect()
+        };
+        let label = if b.episodes.len() == 1 { b.name.clone() } else { format!("{} (mean of {})", b.name, b.episodes.len()) };
         chart
-            .draw_series(LineSeries::new(c.points.iter().copied(), color.stroke_width(2)))
+            .draw_series(LineSeries::new(points, color.stroke_width(2)))
             .map_err(|e| fail(&e))?
-            .label(c.name.clone())
+            .label(label)
             .legend(move |(x, y)| PathElement::new([(x, y), (x + 20, y)], color.stroke_width(2)));
     }
     chart
@@ -258,9 +371,9 @@ pub fn parse_times(text: &str) -> Result<Vec<f64>, String> {
 }
 
 /// Unique names for the bags (directory names; duplicates get " (2)", " (3)", ...).
-pub fn dedup_names(curves: &mut [CoverageCurve]) {
+pub fn dedup_names(bags: &mut [BagCoverage]) {
     let mut seen: BTreeMap<String, usize> = BTreeMap::new();
-    for c in curves.iter_mut() {
+    for c in bags.iter_mut() {
         let n = seen.entry(c.name.clone()).or_insert(0);
         *n += 1;
         if *n > 1 {

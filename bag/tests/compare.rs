@@ -147,34 +147,98 @@ fn duplicated_coverage_stamps_count_once() {
     close(curve.at(5.0), 25.0);
 }
 
+fn one(name: &str, points: Vec<(f64, f64)>) -> BagCoverage {
+    BagCoverage { name: name.into(), episodes: vec![CoverageCurve { name: name.into(), points, ended: false }] }
+}
+
 #[test]
 fn reports_have_the_cli_contract_shape() {
-    let curves = vec![
-        CoverageCurve { name: "drl".into(), points: vec![(0.1, 1.0), (60.0, 72.87), (120.0, 94.66), (150.0, 98.04)], ended: false },
-        CoverageCurve { name: "manual".into(), points: vec![(0.1, 1.0), (60.0, 58.84), (130.0, 80.0)], ended: false },
+    let bags = vec![
+        one("drl", vec![(0.1, 1.0), (60.0, 72.87), (120.0, 94.66), (150.0, 98.04)]),
+        one("manual", vec![(0.1, 1.0), (60.0, 58.84), (130.0, 80.0)]),
     ];
     let times = parse_times("60,120,150").unwrap();
-    let json = report_json(&times, &curves);
+    let json = report_json(&times, &bags);
     assert_eq!(json["times"], serde_json::json!([60.0, 120.0, 150.0]));
     assert_eq!(json["bags"][0]["name"], "drl");
+    assert_eq!(json["bags"][0]["episodes"], 1);
     assert_eq!(json["bags"][0]["coverage_at"]["120"], 94.66);
+    assert_eq!(json["bags"][0]["std_at"]["120"], serde_json::Value::Null, "one episode has no spread");
     assert_eq!(json["bags"][1]["coverage_at"]["150"], serde_json::Value::Null);
-    let table = report_table(&times, &curves);
+    let table = report_table(&times, &bags);
     let rows: Vec<Vec<&str>> = table.lines().map(|l| l.split("  ").map(str::trim).filter(|c| !c.is_empty()).collect()).collect();
-    assert_eq!(rows[0], ["bag", "60 s", "120 s", "150 s"]);
-    assert_eq!(rows[1], ["drl", "72.87 %", "94.66 %", "98.04 %"]);
+    assert_eq!(rows[0], ["bag", "episodes", "60 s", "120 s", "150 s"]);
+    assert_eq!(rows[1], ["drl", "1", "72.87 %", "94.66 %", "98.04 %"]);
     // manual at 120 s: 58.84 + (80 − 58.84) · 60/70 = 76.977…
-    assert_eq!(rows[2], ["manual", "58.84 %", "76.98 %", "-"]);
+    assert_eq!(rows[2], ["manual", "1", "58.84 %", "76.98 %", "-"]);
     assert!(parse_times("60,abc").unwrap_err().contains("\"abc\""));
     assert!(parse_times("-1").is_err());
+}
+
+/// Three episodes in one bag, as sim_node records them with `episodes:=3`: each episode's coverage
+/// follows its own start (the next starts two steps after the previous ends), and the report is their
+/// mean and sample standard deviation. Episode e has ratio (e + 1) · k / 3000 at step k, so at 60 s
+/// (k = 600) coverage is 20, 40, 60 %: mean 40, sd 20.
+#[test]
+fn a_bag_of_several_episodes_reports_their_mean_and_spread() {
+    let tmp = tempfile::tempdir().unwrap();
+    for with_episode in [true, false] {
+        let dir = tmp.path().join(format!("three_{with_episode}"));
+        let mut bag = BagWriter::create(&dir, BagOptions::default()).unwrap();
+        bag.add_topic(COVERAGE_TOPIC, Coverage::TYPE_NAME, Coverage::DEFINITION, &[design_qos(COVERAGE_TOPIC)]).unwrap();
+        bag.add_topic(EPISODE_TOPIC, Episode::TYPE_NAME, Episode::DEFINITION, &[design_qos(EPISODE_TOPIC)]).unwrap();
+        let steps = 1500i64;
+        let mut start = START_NS;
+        for e in 0..3u32 {
+            let episode = |end: i64| Episode {
+                header: Header::new(Time::from_nanos(start), ""),
+                index: e,
+                seed: 10 + e as u64,
+                start: Time::from_nanos(start),
+                end: if end > 0 { Time::from_nanos(end) } else { Time::default() },
+                reason: if end > 0 { "time_limit".into() } else { String::new() },
+            };
+            if with_episode {
+                bag.write(EPISODE_TOPIC, start as u64, start as u64, &episode(0).to_cdr()).unwrap();
+            }
+            for k in 0..=steps {
+                let stamp = start + k * STEP_NS;
+                let ratio = (e + 1) as f64 * k as f64 / 3000.0;
+                let c = Coverage { header: Header::new(Time::from_nanos(stamp), "world"), ratio, seen: 0, total: 0, step_gain: 0.0 };
+                bag.write(COVERAGE_TOPIC, stamp as u64, stamp as u64, &c.to_cdr()).unwrap();
+            }
+            let end = start + steps * STEP_NS;
+            if with_episode {
+                bag.write(EPISODE_TOPIC, end as u64, end as u64, &episode(end).to_cdr()).unwrap();
+            }
+            start = end + 2 * STEP_NS;
+        }
+        bag.close().unwrap();
+        let b = bag_coverage(&dir).unwrap();
+        assert_eq!(b.episodes.len(), 3, "with /episode: {with_episode}");
+        close(b.mean_at(60.0), 40.0);
+        close(b.std_at(60.0), 20.0);
+        // 150 s: 50, 100, 150 % (synthetic ratios above 1 are fine here): mean 100, sd 50.
+        close(b.mean_at(150.0), 100.0);
+        close(b.std_at(150.0), 50.0);
+        close(b.episodes[2].at(0.0), 0.0);
+        let json = report_json(&[60.0], &[b.clone()]);
+        assert_eq!(json["bags"][0]["episodes"], 3);
+        assert!((json["bags"][0]["std_at"]["60"].as_f64().unwrap() - 20.0).abs() < 1e-9);
+        assert_eq!(json["bags"][0]["episode_coverage_at"].as_array().unwrap().len(), 3);
+        let table = report_table(&[60.0], &[b]);
+        assert!(table.lines().nth(1).unwrap().contains("40.00 ± 20.00 %"), "{table}");
+        // The first episode alone is what `coverage_curve` gives.
+        close(coverage_curve(&dir).unwrap().at(60.0), 20.0);
+    }
 }
 
 #[test]
 fn the_plot_is_a_png() {
     let tmp = tempfile::tempdir().unwrap();
     let png = tmp.path().join("cov.png");
-    let curves = vec![CoverageCurve { name: "a".into(), points: vec![(0.1, 0.0), (150.0, 90.0)], ended: false }];
-    plot_png(&png, &[60.0, 120.0, 150.0], &curves).unwrap();
+    let bags = vec![one("a", vec![(0.1, 0.0), (150.0, 90.0)])];
+    plot_png(&png, &[60.0, 120.0, 150.0], &bags).unwrap();
     assert_eq!(&std::fs::read(&png).unwrap()[..8], b"\x89PNG\r\n\x1a\n");
 }
 

@@ -175,27 +175,8 @@ pub const POLICY_WEIGHTS: Topic<PolicyWeights> = Topic::new("training/policy_wei
 /// keep-all keeps each until the learner takes it, and the workers' own pacing bounds how many wait.
 pub const ROLLOUTS: Topic<RolloutBatch> = Topic::new("training/rollouts", Qos::reliable(10).keep_all());
 
-/// The node graph's topics, in docs/ARCHITECTURE.md's order.
-pub const NODE_GRAPH: &[TopicInfo] = &[
-    CLOCK.info(),
-    ODOM.info(),
-    CAMERA_POSE.info(),
-    COVERAGE.info(),
-    COVERAGE_MAP.info(),
-    COVERAGE_REGIONS.info(),
-    STOMACH_MESH.info(),
-    CMD_VEL.info(),
-    MAGNET_POSE.info(),
-    INITIAL_POSE.info(),
-    TF.info(),
-    TF_STATIC.info(),
-    EPISODE.info(),
-];
-
-/// The distributed-training topics (learner_node, rollout_node).
-pub const TRAINING: &[TopicInfo] = &[POLICY_WEIGHTS.info(), ROLLOUTS.info()];
-
-/// Every topic of the table: [`NODE_GRAPH`], then [`TRAINING`].
+/// Every topic of the table: the node graph's in docs/ARCHITECTURE.md's order ([`NODE_GRAPH`]), then the
+/// distributed-training ones ([`TRAINING`]).
 pub const ALL: &[TopicInfo] = &[
     CLOCK.info(),
     ODOM.info(),
@@ -214,6 +195,15 @@ pub const ALL: &[TopicInfo] = &[
     ROLLOUTS.info(),
 ];
 
+/// How many of [`ALL`]'s topics are the node graph's (the rest are training's).
+const NODE_GRAPH_LEN: usize = 13;
+
+/// The node graph's topics, in docs/ARCHITECTURE.md's order.
+pub const NODE_GRAPH: &[TopicInfo] = ALL.split_at(NODE_GRAPH_LEN).0;
+
+/// The distributed-training topics (learner_node, rollout_node).
+pub const TRAINING: &[TopicInfo] = ALL.split_at(NODE_GRAPH_LEN).1;
+
 /// The entry of `name` (relative, or absolute in the root namespace: `/clock` is `clock`).
 pub fn find(name: &str) -> Option<&'static TopicInfo> {
     let name = name.strip_prefix('/').unwrap_or(name);
@@ -226,7 +216,8 @@ mod tests {
 
     #[test]
     fn all_is_the_node_graph_then_training_with_unique_names() {
-        assert_eq!(ALL, [NODE_GRAPH, TRAINING].concat().as_slice());
+        assert_eq!(TRAINING, [POLICY_WEIGHTS.info(), ROLLOUTS.info()]);
+        assert_eq!((NODE_GRAPH.first(), NODE_GRAPH.last()), (Some(&CLOCK.info()), Some(&EPISODE.info())));
         for (i, t) in ALL.iter().enumerate() {
             assert!(!t.name.starts_with('/') && !t.name.ends_with('/'), "{} is not relative", t.name);
             assert!(ALL[..i].iter().all(|u| u.name != t.name), "{} twice", t.name);

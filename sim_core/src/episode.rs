@@ -1,6 +1,7 @@
 //! One capsule episode, stepped: the world, the bounds rules that end it, the reward, and the coverage
 //! at the report times. This is the only place that spells out the order of a control step
-//! (world → bounds → reward → time limit) and what ends an episode; the RL environment
+//! (world → coverage at the report times → reward → bounds, whose penalty replaces the reward → time
+//! limit) and what ends an episode; the RL environment
 //! ([`crate::env::CapsuleEnv`], which puts the actuator in front), `magscan eval` (through the
 //! environment and [`crate::rollout`]) and `sim_node` (which gets the magnet pose over DDS) all drive
 //! an [`Episode`].

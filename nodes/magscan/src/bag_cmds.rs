@@ -18,7 +18,8 @@ pub struct CompareArgs {
     /// `sim_core::episode::REPORT_TIMES_S`].
     #[arg(long)]
     pub times: Option<String>,
-    /// Print JSON: {"times":[…],"bags":[{"name":…,"coverage_at":{"60":…}}]}.
+    /// Print JSON: {"times":[…],"bags":[{"name":…,"episodes":N,"coverage_at":{"60":mean,…},"std_at":{…},…}]}
+    /// (`magscan_bag::compare::report_json`).
     #[arg(long)]
     pub json: bool,
     /// Also draw coverage against time, one curve per bag, into this PNG (never overwritten).
@@ -39,7 +40,7 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
     }
     let mut curves = Vec::new();
     for bag in &args.bags {
-        curves.push(compare::coverage_curve(bag)?);
+        curves.push(compare::bag_coverage(bag)?);
     }
     compare::dedup_names(&mut curves);
     if args.json {
