@@ -276,7 +276,9 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
         other => bail!("unknown --env '{other}' (use capsule or pendulum)"),
     }
     let spec = PolicySpec::parse(&a.policy, a.action_mode)?;
-    let observation = spec.observation(a.observation.parse().map_err(anyhow::Error::msg)?)?;
+    // `--observation` must name a set even when a checkpoint's own is used (as before the factory).
+    a.observation.parse::<ObsSet>().map_err(anyhow::Error::msg)?;
+    let observation = spec.observation(&a.observation)?;
     if let Some(set_path) = &a.stomach_set {
         return eval_stomach_set(&a, set_path, observation, &spec);
     }

@@ -42,11 +42,13 @@ impl PolicySpec {
         Ok(p)
     }
 
-    /// The observation the policy acts on: a checkpoint's own, `scripted` for the others.
-    pub fn observation(&self, scripted: ObsSet) -> anyhow::Result<ObsSet> {
+    /// The observation the policy acts on: a checkpoint's own (`scripted` is then not read, as
+    /// policy_node's `observation` parameter is ignored for checkpoints), the set named `scripted` for the
+    /// others.
+    pub fn observation(&self, scripted: &str) -> anyhow::Result<ObsSet> {
         match self {
             PolicySpec::Checkpoint(p) => p.obs_set().parse().map_err(|e: String| anyhow!("checkpoint: {e}")),
-            _ => Ok(scripted),
+            _ => scripted.parse().map_err(|e: String| anyhow!(e)),
         }
     }
 

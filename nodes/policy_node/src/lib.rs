@@ -96,7 +96,7 @@ pub fn run(mut core: PolicyCore, io: &mut impl PolicyIo) -> u64 {
 pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldConfig) -> Result<(Box<dyn Policy>, String), String> {
     let mode: ActionMode = action_mode.parse()?;
     let spec = PolicySpec::parse(spec, mode).map_err(|e| format!("{e:#}"))?;
-    let observation = spec.observation(obs_set.parse()?).map_err(|e| format!("{e:#}"))?;
+    let observation = spec.observation(obs_set).map_err(|e| format!("{e:#}"))?;
     // Only the stomach's mesh: no physics world is needed for the footprint.
     let source: sim_core::stomach::StomachSource = world.stomach.parse()?;
     let stomach = sim_core::stomach::build(&source, world.stomach_scale).map_err(|e| format!("world: stomach: {e}"))?;

@@ -409,6 +409,8 @@ impl<Io: SimIo> Sim<'_, Io> {
     /// Real time: publishes /clock until t_{k+1}, collecting poses; returns the newest. Sim time runs
     /// at `rate` × the wall clock from `k0`'s time at `loop_start` (wall s).
     fn realtime_wait(&mut self, k0: u64, loop_start: f64, latest: &mut Option<(u64, Vec3)>) -> Option<Vec3> {
+        /// Sim time (s) within which a target time counts as reached (10 ns; far below a step).
+        const REACHED_S: f64 = 1e-8;
         let rate = self.config.rate;
         let base = k0 as f64 * CONTROL_DT;
         let sim_now = |wall: &dyn Clock| base + (wall.now_s() - loop_start) * rate;
@@ -416,10 +418,16 @@ impl<Io: SimIo> Sim<'_, Io> {
         let tick = self.config.clock_period_s.max(1e-4);
         loop {
             let now = sim_now(self.wall);
-            if now >= t_next {
+            // Within REACHED_S counts as reached: waits are rounded down to whole nanoseconds, so an
+            // exact target could leave a 0 ns wait to repeat forever on an injected clock.
+            if now >= t_next - REACHED_S {
                 break;
             }
-            let until = (((now / tick).floor() + 1.0) * tick).min(t_next);
+            let mut until = ((now / tick).floor() + 1.0) * tick;
+            if until - now < REACHED_S {
+                until += tick; // `now` sits on a tick (up to rounding): the next one
+            }
+            let until = until.min(t_next);
             let wall = ((until - now) / rate).max(0.0);
             for (s, p) in self.io.poll_poses(Duration::from_secs_f64(wall)) {
                 if latest.is_none_or(|(ls, _)| s >= ls) {
@@ -557,5 +565,27 @@ mod tests {
         let stamps = &io.1;
         assert!(stamps.windows(2).all(|w| w[1] >= w[0] - 1e-9), "{stamps:?}");
         assert!(stamps.len() >= 200, "{} /clock messages for 2 s of sim time at 0.01 s", stamps.len());
+    }
+
+    /// The real-time wait once repeated a 0 ns wait forever on an injected clock (a tick or step time a
+    /// rounding error away from `now`: the wait rounds down to 0 ns and the clock never moves). Odd rates
+    /// and clock periods must finish too.
+    #[test]
+    fn regression_real_time_wait_never_repeats_a_zero_ns_wait() {
+        for (rate, clock_period_s) in [(2.0, 0.01), (3.0, 0.03), (0.7, 0.013)] {
+            let (tx, rx) = std::sync::mpsc::channel();
+            std::thread::spawn(move || {
+                let config = SimNodeConfig { mode: ClockMode::Realtime, rate, clock_period_s, steps: 15, publish_mesh: false, ..SimNodeConfig::default() };
+                let world = World::new(&config.world).unwrap();
+                let still = world.magnet_position();
+                let clock = magscan_ros::SetClock::default();
+                let mut io = FakeIo { clock: clock.clone(), path: Box::new(move |_| still), initial: None, pending: Vec::new(), episodes: Vec::new(), withheld: None };
+                let s = run(&config, world, &mut io, &clock, &mut Vec::new()).unwrap();
+                let _ = tx.send((s[0].reason, s[0].coverage_trace.len()));
+            });
+            // A hang guard, not a timing: the loop takes milliseconds of real time.
+            let done = rx.recv_timeout(Duration::from_secs(120)).unwrap_or_else(|_| panic!("rate {rate}, /clock every {clock_period_s} s: the loop hangs"));
+            assert_eq!(done, (EndReason::TimeLimit, 16));
+        }
     }
 }
