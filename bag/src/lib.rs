@@ -9,6 +9,7 @@
 //! - [`raw`]: CDR payloads passed through untouched, and DDS ↔ ROS name mapping.
 //! - [`compare`]: coverage curves from bags (`magscan compare`).
 //! - [`play`]: replay timing and selection (`magscan play`), publishing behind [`play::Publish`].
+//! - [`render`]: pictures of a scan, from a bag or any [`render::Scene`] (`magscan render`).
 #![warn(missing_docs)]
 
 pub mod compare;
@@ -18,6 +19,7 @@ pub mod qos;
 pub mod raw;
 pub mod reader;
 pub mod record;
+pub mod render;
 mod sink;
 pub mod writer;
 

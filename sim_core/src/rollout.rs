@@ -1,5 +1,6 @@
 //! Running a policy through whole capsule episodes: coverage at given times, the per-step trace, and
-//! the summary `magscan eval` prints.
+//! the summary `magscan eval` prints; reading a trace back and replaying its coverage
+//! ([`parse_trace`], [`replay_coverage`], for `magscan render --trace`).
 
 use crate::baselines::Policy;
 use crate::env::{CapsuleEnv, Environment};
@@ -31,6 +32,27 @@ pub struct TraceRow {
 pub const TRACE_HEADER: &str = "t,cam_x,cam_y,cam_z,cam_qx,cam_qy,cam_qz,cam_qw,capsule_x,capsule_y,capsule_z,magnet_x,magnet_y,magnet_z,coverage,reward";
 
 impl TraceRow {
+    /// Parses a line written by [`TraceRow::csv`]: the same values, bit for bit.
+    pub fn from_csv(line: &str) -> Result<TraceRow, String> {
+        let fields: Vec<&str> = line.trim_end_matches('\r').split(',').collect();
+        if fields.len() != 16 {
+            return Err(format!("{} fields, not 16", fields.len()));
+        }
+        let mut v = [0.0f64; 16];
+        for (x, (s, name)) in v.iter_mut().zip(fields.iter().zip(TRACE_HEADER.split(','))) {
+            *x = s.trim().parse().map_err(|_| format!("{name} = {s:?} is not a number"))?;
+        }
+        Ok(TraceRow {
+            t: v[0],
+            cam: [v[1], v[2], v[3]],
+            cam_q: [v[4], v[5], v[6], v[7]],
+            capsule: [v[8], v[9], v[10]],
+            magnet: [v[11], v[12], v[13]],
+            coverage: v[14],
+            reward: v[15],
+        })
+    }
+
     /// The row as CSV (full precision, so a run can be re-checked exactly).
     pub fn csv(&self) -> String {
         let v: Vec<String> = std::iter::once(self.t)
@@ -93,6 +115,52 @@ pub fn run_episode(env: &mut CapsuleEnv, policy: &mut dyn Policy, seed: u64, mut
     }
 }
 
+/// Reads a trace CSV (`magscan eval --trace`): the first line must be [`TRACE_HEADER`]; errors name
+/// the line.
+pub fn parse_trace(text: &str) -> Result<Vec<TraceRow>, String> {
+    let mut lines = text.lines();
+    let header = lines.next().unwrap_or_default().trim_end_matches('\r');
+    if header != TRACE_HEADER {
+        return Err(format!("line 1 is not the trace header {TRACE_HEADER:?} (a `magscan eval --trace` CSV)"));
+    }
+    let rows: Vec<TraceRow> = lines
+        .enumerate()
+        .filter(|(_, l)| !l.trim().is_empty())
+        .map(|(i, l)| TraceRow::from_csv(l).map_err(|e| format!("line {}: {e}", i + 2)))
+        .collect::<Result<_, _>>()?;
+    if rows.is_empty() {
+        return Err("no rows after the header".to_string());
+    }
+    Ok(rows)
+}
+
+/// The coverage a traced episode reached, recomputed from its camera poses: `world` is reset with the
+/// episode's `seed` (the start pose, which the trace does not hold: its rows follow the steps), then
+/// each row's optical centre and axis are observed in order, as the episode's steps did. `world` is
+/// left at the episode's start. Fails on the first row whose coverage column the replay does not
+/// reproduce exactly (another stomach, camera, world config or seed than the traced run's).
+pub fn replay_coverage(world: &mut crate::world::World, seed: u64, rows: &[TraceRow]) -> Result<crate::coverage::Coverage, String> {
+    world.reset(seed);
+    let mut coverage = world.coverage().clone();
+    for (i, row) in rows.iter().enumerate() {
+        let [x, y, z, w] = row.cam_q;
+        let q = nalgebra::UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(w, x, y, z));
+        let c = crate::Vec3::from(row.cam);
+        // As `CapsuleState::camera_axis`: the optical frame has the capsule's orientation.
+        coverage.observe(&c, &(q * crate::Vec3::z()));
+        if coverage.percent() != row.coverage {
+            return Err(format!(
+                "row {} (t = {} s): the replay gives {:.4} % where the trace says {:.4} %; give the traced run's world options and seed",
+                i + 1,
+                row.t,
+                coverage.percent(),
+                row.coverage
+            ));
+        }
+    }
+    Ok(coverage)
+}
+
 /// Mean coverage at each report time over episodes.
 pub fn mean_coverage_at(episodes: &[EpisodeResult]) -> BTreeMap<String, f64> {
     REPORT_TIMES_S
@@ -103,4 +171,35 @@ pub fn mean_coverage_at(episodes: &[EpisodeResult]) -> BTreeMap<String, f64> {
             (k, mean)
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::env::EnvConfig;
+
+    /// A trace written by `TraceRow::csv` reads back bit for bit, and replaying it through a fresh world
+    /// with the episode's seed gives the episode's coverage exactly; another seed or a bad header is refused.
+    #[test]
+    fn a_trace_reads_back_and_replays_to_the_episodes_coverage() {
+        let mut env = CapsuleEnv::new(EnvConfig { max_steps: 40, ..EnvConfig::default() }).unwrap();
+        let mut policy = crate::baselines::lawnmower_for(&env);
+        let mut text = format!("{TRACE_HEADER}\n");
+        let mut rows = Vec::new();
+        let result = run_episode(&mut env, &mut policy, 3, |row| {
+            text += &format!("{}\n", row.csv());
+            rows.push(row.clone());
+        });
+        assert_eq!(result.steps, 40);
+        assert_eq!(parse_trace(&text).unwrap(), rows);
+        let mut world = crate::world::World::new(&env.config().world).unwrap();
+        let replayed = replay_coverage(&mut world, 3, &rows).unwrap();
+        assert_eq!(replayed.seen(), env.world().coverage().seen());
+        assert_eq!(replayed.seen_count(), env.world().coverage().seen_count());
+        let other_camera = crate::world::WorldConfig { camera: crate::camera::CameraPreset::Pillcam, ..env.config().world.clone() };
+        let mut other = crate::world::World::new(&other_camera).unwrap();
+        assert!(replay_coverage(&mut other, 3, &rows).unwrap_err().contains("row 1"));
+        assert!(parse_trace(&text.replacen("cam_x", "camx", 1)).unwrap_err().contains("line 1"));
+        assert!(parse_trace(&format!("{TRACE_HEADER}\n1,2,3\n")).unwrap_err().contains("line 2"));
+    }
 }

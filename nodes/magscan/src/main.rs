@@ -5,6 +5,7 @@ use clap::{Parser, Subcommand};
 mod bag_cmds;
 mod facts_cmds;
 mod learn_cmds;
+mod render_cmds;
 mod world_cmds;
 
 #[derive(Parser)]
@@ -30,6 +31,9 @@ enum Command {
     Curves(learn_cmds::CurvesArgs),
     /// Coverage at given times from bags (the paper's Table II), as a table or JSON, and a PNG.
     Compare(bag_cmds::CompareArgs),
+    /// A picture of a scan from a bag or an eval trace: the stomach from two or three views, seen and
+    /// unseen vertices, the capsule's and the magnet's paths (PNG).
+    Render(render_cmds::RenderArgs),
     /// Republish a bag over DDS at its recorded timing (x rate).
     Play(bag_cmds::PlayArgs),
     /// Time the learner's arithmetic on one core: one SAC update and one PPO minibatch (FLOPs, ms,
@@ -50,6 +54,7 @@ fn main() {
         Command::Curves(a) => learn_cmds::curves(a),
         Command::Sweep(a) => learn_cmds::sweep(a),
         Command::Compare(a) => bag_cmds::compare(a),
+        Command::Render(a) => render_cmds::render(a),
         Command::Play(a) => bag_cmds::play(a),
         Command::Bench(a) => learn_cmds::bench(a),
         Command::Facts(a) => facts_cmds::facts_cmd(a),
