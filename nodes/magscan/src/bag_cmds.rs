@@ -18,7 +18,8 @@ pub struct CompareArgs {
     /// `sim_core::episode::REPORT_TIMES_S`].
     #[arg(long)]
     pub times: Option<String>,
-    /// Print JSON: {"times":[…],"bags":[{"name":…,"coverage_at":{"60":…}}]}.
+    /// Print JSON: {"times":[…],"bags":[{"name":…,"episodes":N,"coverage_at":{"60":mean,…},"std_at":{…},…}]}
+    /// (`magscan_bag::compare::report_json`).
     #[arg(long)]
     pub json: bool,
     /// Also draw coverage against time, one curve per bag, into this PNG (never overwritten).
@@ -29,7 +30,7 @@ pub struct CompareArgs {
 /// Run `magscan compare`.
 pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
     let times = match &args.times {
-        Some(t) => compare::parse_times(t).map_err(anyhow::Error::msg)?,
+        Some(t) => compare::parse_times(t)?,
         None => sim_core::episode::REPORT_TIMES_S.map(|t| t as f64).to_vec(),
     };
     if let Some(plot) = &args.plot {
@@ -39,7 +40,7 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
     }
     let mut curves = Vec::new();
     for bag in &args.bags {
-        curves.push(compare::coverage_curve(bag)?);
+        curves.push(compare::bag_coverage(bag)?);
     }
     compare::dedup_names(&mut curves);
     if args.json {
@@ -48,7 +49,7 @@ pub fn compare(args: CompareArgs) -> anyhow::Result<()> {
         print!("{}", compare::report_table(&times, &curves));
     }
     if let Some(plot) = &args.plot {
-        compare::plot_png(plot, &times, &curves).map_err(anyhow::Error::msg)?;
+        compare::plot_png(plot, &times, &curves)?;
         if !args.json {
             println!("plot: {}", plot.display());
         }
@@ -76,7 +77,7 @@ pub fn play(args: PlayArgs) -> anyhow::Result<()> {
     if !(args.delay.is_finite() && args.delay >= 0.0) {
         bail!("--delay {}: must be a finite number of seconds >= 0", args.delay);
     }
-    let net = magscan_ros::NetworkConfig::from_env().map_err(anyhow::Error::msg)?;
+    let net = magscan_ros::NetworkConfig::from_env()?;
     let delay = std::time::Duration::from_secs_f64(args.delay);
     let stats = recorder_node::dds::play_bag(&args.bag, args.rate, delay, net, magscan_ros::stop_on_signal())
         .map_err(anyhow::Error::msg)

@@ -25,7 +25,7 @@ fn env_spec(env: LearnEnv, world: &WorldArgs, observation: &str) -> anyhow::Resu
     Ok(match env {
         LearnEnv::Pendulum => EnvSpec::Pendulum,
         LearnEnv::Capsule => {
-            let observation: ObsSet = observation.parse().map_err(anyhow::Error::msg)?;
+            let observation: ObsSet = observation.parse()?;
             EnvSpec::Capsule(EnvConfig { world: world.world_config()?, observation, ..EnvConfig::default() })
         }
     })

@@ -46,7 +46,7 @@ impl WorldArgs {
             config.stomach_scale = s;
         }
         if let Some(c) = &self.camera {
-            config.camera = c.parse::<CameraPreset>().map_err(anyhow::Error::msg)?;
+            config.camera = c.parse::<CameraPreset>()?;
         }
         Ok(config)
     }
@@ -68,7 +68,7 @@ pub struct StomachArgs {
 /// Builds the stomach, prints its size and optionally exports it.
 pub fn stomach(a: StomachArgs) -> anyhow::Result<()> {
     let config = a.world.world_config()?;
-    let source: sim_core::stomach::StomachSource = config.stomach.parse().map_err(anyhow::Error::msg)?;
+    let source: sim_core::stomach::StomachSource = config.stomach.parse()?;
     let mesh = sim_core::stomach::build(&source, config.stomach_scale)?;
     let (lo, hi) = mesh.bounds();
     let size = hi - lo;
@@ -276,7 +276,9 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
         other => bail!("unknown --env '{other}' (use capsule or pendulum)"),
     }
     let spec = PolicySpec::parse(&a.policy, a.action_mode)?;
-    let observation = spec.observation(a.observation.parse().map_err(anyhow::Error::msg)?)?;
+    // `--observation` must name a set even when a checkpoint's own is used (as before the factory).
+    a.observation.parse::<ObsSet>()?;
+    let observation = spec.observation(&a.observation)?;
     if let Some(set_path) = &a.stomach_set {
         return eval_stomach_set(&a, set_path, observation, &spec);
     }
@@ -315,7 +317,7 @@ fn eval_stomach_set(
     observation: ObsSet,
     spec: &PolicySpec,
 ) -> anyhow::Result<()> {
-    let set = sim_core::stomach::StomachSet::load(set_path).map_err(anyhow::Error::msg)?;
+    let set = sim_core::stomach::StomachSet::load(set_path)?;
     let base = a.world.world_config()?;
     let bar = if a.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new((a.episodes * set.entries.len()) as u64) };
     let mut rows = Vec::new();

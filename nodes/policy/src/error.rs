@@ -54,6 +54,15 @@ pub enum Error {
     /// A name or spec did not parse.
     #[error(transparent)]
     Parse(#[from] sim_core::error::ParseError),
+    /// JSON (a checkpoint's metadata or training state, a sweep's config) did not serialize or parse.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// safetensors refused a checkpoint's tensors.
+    #[error(transparent)]
+    SafeTensors(#[from] safetensors::SafeTensorError),
+    /// A checkpoint's safetensors header length is not 8 bytes.
+    #[error(transparent)]
+    HeaderLength(#[from] std::array::TryFromSliceError),
     /// An error inside a context (what was being done when it happened).
     #[error("{context}: {error}")]
     Context {

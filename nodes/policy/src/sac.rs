@@ -581,7 +581,7 @@ impl SacExplorer {
         self.actor = Mlp::import(&ck.get_layers("actor", o, 2 * a)?, ck.activation(), &plain_device());
         self.norm = ck.norm.clone();
         self.act_dim = a;
-        let state = resume::get_part::<ExplorerState>(ck, true)?.ok_or_else(|| Error::Checkpoint(format!("policy weights lack the exploration state")))?;
+        let state = resume::get_part::<ExplorerState>(ck, true)?.ok_or_else(|| crate::Error::Checkpoint("policy weights lack the exploration state".into()))?;
         self.random_until = state.random_until;
         Ok(())
     }

@@ -113,7 +113,7 @@ pub enum PolicyNodeError {
 pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldConfig) -> Result<(Box<dyn Policy>, String), PolicyNodeError> {
     let mode: ActionMode = action_mode.parse()?;
     let spec = PolicySpec::parse(spec, mode)?;
-    let observation = spec.observation(obs_set.parse()?)?;
+    let observation = spec.observation(obs_set)?;
     // Only the stomach's mesh: no physics world is needed for the footprint.
     let source: sim_core::stomach::StomachSource = world.stomach.parse()?;
     let stomach = sim_core::stomach::build(&source, world.stomach_scale).map_err(PolicyNodeError::Stomach)?;

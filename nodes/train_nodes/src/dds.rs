@@ -39,11 +39,11 @@ const HISTORY_SETTLE: Duration = Duration::from_millis(100);
 
 impl WorkerDds {
     /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
-    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<WorkerDds, String> {
-        let mut weights = node.subscription_on(&topics::POLICY_WEIGHTS).map_err(|e| e.to_string())?;
-        let batches = node.publisher_on(&topics::ROLLOUTS).map_err(|e| e.to_string())?;
-        let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
-        waiter.register(&mut weights).map_err(|e| e.to_string())?;
+    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<WorkerDds, magscan_ros::NodeError> {
+        let mut weights = node.subscription_on(&topics::POLICY_WEIGHTS)?;
+        let batches = node.publisher_on(&topics::ROLLOUTS)?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut weights)?;
         Ok(WorkerDds { node, weights, batches, waiter, stop, started: false })
     }
 }
@@ -102,11 +102,11 @@ pub struct LearnerDds {
 
 impl LearnerDds {
     /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
-    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<LearnerDds, String> {
-        let mut batches = node.subscription_on(&topics::ROLLOUTS).map_err(|e| e.to_string())?;
-        let weights = node.publisher_on(&topics::POLICY_WEIGHTS).map_err(|e| e.to_string())?;
-        let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
-        waiter.register(&mut batches).map_err(|e| e.to_string())?;
+    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<LearnerDds, magscan_ros::NodeError> {
+        let mut batches = node.subscription_on(&topics::ROLLOUTS)?;
+        let weights = node.publisher_on(&topics::POLICY_WEIGHTS)?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut batches)?;
         Ok(LearnerDds { node, batches, weights, waiter, stop, queue: VecDeque::new() })
     }
 }
@@ -139,20 +139,20 @@ impl LearnerIo for LearnerDds {
 }
 
 /// `rollout_node`'s `main`.
-pub fn rollout_main(argv: Vec<String>) -> Result<(), String> {
-    run_rollout_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal()).map(|_| ())
+pub fn rollout_main(argv: Vec<String>) -> anyhow::Result<()> {
+    run_rollout_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
 }
 
 /// The rollout node on network `net` until the learner ends training or `stop` is set.
-pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<WorkerSummary, String> {
-    let s = magscan_ros::startup_with(ROLLOUT_NODE, argv, RolloutNodeConfig::default(), net).map_err(|e| e.to_string())?;
-    s.config.task.load().map_err(|e| format!("{e:#}"))?; // a bad config is an error before any DDS traffic
-    let node = RosNode::new(ROLLOUT_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
+pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<WorkerSummary> {
+    let s = magscan_ros::startup_with(ROLLOUT_NODE, argv, RolloutNodeConfig::default(), net)?;
+    s.config.task.load()?; // a bad config is an error before any DDS traffic
+    let node = RosNode::new(ROLLOUT_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let name = node.name().to_string();
     let mut io = WorkerDds::new(node, stop)?;
     let c = &s.config;
     io.node.log(LogLevel::Info, &format!("worker {} of {}: waiting for the learner's policy on {}", c.worker_index, c.workers, topics::POLICY_WEIGHTS.name()));
-    let summary = run_rollout(c, &name, &mut io).map_err(|e| format!("{e:#}"))?;
+    let summary = run_rollout(c, &name, &mut io)?;
     io.node.log(
         LogLevel::Info,
         &format!(
@@ -170,20 +170,20 @@ pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop
 }
 
 /// `learner_node`'s `main`.
-pub fn learner_main(argv: Vec<String>) -> Result<(), String> {
-    run_learner_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal()).map(|_| ())
+pub fn learner_main(argv: Vec<String>) -> anyhow::Result<()> {
+    run_learner_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
 }
 
 /// The learner node on network `net` until the budget is reached or `stop` is set (then it saves a
 /// checkpoint to resume from).
-pub fn run_learner_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<TrainSummary, String> {
+pub fn run_learner_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<TrainSummary> {
     let command_line = std::iter::once(LEARNER_NODE.to_string()).chain(argv.iter().cloned()).collect::<Vec<_>>().join(" ");
-    let s = magscan_ros::startup_with(LEARNER_NODE, argv, LearnerNodeConfig::default(), net).map_err(|e| e.to_string())?;
-    s.config.task.load().map_err(|e| format!("{e:#}"))?;
-    let node = RosNode::new(LEARNER_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
+    let s = magscan_ros::startup_with(LEARNER_NODE, argv, LearnerNodeConfig::default(), net)?;
+    s.config.task.load()?;
+    let node = RosNode::new(LEARNER_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let mut io = LearnerDds::new(node, stop)?;
     io.node.log(LogLevel::Info, &format!("learner: {} worker(s) expected, writing {}", s.config.workers, s.config.out));
-    let summary = run_learner(&s.config, &command_line, &mut io).map_err(|e| format!("{e:#}"))?;
+    let summary = run_learner(&s.config, &command_line, &mut io)?;
     io.node.log(LogLevel::Info, &format!("{} (in {})", summary.line(), s.config.out));
     Ok(summary)
 }

@@ -61,7 +61,7 @@ impl TaskConfig {
         let spec = match EnvKind::parse(&self.env)? {
             EnvKind::Pendulum => EnvSpec::Pendulum,
             EnvKind::Capsule => {
-                let observation: ObsSet = self.observation.parse().map_err(anyhow::Error::msg)?;
+                let observation: ObsSet = self.observation.parse()?;
                 EnvSpec::Capsule(EnvConfig { world: self.world.clone(), observation, ..EnvConfig::default() })
             }
         };
@@ -150,10 +150,10 @@ pub fn run_rollout(c: &RolloutNodeConfig, name: &str, io: &mut (impl WorkerIo + 
         noise_seed: behavior.env_settings.seed.wrapping_add(1 + c.worker_index as u64),
     };
     match spec {
-        EnvSpec::Pendulum => distributed::run_worker(vec![Pendulum::new(); share.count], &behavior, &o, io),
+        EnvSpec::Pendulum => Ok(distributed::run_worker(vec![Pendulum::new(); share.count], &behavior, &o, io)?),
         EnvSpec::Capsule(config) => {
             let envs = capsule_envs_range(&config, &behavior.env_settings, share.first..share.first + share.count)?;
-            distributed::run_worker(envs, &behavior, &o, io)
+            Ok(distributed::run_worker(envs, &behavior, &o, io)?)
         }
     }
 }
@@ -196,5 +196,5 @@ pub fn run_learner(c: &LearnerNodeConfig, command_line: &str, io: &mut (impl Lea
         worker_timeout: seconds("worker_timeout_s", c.worker_timeout_s)?,
         publish_every: c.publish_every.max(1),
     };
-    distributed::run_learner(&behavior, &opts, &lo, obs_dim, act_dim, io)
+    Ok(distributed::run_learner(&behavior, &opts, &lo, obs_dim, act_dim, io)?)
 }
