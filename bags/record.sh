@@ -36,12 +36,12 @@ if [ -z "${MAGSCAN_RECORD_NETNS:-}" ] && command -v unshare >/dev/null && unshar
     # Build with the network (cargo may need the registry), record without it: only lo, so no other
     # DDS participant can reach the graph and none of ours can leave the machine.
     if [ "${MAGSCAN_NO_BUILD:-0}" != 1 ]; then
-        cargo build -q --release -p sim_node -p magnet_actuator_node -p policy_node -p teleop_node -p recorder_node -p magscan
+        bash "$REPO/launch_scripts/build.sh" -q
     fi
     exec unshare -n env MAGSCAN_RECORD_NETNS=1 MAGSCAN_NO_BUILD=1 bash -c 'ip link set lo up; exec bash "$0" "$@"' "$SELF" "$OUT"
 fi
 if [ "${MAGSCAN_NO_BUILD:-0}" != 1 ]; then
-    cargo build -q --release -p sim_node -p magnet_actuator_node -p policy_node -p teleop_node -p recorder_node -p magscan
+    bash "$REPO/launch_scripts/build.sh" -q
 fi
 export MAGSCAN_NO_BUILD=1
 

@@ -42,9 +42,7 @@ SIM_EXTRA=(-p "episodes:=$EPISODES")
 [ -z "$MAP_PERIOD" ] && [ -n "$BAG" ] && MAP_PERIOD=10
 [ -n "$MAP_PERIOD" ] && SIM_EXTRA+=(-p "coverage_map_period_s:=$MAP_PERIOD")
 
-PKGS=(-p sim_node -p magnet_actuator_node -p policy_node)
-[ -n "$BAG" ] && PKGS+=(-p recorder_node)
-build_nodes "${PKGS[@]}"
+build_nodes
 
 # Fail before starting anything when the checkpoint is missing or corrupt (one-line error).
 case "$POLICY" in random|lawnmower|constant:*) ;; *) [ -f "$POLICY" ] || { echo "closed_loop.sh: policy checkpoint $POLICY not found" >&2; exit 1; } ;; esac

@@ -13,11 +13,10 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE="${ROS_AUTOMATIC_DISCOVERY_RANGE:-LOCALHOST
 PIDS=()
 NAMES=()
 
+# The whole workspace, as every other script builds it (launch_scripts/build.sh): one build serves all.
 build_nodes() {
-    local flag=()
-    [ "$PROFILE" = release ] && flag=(--release)
     if [ "${MAGSCAN_NO_BUILD:-0}" != 1 ]; then
-        (cd "$REPO" && cargo build -q "${flag[@]}" "$@") || { echo "launch: build failed" >&2; exit 1; }
+        MAGSCAN_PROFILE="$PROFILE" bash "$REPO/launch_scripts/build.sh" -q || { echo "launch: build failed" >&2; exit 1; }
     fi
 }
 

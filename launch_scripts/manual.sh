@@ -26,16 +26,16 @@ done
 if [ -n "$KEYS" ] && [ ! -f "$KEYS" ]; then echo "manual.sh: key script $KEYS not found" >&2; exit 1; fi
 if [ -n "$BAG" ] && [ -e "$BAG" ]; then echo "manual.sh: $BAG exists; not overwriting it" >&2; exit 2; fi
 
-PKGS=(-p sim_node -p magnet_actuator_node -p teleop_node)
-[ -n "$BAG" ] && PKGS+=(-p recorder_node)
-build_nodes "${PKGS[@]}"
+build_nodes
 
 if [ -n "$BAG" ]; then
     start_node recorder_node "$BIN/recorder_node" --ros-args -p "bag:=$BAG"
     sleep 1 # let it discover the graph before the first samples
 fi
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p mode:=realtime
-SIM_PARAMS=(-p mode:=realtime -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS")
+# end_on_bounds:=false: a person's run is not ended by the RL bounds rules (which stay for training and
+# evaluation); the actuator holds the magnet at its workspace edge, as a robot's joint limits do.
+SIM_PARAMS=(-p mode:=realtime -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS" -p end_on_bounds:=false)
 [ -n "$MAP_PERIOD" ] && SIM_PARAMS+=(-p "coverage_map_period_s:=$MAP_PERIOD")
 start_node sim_node "$BIN/sim_node" --ros-args "${SIM_PARAMS[@]}"
 SIM_PID="${PIDS[-1]}"
@@ -44,8 +44,10 @@ if [ -n "$KEYS" ]; then
     tail -n +1 -f "$LOG_DIR/sim_node.out" --pid "$SIM_PID" &
     wait_for sim_node
 else
-    # Interactive: teleop owns the terminal; the sim's coverage lines go to its log.
-    echo "manual.sh: coverage lines in $LOG_DIR/sim_node.out" >&2
+    # Interactive: teleop owns the terminal and shows the time and coverage as they change; it ends with
+    # the episode (or Ctrl-C). Then the sim's end-of-run summary, once the sim has written it.
+    echo "manual.sh: the sim's log is $LOG_DIR/sim_node.out" >&2
     "$BIN/teleop_node" || true
+    for _ in $(seq 50); do kill -0 "$SIM_PID" 2>/dev/null || break; sleep 0.1; done
     cat "$LOG_DIR/sim_node.out"
 fi

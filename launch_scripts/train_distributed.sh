@@ -34,7 +34,7 @@ done
 case "$WORKERS" in ''|*[!0-9]*|0) echo "train_distributed.sh: --workers must be a positive integer" >&2; exit 2 ;; esac
 case "$ENV" in capsule|pendulum) ;; *) echo "train_distributed.sh: --env must be capsule or pendulum" >&2; exit 2 ;; esac
 
-build_nodes -p train_nodes
+build_nodes
 TASK=(-p "task.env:=$ENV" -p "task.config:=$CONFIG" -p "task.observation:=$OBS" -p "task.max_steps:=$MAX_STEPS")
 [ -n "$STOMACH" ] && TASK+=(-p "task.world.stomach:=$STOMACH")
 LEARNER=(-p "out:=$OUT" -p "workers:=$WORKERS")

@@ -29,8 +29,9 @@ export ROS_LOCALHOST_ONLY=1
 unset ROS_AUTOMATIC_DISCOVERY_RANGE
 
 echo "== cargo build (release)"
-# --benches: compile-checks the criterion benches (they are run by hand: `cargo bench -p ...`).
-cargo build --release --workspace --bins --examples --benches
+# The one build the launch scripts also use (--benches compile-checks the criterion benches, run by
+# hand with `cargo bench -p ...`).
+bash launch_scripts/build.sh
 
 echo "== cargo test (release)"
 cargo test --release --workspace --no-fail-fast
@@ -41,6 +42,13 @@ cargo test --release --workspace --no-fail-fast
 # once more and checks that the feature-off build still builds and passes.
 echo "== cargo test (release) of magscan_policy without x86-v4 (the AVX2 + FMA path on any CPU)"
 cargo test --release -p magscan_policy --no-default-features --no-fail-fast
+
+echo "== one build: the launch scripts' build after all of the above compiles nothing"
+if rebuilt=$(bash launch_scripts/build.sh 2>&1 | grep -E '^ *Compiling '); then
+    echo "FAIL: launch_scripts/build.sh recompiled after the tests (the README's two commands would each build):" >&2
+    echo "$rebuilt" >&2
+    exit 1
+fi
 
 echo "== Python external-peer tests"
 set +e

@@ -198,7 +198,7 @@ mod tests {
         assert_eq!(replayed.seen_count(), env.world().coverage().seen_count());
         let other_camera = crate::world::WorldConfig { camera: crate::camera::CameraPreset::Pillcam, ..env.config().world.clone() };
         let mut other = crate::world::World::new(&other_camera).unwrap();
-        assert!(replay_coverage(&mut other, 3, &rows).unwrap_err().contains("row 1"));
+        assert!(replay_coverage(&mut other, 3, &rows).map(|_| ()).unwrap_err().contains("row 1"));
         assert!(parse_trace(&text.replacen("cam_x", "camx", 1)).unwrap_err().contains("line 1"));
         assert!(parse_trace(&format!("{TRACE_HEADER}\n1,2,3\n")).unwrap_err().contains("line 2"));
     }

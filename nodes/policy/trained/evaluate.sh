@@ -8,7 +8,7 @@ set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$HERE/../../.." && pwd)"
 MAGSCAN="${MAGSCAN:-$REPO/target/release/magscan}"
-[ -x "$MAGSCAN" ] || (cd "$REPO" && cargo build -q --release -p magscan)
+[ -x "$MAGSCAN" ] || bash "$REPO/launch_scripts/build.sh" -q
 SEED=1000000
 EPISODES="${EPISODES:-20}"  # a multiple of the number of shapes
 SHAPES=(1 2 3 4 5)

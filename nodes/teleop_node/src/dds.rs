@@ -1,5 +1,6 @@
-//! The teleop node's transport: `/magnet/cmd_vel` out, `/clock` in (script timing), and the
-//! terminal in raw mode (crossterm) for interactive use.
+//! The teleop node's transport: `/magnet/cmd_vel` out, `/clock` in (script timing), `/coverage` and
+//! `/episode` in (the screen's time and coverage, the end of the run), and the terminal in raw mode
+//! (crossterm) for interactive use.
 //!
 //! Keys are read from stdin by a thread of our own, byte by byte: crossterm's event reader spins
 //! without returning on a hung-up terminal (its `try_read` loops on the tty's end of file), so a node
@@ -13,18 +14,25 @@ use std::sync::Arc;
 use std::time::Duration;
 
 use magscan_msgs::geometry_msgs::{Twist, Vector3};
+use magscan_msgs::{Coverage, Episode};
 use magscan_msgs::rosgraph_msgs::Clock;
 use magscan_msgs::topics;
 use magscan_ros::{drain, params, RosNode, SetClock, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 
-use crate::{run, run_script, KeyEvent, TeleopConfig, TeleopIo, TwistCmd, NODE_NAME};
+use crate::{run, run_script, KeyEvent, Progress, TeleopConfig, TeleopIo, TwistCmd, NODE_NAME};
 
 /// DDS + terminal.
 pub struct DdsIo {
     node: RosNode,
     cmd: Publisher<Twist>,
     clock_sub: Subscription<Clock>,
+    coverage_sub: Subscription<Coverage>,
+    episode_sub: Subscription<Episode>,
+    /// The newest /coverage not yet shown.
+    progress: Option<Progress>,
+    /// The end reason of the sim's episode, once /episode's newest message is an end.
+    ended: Option<String>,
     waiter: Waiter,
     clock: SetClock,
     /// Keys from the terminal (`None` when a key script drives the node).
@@ -70,6 +78,14 @@ impl DdsIo {
                 self.clock.set(t);
             }
         }
+        if let Some(c) = drain(&self.coverage_sub).last() {
+            self.progress = Some(Progress { time_s: c.header.stamp.to_secs_f64(), coverage_pct: 100.0 * c.ratio });
+        }
+        // The newest /episode decides (its latched history may hold earlier episodes' ends followed by
+        // the start of the one running).
+        if let Some(e) = drain(&self.episode_sub).last() {
+            self.ended = (!e.reason.is_empty()).then(|| e.reason.clone());
+        }
     }
 }
 
@@ -104,7 +120,19 @@ impl TeleopIo for DdsIo {
     fn status(&mut self, line: &str) {
         // Raw mode needs explicit carriage returns; a closed terminal is not an error here (the key
         // reader ends the node).
-        let _ = write!(std::io::stderr(), "{}\r\n", line.replace('\n', "\r\n"));
+        // "\r\x1b[2K" first: it replaces the progress line, which the next update draws again below.
+        let _ = write!(std::io::stderr(), "\r\x1b[2K{}\r\n", line.replace('\n', "\r\n"));
+    }
+    fn progress(&mut self) -> Option<Progress> {
+        self.progress.take()
+    }
+    fn show_progress(&mut self, line: &str) {
+        let mut err = std::io::stderr();
+        let _ = write!(err, "\r\x1b[2K{line}");
+        let _ = err.flush();
+    }
+    fn episode_end(&mut self) -> Option<String> {
+        self.ended.clone()
     }
 }
 
@@ -122,11 +150,15 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
     let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let cmd = node.publisher_on(&topics::CMD_VEL)?;
     let mut clock_sub = node.subscription_on(&topics::CLOCK)?;
+    let mut coverage_sub = node.subscription_on(&topics::COVERAGE)?;
+    let mut episode_sub = node.subscription_on(&topics::EPISODE)?;
     let mut waiter = Waiter::new()?;
     waiter.register(&mut clock_sub)?;
+    waiter.register(&mut coverage_sub)?;
+    waiter.register(&mut episode_sub)?;
     let stop = magscan_ros::stop_on_signal();
     let keys = if script.is_none() { Some(spawn_key_reader()?) } else { None };
-    let mut io = DdsIo { node, cmd, clock_sub, waiter, clock: SetClock::at(0.0), keys, stop };
+    let mut io = DdsIo { node, cmd, clock_sub, coverage_sub, episode_sub, progress: None, ended: None, waiter, clock: SetClock::at(0.0), keys, stop };
     match script {
         Some(keys) => {
             run_script(&s.config, &keys, &mut io);

@@ -52,6 +52,25 @@ pub enum KeyEvent {
     Quit,
 }
 
+/// The sim's latest `/coverage`: what the teleop screen shows as it changes.
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
+pub struct Progress {
+    /// Simulation time of the sample, s since the sim started.
+    pub time_s: f64,
+    /// Coverage, % of the stomach's vertices seen.
+    pub coverage_pct: f64,
+}
+
+/// The one progress line: time and coverage (rewritten in place on the terminal).
+pub fn progress_line(p: &Progress) -> String {
+    format!("t = {:6.1} s   coverage {:6.2} %", p.time_s, p.coverage_pct)
+}
+
+/// The end-of-run summary teleop prints when the sim's episode ends.
+pub fn summary_line(p: &Progress, reason: &str) -> String {
+    format!("episode ended ({reason}) at {:.1} s: coverage {:.2} % (the sim's summary follows)", p.time_s, p.coverage_pct)
+}
+
 /// The transport and the terminal.
 pub trait TeleopIo {
     /// The next key within `timeout`, if any.
@@ -62,17 +81,37 @@ pub trait TeleopIo {
     fn publish(&mut self, cmd: &TwistCmd);
     /// Shows a status line.
     fn status(&mut self, line: &str);
+    /// The newest `/coverage` sample since the last call, if one arrived.
+    fn progress(&mut self) -> Option<Progress>;
+    /// Rewrites the progress line in place.
+    fn show_progress(&mut self, line: &str);
+    /// The end reason once `/episode` says the sim's episode ended (then the run is over).
+    fn episode_end(&mut self) -> Option<String>;
 }
 
-/// Interactive: keys from the terminal until Ctrl-C. Returns the number of commands published.
+/// Interactive: keys from the terminal until Ctrl-C or the end of the sim's episode, with the time
+/// and coverage shown as they change and a summary line at the episode's end. Returns the number of
+/// commands published.
 pub fn run(config: &TeleopConfig, io: &mut impl TeleopIo) -> u64 {
     let mut teleop = Teleop::new(config.speed, config.turn);
     let period = if config.repeat_rate_hz > 0.0 { 1.0 / config.repeat_rate_hz } else { f64::INFINITY };
     let mut published = 0u64;
     let mut last_pub = io.now_s();
     let mut last_key = io.now_s();
+    let mut latest = Progress::default();
     io.status(keys::HELP);
     loop {
+        if let Some(p) = io.progress() {
+            latest = p;
+            io.show_progress(&progress_line(&p));
+        }
+        if let Some(reason) = io.episode_end() {
+            if let Some(p) = io.progress() {
+                latest = p;
+            }
+            io.status(&summary_line(&latest, &reason));
+            break;
+        }
         let wait = Duration::from_secs_f64(period.min(0.1));
         match io.next_key(wait) {
             Some(KeyEvent::Quit) => break,
@@ -144,6 +183,9 @@ mod tests {
         t: Cell<f64>,
         keys: Vec<(f64, KeyEvent)>,
         sent: Vec<(f64, TwistCmd)>,
+        screen: Vec<String>,
+        coverage: Vec<Progress>,
+        end: Option<(f64, &'static str)>,
     }
 
     impl TeleopIo for FakeIo {
@@ -163,16 +205,47 @@ mod tests {
         fn publish(&mut self, cmd: &TwistCmd) {
             self.sent.push((self.t.get(), *cmd));
         }
-        fn status(&mut self, _line: &str) {}
+        fn status(&mut self, line: &str) {
+            self.screen.push(line.to_string());
+        }
+        fn progress(&mut self) -> Option<Progress> {
+            let t = self.t.get();
+            let due = self.coverage.iter().take_while(|p| p.time_s <= t).count();
+            self.coverage.drain(..due).last()
+        }
+        fn show_progress(&mut self, line: &str) {
+            self.screen.push(line.to_string());
+        }
+        fn episode_end(&mut self) -> Option<String> {
+            self.end.filter(|&(at, _)| at <= self.t.get()).map(|(_, reason)| reason.to_string())
+        }
+    }
+
+    fn fake(keys: Vec<(f64, KeyEvent)>) -> FakeIo {
+        FakeIo { t: Cell::new(0.0), keys, sent: vec![], screen: vec![], coverage: vec![], end: None }
+    }
+
+    /// The screen shows time and coverage as /coverage arrives, and when /episode says the episode
+    /// ended, a summary line, and the node ends by itself (stopping the magnet) without waiting for Ctrl-C.
+    #[test]
+    fn interactive_shows_coverage_as_it_changes_and_ends_with_the_episode() {
+        let mut io = fake(vec![(0.1, KeyEvent::Key('I'))]);
+        io.coverage = (1..=5).map(|k| Progress { time_s: 0.1 * k as f64, coverage_pct: 10.0 * k as f64 }).collect();
+        io.end = Some((0.55, "time_limit"));
+        run(&TeleopConfig::default(), &mut io);
+        let shown: Vec<&String> = io.screen.iter().filter(|l| l.starts_with("t =")).collect();
+        assert_eq!(shown.len(), 5, "{:?}", io.screen);
+        assert_eq!(shown[2], &progress_line(&Progress { time_s: 0.3, coverage_pct: 30.0 }));
+        let last = io.screen.last().unwrap();
+        assert_eq!(last, &summary_line(&Progress { time_s: 0.5, coverage_pct: 50.0 }, "time_limit"));
+        assert!(last.contains("time_limit") && last.contains("50.00 %"), "{last}");
+        assert!(io.t.get() < 0.6, "ended at {} s, not at the episode's end", io.t.get());
+        assert_eq!(io.sent.last().unwrap().1, TwistCmd::default());
     }
 
     #[test]
     fn interactive_publishes_on_keys_and_repeats_until_quit() {
-        let mut io = FakeIo {
-            t: Cell::new(0.0),
-            keys: vec![(0.1, KeyEvent::Key('I')), (0.6, KeyEvent::Key('k')), (1.0, KeyEvent::Quit)],
-            sent: vec![],
-        };
+        let mut io = fake(vec![(0.1, KeyEvent::Key('I')), (0.6, KeyEvent::Key('k')), (1.0, KeyEvent::Quit)]);
         run(&TeleopConfig::default(), &mut io);
         let moving: Vec<_> = io.sent.iter().filter(|(_, c)| c.linear[0] > 0.0).collect();
         // Key at 0.1 s, repeats every 0.1 s until the stop key at 0.6 s.
@@ -184,7 +257,7 @@ mod tests {
     #[test]
     fn script_replays_at_its_times_and_stops_at_the_end() {
         let script = parse_script("0.2 I\n0.5 J\n0.8 k\n").unwrap();
-        let mut io = FakeIo { t: Cell::new(0.0), keys: vec![], sent: vec![] };
+        let mut io = fake(vec![]);
         run_script(&TeleopConfig::default(), &script, &mut io);
         let first_x = io.sent.iter().find(|(_, c)| c.linear[0] > 0.0).unwrap().0;
         let first_y = io.sent.iter().find(|(_, c)| c.linear[1] > 0.0).unwrap().0;
@@ -202,7 +275,7 @@ mod tests {
         // default is built from, could not fail).
         assert_eq!(TeleopConfig::default().speed, sim_core::world::default_actuator().max_speed_mps, "teleop starts at the magnet's top speed");
         let script = parse_script("0.1 J\n1.3 <\n2.5 k\n").unwrap();
-        let mut io = FakeIo { t: Cell::new(0.0), keys: vec![], sent: vec![] };
+        let mut io = fake(vec![]);
         run_script(&TeleopConfig::default(), &script, &mut io);
         // Distance the commands ask for (velocity × time until the next command).
         let mut travel = [0.0f64; 2];
