@@ -76,7 +76,8 @@ def test_teleop_screen_shows_time_and_coverage_and_ends_with_the_episode():
         while b"Moving around" not in screen and time.time() - t0 < 20:
             screen += os.read(fd, 4096)
         # 20 s of sim time at 10x: 2 s.
-        others.append(subprocess.Popen([binary("sim_node"), "--ros-args", "-p", "mode:=realtime", "-p", "rate:=10", "-p", "steps:=200"],
+        others.append(subprocess.Popen([binary("sim_node"), "--ros-args", "-p", "mode:=realtime", "-p", "rate:=10", "-p", "steps:=200",
+                                        "-p", "end_on_bounds:=false"],
                                        env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
         os.write(fd, b"I")
         t0 = time.time()
