@@ -10,7 +10,7 @@
 # DRL_EPISODES (20),
 # DRL_ARGS (extra closed_loop.sh options, e.g. DRL_ARGS="--action-mode sample:1"), DRL_NAME (drl_ppo_seed$DRL_SEED),
 # MANUAL_SEED (4242),
-# MANUAL_KEYS (bags/manual_person.keys), MAP_PERIOD (/coverage/map every S s of sim time, 10), and
+# MANUAL_KEYS (bags/manual_person.keys), MAP_PERIOD (/coverage/map every S s of sim time, 30: at the report times 60, 120 and 150 s; the maps are most of a bag, and the DRL bag holds 20 episodes), and
 # MAGSCAN_NO_BUILD=1 to skip the build, MAGSCAN_LOG_DIR for the node logs (runs/record/DATE). Each bag is
 # recorded into a staging directory and replaces the old one only when both runs succeeded. DDS runs inside
 # a private network namespace (only lo) when unshare allows.
@@ -26,7 +26,7 @@ DRL_SEED="${DRL_SEED:-4242}"
 DRL_EPISODES="${DRL_EPISODES:-20}"
 MANUAL_SEED="${MANUAL_SEED:-4242}"
 MANUAL_KEYS="${MANUAL_KEYS:-$REPO/bags/manual_person.keys}"
-MAP_PERIOD="${MAP_PERIOD:-10}"
+MAP_PERIOD="${MAP_PERIOD:-30}"
 read -r -a DRL_EXTRA <<<"${DRL_ARGS:-}"
 DRL_NAME="${DRL_NAME:-drl_ppo_seed$DRL_SEED}"
 MANUAL_NAME="manual_person"

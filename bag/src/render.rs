@@ -481,8 +481,12 @@ fn draw(path: &Path, scene: &Scene, views: &[View]) -> Result<(), String> {
                 Circle::new((mm(p, hi), mm(p, vi)), 1, if scene.seen[i] { seen_c.filled() } else { unseen_c.filled() })
             }))
             .map_err(|e| fail(&e))?;
+        // Each segment on its own: a thick polyline's miter joins spike far out of the stomach where the
+        // path turns back on itself (a capsule bouncing off the wall), as the first pictures showed.
         for (points, c) in [(&scene.magnet, MAGNET_RGB), (&scene.capsule, CAPSULE_RGB)] {
-            chart.draw_series(LineSeries::new(points.iter().map(|p| (mm(p, hi), mm(p, vi))), rgb(c).stroke_width(2))).map_err(|e| fail(&e))?;
+            let style = rgb(c).stroke_width(2);
+            let segments = points.windows(2).map(|w| [(mm(&w[0], hi), mm(&w[0], vi)), (mm(&w[1], hi), mm(&w[1], vi))]).filter(|[a, b]| a != b);
+            chart.draw_series(segments.map(|ab| PathElement::new(ab.to_vec(), style))).map_err(|e| fail(&e))?;
         }
     }
     root.present().map_err(|e| fail(&e))?;

@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 5
   storage_identifier: mcap
   duration:
-    nanoseconds: 150003337259
+    nanoseconds: 150003856807
   starting_time:
-    nanoseconds_since_epoch: 1797476618385281569
-  message_count: 28479
+    nanoseconds_since_epoch: 1797509694084045754
+  message_count: 28453
   topics_with_message_count:
   - topic_metadata:
       name: /capsule/camera/pose
@@ -69,7 +69,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 16499
+    message_count: 16483
   - topic_metadata:
       name: /coverage
       type: magscan_msgs/msg/Coverage
@@ -111,7 +111,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 15
+    message_count: 5
   - topic_metadata:
       name: /coverage/regions
       type: sensor_msgs/msg/PointCloud2
@@ -287,7 +287,7 @@ rosbag2_bagfile_information:
   files:
   - path: manual_person_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797476618385281569
+      nanoseconds_since_epoch: 1797509694084045754
     duration:
-      nanoseconds: 150003337259
-    message_count: 28479
+      nanoseconds: 150003856807
+    message_count: 28453

@@ -68,8 +68,11 @@ fn the_shipped_bag_renders_seen_and_unseen_vertices_and_both_paths_with_its_fina
     // that step's /coverage (the bag's final coverage).
     let curve = magscan_bag::compare::coverage_curve(&bag).unwrap();
     assert!((scene.time_s - curve.duration()).abs() < 1e-9, "last map at {} s, episode to {} s", scene.time_s, curve.duration());
-    // The bag holds one episode: its last /coverage is the final one.
-    let (_, seen, total) = *coverage_messages(&bag).last().unwrap();
+    // The first episode's last /coverage: seen counts only grow within an episode, so the episode's
+    // messages are those before the first drop (the next episode's reset).
+    let messages = coverage_messages(&bag);
+    let first_episode = 1 + messages.windows(2).take_while(|w| w[1].1 >= w[0].1).count();
+    let (_, seen, total) = messages[first_episode - 1];
     assert_eq!((scene.seen_count(), scene.vertices.len()), (seen as usize, total as usize));
     assert!((scene.coverage_pct() - curve.points.last().unwrap().1).abs() < 1e-9);
     assert!(scene.seen_count() > 0 && scene.seen_count() < scene.vertices.len());
@@ -180,4 +183,49 @@ fn bad_inputs_are_one_line_errors() {
     let mut left: Vec<String> = std::fs::read_dir(dir.path()).unwrap().map(|e| e.unwrap().file_name().to_string_lossy().into_owned()).collect();
     left.sort();
     assert_eq!(left, ["bad.csv", "no_map"]);
+}
+
+/// Regression: the first picture of the shipped bag had amber spikes reaching far out of the stomach:
+/// the capsule's path drawn as one thick polyline, whose miter joins shoot out where the path turns
+/// back on itself (a capsule bouncing off the wall). A path of sharp reversals inside a box of vertices
+/// must stay inside the box's picture.
+#[test]
+fn regression_a_path_that_turns_back_on_itself_draws_no_spikes() {
+    let h = 0.05;
+    let mut vertices = Vec::new();
+    for i in 0..=20 {
+        for j in 0..=20 {
+            let (u, v) = (-h + 2.0 * h * i as f64 / 20.0, -h + 2.0 * h * j as f64 / 20.0);
+            vertices.extend([[u, v, -h], [u, v, h], [u, -h, v], [u, h, v], [-h, u, v], [h, u, v]]);
+        }
+    }
+    // Back and forth along x, creeping in y and z: every turn a near-180° reversal.
+    let capsule: Vec<[f64; 3]> = (0..40).map(|k| [if k % 2 == 0 { -0.03 } else { 0.03 }, 1e-4 * k as f64, 1e-4 * k as f64]).collect();
+    let scene = render::Scene {
+        name: "reversals".into(),
+        seen: vec![true; vertices.len()],
+        vertices,
+        time_s: 1.0,
+        magnet: vec![[0.0, 0.0, 0.0], [0.01, 0.01, 0.01]],
+        capsule,
+    };
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("reversals.png");
+    let views = render::parse_views("top,front").unwrap();
+    render::write_png(&out, &scene, &views).unwrap();
+    let (w, h_px, pixels) = png_pixels(&out);
+    let panel_w = w as usize / views.len();
+    let px = &pixels;
+    for panel in 0..views.len() {
+        let in_panel = |c: [u8; 3]| {
+            (0..h_px as usize).flat_map(move |y| (panel * panel_w..(panel + 1) * panel_w).map(move |x| (x, y))).filter(move |&(x, y)| px[y * w as usize + x] == c)
+        };
+        let (mut x0, mut x1, mut y0, mut y1) = (usize::MAX, 0, usize::MAX, 0);
+        for (x, y) in in_panel(SEEN_RGB) {
+            (x0, x1, y0, y1) = (x0.min(x), x1.max(x), y0.min(y), y1.max(y));
+        }
+        let outside: Vec<(usize, usize)> = in_panel(CAPSULE_RGB).filter(|&(x, y)| x + 3 < x0 || x > x1 + 3 || y + 3 < y0 || y > y1 + 3).collect();
+        assert!(in_panel(CAPSULE_RGB).count() > 100, "panel {panel}: the path is drawn");
+        assert!(outside.is_empty(), "panel {panel}: {} amber pixels outside the stomach's box, e.g. {:?}", outside.len(), &outside[..outside.len().min(5)]);
+    }
 }
