@@ -61,6 +61,8 @@ registry! {
         PY_BAGS_MANUAL = 43;
         /// test_graph_gids.py: a Cyclone peer reads our graph information.
         PY_GRAPH_GIDS = 82;
+        /// test_discovery_veth.py: every case runs in a network namespace of its own, so one id serves all.
+        PY_DISCOVERY_VETH = 190;
 
         // nodes/common (magscan_ros) unit tests.
         /// node.rs: `regression_param_set_is_refused_with_a_reason_not_accepted_and_ignored`.
