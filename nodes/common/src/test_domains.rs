@@ -63,6 +63,8 @@ registry! {
         PY_GRAPH_GIDS = 82;
         /// test_discovery_veth.py: every case runs in a network namespace of its own, so one id serves all.
         PY_DISCOVERY_VETH = 190;
+        /// test_params_cyclone.py: `ros2 param` in rmw_cyclonedds' request/reply mapping.
+        PY_PARAMS_CYCLONE = 191;
 
         // nodes/common (magscan_ros) unit tests.
         /// node.rs: `regression_param_set_is_refused_with_a_reason_not_accepted_and_ignored`.

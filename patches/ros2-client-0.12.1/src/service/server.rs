@@ -30,6 +30,9 @@ where
   service_mapping: ServiceMapping,
   request_receiver: SimpleDataReaderR<RequestWrapper<Req>>,
   response_sender: DataWriterR<ResponseWrapper<Resp>>,
+  // magscan patch (see patches/README.md): requests an Enhanced server decoded in rmw_cyclonedds' mapping,
+  // answered in that mapping too.
+  cyclone_requests: std::sync::Mutex<std::collections::BTreeSet<RmwRequestId>>,
 }
 
 impl<Req, Resp> Server<Req, Resp>
@@ -65,7 +68,29 @@ where
       service_mapping,
       request_receiver,
       response_sender,
+      cyclone_requests: Default::default(),
     })
+  }
+
+  // magscan patch (see patches/README.md): an Enhanced server also serves rmw_cyclonedds' clients. Their
+  // requests carry no related_sample_identity (every Enhanced client, Fast DDS' included, sends one) and
+  // put the client's GUID half and sequence number in front of the payload; the reply must carry the same.
+  fn unwrap_request(&self, req_wrapper: RequestWrapper<Req>, mi: &MessageInfo) -> ReadResult<(RmwRequestId, Req)> {
+    if self.service_mapping == ServiceMapping::Enhanced && mi.related_request_id().is_none() {
+      let (ri, req) = req_wrapper.unwrap(ServiceMapping::Cyclone, mi)?;
+      self.cyclone_requests.lock().unwrap_or_else(|e| e.into_inner()).insert(ri);
+      return Ok((ri, req));
+    }
+    req_wrapper.unwrap(self.service_mapping, mi)
+  }
+
+  // magscan patch: the mapping to answer `rmw_req_id` in.
+  fn response_mapping(&self, rmw_req_id: &RmwRequestId) -> ServiceMapping {
+    if self.cyclone_requests.lock().unwrap_or_else(|e| e.into_inner()).remove(rmw_req_id) {
+      ServiceMapping::Cyclone
+    } else {
+      self.service_mapping
+    }
   }
 
   /// Receive a request from Client.
@@ -80,7 +105,7 @@ where
       Some(dcc) => {
         let mi = MessageInfo::from(&dcc);
         let req_wrapper = dcc.into_value();
-        let (ri, req) = req_wrapper.unwrap(self.service_mapping, &mi)?;
+        let (ri, req) = self.unwrap_request(req_wrapper, &mi)?;
         Ok(Some((ri, req)))
       }
     } // match
@@ -90,7 +115,7 @@ where
   /// rmw_req_id identifies request being responded.
   pub fn send_response(&self, rmw_req_id: RmwRequestId, response: Resp) -> WriteResult<(), ()> {
     let resp_wrapper = ResponseWrapper::<Resp>::new(
-      self.service_mapping,
+      self.response_mapping(&rmw_req_id),
       rmw_req_id,
       RepresentationIdentifier::CDR_LE,
       response,
@@ -122,7 +147,7 @@ where
       Some(Ok(dcc)) => {
         let mi = MessageInfo::from(&dcc);
         let req_wrapper = dcc.into_value();
-        let (ri, req) = req_wrapper.unwrap(self.service_mapping, &mi)?;
+        let (ri, req) = self.unwrap_request(req_wrapper, &mi)?;
         debug!("async_receive_request: {ri:?}");
         Ok((ri, req))
       }
@@ -145,7 +170,7 @@ where
             let mi = MessageInfo::from(&dcc);
             let req_wrapper = dcc.into_value();
             debug!("receive_request_stream: messageinfo={mi:?}");
-            req_wrapper.unwrap(self.service_mapping, &mi)
+            self.unwrap_request(req_wrapper, &mi)
           }
         } // match
       }, // async
@@ -159,7 +184,7 @@ where
     response: Resp,
   ) -> WriteResult<(), ()> {
     let resp_wrapper = ResponseWrapper::<Resp>::new(
-      self.service_mapping,
+      self.response_mapping(&rmw_req_id),
       rmw_req_id,
       RepresentationIdentifier::CDR_LE,
       response,
