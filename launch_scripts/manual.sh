@@ -30,13 +30,14 @@ build_nodes
 
 if [ -n "$BAG" ]; then
     start_node recorder_node "$BIN/recorder_node" --ros-args -p "bag:=$BAG"
-    sleep 1 # let it discover the graph before the first samples
 fi
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p mode:=realtime
 # end_on_bounds:=false: a person's run is not ended by the RL bounds rules (which stay for training and
 # evaluation); the actuator holds the magnet at its workspace edge, as a robot's joint limits do.
 SIM_PARAMS=(-p mode:=realtime -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS" -p end_on_bounds:=false)
 [ -n "$MAP_PERIOD" ] && SIM_PARAMS+=(-p "coverage_map_period_s:=$MAP_PERIOD")
+# With a bag, the sim waits until the recorder subscribes to its topics (no fixed sleep), as closed_loop.sh does.
+[ -n "$BAG" ] && SIM_PARAMS+=(-p "wait_for_subscribers:=true")
 start_node sim_node "$BIN/sim_node" --ros-args "${SIM_PARAMS[@]}"
 SIM_PID="${PIDS[-1]}"
 if [ -n "$KEYS" ]; then
