@@ -4,18 +4,20 @@
 #
 #   launch_scripts/closed_loop.sh [--policy CKPT|random|lawnmower] [--seed S] [--mode lockstep|realtime]
 #                                 [--rate F] [--bag DIR] [--steps N] [--action-mode mean|sample[:SEED]]
-#                                 [--map-period S] [--namespace NS] [--episodes N]
+#                                 [--map-period S] [--namespace NS] [--episodes N] [--foxglove [PORT]]
 # Defaults: the shipped policy named in nodes/policy/trained/MAIN_POLICY acting by sampling (sample:0, ML-Agents' default inference; `mean` for the
 # deterministic action; scripted policies only have `mean`), seed 0, lock-step, /coverage/map every 10 s
 # of sim time when recording (--bag), else the sim's default; one episode (--episodes N: seeds S, S+1, ...).
+# --foxglove [PORT]: also serve the loop to the Foxglove app (foxglove_node on ws://127.0.0.1:PORT, 8765 by
+# default) and, unless --mode is given, run in real time so there is something to watch.
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
 # The main command's policy: the shipped policy named in nodes/policy/trained/MAIN_POLICY (its one home).
 POLICY="lawnmower"
 MAIN_POLICY="$REPO/nodes/policy/trained/$(cat "$REPO/nodes/policy/trained/MAIN_POLICY")/policy.safetensors"
 [ -f "$MAIN_POLICY" ] && POLICY="$MAIN_POLICY"
-SEED=0; MODE=lockstep; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=""; MAP_PERIOD=""; NS=(); EPISODES=1
-usage() { sed -n 2,10p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+SEED=0; MODE=""; FOXGLOVE_PORT=""; RATE=1.0; BAG=""; STEPS=1500; ACTION_MODE=""; MAP_PERIOD=""; NS=(); EPISODES=1
+usage() { sed -n 2,12p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [ $# -gt 0 ]; do
     case "$1" in
         --policy) POLICY="${2:?--policy needs a value}"; shift 2 ;;
@@ -27,11 +29,13 @@ while [ $# -gt 0 ]; do
         --action-mode) ACTION_MODE="${2:?--action-mode needs a value}"; shift 2 ;;
         --map-period) MAP_PERIOD="${2:?--map-period needs a value}"; shift 2 ;;
         --episodes) EPISODES="${2:?--episodes needs a value}"; shift 2 ;;
+        --foxglove) parse_foxglove "$@"; shift "$SHIFT" ;;
         --namespace) [ -n "${2:-}" ] || { echo "closed_loop.sh: --namespace needs a value" >&2; exit 2; }; NS=(-r "__ns:=/${2#/}"); shift 2 ;;
         -h|--help) usage ;;
         *) echo "closed_loop.sh: unknown option $1" >&2; usage ;;
     esac
 done
+[ -z "$MODE" ] && { [ -n "$FOXGLOVE_PORT" ] && MODE=realtime || MODE=lockstep; }
 case "$MODE" in lockstep|realtime) ;; *) echo "closed_loop.sh: --mode must be lockstep or realtime" >&2; exit 2 ;; esac
 if [ -n "$BAG" ] && [ -e "$BAG" ]; then echo "closed_loop.sh: $BAG exists; not overwriting it" >&2; exit 2; fi
 
@@ -52,6 +56,7 @@ if [ -n "$BAG" ]; then
     # The sim waits until the recorder has subscribed to every topic before its first sample.
     SIM_EXTRA+=(-p "wait_for_subscribers:=true")
 fi
+[ -n "$FOXGLOVE_PORT" ] && start_foxglove "$FOXGLOVE_PORT" "${NS[@]}"
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args "${NS[@]}" -p "mode:=$MODE"
 start_node policy_node "$BIN/policy_node" --ros-args "${NS[@]}" -p "mode:=$MODE" -p "policy:=$POLICY" -p "action_mode:=$ACTION_MODE" -p "steps:=$STEPS"
 start_node sim_node "$BIN/sim_node" --ros-args "${NS[@]}" -p "mode:=$MODE" -p "rate:=$RATE" -p "seed:=$SEED" -p "steps:=$STEPS" "${SIM_EXTRA[@]}"

@@ -29,6 +29,34 @@ start_node() { # name, then the command
     echo "launch: started $name (pid $!, logs $LOG_DIR/$name.{out,err})" >&2
 }
 
+# --foxglove [PORT] of the launch scripts: sets FOXGLOVE_PORT ("default" without a number) and SHIFT (how
+# many arguments it took). Call as `parse_foxglove "$@"` with "$1" = --foxglove.
+parse_foxglove() {
+    if [[ "${2:-}" =~ ^[0-9]+$ ]]; then FOXGLOVE_PORT="$2"; SHIFT=2; else FOXGLOVE_PORT=default; SHIFT=1; fi
+}
+
+# Starts foxglove_node (extra --ros-args after the port) and returns once it listens, echoing the URL to
+# open in Foxglove; fails loudly if it dies first (a port in use, a bad host).
+start_foxglove() { # port ("default" = the node's, 8765), then extra --ros-args
+    local port="$1"; shift
+    local args=(--ros-args "$@")
+    [ "$port" != default ] && args+=(-p "port:=$port")
+    start_node foxglove_node "$BIN/foxglove_node" "${args[@]}"
+    local pid="${PIDS[-1]}" i url
+    for i in $(seq 100); do
+        url=$(grep -o 'ws://[^ ]*' "$LOG_DIR/foxglove_node.err" 2>/dev/null | head -n 1 || true)
+        if [ -n "$url" ]; then
+            echo "launch: Foxglove: open $url (Open connection → Foxglove WebSocket; layout docs/foxglove/magscan_layout.json)" >&2
+            return 0
+        fi
+        if ! kill -0 "$pid" 2>/dev/null; then
+            echo "launch: ERROR: foxglove_node died:" >&2; tail -n 3 "$LOG_DIR/foxglove_node.err" >&2; exit 1
+        fi
+        sleep 0.1
+    done
+    echo "launch: ERROR: foxglove_node did not start listening within 10 s" >&2; exit 1
+}
+
 cleanup() {
     local rc=$?
     trap - EXIT INT TERM HUP

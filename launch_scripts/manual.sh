@@ -2,15 +2,17 @@
 # Manual control: sim_node (real time) + magnet_actuator_node + teleop_node (+ recorder_node with --bag).
 #
 #   launch_scripts/manual.sh [--keys FILE] [--bag DIR] [--seed S] [--rate F] [--steps N] [--map-period S]
+#                            [--foxglove [PORT]]
 #
 # Without --keys the terminal drives the magnet with teleop_twist_keyboard's keys (Shift+U/I/O/J/L/M/</>
 # strafe in x/y); with --keys the timed key script is replayed. --map-period: /coverage/map every S s of
-# sim time (the sim's default 1 s; a bag's size is mostly this topic). teleop_twist_keyboard works too:
+# sim time (the sim's default 1 s; a bag's size is mostly this topic). --foxglove [PORT]: watch it in the
+# Foxglove app (foxglove_node on ws://127.0.0.1:PORT, 8765 by default). teleop_twist_keyboard works too:
 #   ros2 run teleop_twist_keyboard teleop_twist_keyboard --ros-args -r cmd_vel:=/magnet/cmd_vel
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-KEYS=""; BAG=""; SEED=0; RATE=1.0; STEPS=1500; MAP_PERIOD=""
-usage() { sed -n 2,9p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+KEYS=""; FOXGLOVE_PORT=""; BAG=""; SEED=0; RATE=1.0; STEPS=1500; MAP_PERIOD=""
+usage() { sed -n 2,11p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [ $# -gt 0 ]; do
     case "$1" in
         --keys) KEYS="${2:?--keys needs a file}"; shift 2 ;;
@@ -19,6 +21,7 @@ while [ $# -gt 0 ]; do
         --rate) RATE="${2:?--rate needs a value}"; shift 2 ;;
         --steps) STEPS="${2:?--steps needs a value}"; shift 2 ;;
         --map-period) MAP_PERIOD="${2:?--map-period needs a value}"; shift 2 ;;
+        --foxglove) parse_foxglove "$@"; shift "$SHIFT" ;;
         -h|--help) usage ;;
         *) echo "manual.sh: unknown option $1" >&2; usage ;;
     esac
@@ -32,6 +35,7 @@ if [ -n "$BAG" ]; then
     start_node recorder_node "$BIN/recorder_node" --ros-args -p "bag:=$BAG"
     sleep 1 # let it discover the graph before the first samples
 fi
+[ -n "$FOXGLOVE_PORT" ] && start_foxglove "$FOXGLOVE_PORT"
 start_node magnet_actuator_node "$BIN/magnet_actuator_node" --ros-args -p mode:=realtime
 # end_on_bounds:=false: a person's run is not ended by the RL bounds rules (which stay for training and
 # evaluation); the actuator holds the magnet at its workspace edge, as a robot's joint limits do.

@@ -123,6 +123,8 @@ registry! {
         PY_SIGNALS = 78 + 3;
         /// test_manual.py: [manual.sh at the workspace edge, the same drive with the RL bounds, the teleop screen].
         PY_MANUAL = 180 + 3;
+        /// test_foxglove.py: [the live loop, closed_loop.sh --foxglove, manual.sh --foxglove].
+        PY_FOXGLOVE = 184 + 3;
         /// tests/tests/closed_loop.rs `every_start_order_reaches_a_running_loop`: one per start order.
         E2E_START_ORDERS = 100 + 6;
         /// bench.rs lock-step episodes, one per run (runs beyond the block reuse it in turn).
