@@ -55,6 +55,20 @@ pub enum CompareError {
         /// Decoder error.
         message: String,
     },
+    /// Drawing the plot failed.
+    #[error("{}: {message}", path.display())]
+    Plot {
+        /// The PNG.
+        path: std::path::PathBuf,
+        /// The drawing error.
+        message: String,
+    },
+    /// A `--times` entry that is not a number.
+    #[error("--times: {0:?} is not a number of seconds")]
+    TimeNotNumber(String),
+    /// A `--times` entry that is negative or not finite.
+    #[error("--times: {0:?} must be a finite time >= 0 s")]
+    TimeOutOfRange(String),
 }
 
 /// The coverage of every episode a bag holds, in episode order.
@@ -304,9 +318,9 @@ pub fn report_table(times: &[f64], bags: &[BagCoverage]) -> String {
 
 /// Draw each bag's mean curve (every control step, over the episodes that reach it) into a PNG
 /// (coverage % against time s), with the compare times marked.
-pub fn plot_png(path: &Path, times: &[f64], bags: &[BagCoverage]) -> Result<(), String> {
+pub fn plot_png(path: &Path, times: &[f64], bags: &[BagCoverage]) -> Result<(), CompareError> {
     use plotters::prelude::*;
-    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let fail = |e: &dyn std::fmt::Display| CompareError::Plot { path: path.to_path_buf(), message: e.to_string() };
     let duration = |b: &BagCoverage| b.episodes.iter().map(CoverageCurve::duration).fold(0.0, f64::max);
     let t_max = bags.iter().map(duration).chain(times.iter().copied()).fold(1.0, f64::max);
     let root = BitMapBackend::new(path, (960, 600)).into_drawing_area();
@@ -358,12 +372,12 @@ pub fn plot_png(path: &Path, times: &[f64], bags: &[BagCoverage]) -> Result<(), 
 }
 
 /// Parse `--times 60,120,150`.
-pub fn parse_times(text: &str) -> Result<Vec<f64>, String> {
+pub fn parse_times(text: &str) -> Result<Vec<f64>, CompareError> {
     text.split(',')
         .map(|s| {
-            let t: f64 = s.trim().parse().map_err(|_| format!("--times: {s:?} is not a number of seconds"))?;
+            let t: f64 = s.trim().parse().map_err(|_| CompareError::TimeNotNumber(s.to_string()))?;
             if !t.is_finite() || t < 0.0 {
-                return Err(format!("--times: {s:?} must be a finite time >= 0 s"));
+                return Err(CompareError::TimeOutOfRange(s.to_string()));
             }
             Ok(t)
         })

@@ -116,22 +116,22 @@ impl View {
 pub const DEFAULT_VIEWS: &str = "top,side,front";
 
 /// Parse `--views top,side,front`: two or three different views.
-pub fn parse_views(text: &str) -> Result<Vec<View>, String> {
+pub fn parse_views(text: &str) -> Result<Vec<View>, RenderError> {
     let mut views = Vec::new();
     for s in text.split(',') {
         let v = match s.trim() {
             "top" => View::Top,
             "side" => View::Side,
             "front" => View::Front,
-            other => return Err(format!("--views: unknown view {other:?} (use top, side, front)")),
+            other => return Err(RenderError::UnknownView(other.to_string())),
         };
         if views.contains(&v) {
-            return Err(format!("--views: {} is listed twice", v.name()));
+            return Err(RenderError::ViewTwice(v.name()));
         }
         views.push(v);
     }
     if views.len() < 2 {
-        return Err(format!("--views {text:?}: give two or three views (top, side, front)"));
+        return Err(RenderError::TooFewViews(text.to_string()));
     }
     Ok(views)
 }
@@ -145,9 +145,43 @@ const PANEL_W: u32 = 520;
 const PANEL_H: u32 = 560;
 const HEADER_H: u32 = 76;
 
-/// Why a bag gave no picture.
+/// Why no picture was made (the views, the output file, the bag or the drawing).
 #[derive(Debug, thiserror::Error)]
 pub enum RenderError {
+    /// A `--views` entry that is not a view.
+    #[error("--views: unknown view {0:?} (use top, side, front)")]
+    UnknownView(String),
+    /// A view listed twice in `--views`.
+    #[error("--views: {0} is listed twice")]
+    ViewTwice(&'static str),
+    /// Fewer than two views in `--views`.
+    #[error("--views {0:?}: give two or three views (top, side, front)")]
+    TooFewViews(String),
+    /// The output is not named `*.png`.
+    #[error("{}: the picture is a PNG; name it FILE.png", .0.display())]
+    NotPng(PathBuf),
+    /// The output exists already.
+    #[error("{} already exists; not overwriting it", .0.display())]
+    Exists(PathBuf),
+    /// Moving the finished picture into place failed.
+    #[error("{}: {error}", path.display())]
+    Io {
+        /// The PNG.
+        path: PathBuf,
+        /// Why (not the `source`: the message already includes it).
+        error: std::io::Error,
+    },
+    /// Drawing the picture failed.
+    #[error("{}: {message}", path.display())]
+    Draw {
+        /// The PNG being drawn.
+        path: PathBuf,
+        /// The drawing error.
+        message: String,
+    },
+    /// The scene has no finite position to frame a view on.
+    #[error("{}: nothing to draw (no finite positions)", .0.display())]
+    NothingToDraw(PathBuf),
     /// Reading the bag failed.
     #[error(transparent)]
     Bag(#[from] BagError),
@@ -174,7 +208,7 @@ pub enum RenderError {
         message: String,
     },
     /// A `/coverage/map` cloud is not the layout sim_node publishes.
-    #[error("{bag}: {topic} at {stamp_s:.1} s: {message}")]
+    #[error("{bag}: {topic} at {stamp_s:.1} s: {error}")]
     Cloud {
         /// Bag.
         bag: String,
@@ -182,8 +216,37 @@ pub enum RenderError {
         topic: String,
         /// The cloud's stamp, s.
         stamp_s: f64,
-        /// What is wrong.
-        message: String,
+        /// What is wrong (not the `source`: the message already includes it).
+        error: MapError,
+    },
+}
+
+/// Why a `/coverage/map` cloud is not the layout sim_node publishes ([`read_map`]).
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+pub enum MapError {
+    /// A field the picture needs is missing.
+    #[error("no {0:?} field")]
+    NoField(&'static str),
+    /// A field is not one 4-byte value inside the point.
+    #[error("field {0:?} is not one 4-byte value inside the point")]
+    BadField(&'static str),
+    /// Fewer data bytes than the points need (or a zero point step).
+    #[error("{len} bytes of data for {points} points of {step} bytes")]
+    ShortData {
+        /// Bytes of data.
+        len: usize,
+        /// Points (width × height).
+        points: usize,
+        /// Bytes per point.
+        step: usize,
+    },
+    /// A point neither blue nor red.
+    #[error("point {index} has colour {rgb:06x}, neither blue (seen) nor red (unseen)")]
+    Colour {
+        /// The point.
+        index: usize,
+        /// Its packed 0xRRGGBB colour.
+        rgb: u32,
     },
 }
 
@@ -265,7 +328,7 @@ pub fn scene_from_bag(path: &Path) -> Result<Scene, RenderError> {
         if end.is_some_and(|e| stamp > e) {
             break;
         }
-        let (vertices, seen) = read_map(map).map_err(|message| RenderError::Cloud { bag: bag.clone(), topic: map_topic.clone(), stamp_s: stamp as f64 * 1e-9, message })?;
+        let (vertices, seen) = read_map(map).map_err(|error| RenderError::Cloud { bag: bag.clone(), topic: map_topic.clone(), stamp_s: stamp as f64 * 1e-9, error })?;
         if let Some(l) = &last {
             let count = |s: &[bool]| s.iter().filter(|&&x| x).count();
             if count(&seen) < count(&l.2) || vertices.len() != l.1.len() {
@@ -319,15 +382,15 @@ fn suffix(kinds: &[(Kind, String)], kind: Kind) -> &str {
 
 /// Vertices and seen flags of a `/coverage/map` cloud: float32 x, y, z and a 4-byte rgb (packed
 /// 0x00RRGGBB; [`MAP_SEEN`] blue or [`MAP_UNSEEN`] red, any other colour is refused).
-pub fn read_map(cloud: &PointCloud2) -> Result<(Vec<[f64; 3]>, Vec<bool>), String> {
-    let field = |name: &str| -> Result<usize, String> {
-        let f = cloud.fields.iter().find(|f| f.name == name).ok_or_else(|| format!("no {name:?} field"))?;
+pub fn read_map(cloud: &PointCloud2) -> Result<(Vec<[f64; 3]>, Vec<bool>), MapError> {
+    let field = |name: &'static str| -> Result<usize, MapError> {
+        let f = cloud.fields.iter().find(|f| f.name == name).ok_or(MapError::NoField(name))?;
         let ok = match name {
             "rgb" => matches!(f.datatype, PointField::FLOAT32 | PointField::UINT32 | PointField::INT32),
             _ => f.datatype == PointField::FLOAT32,
         };
         if !ok || f.count != 1 || f.offset as usize + 4 > cloud.point_step as usize {
-            return Err(format!("field {name:?} is not one 4-byte value inside the point"));
+            return Err(MapError::BadField(name));
         }
         Ok(f.offset as usize)
     };
@@ -335,7 +398,7 @@ pub fn read_map(cloud: &PointCloud2) -> Result<(Vec<[f64; 3]>, Vec<bool>), Strin
     let n = cloud.width as usize * cloud.height as usize;
     let step = cloud.point_step as usize;
     if step == 0 || cloud.data.len() < n * step {
-        return Err(format!("{} bytes of data for {n} points of {step} bytes", cloud.data.len()));
+        return Err(MapError::ShortData { len: cloud.data.len(), points: n, step });
     }
     let word = |i: usize, off: usize| -> [u8; 4] {
         let b: [u8; 4] = cloud.data[i * step + off..i * step + off + 4].try_into().expect("4 bytes");
@@ -350,7 +413,7 @@ pub fn read_map(cloud: &PointCloud2) -> Result<(Vec<[f64; 3]>, Vec<bool>), Strin
         seen.push(match rgb {
             MAP_SEEN => true,
             MAP_UNSEEN => false,
-            other => return Err(format!("point {i} has colour {other:06x}, neither blue (seen) nor red (unseen)")),
+            other => return Err(MapError::Colour { index: i, rgb: other }),
         });
         vertices.push(xyz);
     }
@@ -360,7 +423,7 @@ pub fn read_map(cloud: &PointCloud2) -> Result<(Vec<[f64; 3]>, Vec<bool>), Strin
 /// Draw `scene` from `views` into the PNG `path` ([`image_size`] pixels). Never overwrites: refuses
 /// if `path` exists, and writes a temporary file beside it that is moved into place only when
 /// complete, so an interrupted run leaves no partial picture.
-pub fn write_png(path: &Path, scene: &Scene, views: &[View]) -> Result<(), String> {
+pub fn write_png(path: &Path, scene: &Scene, views: &[View]) -> Result<(), RenderError> {
     check_out(path)?;
     let name = path.file_name().map(|n| n.to_string_lossy().into_owned()).unwrap_or_default();
     let tmp: PathBuf = path.with_file_name(format!(".{name}.{}.partial.png", std::process::id()));
@@ -370,23 +433,24 @@ pub fn write_png(path: &Path, scene: &Scene, views: &[View]) -> Result<(), Strin
 }
 
 /// Whether `path` can take a new picture: named `*.png` and not there yet.
-pub fn check_out(path: &Path) -> Result<(), String> {
+pub fn check_out(path: &Path) -> Result<(), RenderError> {
     if path.extension().is_none_or(|e| !e.eq_ignore_ascii_case("png")) {
-        return Err(format!("{}: the picture is a PNG; name it FILE.png", path.display()));
+        return Err(RenderError::NotPng(path.to_path_buf()));
     }
     if path.exists() {
-        return Err(format!("{} already exists; not overwriting it", path.display()));
+        return Err(RenderError::Exists(path.to_path_buf()));
     }
     Ok(())
 }
 
 /// Move the finished `tmp` to `path` without replacing a file that appeared meanwhile.
-fn publish(tmp: &Path, path: &Path) -> Result<(), String> {
+fn publish(tmp: &Path, path: &Path) -> Result<(), RenderError> {
+    let io = |error: std::io::Error| RenderError::Io { path: path.to_path_buf(), error };
     match std::fs::hard_link(tmp, path) {
         Ok(()) => Ok(()),
-        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Err(format!("{} already exists; not overwriting it", path.display())),
-        Err(_) if !path.exists() => std::fs::rename(tmp, path).map_err(|e| format!("{}: {e}", path.display())),
-        Err(e) => Err(format!("{}: {e}", path.display())),
+        Err(e) if e.kind() == std::io::ErrorKind::AlreadyExists => Err(RenderError::Exists(path.to_path_buf())),
+        Err(_) if !path.exists() => std::fs::rename(tmp, path).map_err(io),
+        Err(e) => Err(io(e)),
     }
 }
 
@@ -394,9 +458,9 @@ fn rgb(c: [u8; 3]) -> plotters::style::RGBColor {
     plotters::style::RGBColor(c[0], c[1], c[2])
 }
 
-fn draw(path: &Path, scene: &Scene, views: &[View]) -> Result<(), String> {
+fn draw(path: &Path, scene: &Scene, views: &[View]) -> Result<(), RenderError> {
     use plotters::prelude::*;
-    let fail = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let fail = |e: &dyn std::fmt::Display| RenderError::Draw { path: path.to_path_buf(), message: e.to_string() };
     let (w, h) = image_size(views.len());
     let root = BitMapBackend::new(path, (w, h)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| fail(&e))?;
@@ -447,7 +511,7 @@ fn draw(path: &Path, scene: &Scene, views: &[View]) -> Result<(), String> {
             v1 = v1.max(mm(p, vi));
         }
         if !(h0.is_finite() && h1.is_finite() && v0.is_finite() && v1.is_finite()) {
-            return Err(format!("{}: nothing to draw (no finite positions)", path.display()));
+            return Err(RenderError::NothingToDraw(path.to_path_buf()));
         }
         let pad = 0.04 * (h1 - h0).max(v1 - v0).max(1.0);
         let (h0, h1, v0, v1) = (h0 - pad, h1 + pad, v0 - pad, v1 + pad);
@@ -481,8 +545,12 @@ fn draw(path: &Path, scene: &Scene, views: &[View]) -> Result<(), String> {
                 Circle::new((mm(p, hi), mm(p, vi)), 1, if scene.seen[i] { seen_c.filled() } else { unseen_c.filled() })
             }))
             .map_err(|e| fail(&e))?;
+        // Each segment on its own: a thick polyline's miter joins spike far out of the stomach where the
+        // path turns back on itself (a capsule bouncing off the wall), as the first pictures showed.
         for (points, c) in [(&scene.magnet, MAGNET_RGB), (&scene.capsule, CAPSULE_RGB)] {
-            chart.draw_series(LineSeries::new(points.iter().map(|p| (mm(p, hi), mm(p, vi))), rgb(c).stroke_width(2))).map_err(|e| fail(&e))?;
+            let style = rgb(c).stroke_width(2);
+            let segments = points.windows(2).map(|w| [(mm(&w[0], hi), mm(&w[0], vi)), (mm(&w[1], hi), mm(&w[1], vi))]).filter(|[a, b]| a != b);
+            chart.draw_series(segments.map(|ab| PathElement::new(ab.to_vec(), style))).map_err(|e| fail(&e))?;
         }
     }
     root.present().map_err(|e| fail(&e))?;
@@ -525,9 +593,9 @@ mod tests {
         assert_eq!(v, vec![[1.0, 2.0, 3.0], [-1.0, 0.5, 0.0]]);
         assert_eq!(s, vec![true, false]);
         cloud.data[12] = 0x80; // neither blue nor red
-        assert!(read_map(&cloud).unwrap_err().contains("point 0"));
+        assert!(read_map(&cloud).unwrap_err().to_string().contains("point 0"));
         cloud.fields.pop();
-        assert!(read_map(&cloud).unwrap_err().contains("rgb"));
+        assert!(read_map(&cloud).unwrap_err().to_string().contains("rgb"));
     }
 
     /// The topics read are the table's.

@@ -31,16 +31,63 @@ pub struct TraceRow {
 /// The trace CSV header (docs/ARCHITECTURE.md's CLI contract).
 pub const TRACE_HEADER: &str = "t,cam_x,cam_y,cam_z,cam_qx,cam_qy,cam_qz,cam_qw,capsule_x,capsule_y,capsule_z,magnet_x,magnet_y,magnet_z,coverage,reward";
 
+/// Why a trace CSV line is not a [`TraceRow`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum TraceRowError {
+    /// Not 16 comma-separated fields.
+    #[error("{0} fields, not 16")]
+    Fields(usize),
+    /// A field that is not a number.
+    #[error("{name} = {value:?} is not a number")]
+    NotANumber {
+        /// The column (from [`TRACE_HEADER`]).
+        name: &'static str,
+        /// The field's text.
+        value: String,
+    },
+}
+
+/// Why a trace could not be read or replayed ([`parse_trace`], [`replay_coverage`]).
+#[derive(Clone, Debug, PartialEq, thiserror::Error)]
+pub enum TraceError {
+    /// The first line is not [`TRACE_HEADER`].
+    #[error("line 1 is not the trace header {:?} (a `magscan eval --trace` CSV)", TRACE_HEADER)]
+    Header,
+    /// A row that does not parse.
+    #[error("line {line}: {error}")]
+    Line {
+        /// Line number (1 = the header).
+        line: usize,
+        /// What is wrong (not the `source`: the message already includes it).
+        error: TraceRowError,
+    },
+    /// Only the header.
+    #[error("no rows after the header")]
+    NoRows,
+    /// The replay's coverage differs from the trace's.
+    #[error("row {row} (t = {t} s): the replay gives {replay:.4} % where the trace says {trace:.4} %; give the traced run's world options and seed")]
+    Mismatch {
+        /// Row number (1 = the first after the header).
+        row: usize,
+        /// The row's time, s.
+        t: f64,
+        /// The replay's coverage, percent.
+        replay: f64,
+        /// The trace's coverage, percent.
+        trace: f64,
+    },
+}
+
 impl TraceRow {
     /// Parses a line written by [`TraceRow::csv`]: the same values, bit for bit.
-    pub fn from_csv(line: &str) -> Result<TraceRow, String> {
+    pub fn from_csv(line: &str) -> Result<TraceRow, TraceRowError> {
         let fields: Vec<&str> = line.trim_end_matches('\r').split(',').collect();
         if fields.len() != 16 {
-            return Err(format!("{} fields, not 16", fields.len()));
+            return Err(TraceRowError::Fields(fields.len()));
         }
         let mut v = [0.0f64; 16];
         for (x, (s, name)) in v.iter_mut().zip(fields.iter().zip(TRACE_HEADER.split(','))) {
-            *x = s.trim().parse().map_err(|_| format!("{name} = {s:?} is not a number"))?;
+            *x = s.trim().parse().map_err(|_| TraceRowError::NotANumber { name, value: s.to_string() })?;
         }
         Ok(TraceRow {
             t: v[0],
@@ -117,19 +164,19 @@ pub fn run_episode(env: &mut CapsuleEnv, policy: &mut dyn Policy, seed: u64, mut
 
 /// Reads a trace CSV (`magscan eval --trace`): the first line must be [`TRACE_HEADER`]; errors name
 /// the line.
-pub fn parse_trace(text: &str) -> Result<Vec<TraceRow>, String> {
+pub fn parse_trace(text: &str) -> Result<Vec<TraceRow>, TraceError> {
     let mut lines = text.lines();
     let header = lines.next().unwrap_or_default().trim_end_matches('\r');
     if header != TRACE_HEADER {
-        return Err(format!("line 1 is not the trace header {TRACE_HEADER:?} (a `magscan eval --trace` CSV)"));
+        return Err(TraceError::Header);
     }
     let rows: Vec<TraceRow> = lines
         .enumerate()
         .filter(|(_, l)| !l.trim().is_empty())
-        .map(|(i, l)| TraceRow::from_csv(l).map_err(|e| format!("line {}: {e}", i + 2)))
+        .map(|(i, l)| TraceRow::from_csv(l).map_err(|error| TraceError::Line { line: i + 2, error }))
         .collect::<Result<_, _>>()?;
     if rows.is_empty() {
-        return Err("no rows after the header".to_string());
+        return Err(TraceError::NoRows);
     }
     Ok(rows)
 }
@@ -139,7 +186,7 @@ pub fn parse_trace(text: &str) -> Result<Vec<TraceRow>, String> {
 /// each row's optical centre and axis are observed in order, as the episode's steps did. `world` is
 /// left at the episode's start. Fails on the first row whose coverage column the replay does not
 /// reproduce exactly (another stomach, camera, world config or seed than the traced run's).
-pub fn replay_coverage(world: &mut crate::world::World, seed: u64, rows: &[TraceRow]) -> Result<crate::coverage::Coverage, String> {
+pub fn replay_coverage(world: &mut crate::world::World, seed: u64, rows: &[TraceRow]) -> Result<crate::coverage::Coverage, TraceError> {
     world.reset(seed);
     let mut coverage = world.coverage().clone();
     for (i, row) in rows.iter().enumerate() {
@@ -149,13 +196,7 @@ pub fn replay_coverage(world: &mut crate::world::World, seed: u64, rows: &[Trace
         // As `CapsuleState::camera_axis`: the optical frame has the capsule's orientation.
         coverage.observe(&c, &(q * crate::Vec3::z()));
         if coverage.percent() != row.coverage {
-            return Err(format!(
-                "row {} (t = {} s): the replay gives {:.4} % where the trace says {:.4} %; give the traced run's world options and seed",
-                i + 1,
-                row.t,
-                coverage.percent(),
-                row.coverage
-            ));
+            return Err(TraceError::Mismatch { row: i + 1, t: row.t, replay: coverage.percent(), trace: row.coverage });
         }
     }
     Ok(coverage)
@@ -198,8 +239,8 @@ mod tests {
         assert_eq!(replayed.seen_count(), env.world().coverage().seen_count());
         let other_camera = crate::world::WorldConfig { camera: crate::camera::CameraPreset::Pillcam, ..env.config().world.clone() };
         let mut other = crate::world::World::new(&other_camera).unwrap();
-        assert!(replay_coverage(&mut other, 3, &rows).map(|_| ()).unwrap_err().contains("row 1"));
-        assert!(parse_trace(&text.replacen("cam_x", "camx", 1)).unwrap_err().contains("line 1"));
-        assert!(parse_trace(&format!("{TRACE_HEADER}\n1,2,3\n")).unwrap_err().contains("line 2"));
+        assert!(replay_coverage(&mut other, 3, &rows).err().expect("another world does not replay").to_string().contains("row 1"));
+        assert!(parse_trace(&text.replacen("cam_x", "camx", 1)).unwrap_err().to_string().contains("line 1"));
+        assert!(parse_trace(&format!("{TRACE_HEADER}\n1,2,3\n")).unwrap_err().to_string().contains("line 2"));
     }
 }

@@ -35,8 +35,8 @@ pub struct RenderArgs {
 
 /// Run `magscan render`.
 pub fn render(args: RenderArgs) -> anyhow::Result<()> {
-    let views = render::parse_views(&args.views).map_err(anyhow::Error::msg)?;
-    render::check_out(&args.out).map_err(anyhow::Error::msg)?;
+    let views = render::parse_views(&args.views)?;
+    render::check_out(&args.out)?;
     let scene = match (&args.bag, &args.trace) {
         (Some(bag), None) => {
             let w = &args.world;
@@ -48,7 +48,7 @@ pub fn render(args: RenderArgs) -> anyhow::Result<()> {
         (None, Some(trace)) => scene_from_trace(trace, &args.world, args.seed.unwrap_or(0))?,
         _ => bail!("give a bag or --trace FILE.csv"),
     };
-    render::write_png(&args.out, &scene, &views).map_err(anyhow::Error::msg)?;
+    render::write_png(&args.out, &scene, &views)?;
     let names: Vec<&str> = views.iter().map(|v| v.name()).collect();
     println!(
         "{}: {} of {} vertices seen ({:.2} %) at {:.1} s, capsule path {} points, magnet path {} points, views {}",
@@ -68,9 +68,9 @@ pub fn render(args: RenderArgs) -> anyhow::Result<()> {
 /// the paths from the episode's start pose and the rows' capsule and magnet columns.
 pub fn scene_from_trace(path: &Path, world: &WorldArgs, seed: u64) -> anyhow::Result<Scene> {
     let text = std::fs::read_to_string(path).with_context(|| format!("cannot read {}", path.display()))?;
-    let rows = sim_core::rollout::parse_trace(&text).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let rows = sim_core::rollout::parse_trace(&text).with_context(|| path.display().to_string())?;
     let mut world = sim_core::world::World::new(&world.world_config()?)?;
-    let coverage = sim_core::rollout::replay_coverage(&mut world, seed, &rows).map_err(|e| anyhow::anyhow!("{}: {e}", path.display()))?;
+    let coverage = sim_core::rollout::replay_coverage(&mut world, seed, &rows).with_context(|| path.display().to_string())?;
     let arr = |v: sim_core::Vec3| [v.x, v.y, v.z];
     let capsule = std::iter::once(arr(world.capsule_state().position)).chain(rows.iter().map(|r| r.capsule)).collect();
     let magnet = std::iter::once(arr(world.magnet_position())).chain(rows.iter().map(|r| r.magnet)).collect();

@@ -39,7 +39,7 @@ const HISTORY_SETTLE: Duration = Duration::from_millis(100);
 
 impl WorkerDds {
     /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
-    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<WorkerDds, String> {
+    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<WorkerDds, magscan_ros::NodeError> {
         let mut weights = node.subscription_on(&topics::POLICY_WEIGHTS)?;
         let batches = node.publisher_on(&topics::ROLLOUTS)?;
         let mut waiter = Waiter::new()?;
@@ -80,12 +80,12 @@ impl WorkerIo for WorkerDds {
         }
     }
 
-    fn publish(&mut self, batch: &RolloutBatch) -> anyhow::Result<()> {
+    fn publish(&mut self, batch: &RolloutBatch) -> magscan_policy::Result<()> {
         let t0 = Instant::now();
         while self.batches.get_subscription_count(self.node.inner()) == 0 && t0.elapsed() < MATCH_TIMEOUT && !self.stop.load(Ordering::SeqCst) {
             std::thread::sleep(Duration::from_millis(10));
         }
-        self.batches.publish(batch.clone()).map_err(|e| anyhow::anyhow!("cannot publish {}: {e:?}", topics::ROLLOUTS.name()))
+        self.batches.publish(batch.clone()).map_err(|e| magscan_policy::Error::Transport(format!("cannot publish {}: {e:?}", topics::ROLLOUTS.name())))
     }
 }
 
@@ -102,7 +102,7 @@ pub struct LearnerDds {
 
 impl LearnerDds {
     /// Creates the endpoints with the QoS of docs/ARCHITECTURE.md.
-    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<LearnerDds, String> {
+    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<LearnerDds, magscan_ros::NodeError> {
         let mut batches = node.subscription_on(&topics::ROLLOUTS)?;
         let weights = node.publisher_on(&topics::POLICY_WEIGHTS)?;
         let mut waiter = Waiter::new()?;
@@ -129,8 +129,8 @@ impl LearnerIo for LearnerDds {
         }
     }
 
-    fn publish(&mut self, weights: &PolicyWeights) -> anyhow::Result<()> {
-        self.weights.publish(weights.clone()).map_err(|e| anyhow::anyhow!("cannot publish {}: {e:?}", topics::POLICY_WEIGHTS.name()))
+    fn publish(&mut self, weights: &PolicyWeights) -> magscan_policy::Result<()> {
+        self.weights.publish(weights.clone()).map_err(|e| magscan_policy::Error::Transport(format!("cannot publish {}: {e:?}", topics::POLICY_WEIGHTS.name())))
     }
 
     fn log(&mut self, line: &str) {
@@ -139,20 +139,20 @@ impl LearnerIo for LearnerDds {
 }
 
 /// `rollout_node`'s `main`.
-pub fn rollout_main(argv: Vec<String>) -> Result<(), String> {
+pub fn rollout_main(argv: Vec<String>) -> anyhow::Result<()> {
     run_rollout_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
 }
 
 /// The rollout node on network `net` until the learner ends training or `stop` is set.
-pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<WorkerSummary, String> {
+pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<WorkerSummary> {
     let s = magscan_ros::startup_with(ROLLOUT_NODE, argv, RolloutNodeConfig::default(), net)?;
-    s.config.task.load().map_err(|e| format!("{e:#}"))?; // a bad config is an error before any DDS traffic
+    s.config.task.load()?; // a bad config is an error before any DDS traffic
     let node = RosNode::new(ROLLOUT_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let name = node.name().to_string();
     let mut io = WorkerDds::new(node, stop)?;
     let c = &s.config;
     io.node.log(LogLevel::Info, &format!("worker {} of {}: waiting for the learner's policy on {}", c.worker_index, c.workers, topics::POLICY_WEIGHTS.name()));
-    let summary = run_rollout(c, &name, &mut io).map_err(|e| format!("{e:#}"))?;
+    let summary = run_rollout(c, &name, &mut io)?;
     io.node.log(
         LogLevel::Info,
         &format!(
@@ -170,20 +170,20 @@ pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop
 }
 
 /// `learner_node`'s `main`.
-pub fn learner_main(argv: Vec<String>) -> Result<(), String> {
+pub fn learner_main(argv: Vec<String>) -> anyhow::Result<()> {
     run_learner_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
 }
 
 /// The learner node on network `net` until the budget is reached or `stop` is set (then it saves a
 /// checkpoint to resume from).
-pub fn run_learner_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<TrainSummary, String> {
+pub fn run_learner_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<TrainSummary> {
     let command_line = std::iter::once(LEARNER_NODE.to_string()).chain(argv.iter().cloned()).collect::<Vec<_>>().join(" ");
     let s = magscan_ros::startup_with(LEARNER_NODE, argv, LearnerNodeConfig::default(), net)?;
-    s.config.task.load().map_err(|e| format!("{e:#}"))?;
+    s.config.task.load()?;
     let node = RosNode::new(LEARNER_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let mut io = LearnerDds::new(node, stop)?;
     io.node.log(LogLevel::Info, &format!("learner: {} worker(s) expected, writing {}", s.config.workers, s.config.out));
-    let summary = run_learner(&s.config, &command_line, &mut io).map_err(|e| format!("{e:#}"))?;
+    let summary = run_learner(&s.config, &command_line, &mut io)?;
     io.node.log(LogLevel::Info, &format!("{} (in {})", summary.line(), s.config.out));
     Ok(summary)
 }
