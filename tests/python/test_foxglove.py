@@ -1,4 +1,4 @@
-"""foxglove_node: the node graph live over the Foxglove WebSocket protocol (foxglove.websocket.v1), watched
+"""foxglove_node: the node graph live over the Foxglove WebSocket protocol (subprotocol foxglove.sdk.v1), watched
 by a real WebSocket client (the `websockets` package) that knows nothing of magscan: it reads the
 server's `advertise`, subscribes, and decodes the binary messageData frames with rosbags' type system
 built from the advertised ros2msg schema text alone (an empty type store: no type comes from
@@ -27,7 +27,9 @@ from websockets.sync.client import connect
 
 from magscan_project import REPO, binary, domain, facts
 
-PROTOCOL = "foxglove.websocket.v1"
+# The subprotocol the foxglove crate (0.30) serves; it also offers "foxglove.sdk.v1.1", whose schema table
+# is a different message, so the client asks for v1 only.
+PROTOCOL = "foxglove.sdk.v1"
 DT = facts()["control_dt_s"]
 VERTICES = facts()["stomach"]["builtin_vertices"]
 URL_LINE = re.compile(r"Foxglove WebSocket server on (ws://\S+)")

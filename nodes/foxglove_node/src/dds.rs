@@ -5,6 +5,8 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use anyhow::{anyhow, Error};
+
 use magscan_bag::raw::RawCdr;
 use magscan_bag::record::wall_ns;
 use magscan_msgs::topics::History;
@@ -29,31 +31,31 @@ pub fn subscription_qos(spec: &ChannelSpec, depth: usize) -> ros2_client::QosPro
 }
 
 /// The node's `main`: parse `--ros-args`, serve until Ctrl-C / SIGTERM.
-pub fn main(argv: Vec<String>) -> Result<(), String> {
+pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
     let stats = run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal())?;
     eprintln!("[INFO] [{NODE_NAME}]: stopped after forwarding {} messages ({} bytes)", stats.total(), stats.bytes);
     Ok(())
 }
 
 /// Serve on network `net` until `stop` is set; returns the counters.
-pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<BridgeStats, String> {
+pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<BridgeStats> {
     let s = magscan_ros::startup_with(NODE_NAME, argv, FoxgloveConfig::default(), net)?;
-    let port = check_config(&s.config)?;
+    let port = check_config(&s.config).map_err(Error::msg)?;
     let config = s.config.clone();
     let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&config))?;
-    let specs = channels(&config, |name| node.resolve(name))?;
-    let server = FoxgloveServer::start(&config.host, port)?;
+    let specs = channels(&config, |name| node.resolve(name)).map_err(Error::msg)?;
+    let server = FoxgloveServer::start(&config.host, port).map_err(Error::msg)?;
     let url = server.url();
     let mut waiter = Waiter::new()?;
     let mut subs: Vec<(String, Subscription<RawCdr>)> = Vec::new();
     for spec in &specs {
         // Table type names are `pkg/msg/Type` (checked by magscan_msgs' tests).
-        let ty = spec.type_name.split_once("/msg/").ok_or_else(|| format!("{}: bad type name {}", spec.topic, spec.type_name))?;
+        let ty = spec.type_name.split_once("/msg/").ok_or_else(|| anyhow!("{}: bad type name {}", spec.topic, spec.type_name))?;
         let mut sub = node.subscription_as::<RawCdr>(&spec.topic, ty, subscription_qos(spec, config.depth as usize))?;
         waiter.register(&mut sub)?;
         subs.push((spec.topic.clone(), sub));
     }
-    let mut bridge = Bridge::new(server, specs)?;
+    let mut bridge = Bridge::new(server, specs).map_err(Error::msg)?;
     if !is_loopback(&config.host) {
         node.log(LogLevel::Warn, &format!("listening on {}: anyone who can reach this address can watch (the server has no authentication)", config.host));
     }

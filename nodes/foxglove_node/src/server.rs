@@ -1,5 +1,5 @@
 //! The bridge's [`Sink`] over the Foxglove SDK's WebSocket server (`foxglove` crate, protocol
-//! `foxglove.websocket.v1`): one raw channel per topic with a `ros2msg` schema and `cdr` message
+//! `foxglove.sdk.v1`, the Foxglove WebSocket protocol): one raw channel per topic with a `ros2msg` schema and `cdr` message
 //! encoding, as the Foxglove app expects of a ROS 2 source (and as `foxglove_bridge` serves).
 //!
 //! The server advertises no capability: viewers can only watch (no client publishing into the
