@@ -28,7 +28,7 @@ pub fn design_topics() -> impl Iterator<Item = &'static TopicInfo> {
 const INFRASTRUCTURE_TOPICS: &[&str] = &["/rosout", "/parameter_events", "/ros_discovery_info"];
 
 /// The recorder node's parameters (`--ros-args -p name:=value`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RecorderConfig {
     /// Bag directory to create; "" = `rosbag2_YYYY_MM_DD-HH_MM_SS` in the working directory.

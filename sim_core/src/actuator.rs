@@ -5,7 +5,7 @@ use crate::Vec3;
 use serde::{Deserialize, Serialize};
 
 /// How the magnet's height is chosen.
-#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum HeightMode {
     /// Hold `gap_m` vertically above the capsule's centre (as VR-Caps does), within the z workspace.
@@ -15,7 +15,7 @@ pub enum HeightMode {
 }
 
 /// Limits and height regulation of the EPM actuator (SI).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ActuatorConfig {
     /// Largest horizontal speed, m/s (the policy's action ±1 maps to ±max_speed per axis, then the norm is clamped).

@@ -14,7 +14,7 @@ use serde::{Deserialize, Serialize};
 pub const OPTICAL_CENTRE_OFFSET_M: f64 = 0.013;
 
 /// A camera preset name.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum CameraPreset {
     /// VR-Caps' coverage camera: 77° full cone, 25 mm range (the default).

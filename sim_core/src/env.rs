@@ -419,7 +419,7 @@ impl RegionCounts {
 }
 
 /// Reward and termination (the paper's Algorithm 2; defaults = the paper's constants).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct RewardConfig {
     /// Reward per percentage point of new coverage when the step's gain exceeds `gain_threshold_pct`.

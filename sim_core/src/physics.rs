@@ -22,7 +22,7 @@ use rapier3d::prelude::*;
 use serde::{Deserialize, Serialize};
 
 /// Physical parameters of the capsule, fluid, wall and EPM (SI).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PhysicsConfig {
     /// Capsule length, m (PillCam SB: 26 mm).
@@ -58,7 +58,7 @@ pub struct PhysicsConfig {
 }
 
 /// How the physics finds the capsule's contacts with the stomach wall.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize)]
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum WallContacts {
     /// parry's capsule-triangle manifolds for the triangles within rapier's prediction distance of the

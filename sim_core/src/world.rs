@@ -22,7 +22,7 @@ pub const CONTROL_DT_NS: i64 = 100_000_000;
 const _: () = assert!(CONTROL_DT_NS as f64 / 1e9 == CONTROL_DT, "CONTROL_DT_NS is CONTROL_DT");
 
 /// Everything that defines a world. Serde form is what configs and checkpoints carry.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct WorldConfig {
     /// `builtin`, `builtin:SEED` or a mesh file.

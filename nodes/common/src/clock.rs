@@ -94,7 +94,7 @@ mod tests {
 }
 
 /// How the node graph advances simulated time.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize, serde::Deserialize, schemars::JsonSchema)]
 #[serde(rename_all = "snake_case")]
 pub enum ClockMode {
     /// The sim steps at wall time × a factor and uses the latest magnet pose it has.

@@ -8,6 +8,7 @@ pub mod clock;
 pub mod convert;
 pub mod net;
 pub mod node;
+pub mod live_params;
 pub mod params;
 pub mod qos;
 pub mod regions;

@@ -117,8 +117,9 @@ impl RosNode {
         default_name: &str,
         args: &RosArgs,
         net: &NetworkConfig,
-        parameters: Vec<(String, ros2_client::ParameterValue)>,
+        parameters: impl Into<crate::live_params::NodeParameters>,
     ) -> Result<RosNode, NodeError> {
+        let parameters = parameters.into();
         let name = args.node_name.clone().unwrap_or_else(|| default_name.to_string());
         let namespace = args.namespace.clone().unwrap_or_else(|| "/".to_string());
         let context = net.context()?;
@@ -127,18 +128,39 @@ impl RosNode {
             eprintln!("[WARN] [{name}]: ROS_DISTRO=humble: our graph information (ros_discovery_info) has Jazzy's 16-byte GIDs, Humble's tools expect 24-byte ones, so `ros2 node list` on Humble will not list this node; topics and messages work");
         }
         let mut options = NodeOptions::new().enable_rosout(true).start_parameter_services(true);
-        for (k, v) in parameters {
+        let live_names = parameters.live_names();
+        let crate::live_params::NodeParameters { values, docs, live } = parameters;
+        for (k, v) in values {
             options = options.declare_parameter(&k, v);
         }
-        // Every node reads its config once at start-up, so `ros2 param set` is refused with the reason
-        // rather than accepted and ignored (the declarations above pass through the validator too).
+        let describe_live = live_names.clone();
+        options = options.parameter_describer(Box::new(move |name: &str| {
+            docs.get(name).map(|d| d.descriptor(name, !describe_live.iter().any(|n| n == name)))
+        }));
+        // A node reads most of its config once at start-up, so `ros2 param set` of those is refused with the
+        // reason rather than accepted and ignored; the node's live parameters are checked on a copy of its
+        // config and then handed to it (the declarations above pass through the validator too).
+        let live = live.map(Arc::new);
         let started = Arc::new(AtomicBool::new(false));
         let running = started.clone();
-        options = options.parameter_validator(Box::new(move |name: &str, _value: &ros2_client::ParameterValue| {
+        let validating = live.clone();
+        options = options.parameter_validator(Box::new(move |name: &str, value: &ros2_client::ParameterValue| {
             if !running.load(Ordering::SeqCst) {
                 return Ok(());
             }
-            Err(format!("parameter `{name}` is read-only: the node reads it once at start-up (restart it with -p {name}:=VALUE)"))
+            match &validating {
+                Some(l) if l.names.iter().any(|n| n == name) => (l.validate)(name, value),
+                _ => Err(format!("parameter `{name}` is read-only: the node reads it once at start-up (restart it with -p {name}:=VALUE)")),
+            }
+        }));
+        let applying = started.clone();
+        options = options.parameter_set_action(Box::new(move |name: &str, value: &ros2_client::ParameterValue| {
+            if let Some(l) = &live {
+                if applying.load(Ordering::SeqCst) && l.names.iter().any(|n| n == name) {
+                    (l.apply)(name, value);
+                }
+            }
+            Ok(())
         }));
         let node_name = NodeName::new(&namespace, &name).map_err(|e| NodeError::NodeName { namespace: namespace.clone(), name: name.clone(), detail: format!("{e:?}") })?;
         let mut node = context.new_node(node_name, options).map_err(|e| NodeError::Node { name: name.clone(), detail: format!("{e:?}") })?;

@@ -20,7 +20,7 @@ use serde::{Deserialize, Serialize};
 pub const DEFAULT_PORT: u16 = 8765;
 
 /// The node's parameters (`--ros-args -p name:=value`).
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct FoxgloveConfig {
     /// The address to listen on: an IP address or `localhost`. 127.0.0.1 by default, so only this

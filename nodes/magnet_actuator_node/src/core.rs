@@ -23,7 +23,7 @@ use sim_core::actuator::{Actuator, ActuatorConfig};
 use sim_core::Vec3;
 
 /// The node's parameters (`--ros-args -p name:=value`, nested as `actuator.max_speed_mps`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct ActuatorNodeConfig {
     /// `realtime` or `lockstep` (must match the sim's).

@@ -25,7 +25,7 @@ pub use crate::core::{CapsuleObs, Command, Input, ObserveFn, PolicyCore, StepInp
 pub const NODE_NAME: &str = "policy_node";
 
 /// Parameters (`--ros-args -p policy:=nodes/policy/trained/ppo/policy.safetensors ...`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct PolicyNodeConfig {
     /// A checkpoint file, or `random` / `lawnmower`.

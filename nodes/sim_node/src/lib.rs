@@ -36,7 +36,7 @@ use sim_core::{UnitQuaternion, Vec3};
 pub const NODE_NAME: &str = "sim_node";
 
 /// Parameters (`--ros-args -p seed:=3 -p world.stomach:=builtin:2 ...`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct SimNodeConfig {
     /// `realtime` (default) or `lockstep`.

@@ -21,7 +21,7 @@ pub const NODE_NAME: &str = "teleop_node";
 pub const MAGNET_TOP_SPEED_MPS: f64 = 0.1;
 
 /// Parameters (`--ros-args -p speed:=0.05 ...`).
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TeleopConfig {
     /// Initial linear speed, m/s (teleop_twist_keyboard's `speed`). Its 0.5 m/s default is clamped

@@ -27,7 +27,7 @@ pub const ROLLOUT_NODE: &str = "rollout_node";
 pub const LEARNER_NODE: &str = "learner_node";
 
 /// What both nodes train on: the same values on every host, or the batches do not fit together.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct TaskConfig {
     /// `capsule` or `pendulum`.
@@ -73,7 +73,7 @@ impl TaskConfig {
 }
 
 /// Parameters of `rollout_node`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct RolloutNodeConfig {
     /// The task (same on every node).
@@ -95,7 +95,7 @@ impl Default for RolloutNodeConfig {
 }
 
 /// Parameters of `learner_node`.
-#[derive(Clone, Debug, PartialEq, Serialize, Deserialize)]
+#[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields)]
 pub struct LearnerNodeConfig {
     /// The task (same on every node).

@@ -573,6 +573,7 @@ impl Node {
       options.parameter_validator.take(),
       options.parameter_set_action.take(),
     )
+    .map(|store| store.with_describer(options.parameter_describer.take())) // magscan patch
     .map_err(NodeCreateError::BadParameter)?;
 
     let mut node = Node {

@@ -12,7 +12,7 @@
 //! `src/zenoh_backend/node.rs`). Fields not honored by a backend are
 //! documented as no-ops there (logged once at `debug` level).
 
-use crate::parameters::{Parameter, ParameterValue, SetParametersResult};
+use crate::parameters::{Parameter, ParameterDescriptor, ParameterValue, SetParametersResult};
 
 /// Signature of a user-supplied parameter validator / set-action callback
 /// (see [`NodeOptions::parameter_validator`] /
@@ -22,6 +22,10 @@ use crate::parameters::{Parameter, ParameterValue, SetParametersResult};
 /// stores it (for API parity) but does not yet call it (logged once at
 /// `debug` level if set).
 pub(crate) type ParameterFunc = dyn Fn(&str, &ParameterValue) -> SetParametersResult + Send + Sync;
+
+/// magscan patch (see patches/README.md): the descriptor (description, constraints, read-only, range) of a
+/// declared parameter, for `describe_parameters`; `None` falls back to the type-only descriptor.
+pub type ParameterDescriber = dyn Fn(&str) -> Option<ParameterDescriptor> + Send + Sync;
 
 /// Configuration of a [`Node`](crate::Node). This is a builder-like struct.
 ///
@@ -37,6 +41,7 @@ pub struct NodeOptions {
   pub(crate) allow_undeclared_parameters: bool,
   pub(crate) parameter_validator: Option<Box<ParameterFunc>>,
   pub(crate) parameter_set_action: Option<Box<ParameterFunc>>,
+  pub(crate) parameter_describer: Option<Box<ParameterDescriber>>, // magscan patch
 }
 
 impl NodeOptions {
@@ -52,6 +57,7 @@ impl NodeOptions {
       allow_undeclared_parameters: false,
       parameter_validator: None,
       parameter_set_action: None,
+      parameter_describer: None,
     }
   }
   pub fn enable_rosout(self, enable_rosout: bool) -> NodeOptions {
@@ -113,6 +119,12 @@ impl NodeOptions {
 
   pub fn parameter_set_action(mut self, action: Box<ParameterFunc>) -> NodeOptions {
     self.parameter_set_action = Some(action);
+    self
+  }
+
+  /// magscan patch (see patches/README.md): what `describe_parameters` answers for each parameter.
+  pub fn parameter_describer(mut self, describer: Box<ParameterDescriber>) -> NodeOptions {
+    self.parameter_describer = Some(describer);
     self
   }
 }

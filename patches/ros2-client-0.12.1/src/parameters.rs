@@ -351,6 +351,7 @@ pub(crate) struct ParameterStore {
   validator: Option<Mutex<Box<ParameterFunc>>>,
   set_action: Option<Mutex<Box<ParameterFunc>>>,
   use_sim_time: AtomicBool,
+  describer: Option<Box<crate::node_options::ParameterDescriber>>, // magscan patch
 }
 
 impl ParameterStore {
@@ -384,6 +385,7 @@ impl ParameterStore {
       validator: validator.map(Mutex::new),
       set_action: set_action.map(Mutex::new),
       use_sim_time: AtomicBool::new(false),
+      describer: None,
     };
     for (name, value) in &initial {
       store.check_value(name, value)?;
@@ -429,10 +431,24 @@ impl ParameterStore {
     names
       .iter()
       .map(|name| match values.get(name) {
-        Some(value) => ParameterDescriptor::from_value(name, value),
+        // magscan patch: the node's own descriptor when it has one (the type always from the value).
+        Some(value) => match self.describer.as_ref().and_then(|d| d(name)) {
+          Some(mut d) => {
+            d.name = name.to_string();
+            d.param_type = value.to_parameter_type();
+            d
+          }
+          None => ParameterDescriptor::from_value(name, value),
+        },
         None => ParameterDescriptor::unknown(name),
       })
       .collect()
+  }
+
+  /// magscan patch (see patches/README.md): sets what [`Self::describe`] answers.
+  pub(crate) fn with_describer(mut self, describer: Option<Box<crate::node_options::ParameterDescriber>>) -> Self {
+    self.describer = describer;
+    self
   }
 
   pub fn has(&self, name: &str) -> bool {
