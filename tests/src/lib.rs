@@ -28,11 +28,11 @@ pub enum NodeKind {
 #[derive(Debug)]
 pub enum NodeResult {
     /// sim_node's episodes.
-    Sim(Result<Vec<sim_node::EpisodeSummary>, String>),
+    Sim(anyhow::Result<Vec<sim_node::EpisodeSummary>>),
     /// The actuator's counters.
-    Actuator(Result<magnet_actuator_node::Stats, String>),
+    Actuator(anyhow::Result<magnet_actuator_node::Stats>),
     /// Commands the policy sent.
-    Policy(Result<u64, String>),
+    Policy(anyhow::Result<u64>),
 }
 
 /// Nodes running in threads on one domain; `stop()` ends them.
@@ -100,7 +100,7 @@ impl Graph {
 pub fn sim_summaries(results: &[NodeResult]) -> Vec<sim_node::EpisodeSummary> {
     for r in results {
         if let NodeResult::Sim(s) = r {
-            return s.clone().unwrap_or_else(|e| panic!("sim_node failed: {e}"));
+            return s.as_ref().unwrap_or_else(|e| panic!("sim_node failed: {e:#}")).clone();
         }
     }
     panic!("no sim_node in the graph")
@@ -110,7 +110,7 @@ pub fn sim_summaries(results: &[NodeResult]) -> Vec<sim_node::EpisodeSummary> {
 pub fn actuator_stats(results: &[NodeResult]) -> magnet_actuator_node::Stats {
     for r in results {
         if let NodeResult::Actuator(s) = r {
-            return s.clone().unwrap_or_else(|e| panic!("actuator failed: {e}"));
+            return s.as_ref().unwrap_or_else(|e| panic!("actuator failed: {e:#}")).clone();
         }
     }
     panic!("no actuator in the graph")

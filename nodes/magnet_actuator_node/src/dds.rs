@@ -7,6 +7,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 
+use anyhow::bail;
 use magscan_msgs::geometry_msgs::{PoseStamped, Transform, TransformStamped, Twist};
 use magscan_msgs::nav_msgs::Odometry;
 use magscan_msgs::rosgraph_msgs::Clock;
@@ -37,18 +38,18 @@ struct Subscriptions {
 
 impl DdsIo {
     /// Creates every endpoint from the topic table (`magscan_msgs::topics`).
-    pub fn new(mut node: RosNode, frame: &str, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
-        let mut cmd = node.subscription_on(&topics::CMD_VEL).map_err(|e| e.to_string())?;
-        let mut odom = node.subscription_on(&topics::ODOM).map_err(|e| e.to_string())?;
-        let mut clock = node.subscription_on(&topics::CLOCK).map_err(|e| e.to_string())?;
-        let mut initial = node.subscription_on(&topics::INITIAL_POSE).map_err(|e| e.to_string())?;
-        let pose = node.publisher_on(&topics::MAGNET_POSE).map_err(|e| e.to_string())?;
-        let tf = node.publisher_on(&topics::TF).map_err(|e| e.to_string())?;
-        let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
-        waiter.register(&mut cmd).map_err(|e| e.to_string())?;
-        waiter.register(&mut odom).map_err(|e| e.to_string())?;
-        waiter.register(&mut clock).map_err(|e| e.to_string())?;
-        waiter.register(&mut initial).map_err(|e| e.to_string())?;
+    pub fn new(mut node: RosNode, frame: &str, stop: Arc<AtomicBool>) -> anyhow::Result<DdsIo> {
+        let mut cmd = node.subscription_on(&topics::CMD_VEL)?;
+        let mut odom = node.subscription_on(&topics::ODOM)?;
+        let mut clock = node.subscription_on(&topics::CLOCK)?;
+        let mut initial = node.subscription_on(&topics::INITIAL_POSE)?;
+        let pose = node.publisher_on(&topics::MAGNET_POSE)?;
+        let tf = node.publisher_on(&topics::TF)?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut cmd)?;
+        waiter.register(&mut odom)?;
+        waiter.register(&mut clock)?;
+        waiter.register(&mut initial)?;
         let subs = Subscriptions { cmd, odom, clock, initial };
         Ok(DdsIo { node, subs, pose, tf, inbox: Inbox::new(waiter, stop), frame: frame.to_string() })
     }
@@ -105,15 +106,15 @@ impl ActuatorIo for DdsIo {
 }
 
 /// The node's `main`: parse `--ros-args`, build the node, run until Ctrl-C / SIGTERM.
-pub fn main(argv: Vec<String>) -> Result<(), String> {
-    run_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal()).map(|_| ())
+pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
+    run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
 }
 
 /// The whole node on network `net` until `stop` is set; returns the counters.
-pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<crate::Stats, String> {
-    let s = magscan_ros::startup_with(NODE_NAME, argv, crate::default_config(), net).map_err(|e| e.to_string())?;
+pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<crate::Stats> {
+    let s = magscan_ros::startup_with(NODE_NAME, argv, crate::default_config(), net)?;
     check(&s.config)?;
-    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let mut io = DdsIo::new(node, &s.config.frame_id, stop)?;
     io.node.log(LogLevel::Info, &format!("ready ({:?} mode, watchdog {} s)", s.config.mode, s.config.cmd_timeout_s));
     let stats = run(s.config, &mut io);
@@ -124,15 +125,15 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
     Ok(stats)
 }
 
-fn check(c: &ActuatorNodeConfig) -> Result<(), String> {
+fn check(c: &ActuatorNodeConfig) -> anyhow::Result<()> {
     if !(c.cmd_timeout_s.is_finite() && c.cmd_timeout_s > 0.0) {
-        return Err(format!("cmd_timeout_s must be a positive number of seconds, got {}", c.cmd_timeout_s));
+        bail!("cmd_timeout_s must be a positive number of seconds, got {}", c.cmd_timeout_s);
     }
     if !(c.realtime_wait_s.is_finite() && c.realtime_wait_s >= 0.0) {
-        return Err(format!("realtime_wait_s must be a non-negative number of seconds, got {}", c.realtime_wait_s));
+        bail!("realtime_wait_s must be a non-negative number of seconds, got {}", c.realtime_wait_s);
     }
     // The same check the world applies (it used to test the speeds only, not the gap or the workspace).
-    c.actuator.check().map_err(|e| e.to_string())
+    Ok(c.actuator.check()?)
 }
 
 #[cfg(test)]
@@ -144,10 +145,10 @@ mod tests {
         let mut c = ActuatorNodeConfig::with_actuator(sim_core::world::default_actuator());
         assert!(check(&c).is_ok());
         c.actuator.workspace_min[1] = 0.3; // above workspace_max[1] = 0.2
-        let e = check(&c).unwrap_err();
+        let e = check(&c).unwrap_err().to_string();
         assert!(e.contains("workspace axis 1"), "{e}");
         let mut c = ActuatorNodeConfig::with_actuator(sim_core::world::default_actuator());
         c.actuator.gap_m = f64::NAN;
-        assert!(check(&c).unwrap_err().contains("gap_m"));
+        assert!(check(&c).unwrap_err().to_string().contains("gap_m"));
     }
 }

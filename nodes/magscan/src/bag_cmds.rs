@@ -80,7 +80,6 @@ pub fn play(args: PlayArgs) -> anyhow::Result<()> {
     let net = magscan_ros::NetworkConfig::from_env()?;
     let delay = std::time::Duration::from_secs_f64(args.delay);
     let stats = recorder_node::dds::play_bag(&args.bag, args.rate, delay, net, magscan_ros::stop_on_signal())
-        .map_err(anyhow::Error::msg)
         .with_context(|| format!("playing {}", args.bag.display()))?;
     eprintln!("played {} messages (latest {:.1} ms behind schedule)", stats.published, stats.max_late.as_secs_f64() * 1e3);
     Ok(())

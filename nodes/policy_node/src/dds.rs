@@ -5,6 +5,7 @@ use std::sync::atomic::AtomicBool;
 use std::sync::Arc;
 use std::time::Duration;
 
+use anyhow::bail;
 use magscan_msgs::geometry_msgs::{PoseStamped, Twist, Vector3};
 use magscan_msgs::nav_msgs::Odometry;
 use magscan_msgs::sensor_msgs::PointCloud2;
@@ -49,21 +50,21 @@ struct Subscriptions {
 impl DdsIo {
     /// Creates every endpoint from the topic table, `magscan_msgs::topics` (/coverage/regions only when the observation
     /// needs it).
-    pub fn new(mut node: RosNode, needs_regions: bool, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
-        let mut odom = node.subscription_on(&topics::ODOM).map_err(|e| e.to_string())?;
-        let mut pose = node.subscription_on(&topics::MAGNET_POSE).map_err(|e| e.to_string())?;
-        let mut coverage = node.subscription_on(&topics::COVERAGE).map_err(|e| e.to_string())?;
-        let mut episode = node.subscription_on(&topics::EPISODE).map_err(|e| e.to_string())?;
-        let cmd = node.publisher_on(&topics::CMD_VEL).map_err(|e| e.to_string())?;
-        let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
-        waiter.register(&mut odom).map_err(|e| e.to_string())?;
-        waiter.register(&mut pose).map_err(|e| e.to_string())?;
-        waiter.register(&mut coverage).map_err(|e| e.to_string())?;
-        waiter.register(&mut episode).map_err(|e| e.to_string())?;
+    pub fn new(mut node: RosNode, needs_regions: bool, stop: Arc<AtomicBool>) -> anyhow::Result<DdsIo> {
+        let mut odom = node.subscription_on(&topics::ODOM)?;
+        let mut pose = node.subscription_on(&topics::MAGNET_POSE)?;
+        let mut coverage = node.subscription_on(&topics::COVERAGE)?;
+        let mut episode = node.subscription_on(&topics::EPISODE)?;
+        let cmd = node.publisher_on(&topics::CMD_VEL)?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut odom)?;
+        waiter.register(&mut pose)?;
+        waiter.register(&mut coverage)?;
+        waiter.register(&mut episode)?;
         let regions = match needs_regions {
             true => {
-                let mut r = node.subscription_on(&topics::COVERAGE_REGIONS).map_err(|e| e.to_string())?;
-                waiter.register(&mut r).map_err(|e| e.to_string())?;
+                let mut r = node.subscription_on(&topics::COVERAGE_REGIONS)?;
+                waiter.register(&mut r)?;
                 Some(r)
             }
             false => None,
@@ -121,22 +122,22 @@ impl PolicyIo for DdsIo {
 }
 
 /// The node's `main`: a missing or corrupt checkpoint is a one-line error before any DDS traffic.
-pub fn main(argv: Vec<String>) -> Result<(), String> {
-    run_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal()).map(|_| ())
+pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
+    run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal()).map(|_| ())
 }
 
 /// The whole node on network `net` until `stop` is set; returns the number of commands sent.
-pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<u64, String> {
-    let s = magscan_ros::startup_with(NODE_NAME, argv, PolicyNodeConfig::default(), net).map_err(|e| e.to_string())?;
+pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<u64> {
+    let s = magscan_ros::startup_with(NODE_NAME, argv, PolicyNodeConfig::default(), net)?;
     let max_speed = s.config.world.actuator.max_speed_mps;
     if !(max_speed.is_finite() && max_speed > 0.0) {
-        return Err(format!("world.actuator.max_speed_mps must be a positive speed, got {max_speed}"));
+        bail!("world.actuator.max_speed_mps must be a positive speed, got {max_speed}");
     }
-    let (policy, obs_set) = make_policy(&s.config.policy, &s.config.obs_set, &s.config.action_mode, &s.config.world).map_err(|e| e.to_string())?;
-    let (observe, needs_coverage) = observer(&obs_set, s.config.steps).map_err(|e| e.to_string())?;
+    let (policy, obs_set) = make_policy(&s.config.policy, &s.config.obs_set, &s.config.action_mode, &s.config.world)?;
+    let (observe, needs_coverage) = observer(&obs_set, s.config.steps)?;
     let name = policy.name();
     let core = PolicyCore::new(s.config.mode, policy, observe, needs_coverage, max_speed);
-    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let mut io = DdsIo::new(node, needs_coverage, stop)?;
     io.node.log(LogLevel::Info, &format!("policy {name} ({obs_set} observation, action mode {}), {:?} mode", s.config.action_mode, s.config.mode));
     Ok(run(core, &mut io))

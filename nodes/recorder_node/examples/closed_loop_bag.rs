@@ -38,7 +38,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
     let summaries = sim_summaries(&results);
     std::thread::sleep(Duration::from_millis(500)); // last samples in flight
     stop_recorder.store(true, Ordering::SeqCst);
-    let (summary, _stats, _close) = recorder.join().map_err(|_| "recorder thread panicked")??;
+    let (summary, _stats, _close) = recorder.join().map_err(|_| "recorder thread panicked")?.map_err(|e| format!("{e:#}"))?;
     let line = serde_json::json!({
         "bag": bag,
         "coverage_trace": summaries[0].coverage_trace,

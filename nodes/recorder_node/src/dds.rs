@@ -12,6 +12,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use anyhow::anyhow;
 use magscan_ros::{params, RosNode, TypeName, Waiter};
 use ros2_client::log::LogLevel;
 use ros2_client::{Publisher, QosProfile, Subscription};
@@ -45,9 +46,15 @@ fn static_type_name(type_name: &str) -> Option<TypeName> {
     Some((Box::leak(pkg.into_boxed_str()), Box::leak(ty.into_boxed_str())))
 }
 
+/// A bag error as a one-line message: `BagError::Io`/`Mcap` print their cause and also keep it as
+/// `source`, so `?` would show it twice under `{:#}`.
+fn bag_error(e: BagError) -> anyhow::Error {
+    anyhow!("{e}")
+}
+
 /// The node's `main`: parse `--ros-args`, record until Ctrl-C / SIGTERM, close the bag.
-pub fn main(argv: Vec<String>) -> Result<(), String> {
-    let (summary, stats, close_time) = run_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal())?;
+pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
+    let (summary, stats, close_time) = run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal())?;
     eprintln!(
         "[INFO] [{NODE_NAME}]: closed {} in {:.3} s: {} messages on {} topics, {} bytes{}",
         summary.dir.display(),
@@ -62,31 +69,31 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
 
 /// Record on network `net` until `stop` is set; returns the bag summary, the counters and the
 /// time it took to close the bag.
-pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> Result<(BagSummary, RecordStats, Duration), String> {
-    let s = magscan_ros::startup_with(NODE_NAME, argv, RecorderConfig::default(), net).map_err(|e| e.to_string())?;
-    check_config(&s.config).map_err(|e| e.to_string())?;
+pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<(BagSummary, RecordStats, Duration)> {
+    let s = magscan_ros::startup_with(NODE_NAME, argv, RecorderConfig::default(), net)?;
+    check_config(&s.config)?;
     let config = s.config.clone();
     let dir = PathBuf::from(if config.bag.is_empty() { default_bag_name(wall_ns() / 1_000_000_000) } else { config.bag.clone() });
-    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&config)).map_err(|e| e.to_string())?;
+    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&config))?;
     let namespace = node.namespace();
-    let filter = TopicFilter::new(&config).map_err(|e| e.to_string())?.in_namespace(&namespace);
-    let mut recorder = Recorder::create(&dir, &config).map_err(|e| e.to_string())?.in_namespace(&namespace);
+    let filter = TopicFilter::new(&config)?.in_namespace(&namespace);
+    let mut recorder = Recorder::create(&dir, &config).map_err(bag_error)?.in_namespace(&namespace);
     // A second participant only to read DDS discovery (RosNode does not expose its context).
-    let discovery = s.net.context().map_err(|e| e.to_string())?;
-    let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
+    let discovery = s.net.context()?;
+    let mut waiter = Waiter::new()?;
     let mut subs: BTreeMap<String, Subscription<RawCdr>> = BTreeMap::new();
     let depth = config.depth as usize;
 
-    let subscribe = |topic: &str, type_name: &str, node: &mut RosNode, recorder: &mut Recorder, subs: &mut BTreeMap<String, Subscription<RawCdr>>, waiter: &mut Waiter| -> Result<(), String> {
+    let subscribe = |topic: &str, type_name: &str, node: &mut RosNode, recorder: &mut Recorder, subs: &mut BTreeMap<String, Subscription<RawCdr>>, waiter: &mut Waiter| -> anyhow::Result<()> {
         if subs.contains_key(topic) || !filter.matches(topic) {
             return Ok(());
         }
-        if !recorder.add_topic(topic, type_name).map_err(|e| e.to_string())? {
+        if !recorder.add_topic(topic, type_name).map_err(bag_error)? {
             return Ok(());
         }
-        let ty = static_type_name(type_name).ok_or_else(|| format!("bad type name {type_name}"))?;
-        let mut sub = node.subscription_as::<RawCdr>(topic, ty, subscription_qos(&namespace, topic, depth)).map_err(|e| e.to_string())?;
-        waiter.register(&mut sub).map_err(|e| e.to_string())?;
+        let ty = static_type_name(type_name).ok_or_else(|| anyhow!("bad type name {type_name}"))?;
+        let mut sub = node.subscription_as::<RawCdr>(topic, ty, subscription_qos(&namespace, topic, depth))?;
+        waiter.register(&mut sub)?;
         subs.insert(topic.to_string(), sub);
         Ok(())
     };
@@ -98,11 +105,10 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
 
     let discovery_every = Duration::from_secs_f64(config.discovery_interval_s);
     let mut last_discovery = Instant::now();
-    let write_error = |e: BagError| e.to_string();
     while !stop.load(Ordering::SeqCst) {
         waiter.wait(Duration::from_millis(50));
-        take_all(&subs, &mut recorder).map_err(write_error)?;
-        recorder.tick().map_err(write_error)?;
+        take_all(&subs, &mut recorder).map_err(bag_error)?;
+        recorder.tick().map_err(bag_error)?;
         if last_discovery.elapsed() >= discovery_every {
             last_discovery = Instant::now();
             for t in discovery.discovered_topics() {
@@ -112,9 +118,9 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
             }
         }
     }
-    take_all(&subs, &mut recorder).map_err(write_error)?;
+    take_all(&subs, &mut recorder).map_err(bag_error)?;
     let closing = Instant::now();
-    let (summary, stats) = recorder.close().map_err(write_error)?;
+    let (summary, stats) = recorder.close().map_err(bag_error)?;
     Ok((summary, stats, closing.elapsed()))
 }
 
@@ -145,17 +151,17 @@ pub fn play_bag(
     delay: Duration,
     net: magscan_ros::NetworkConfig,
     stop: Arc<AtomicBool>,
-) -> Result<PlayStats, String> {
-    let replay = Replay::open(path, rate).map_err(|e| e.to_string())?;
-    let args = magscan_ros::RosArgs::parse(Vec::<String>::new()).map_err(|e| e.to_string())?;
-    let mut node = RosNode::new("magscan_player", &args, &net, Vec::new()).map_err(|e| e.to_string())?;
+) -> anyhow::Result<PlayStats> {
+    let replay = Replay::open(path, rate)?;
+    let args = magscan_ros::RosArgs::parse(Vec::<String>::new())?;
+    let mut node = RosNode::new("magscan_player", &args, &net, Vec::new())?;
     let mut publishers = Publishers(BTreeMap::new());
     for (topic, type_name) in replay.topics() {
-        let ty = static_type_name(type_name).ok_or_else(|| format!("{}: topic {topic} has no usable type name {type_name:?}", replay.name()))?;
-        let publisher = node.publisher_as::<RawCdr>(topic, ty, subscription_qos("/", topic, 10)).map_err(|e| e.to_string())?;
+        let ty = static_type_name(type_name).ok_or_else(|| anyhow!("{}: topic {topic} has no usable type name {type_name:?}", replay.name()))?;
+        let publisher = node.publisher_as::<RawCdr>(topic, ty, subscription_qos("/", topic, 10))?;
         publishers.0.insert(topic.to_string(), publisher);
     }
-    replay.run(&mut publishers, delay, &stop).map_err(|e| e.to_string())
+    Ok(replay.run(&mut publishers, delay, &stop)?)
 }
 
 /// The player's publishers, by topic.

@@ -4,6 +4,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
+use anyhow::{bail, Context};
 use magscan_msgs::geometry_msgs::PoseStamped;
 use magscan_msgs::{Coverage, Episode};
 use magscan_msgs::nav_msgs::Odometry;
@@ -39,22 +40,22 @@ pub struct DdsIo {
 
 impl DdsIo {
     /// Creates every endpoint from the topic table (`magscan_msgs::topics`).
-    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> Result<DdsIo, String> {
-        let mut pose = node.subscription_on(&topics::MAGNET_POSE).map_err(|e| e.to_string())?;
-        let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
-        waiter.register(&mut pose).map_err(|e| e.to_string())?;
+    pub fn new(mut node: RosNode, stop: Arc<AtomicBool>) -> anyhow::Result<DdsIo> {
+        let mut pose = node.subscription_on(&topics::MAGNET_POSE)?;
+        let mut waiter = Waiter::new()?;
+        waiter.register(&mut pose)?;
         Ok(DdsIo {
-            clock: node.publisher_on(&topics::CLOCK).map_err(|e| e.to_string())?,
-            odom: node.publisher_on(&topics::ODOM).map_err(|e| e.to_string())?,
-            camera: node.publisher_on(&topics::CAMERA_POSE).map_err(|e| e.to_string())?,
-            coverage: node.publisher_on(&topics::COVERAGE).map_err(|e| e.to_string())?,
-            map: node.publisher_on(&topics::COVERAGE_MAP).map_err(|e| e.to_string())?,
-            regions: node.publisher_on(&topics::COVERAGE_REGIONS).map_err(|e| e.to_string())?,
-            mesh: node.publisher_on(&topics::STOMACH_MESH).map_err(|e| e.to_string())?,
-            tf: node.publisher_on(&topics::TF).map_err(|e| e.to_string())?,
-            tf_static: node.publisher_on(&topics::TF_STATIC).map_err(|e| e.to_string())?,
-            episode: node.publisher_on(&topics::EPISODE).map_err(|e| e.to_string())?,
-            initial: node.publisher_on(&topics::INITIAL_POSE).map_err(|e| e.to_string())?,
+            clock: node.publisher_on(&topics::CLOCK)?,
+            odom: node.publisher_on(&topics::ODOM)?,
+            camera: node.publisher_on(&topics::CAMERA_POSE)?,
+            coverage: node.publisher_on(&topics::COVERAGE)?,
+            map: node.publisher_on(&topics::COVERAGE_MAP)?,
+            regions: node.publisher_on(&topics::COVERAGE_REGIONS)?,
+            mesh: node.publisher_on(&topics::STOMACH_MESH)?,
+            tf: node.publisher_on(&topics::TF)?,
+            tf_static: node.publisher_on(&topics::TF_STATIC)?,
+            episode: node.publisher_on(&topics::EPISODE)?,
+            initial: node.publisher_on(&topics::INITIAL_POSE)?,
             pose,
             waiter,
             node,
@@ -139,10 +140,10 @@ impl SimIo for DdsIo {
 }
 
 /// The node's `main`: coverage lines and a JSON summary per episode on stdout.
-pub fn main(argv: Vec<String>) -> Result<(), String> {
+pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
     let stdout = std::io::stdout();
     let mut out = stdout.lock();
-    run_node(argv, magscan_ros::NetworkConfig::from_env().map_err(|e| e.to_string())?, magscan_ros::stop_on_signal(), &mut out).map(|_| ())
+    run_node(argv, magscan_ros::NetworkConfig::from_env()?, magscan_ros::stop_on_signal(), &mut out).map(|_| ())
 }
 
 /// The whole node on network `net` until its episodes are done or `stop` is set.
@@ -151,29 +152,29 @@ pub fn run_node(
     net: magscan_ros::NetworkConfig,
     stop: Arc<AtomicBool>,
     out: &mut dyn std::io::Write,
-) -> Result<Vec<crate::EpisodeSummary>, String> {
-    let s = magscan_ros::startup_with(NODE_NAME, argv, SimNodeConfig::default(), net).map_err(|e| e.to_string())?;
+) -> anyhow::Result<Vec<crate::EpisodeSummary>> {
+    let s = magscan_ros::startup_with(NODE_NAME, argv, SimNodeConfig::default(), net)?;
     check(&s.config)?;
-    let world = sim_core::world::World::new(&s.config.world).map_err(|e| format!("world: {e}"))?;
-    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
+    let world = sim_core::world::World::new(&s.config.world).context("world")?;
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
     let mut io = DdsIo::new(node, stop)?;
-    let summaries = run(&s.config, world, &mut io, &magscan_ros::ScaledWallClock::new(1.0), out).map_err(|e| e.to_string())?;
+    let summaries = run(&s.config, world, &mut io, &magscan_ros::ScaledWallClock::new(1.0), out)?;
     // Give reliable writers a moment to deliver the last samples before the participant goes.
     std::thread::sleep(Duration::from_millis(200));
     Ok(summaries)
 }
 
-fn check(c: &SimNodeConfig) -> Result<(), String> {
+fn check(c: &SimNodeConfig) -> anyhow::Result<()> {
     if !(c.rate.is_finite() && c.rate > 0.0) {
-        return Err(format!("rate must be a positive real-time factor, got {}", c.rate));
+        bail!("rate must be a positive real-time factor, got {}", c.rate);
     }
     for (n, v) in [("lockstep_timeout_s", c.lockstep_timeout_s), ("republish_period_s", c.republish_period_s), ("clock_period_s", c.clock_period_s)] {
         if !(v.is_finite() && v > 0.0) {
-            return Err(format!("{n} must be a positive number of seconds, got {v}"));
+            bail!("{n} must be a positive number of seconds, got {v}");
         }
     }
     if !(c.coverage_map_period_s.is_finite() && c.coverage_map_period_s >= 0.0) {
-        return Err(format!("coverage_map_period_s must be >= 0, got {}", c.coverage_map_period_s));
+        bail!("coverage_map_period_s must be >= 0, got {}", c.coverage_map_period_s);
     }
     Ok(())
 }

@@ -13,6 +13,7 @@ use std::sync::mpsc::{self, Receiver, RecvTimeoutError};
 use std::sync::Arc;
 use std::time::Duration;
 
+use anyhow::{anyhow, bail, Context};
 use magscan_msgs::geometry_msgs::{Twist, Vector3};
 use magscan_msgs::{Coverage, Episode};
 use magscan_msgs::rosgraph_msgs::Clock;
@@ -42,7 +43,7 @@ pub struct DdsIo {
 
 /// Starts the thread that reads the terminal: Ctrl-C (0x03 in raw mode) and the end of the terminal
 /// are `Quit`, a printable character is that key, anything else (escape sequences: arrows, ...) stops.
-fn spawn_key_reader() -> Result<Receiver<KeyEvent>, String> {
+fn spawn_key_reader() -> anyhow::Result<Receiver<KeyEvent>> {
     let (tx, rx) = mpsc::channel();
     std::thread::Builder::new()
         .name("teleop-keys".into())
@@ -65,7 +66,7 @@ fn spawn_key_reader() -> Result<Receiver<KeyEvent>, String> {
                 }
             }
         })
-        .map_err(|e| format!("cannot start the key reader: {e}"))?;
+        .context("cannot start the key reader")?;
     Ok(rx)
 }
 
@@ -137,25 +138,25 @@ impl TeleopIo for DdsIo {
 }
 
 /// `teleop_node [--keys FILE] [--ros-args -p speed:=0.05 ...]`.
-pub fn main(argv: Vec<String>) -> Result<(), String> {
-    let s = magscan_ros::startup(NODE_NAME, argv, TeleopConfig::default()).map_err(|e| e.to_string())?;
+pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
+    let s = magscan_ros::startup(NODE_NAME, argv, TeleopConfig::default())?;
     let script = match s.args.user_args.as_slice() {
         [] => None,
         [flag, file] if flag == "--keys" => {
-            let text = std::fs::read_to_string(file).map_err(|e| format!("--keys {file}: {e}"))?;
-            Some(crate::parse_script(&text)?)
+            let text = std::fs::read_to_string(file).with_context(|| format!("--keys {file}"))?;
+            Some(crate::parse_script(&text).map_err(anyhow::Error::msg)?)
         }
-        other => return Err(format!("unexpected arguments {other:?} (usage: teleop_node [--keys FILE] [--ros-args ...])")),
+        other => bail!("unexpected arguments {other:?} (usage: teleop_node [--keys FILE] [--ros-args ...])"),
     };
-    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config)).map_err(|e| e.to_string())?;
-    let cmd = node.publisher_on(&topics::CMD_VEL).map_err(|e| e.to_string())?;
-    let mut clock_sub = node.subscription_on(&topics::CLOCK).map_err(|e| e.to_string())?;
-    let mut coverage_sub = node.subscription_on(&topics::COVERAGE).map_err(|e| e.to_string())?;
-    let mut episode_sub = node.subscription_on(&topics::EPISODE).map_err(|e| e.to_string())?;
-    let mut waiter = Waiter::new().map_err(|e| e.to_string())?;
-    waiter.register(&mut clock_sub).map_err(|e| e.to_string())?;
-    waiter.register(&mut coverage_sub).map_err(|e| e.to_string())?;
-    waiter.register(&mut episode_sub).map_err(|e| e.to_string())?;
+    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let cmd = node.publisher_on(&topics::CMD_VEL)?;
+    let mut clock_sub = node.subscription_on(&topics::CLOCK)?;
+    let mut coverage_sub = node.subscription_on(&topics::COVERAGE)?;
+    let mut episode_sub = node.subscription_on(&topics::EPISODE)?;
+    let mut waiter = Waiter::new()?;
+    waiter.register(&mut clock_sub)?;
+    waiter.register(&mut coverage_sub)?;
+    waiter.register(&mut episode_sub)?;
     let stop = magscan_ros::stop_on_signal();
     let keys = if script.is_none() { Some(spawn_key_reader()?) } else { None };
     let mut io = DdsIo { node, cmd, clock_sub, coverage_sub, episode_sub, progress: None, ended: None, waiter, clock: SetClock::at(0.0), keys, stop };
@@ -164,7 +165,7 @@ pub fn main(argv: Vec<String>) -> Result<(), String> {
             run_script(&s.config, &keys, &mut io);
         }
         None => {
-            crossterm::terminal::enable_raw_mode().map_err(|e| format!("terminal: {e} (use --keys FILE without a terminal)"))?;
+            crossterm::terminal::enable_raw_mode().map_err(|e| anyhow!("terminal: {e} (use --keys FILE without a terminal)"))?;
             run(&s.config, &mut io);
             let _ = crossterm::terminal::disable_raw_mode();
         }

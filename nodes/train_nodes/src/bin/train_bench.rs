@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
+use anyhow::{anyhow, bail};
 use magscan_msgs::{RolloutBatch, RosMessage};
 use magscan_policy::distributed::{LearnerIo, Recv, WorkerIo};
 use magscan_ros::{NetworkConfig, RosArgs, RosNode};
@@ -47,18 +48,18 @@ fn synthetic(m: usize, t: usize, od: usize, ad: usize, ppo: bool) -> RolloutBatc
     }
 }
 
-fn main() -> Result<(), String> {
+fn main() -> anyhow::Result<()> {
     let args: Vec<String> = std::env::args().skip(1).collect();
     let batches: usize = match args.as_slice() {
         [] => 200,
-        [flag, n] if flag == "--batches" => n.parse().map_err(|_| format!("--batches: `{n}` is not a count"))?,
-        _ => return Err("usage: train_bench [--batches N]".into()),
+        [flag, n] if flag == "--batches" => n.parse().map_err(|_| anyhow!("--batches: `{n}` is not a count"))?,
+        _ => bail!("usage: train_bench [--batches N]"),
     };
-    let net = NetworkConfig::from_env().map_err(|e| e.to_string())?;
+    let net = NetworkConfig::from_env()?;
     let stop = Arc::new(AtomicBool::new(false));
-    let ros_args = RosArgs::parse(Vec::<String>::new()).map_err(|e| e.to_string())?;
-    let mut learner = LearnerDds::new(RosNode::new("bench_learner", &ros_args, &net, Vec::new()).map_err(|e| e.to_string())?, stop.clone()).map_err(|e| e.to_string())?;
-    let mut worker = WorkerDds::new(RosNode::new("bench_worker", &ros_args, &net, Vec::new()).map_err(|e| e.to_string())?, stop).map_err(|e| e.to_string())?;
+    let ros_args = RosArgs::parse(Vec::<String>::new())?;
+    let mut learner = LearnerDds::new(RosNode::new("bench_learner", &ros_args, &net, Vec::new())?, stop.clone())?;
+    let mut worker = WorkerDds::new(RosNode::new("bench_worker", &ros_args, &net, Vec::new())?, stop)?;
     println!("{:<52} {:>10} {:>12} {:>8}", "batch", "bytes", "batches/s", "MB/s");
     let shapes = [
         ("Pendulum PPO: 2 of 4 envs x 1024 steps", synthetic(2, 1024, 3, 1, true)),
@@ -73,7 +74,7 @@ fn main() -> Result<(), String> {
         let mut lost = Vec::new();
         // One unmeasured round first (right after matching RustDDS has lost samples of a burst), then five.
         for round in 0..6 {
-            worker.publish(&batch).map_err(|e| e.to_string())?;
+            worker.publish(&batch)?;
             while !matches!(learner.batch(Duration::from_secs(5)), Recv::Got(_)) {}
             let received = AtomicUsize::new(0);
             let (got, secs) = std::thread::scope(|s| {
