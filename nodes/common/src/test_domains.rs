@@ -63,8 +63,6 @@ registry! {
         PY_GRAPH_GIDS = 82;
         /// test_discovery_veth.py: every case runs in a network namespace of its own, so one id serves all.
         PY_DISCOVERY_VETH = 190;
-        /// test_params_cyclone.py: `ros2 param` in rmw_cyclonedds' request/reply mapping.
-        PY_PARAMS_CYCLONE = 191;
 
         // nodes/common (magscan_ros) unit tests.
         /// node.rs: `regression_param_set_is_refused_with_a_reason_not_accepted_and_ignored`.
@@ -127,6 +125,8 @@ registry! {
         PY_SIGNALS = 78 + 3;
         /// test_manual.py: [manual.sh at the workspace edge, the same drive with the RL bounds, the teleop screen].
         PY_MANUAL = 180 + 3;
+        /// test_params_cyclone.py: `ros2 param` in rmw_cyclonedds' request/reply mapping: [the sim, policy + teleop, the recorder].
+        PY_PARAMS_CYCLONE = 191 + 3;
         /// test_foxglove.py: [the live loop, closed_loop.sh --foxglove, manual.sh --foxglove].
         PY_FOXGLOVE = 184 + 3;
         /// tests/tests/closed_loop.rs `every_start_order_reaches_a_running_loop`: one per start order.

@@ -10,7 +10,7 @@ use anyhow::{anyhow, Error};
 use magscan_bag::raw::RawCdr;
 use magscan_bag::record::wall_ns;
 use magscan_msgs::topics::History;
-use magscan_ros::{params, RosNode, Waiter};
+use magscan_ros::{live_params::NodeParameters, RosNode, Waiter};
 use ros2_client::log::LogLevel;
 use ros2_client::Subscription;
 
@@ -42,7 +42,7 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
     let s = magscan_ros::startup_with(NODE_NAME, argv, FoxgloveConfig::default(), net)?;
     let port = check_config(&s.config).map_err(Error::msg)?;
     let config = s.config.clone();
-    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&config))?;
+    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, NodeParameters::of(&config))?;
     let specs = channels(&config, |name| node.resolve(name)).map_err(Error::msg)?;
     let server = FoxgloveServer::start(&config.host, port).map_err(Error::msg)?;
     let url = server.url();

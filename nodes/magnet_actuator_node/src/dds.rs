@@ -13,7 +13,7 @@ use magscan_msgs::nav_msgs::Odometry;
 use magscan_msgs::rosgraph_msgs::Clock;
 use magscan_msgs::tf2_msgs::TFMessage;
 use magscan_msgs::topics;
-use magscan_ros::{convert, drain, params, Inbox, RosNode, Waiter};
+use magscan_ros::{convert, drain, live_params::NodeParameters, Inbox, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 use sim_core::UnitQuaternion;
 
@@ -114,7 +114,7 @@ pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
 pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<crate::Stats> {
     let s = magscan_ros::startup_with(NODE_NAME, argv, crate::default_config(), net)?;
     check(&s.config)?;
-    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, NodeParameters::of(&s.config))?;
     let mut io = DdsIo::new(node, &s.config.frame_id, stop)?;
     io.node.log(LogLevel::Info, &format!("ready ({:?} mode, watchdog {} s)", s.config.mode, s.config.cmd_timeout_s));
     let stats = run(s.config, &mut io);

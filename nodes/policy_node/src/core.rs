@@ -120,6 +120,15 @@ impl PolicyCore {
         }
     }
 
+    /// Acts with `policy` from the next step on (a live `ros2 param set action_mode`); within a running
+    /// episode it is reset with the episode's seed, as a policy is at the episode's start.
+    pub fn replace_policy(&mut self, mut policy: Box<dyn Policy>) {
+        if let Some((_, seed)) = self.episode {
+            policy.reset(seed);
+        }
+        self.policy = policy;
+    }
+
     /// Handles one input; returns the command to publish, if this input completed a step.
     pub fn handle(&mut self, input: Input) -> Option<Command> {
         if self.is_from_an_earlier_episode(&input) {

@@ -11,7 +11,8 @@ use magscan_msgs::nav_msgs::Odometry;
 use magscan_msgs::sensor_msgs::PointCloud2;
 use magscan_msgs::{Coverage, Episode};
 use magscan_msgs::topics;
-use magscan_ros::{convert, drain, params, Inbox, RosNode, Waiter};
+use magscan_ros::live_params::{LiveConfig, NodeParameters};
+use magscan_ros::{convert, drain, Inbox, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 
 use crate::{coverage_percent, make_policy, observer, run, CapsuleObs, Command, Input, PolicyCore, PolicyIo, PolicyNodeConfig, NODE_NAME};
@@ -37,6 +38,8 @@ pub struct DdsIo {
     cmd: Publisher<Twist>,
     inbox: Inbox<Input>,
     matched: bool,
+    /// Accepted `ros2 param set`s of the live parameters.
+    live: Option<LiveConfig<PolicyNodeConfig>>,
 }
 
 struct Subscriptions {
@@ -70,8 +73,22 @@ impl DdsIo {
             false => None,
         };
         let subs = Subscriptions { odom, pose, coverage, regions, episode };
-        Ok(DdsIo { node, subs, cmd, inbox: Inbox::new(waiter, stop), matched: false })
+        Ok(DdsIo { node, subs, cmd, inbox: Inbox::new(waiter, stop), matched: false, live: None })
     }
+
+    /// Follows accepted `ros2 param set`s of the live parameters.
+    pub fn with_live(mut self, live: LiveConfig<PolicyNodeConfig>) -> DdsIo {
+        self.live = Some(live);
+        self
+    }
+}
+
+/// The parameters `ros2 param set` changes while the node runs.
+pub const LIVE_PARAMETERS: &[&str] = &["action_mode"];
+
+/// A config's policy, as a live `set` would make it (the check a new value must pass).
+fn check_policy(c: &PolicyNodeConfig) -> Result<(), String> {
+    make_policy(&c.policy, &c.obs_set, &c.action_mode, &c.world).map(|_| ()).map_err(|e| e.to_string())
 }
 
 impl Subscriptions {
@@ -100,6 +117,21 @@ impl Subscriptions {
 }
 
 impl PolicyIo for DdsIo {
+    fn new_policy(&mut self) -> Option<Box<dyn sim_core::baselines::Policy>> {
+        let c = self.live.as_mut()?.poll()?;
+        match make_policy(&c.policy, &c.obs_set, &c.action_mode, &c.world) {
+            Ok((policy, _)) => Some(policy),
+            Err(e) => {
+                self.node.log(LogLevel::Warn, &format!("action_mode {}: {e}", c.action_mode));
+                None
+            }
+        }
+    }
+
+    fn log(&mut self, msg: &str) {
+        self.node.log(LogLevel::Info, msg);
+    }
+
     fn recv(&mut self, timeout: Duration) -> Result<Option<Input>, magscan_ros::Stopped> {
         let (subs, node) = (&self.subs, &self.node);
         self.inbox.recv(timeout, |q| subs.fill(node, q))
@@ -137,8 +169,9 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
     let (observe, needs_coverage) = observer(&obs_set, s.config.steps)?;
     let name = policy.name();
     let core = PolicyCore::new(s.config.mode, policy, observe, needs_coverage, max_speed);
-    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
-    let mut io = DdsIo::new(node, needs_coverage, stop)?;
+    let (parameters, live) = NodeParameters::live(&s.config, LIVE_PARAMETERS, check_policy);
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, parameters)?;
+    let mut io = DdsIo::new(node, needs_coverage, stop)?.with_live(live);
     io.node.log(LogLevel::Info, &format!("policy {name} ({obs_set} observation, action mode {}), {:?} mode", s.config.action_mode, s.config.mode));
     Ok(run(core, &mut io))
 }

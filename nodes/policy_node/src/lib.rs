@@ -69,12 +69,22 @@ pub trait PolicyIo {
     }
     /// Publishes a command (m/s).
     fn publish(&mut self, cmd: &Command);
+    /// A policy to act with from now on (`ros2 param set action_mode`, already checked), if one came.
+    fn new_policy(&mut self) -> Option<Box<dyn Policy>> {
+        None
+    }
+    /// Logs a line (stderr and /rosout).
+    fn log(&mut self, _msg: &str) {}
 }
 
 /// Runs until the transport says stop; returns the number of commands published.
 pub fn run(mut core: PolicyCore, io: &mut impl PolicyIo) -> u64 {
     let mut held: Vec<Input> = Vec::new();
     while let Ok(next) = io.recv(Duration::from_millis(50)) {
+        if let Some(policy) = io.new_policy() {
+            io.log(&format!("acting with {} from the next step on", policy.name()));
+            core.replace_policy(policy);
+        }
         let Some(input) = next else { continue };
         if !io.command_ready() {
             // Keep inputs until the command writer is matched; acting now would lose the command.

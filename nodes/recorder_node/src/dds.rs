@@ -6,14 +6,14 @@
 //! burst waits in the reader's cache until it is taken. Topics are `magscan_bag::record::design_topics`
 //! (the topic table's, subscribed at once) plus any discovered later whose type magscan_msgs knows.
 
-use std::collections::BTreeMap;
+use std::collections::{BTreeMap, BTreeSet};
 use std::path::PathBuf;
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::{Duration, Instant};
 
 use anyhow::anyhow;
-use magscan_ros::{params, RosNode, TypeName, Waiter};
+use magscan_ros::{live_params::NodeParameters, RosNode, TypeName, Waiter};
 use ros2_client::log::LogLevel;
 use ros2_client::{Publisher, QosProfile, Subscription};
 
@@ -67,29 +67,44 @@ pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// The parameters `ros2 param set` changes while the node records: the topic selection.
+pub const LIVE_PARAMETERS: &[&str] = &["topics", "regex"];
+
 /// Record on network `net` until `stop` is set; returns the bag summary, the counters and the
 /// time it took to close the bag.
+
 pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<(BagSummary, RecordStats, Duration)> {
     let s = magscan_ros::startup_with(NODE_NAME, argv, RecorderConfig::default(), net)?;
     check_config(&s.config)?;
     let config = s.config.clone();
     let dir = PathBuf::from(if config.bag.is_empty() { default_bag_name(wall_ns() / 1_000_000_000) } else { config.bag.clone() });
-    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&config))?;
+    // The topic selection (`topics`, `regex`) may change while recording; everything else is read once.
+    let (parameters, mut live) = NodeParameters::live(&config, LIVE_PARAMETERS, |c| {
+        check_config(c).and_then(|_| TopicFilter::new(c).map(|_| ())).map_err(|e| e.to_string())
+    });
+    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, parameters)?;
     let namespace = node.namespace();
-    let filter = TopicFilter::new(&config)?.in_namespace(&namespace);
+    let mut filter = TopicFilter::new(&config)?.in_namespace(&namespace);
     let mut recorder = Recorder::create(&dir, &config).map_err(bag_error)?.in_namespace(&namespace);
     // A second participant only to read DDS discovery (RosNode does not expose its context).
     let discovery = s.net.context()?;
     let mut waiter = Waiter::new()?;
     let mut subs: BTreeMap<String, Subscription<RawCdr>> = BTreeMap::new();
+    // Topics the bag has a channel for (a topic deselected and selected again keeps its channel).
+    let mut in_bag: BTreeSet<String> = BTreeSet::new();
     let depth = config.depth as usize;
 
-    let subscribe = |topic: &str, type_name: &str, node: &mut RosNode, recorder: &mut Recorder, subs: &mut BTreeMap<String, Subscription<RawCdr>>, waiter: &mut Waiter| -> anyhow::Result<()> {
+    let subscribe = |topic: &str, type_name: &str, filter: &TopicFilter, node: &mut RosNode, recorder: &mut Recorder,
+                     subs: &mut BTreeMap<String, Subscription<RawCdr>>, in_bag: &mut BTreeSet<String>, waiter: &mut Waiter|
+     -> anyhow::Result<()> {
         if subs.contains_key(topic) || !filter.matches(topic) {
             return Ok(());
         }
-        if !recorder.add_topic(topic, type_name).map_err(bag_error)? {
-            return Ok(());
+        if !in_bag.contains(topic) {
+            if !recorder.add_topic(topic, type_name).map_err(bag_error)? {
+                return Ok(());
+            }
+            in_bag.insert(topic.to_string());
         }
         let ty = static_type_name(type_name).ok_or_else(|| anyhow!("bad type name {type_name}"))?;
         let mut sub = node.subscription_as::<RawCdr>(topic, ty, subscription_qos(&namespace, topic, depth))?;
@@ -99,7 +114,7 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
     };
     for t in design_topics() {
         let topic = node.resolve(t.name);
-        subscribe(&topic, t.type_name, &mut node, &mut recorder, &mut subs, &mut waiter)?;
+        subscribe(&topic, t.type_name, &filter, &mut node, &mut recorder, &mut subs, &mut in_bag, &mut waiter)?;
     }
     node.log(LogLevel::Info, &format!("recording into {} ({} topics so far)", dir.display(), subs.len()));
 
@@ -109,11 +124,23 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
         waiter.wait(Duration::from_millis(50));
         take_all(&subs, &mut recorder).map_err(bag_error)?;
         recorder.tick().map_err(bag_error)?;
-        if last_discovery.elapsed() >= discovery_every {
+        let mut look_now = false;
+        if let Some(c) = live.poll() {
+            // Checked before it was accepted; from now on only the new selection is recorded.
+            filter = TopicFilter::new(&c)?.in_namespace(&namespace);
+            subs.retain(|topic, _| filter.matches(topic));
+            for t in design_topics() {
+                let topic = node.resolve(t.name);
+                subscribe(&topic, t.type_name, &filter, &mut node, &mut recorder, &mut subs, &mut in_bag, &mut waiter)?;
+            }
+            node.log(LogLevel::Info, &format!("topic selection changed (topics `{}`, regex `{}`): recording {} topics", c.topics, c.regex, subs.len()));
+            look_now = true;
+        }
+        if look_now || last_discovery.elapsed() >= discovery_every {
             last_discovery = Instant::now();
             for t in discovery.discovered_topics() {
                 if let (Some(topic), Some(type_name)) = (ros_topic_from_dds(&t.name), ros_type_from_dds(&t.type_name)) {
-                    subscribe(&topic, &type_name, &mut node, &mut recorder, &mut subs, &mut waiter)?;
+                    subscribe(&topic, &type_name, &filter, &mut node, &mut recorder, &mut subs, &mut in_bag, &mut waiter)?;
                 }
             }
         }

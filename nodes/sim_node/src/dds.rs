@@ -13,7 +13,8 @@ use magscan_msgs::sensor_msgs::PointCloud2;
 use magscan_msgs::tf2_msgs::TFMessage;
 use magscan_msgs::visualization_msgs::Marker;
 use magscan_msgs::topics;
-use magscan_ros::{convert, drain, params, RosNode, Waiter};
+use magscan_ros::live_params::{LiveConfig, NodeParameters};
+use magscan_ros::{convert, drain, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 use sim_core::Vec3;
 
@@ -36,6 +37,8 @@ pub struct DdsIo {
     pose: Subscription<PoseStamped>,
     waiter: Waiter,
     stop: Arc<AtomicBool>,
+    /// Accepted `ros2 param set`s of the live parameters.
+    live: Option<LiveConfig<SimNodeConfig>>,
 }
 
 impl DdsIo {
@@ -60,7 +63,14 @@ impl DdsIo {
             waiter,
             node,
             stop,
+            live: None,
         })
+    }
+
+    /// Follows accepted `ros2 param set`s of the live parameters.
+    pub fn with_live(mut self, live: LiveConfig<SimNodeConfig>) -> DdsIo {
+        self.live = Some(live);
+        self
     }
 }
 
@@ -111,6 +121,10 @@ impl SimIo for DdsIo {
         self.stop.load(Ordering::SeqCst)
     }
 
+    fn new_rate(&mut self) -> Option<f64> {
+        self.live.as_mut()?.poll().map(|c| c.rate)
+    }
+
     fn wait_for_subscribers(&mut self, timeout: Duration) -> Result<(), crate::SimNodeError> {
         let start = std::time::Instant::now();
         loop {
@@ -156,13 +170,18 @@ pub fn run_node(
     let s = magscan_ros::startup_with(NODE_NAME, argv, SimNodeConfig::default(), net)?;
     check(&s.config)?;
     let world = sim_core::world::World::new(&s.config.world).context("world")?;
-    let node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
-    let mut io = DdsIo::new(node, stop)?;
+    // `rate` may change while the node runs (real time); everything else is read once.
+    let (parameters, live) = NodeParameters::live(&s.config, LIVE_PARAMETERS, |c| check(c).map_err(|e| e.to_string()));
+    let node = RosNode::new(NODE_NAME, &s.args, &s.net, parameters)?;
+    let mut io = DdsIo::new(node, stop)?.with_live(live);
     let summaries = run(&s.config, world, &mut io, &magscan_ros::ScaledWallClock::new(1.0), out)?;
     // Give reliable writers a moment to deliver the last samples before the participant goes.
     std::thread::sleep(Duration::from_millis(200));
     Ok(summaries)
 }
+
+/// The parameters `ros2 param set` changes while the node runs.
+pub const LIVE_PARAMETERS: &[&str] = &["rate"];
 
 fn check(c: &SimNodeConfig) -> anyhow::Result<()> {
     if !(c.rate.is_finite() && c.rate > 0.0) {

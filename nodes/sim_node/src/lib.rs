@@ -173,6 +173,10 @@ pub trait SimIo {
     fn wait_for_subscribers(&mut self, _timeout: Duration) -> Result<(), SimNodeError> {
         Ok(())
     }
+    /// A new real-time factor (`ros2 param set /sim_node rate F`, already checked) since the last call.
+    fn new_rate(&mut self) -> Option<f64> {
+        None
+    }
 }
 
 /// How an episode went.
@@ -242,7 +246,7 @@ pub fn run(config: &SimNodeConfig, world: World, io: &mut impl SimIo, wall: &dyn
     io.publish(Published::TfStatic(msgs::tf_static()));
     let regions = msgs::Regions::of(world.mesh());
     let episode = Episode::new(world, config.reward.clone(), config.steps).with_end_on_bounds(config.end_on_bounds);
-    let mut sim = Sim { config, episode, regions, io, wall, report, trace, k: 0, last_map_t: f64::NEG_INFINITY };
+    let mut sim = Sim { config, episode, regions, io, wall, report, trace, k: 0, last_map_t: f64::NEG_INFINITY, rate: config.rate, anchor: (0.0, 0.0) };
     let mut summaries = Vec::new();
     let mut index = 0u32;
     while config.episodes == 0 || index < config.episodes {
@@ -279,6 +283,10 @@ struct Sim<'a, Io: SimIo> {
     k: u64,
     /// Sim time of the last /coverage/map, s.
     last_map_t: f64,
+    /// The real-time factor (the `rate` parameter, which `ros2 param set` may change while the node runs).
+    rate: f64,
+    /// Real time: the sim time (s) at wall time (s) from which time runs at `rate` (moved when `rate` changes).
+    anchor: (f64, f64),
 }
 
 impl<Io: SimIo> Sim<'_, Io> {
@@ -297,6 +305,7 @@ impl<Io: SimIo> Sim<'_, Io> {
         self.wait_for_pose(k0, false)?;
         self.io.log(false, &format!("episode {index} (seed {seed}) running, {:?} mode", self.config.mode));
         let loop_start = self.wall.now_s();
+        self.anchor = (k0 as f64 * CONTROL_DT, loop_start);
         let mut split = LoopSplit::default();
         let mut latest: Option<(u64, Vec3)> = None;
         let mut reason = EndReason::TimeLimit;
@@ -308,7 +317,10 @@ impl<Io: SimIo> Sim<'_, Io> {
             let waiting = self.wall.now_s();
             let next = match self.config.mode {
                 ClockMode::Lockstep => self.wait_for_pose(self.k + 1, self.k > k0)?,
-                ClockMode::Realtime => self.realtime_wait(k0, loop_start, &mut latest).unwrap_or_else(|| self.episode.world().magnet_position()),
+                ClockMode::Realtime => {
+                    self.follow_rate_changes();
+                    self.realtime_wait(&mut latest).unwrap_or_else(|| self.episode.world().magnet_position())
+                }
             };
             let stepping = self.wall.now_s();
             split.wait_s += stepping - waiting;
@@ -433,13 +445,25 @@ impl<Io: SimIo> Sim<'_, Io> {
         }
     }
 
+    /// Real time: a new `rate` takes effect from now on; sim time goes on from where it is (never back).
+    fn follow_rate_changes(&mut self) {
+        if let Some(rate) = self.io.new_rate() {
+            let now = self.wall.now_s();
+            let (sim0, wall0) = self.anchor;
+            let sim_now = (sim0 + (now - wall0) * self.rate).max(self.k as f64 * CONTROL_DT);
+            self.anchor = (sim_now, now);
+            self.rate = rate;
+            self.io.log(false, &format!("rate is now {rate} (sim seconds per wall second)"));
+        }
+    }
+
     /// Real time: publishes /clock until t_{k+1}, collecting poses; returns the newest. Sim time runs
-    /// at `rate` × the wall clock from `k0`'s time at `loop_start` (wall s).
-    fn realtime_wait(&mut self, k0: u64, loop_start: f64, latest: &mut Option<(u64, Vec3)>) -> Option<Vec3> {
+    /// at `rate` × the wall clock from `anchor` (sim s, wall s).
+    fn realtime_wait(&mut self, latest: &mut Option<(u64, Vec3)>) -> Option<Vec3> {
         /// Sim time (s) within which a target time counts as reached (10 ns; far below a step).
         const REACHED_S: f64 = 1e-8;
-        let rate = self.config.rate;
-        let base = k0 as f64 * CONTROL_DT;
+        let rate = self.rate;
+        let (base, loop_start) = self.anchor;
         let sim_now = |wall: &dyn Clock| base + (wall.now_s() - loop_start) * rate;
         let t_next = (self.k + 1) as f64 * CONTROL_DT;
         let tick = self.config.clock_period_s.max(1e-4);
@@ -592,6 +616,38 @@ mod tests {
         let stamps = &io.1;
         assert!(stamps.windows(2).all(|w| w[1] >= w[0] - 1e-9), "{stamps:?}");
         assert!(stamps.len() >= 200, "{} /clock messages for 2 s of sim time at 0.01 s", stamps.len());
+    }
+
+    #[test]
+    fn a_rate_set_while_running_paces_the_rest_of_the_episode() {
+        // 20 steps at rate 2, then `ros2 param set rate 4` after step 10: 0.5 s + 0.25 s of wall time.
+        let config = SimNodeConfig { mode: ClockMode::Realtime, rate: 2.0, steps: 20, publish_mesh: false, ..SimNodeConfig::default() };
+        let world = World::new(&config.world).unwrap();
+        let still = world.magnet_position();
+        let clock = magscan_ros::SetClock::default();
+        struct RateChange(FakeIo, u32, Vec<f64>);
+        impl SimIo for RateChange {
+            fn publish(&mut self, m: Published) {
+                if let Published::Clock(c) = &m {
+                    self.2.push(c.clock.sec as f64 + c.clock.nanosec as f64 * 1e-9);
+                }
+                self.0.publish(m)
+            }
+            fn poll_poses(&mut self, timeout: Duration) -> Vec<(u64, Vec3)> {
+                self.0.poll_poses(timeout)
+            }
+            fn log(&mut self, _warn: bool, _msg: &str) {}
+            fn new_rate(&mut self) -> Option<f64> {
+                self.1 += 1;
+                (self.1 == 11).then_some(4.0) // asked before each step: before step 11
+            }
+        }
+        let fake = FakeIo { clock: clock.clone(), path: Box::new(move |_| still), initial: None, pending: Vec::new(), episodes: Vec::new(), withheld: None };
+        let mut io = RateChange(fake, 0, Vec::new());
+        let s = run(&config, world, &mut io, &clock, &mut Vec::new()).unwrap();
+        assert_eq!(s[0].coverage_trace.len(), 21);
+        assert!((s[0].loop_wall_s - 0.75).abs() < 1e-6, "{}", s[0].loop_wall_s);
+        assert!(io.2.windows(2).all(|w| w[1] >= w[0] - 1e-9), "/clock never goes back");
     }
 
     /// The real-time wait once repeated a 0 ns wait forever on an injected clock (a tick or step time a

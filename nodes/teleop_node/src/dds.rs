@@ -18,10 +18,11 @@ use magscan_msgs::geometry_msgs::{Twist, Vector3};
 use magscan_msgs::{Coverage, Episode};
 use magscan_msgs::rosgraph_msgs::Clock;
 use magscan_msgs::topics;
-use magscan_ros::{drain, params, RosNode, SetClock, Waiter};
+use magscan_ros::live_params::{LiveConfig, NodeParameters};
+use magscan_ros::{drain, RosNode, SetClock, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 
-use crate::{run, run_script, KeyEvent, Progress, TeleopConfig, TeleopIo, TwistCmd, NODE_NAME};
+use crate::{check, run, run_script, KeyEvent, Progress, TeleopConfig, TeleopIo, TwistCmd, LIVE_PARAMETERS, NODE_NAME};
 
 /// DDS + terminal.
 pub struct DdsIo {
@@ -39,6 +40,8 @@ pub struct DdsIo {
     /// Keys from the terminal (`None` when a key script drives the node).
     keys: Option<Receiver<KeyEvent>>,
     stop: Arc<AtomicBool>,
+    /// Accepted `ros2 param set`s of the live parameters.
+    live: LiveConfig<TeleopConfig>,
 }
 
 /// Starts the thread that reads the terminal: Ctrl-C (0x03 in raw mode) and the end of the terminal
@@ -135,6 +138,9 @@ impl TeleopIo for DdsIo {
     fn episode_end(&mut self) -> Option<String> {
         self.ended.clone()
     }
+    fn new_speed(&mut self) -> Option<f64> {
+        self.live.poll().map(|c| c.speed)
+    }
 }
 
 /// `teleop_node [--keys FILE] [--ros-args -p speed:=0.05 ...]`.
@@ -148,7 +154,9 @@ pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
         }
         other => bail!("unexpected arguments {other:?} (usage: teleop_node [--keys FILE] [--ros-args ...])"),
     };
-    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    check(&s.config).map_err(anyhow::Error::msg)?;
+    let (parameters, live) = NodeParameters::live(&s.config, LIVE_PARAMETERS, check);
+    let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, parameters)?;
     let cmd = node.publisher_on(&topics::CMD_VEL)?;
     let mut clock_sub = node.subscription_on(&topics::CLOCK)?;
     let mut coverage_sub = node.subscription_on(&topics::COVERAGE)?;
@@ -159,7 +167,7 @@ pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
     waiter.register(&mut episode_sub)?;
     let stop = magscan_ros::stop_on_signal();
     let keys = if script.is_none() { Some(spawn_key_reader()?) } else { None };
-    let mut io = DdsIo { node, cmd, clock_sub, coverage_sub, episode_sub, progress: None, ended: None, waiter, clock: SetClock::at(0.0), keys, stop };
+    let mut io = DdsIo { node, cmd, clock_sub, coverage_sub, episode_sub, progress: None, ended: None, waiter, clock: SetClock::at(0.0), keys, stop, live };
     match script {
         Some(keys) => {
             run_script(&s.config, &keys, &mut io);

@@ -87,6 +87,31 @@ pub trait TeleopIo {
     fn show_progress(&mut self, line: &str);
     /// The end reason once `/episode` says the sim's episode ended (then the run is over).
     fn episode_end(&mut self) -> Option<String>;
+    /// A new linear speed (`ros2 param set /teleop_node speed V`, already checked) since the last call.
+    fn new_speed(&mut self) -> Option<f64> {
+        None
+    }
+}
+
+/// The parameters `ros2 param set` changes while the node runs.
+pub const LIVE_PARAMETERS: &[&str] = &["speed"];
+
+/// The config's limits (one line): speeds and rates are finite and not negative.
+pub fn check(c: &TeleopConfig) -> Result<(), String> {
+    for (name, v) in [("speed", c.speed), ("turn", c.turn), ("repeat_rate_hz", c.repeat_rate_hz), ("key_timeout_s", c.key_timeout_s)] {
+        if !(v.is_finite() && v >= 0.0) {
+            return Err(format!("{name} must be a finite number >= 0, got {v}"));
+        }
+    }
+    Ok(())
+}
+
+/// Takes a live speed change: the next command (a held key's repeat included) goes at the new speed.
+fn follow_speed(teleop: &mut Teleop, io: &mut impl TeleopIo) {
+    if let Some(speed) = io.new_speed() {
+        teleop.speed = speed;
+        io.status(&format!("currently:\tspeed {:.5}\tturn {:.3}", teleop.speed, teleop.turn));
+    }
 }
 
 /// Interactive: keys from the terminal until Ctrl-C or the end of the sim's episode, with the time
@@ -112,6 +137,7 @@ pub fn run(config: &TeleopConfig, io: &mut impl TeleopIo) -> u64 {
             io.status(&summary_line(&latest, &reason));
             break;
         }
+        follow_speed(&mut teleop, io);
         let wait = Duration::from_secs_f64(period.min(0.1));
         match io.next_key(wait) {
             Some(KeyEvent::Quit) => break,
@@ -156,6 +182,7 @@ pub fn run_script(config: &TeleopConfig, script: &[TimedKey], io: &mut impl Tele
         if let Some(KeyEvent::Quit) = io.next_key(Duration::from_millis(2)) {
             break;
         }
+        follow_speed(&mut teleop, io);
         let now = io.now_s();
         let mut fired = false;
         while next < script.len() && script[next].t_s <= now {

@@ -13,7 +13,7 @@ use magscan_msgs::{PolicyWeights, RolloutBatch};
 use magscan_policy::distributed::{LearnerIo, Recv, WorkerIo, WorkerSummary};
 use magscan_policy::trainer::TrainSummary;
 use magscan_msgs::topics;
-use magscan_ros::{drain, params, RosNode, Waiter};
+use magscan_ros::{drain, live_params::NodeParameters, RosNode, Waiter};
 use ros2_client::{log::LogLevel, Publisher, Subscription};
 
 use crate::{run_learner, run_rollout, LearnerNodeConfig, RolloutNodeConfig, LEARNER_NODE, ROLLOUT_NODE};
@@ -147,7 +147,7 @@ pub fn rollout_main(argv: Vec<String>) -> anyhow::Result<()> {
 pub fn run_rollout_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<WorkerSummary> {
     let s = magscan_ros::startup_with(ROLLOUT_NODE, argv, RolloutNodeConfig::default(), net)?;
     s.config.task.load()?; // a bad config is an error before any DDS traffic
-    let node = RosNode::new(ROLLOUT_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let node = RosNode::new(ROLLOUT_NODE, &s.args, &s.net, NodeParameters::of(&s.config))?;
     let name = node.name().to_string();
     let mut io = WorkerDds::new(node, stop)?;
     let c = &s.config;
@@ -180,7 +180,7 @@ pub fn run_learner_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop
     let command_line = std::iter::once(LEARNER_NODE.to_string()).chain(argv.iter().cloned()).collect::<Vec<_>>().join(" ");
     let s = magscan_ros::startup_with(LEARNER_NODE, argv, LearnerNodeConfig::default(), net)?;
     s.config.task.load()?;
-    let node = RosNode::new(LEARNER_NODE, &s.args, &s.net, params::to_ros_parameters(&s.config))?;
+    let node = RosNode::new(LEARNER_NODE, &s.args, &s.net, NodeParameters::of(&s.config))?;
     let mut io = LearnerDds::new(node, stop)?;
     io.node.log(LogLevel::Info, &format!("learner: {} worker(s) expected, writing {}", s.config.workers, s.config.out));
     let summary = run_learner(&s.config, &command_line, &mut io)?;
