@@ -38,6 +38,7 @@ pub struct RecorderConfig {
     /// Record the topics whose name matches this regular expression (in addition to `topics`).
     pub regex: String,
     /// Reader history depth (samples): large, so bursts are not lost before they are taken.
+    #[schemars(range(min = MIN_DEPTH, max = MAX_DEPTH))]
     pub depth: i64,
     /// Flush the bag at least this often (s): the most a SIGKILL loses.
     pub flush_interval_s: f64,
@@ -119,9 +120,14 @@ pub enum RecordConfigError {
     },
 }
 
+/// The recorder's reader history depth limits (samples).
+pub const MIN_DEPTH: i64 = 1;
+/// See [`MIN_DEPTH`].
+pub const MAX_DEPTH: i64 = 1_000_000;
+
 /// Check the config: one-line errors.
 pub fn check_config(c: &RecorderConfig) -> Result<(), RecordConfigError> {
-    if c.depth < 1 || c.depth > 1_000_000 {
+    if !(MIN_DEPTH..=MAX_DEPTH).contains(&c.depth) {
         return Err(RecordConfigError::Depth(c.depth));
     }
     for (name, v) in [("flush_interval_s", c.flush_interval_s), ("discovery_interval_s", c.discovery_interval_s)] {

@@ -337,6 +337,9 @@ def test_the_recorders_topic_selection_changes_live(tmp_path):
         dp = DomainParticipant(domain_id)
         recorder = Params(dp, "recorder_node")
         assert not recorder.describe("topics")[0].read_only and recorder.describe("bag")[0].read_only
+        depth = recorder.describe("depth")[0]  # an integer with its range (the node's check limits)
+        assert len(depth.integer_range) == 1 and not depth.floating_point_range
+        assert 1 <= depth.integer_range[0].from_value < depth.integer_range[0].to_value
         r = recorder.set("regex", ParameterValue(type=4, string_value="(unclosed"))
         assert not r.successful and "(unclosed" in r.reason, r.reason
         time.sleep(2.0)

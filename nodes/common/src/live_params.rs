@@ -27,6 +27,8 @@ pub struct ParamDoc {
     pub constraints: String,
     /// Inclusive range from the schema (`minimum`, `maximum`), if the field has one.
     pub range: Option<(f64, f64)>,
+    /// The field is an integer (its range is an IntegerRange).
+    pub integer: bool,
 }
 
 /// The doc of every parameter of `C` (dotted names, as [`crate::params::to_ros_parameters`] flattens).
@@ -74,7 +76,12 @@ fn walk(prefix: &str, node: &Value, defs: &Value, out: &mut BTreeMap<String, Par
         (None, None) => None,
         (lo, hi) => Some((lo.unwrap_or(f64::MIN), hi.unwrap_or(f64::MAX))),
     };
-    out.insert(prefix.to_string(), ParamDoc { description: first_paragraph(&description), constraints, range });
+    let integer = [node, target].iter().any(|v| match v.get("type") {
+        Some(Value::String(t)) => t == "integer",
+        Some(Value::Array(ts)) => ts.iter().any(|t| t == "integer"),
+        _ => false,
+    });
+    out.insert(prefix.to_string(), ParamDoc { description: first_paragraph(&description), constraints, range, integer });
 }
 
 /// Doc comments can run over several paragraphs; `describe` shows the first, on one line.
@@ -183,6 +190,11 @@ impl ParamDoc {
             read_only,
             dynamic_typing: false,
             range: match self.range {
+                Some((lo, hi)) if self.integer => NumericRange::IntegerRange {
+                    from_value: lo.max(i64::MIN as f64) as i64,
+                    to_value: hi.min(i64::MAX as f64) as i64,
+                    step: 0,
+                },
                 Some((from_value, to_value)) => NumericRange::FloatingPointRange { from_value, to_value, step: 0.0 },
                 None => NumericRange::NotSpecified,
             },
@@ -259,9 +271,12 @@ mod tests {
         mode: Mode,
         /// Nested.
         inner: Inner,
+        /// Samples kept.
+        #[schemars(range(min = 1, max = 1000))]
+        depth: i64,
     }
     fn cfg() -> Cfg {
-        Cfg { rate: 1.0, mode: Mode::Lockstep, inner: Inner { gap_m: 0.07 } }
+        Cfg { rate: 1.0, mode: Mode::Lockstep, inner: Inner { gap_m: 0.07 }, depth: 10 }
     }
     fn check(c: &Cfg) -> Result<(), String> {
         if c.rate > 0.0 { Ok(()) } else { Err(format!("rate must be > 0 (got {})", c.rate)) }
@@ -270,7 +285,8 @@ mod tests {
     #[test]
     fn docs_come_from_the_doc_comments_with_enum_values_and_ranges() {
         let d = docs::<Cfg>();
-        assert_eq!(d.keys().collect::<Vec<_>>(), ["inner.gap_m", "mode", "rate"]);
+        assert_eq!(d.keys().collect::<Vec<_>>(), ["depth", "inner.gap_m", "mode", "rate"]);
+        assert!(d["depth"].integer && !d["rate"].integer);
         assert_eq!(d["rate"].description, "Sim seconds per wall second.");
         assert_eq!(d["rate"].range, Some((0.01, 100.0)));
         assert_eq!(d["inner.gap_m"].description, "Gap to keep, m.");
@@ -302,6 +318,8 @@ mod tests {
         let rate = p.docs["rate"].descriptor("rate", false);
         assert!(!rate.read_only && rate.description == "Sim seconds per wall second.");
         assert!(matches!(rate.range, NumericRange::FloatingPointRange { from_value, to_value, .. } if from_value == 0.01 && to_value == 100.0));
+        let depth = p.docs["depth"].descriptor("depth", true);
+        assert!(matches!(depth.range, NumericRange::IntegerRange { from_value: 1, to_value: 1000, .. }));
         let mode = p.docs["mode"].descriptor("mode", true);
         assert!(mode.read_only && mode.additional_constraints.starts_with("one of: lockstep, realtime; read-only"), "{}", mode.additional_constraints);
     }

@@ -28,14 +28,21 @@ pub struct FoxgloveConfig {
     /// 0.0.0.0 only when asked for, with a warning.
     pub host: String,
     /// The TCP port; 0 picks a free one (the log line says which).
+    #[schemars(range(min = 0, max = u16::MAX))]
     pub port: i64,
     /// Comma-separated topics of the table to serve (`coverage,capsule/odom`, relative or with a
     /// leading `/`, resolved in the node's namespace); "" = every topic of the node graph.
     pub topics: String,
     /// Reader history depth (samples) of each subscription: what may wait between two passes of
     /// the loop.
+    #[schemars(range(min = MIN_DEPTH, max = MAX_DEPTH))]
     pub depth: i64,
 }
+
+/// Reader history depth limits (samples).
+pub const MIN_DEPTH: i64 = 1;
+/// See [`MIN_DEPTH`].
+pub const MAX_DEPTH: i64 = 100_000;
 
 impl Default for FoxgloveConfig {
     fn default() -> Self {
@@ -49,8 +56,8 @@ pub fn check_config(c: &FoxgloveConfig) -> Result<u16, String> {
         return Err(format!("host must be an IP address (127.0.0.1, ::1, 0.0.0.0, ...) or localhost, got {:?}", c.host));
     }
     let port = u16::try_from(c.port).map_err(|_| format!("port must be in 0..=65535 (0 = any free port), got {}", c.port))?;
-    if c.depth < 1 || c.depth > 100_000 {
-        return Err(format!("depth must be in 1..=100000 samples, got {}", c.depth));
+    if !(MIN_DEPTH..=MAX_DEPTH).contains(&c.depth) {
+        return Err(format!("depth must be in {MIN_DEPTH}..={MAX_DEPTH} samples, got {}", c.depth));
     }
     selected_topics(&c.topics)?;
     Ok(port)

@@ -27,13 +27,17 @@ pub struct TeleopConfig {
     /// Initial linear speed, m/s (teleop_twist_keyboard's `speed`). Its 0.5 m/s default is clamped
     /// to the magnet's 0.1 m/s by the actuator, so the first 16 presses of z (−10 % each) would change
     /// nothing; ours starts at the magnet's top speed instead ([`MAGNET_TOP_SPEED_MPS`]).
+    #[schemars(range(min = 0.0))]
     pub speed: f64,
     /// Initial angular speed, rad/s (published as angular.z; the magnet ignores it).
+    #[schemars(range(min = 0.0))]
     pub turn: f64,
     /// Republish the current command at this rate, Hz (teleop_twist_keyboard's `repeat_rate`;
     /// non-zero by default so the actuator's 200 ms watchdog does not stop a held direction).
+    #[schemars(range(min = 0.0))]
     pub repeat_rate_hz: f64,
     /// Stop after this long without a key, s (teleop_twist_keyboard's `key_timeout`; 0 = never).
+    #[schemars(range(min = 0.0))]
     pub key_timeout_s: f64,
 }
 
