@@ -44,6 +44,42 @@ pub const MIN_DEPTH: i64 = 1;
 /// See [`MIN_DEPTH`].
 pub const MAX_DEPTH: i64 = 100_000;
 
+/// Why the bridge cannot start (one line, naming the parameter or topic).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum BridgeError {
+    /// `host` is not an address.
+    #[error("host must be an IP address (127.0.0.1, ::1, 0.0.0.0, ...) or localhost, got {0:?}")]
+    Host(String),
+    /// `port` out of range.
+    #[error("port must be in 0..=65535 (0 = any free port), got {0}")]
+    Port(i64),
+    /// `depth` out of range.
+    #[error("depth must be in {MIN_DEPTH}..={MAX_DEPTH} samples, got {0}")]
+    Depth(i64),
+    /// A name in `topics` is not in the table.
+    #[error("topics: {name:?} is not a topic of the table (known: {known})")]
+    UnknownTopic {
+        /// The name given.
+        name: String,
+        /// The table's names, comma-separated.
+        known: String,
+    },
+    /// Remaps send two table topics to one name.
+    #[error("two topics of the table are remapped to {0}")]
+    SameTopic(String),
+    /// A type without a message definition (a table defect).
+    #[error("{topic}: no definition of {type_name}")]
+    NoDefinition {
+        /// The resolved topic.
+        topic: String,
+        /// Its type.
+        type_name: &'static str,
+    },
+    /// The sink refused (the server could not listen, or make a channel).
+    #[error("{0}")]
+    Sink(String),
+}
+
 impl Default for FoxgloveConfig {
     fn default() -> Self {
         FoxgloveConfig { host: "127.0.0.1".into(), port: DEFAULT_PORT as i64, topics: String::new(), depth: 100 }
@@ -51,13 +87,13 @@ impl Default for FoxgloveConfig {
 }
 
 /// Check the config: one-line errors naming the parameter. Returns the port.
-pub fn check_config(c: &FoxgloveConfig) -> Result<u16, String> {
+pub fn check_config(c: &FoxgloveConfig) -> Result<u16, BridgeError> {
     if c.host != "localhost" && c.host.parse::<IpAddr>().is_err() {
-        return Err(format!("host must be an IP address (127.0.0.1, ::1, 0.0.0.0, ...) or localhost, got {:?}", c.host));
+        return Err(BridgeError::Host(c.host.clone()));
     }
-    let port = u16::try_from(c.port).map_err(|_| format!("port must be in 0..=65535 (0 = any free port), got {}", c.port))?;
+    let port = u16::try_from(c.port).map_err(|_| BridgeError::Port(c.port))?;
     if !(MIN_DEPTH..=MAX_DEPTH).contains(&c.depth) {
-        return Err(format!("depth must be in {MIN_DEPTH}..={MAX_DEPTH} samples, got {}", c.depth));
+        return Err(BridgeError::Depth(c.depth));
     }
     selected_topics(&c.topics)?;
     Ok(port)
@@ -70,7 +106,7 @@ pub fn is_loopback(host: &str) -> bool {
 
 /// The table entries `list` names ("" = the node graph's), in table order; an unknown name is a
 /// one-line error listing the known ones.
-pub fn selected_topics(list: &str) -> Result<Vec<&'static TopicInfo>, String> {
+pub fn selected_topics(list: &str) -> Result<Vec<&'static TopicInfo>, BridgeError> {
     let names: Vec<&str> = list.split(',').map(str::trim).filter(|t| !t.is_empty()).collect();
     if names.is_empty() {
         return Ok(topics::NODE_GRAPH.iter().collect());
@@ -79,7 +115,7 @@ pub fn selected_topics(list: &str) -> Result<Vec<&'static TopicInfo>, String> {
     for name in names {
         let t = topics::find(name).ok_or_else(|| {
             let known: Vec<&str> = topics::ALL.iter().map(|t| t.name).collect();
-            format!("topics: {name:?} is not a topic of the table (known: {})", known.join(", "))
+            BridgeError::UnknownTopic { name: name.to_string(), known: known.join(", ") }
         })?;
         if !selected.contains(&t) {
             selected.push(t);
@@ -107,14 +143,14 @@ pub struct ChannelSpec {
 }
 
 /// The channels for `config`'s topics, each resolved by `resolve` (the node's namespace and remaps).
-pub fn channels(config: &FoxgloveConfig, resolve: impl Fn(&str) -> String) -> Result<Vec<ChannelSpec>, String> {
+pub fn channels(config: &FoxgloveConfig, resolve: impl Fn(&str) -> String) -> Result<Vec<ChannelSpec>, BridgeError> {
     let mut out: Vec<ChannelSpec> = Vec::new();
     for t in selected_topics(&config.topics)? {
         let topic = resolve(t.name);
         if out.iter().any(|c| c.topic == topic) {
-            return Err(format!("two topics of the table are remapped to {topic}"));
+            return Err(BridgeError::SameTopic(topic));
         }
-        let schema = magscan_msgs::definition(t.type_name).ok_or_else(|| format!("{topic}: no definition of {}", t.type_name))?;
+        let schema = magscan_msgs::definition(t.type_name).ok_or_else(|| BridgeError::NoDefinition { topic: topic.clone(), type_name: t.type_name })?;
         out.push(ChannelSpec { topic, type_name: t.type_name, schema, latched: t.qos.durability == Durability::TransientLocal, qos: t.qos });
     }
     Ok(out)
@@ -123,7 +159,7 @@ pub fn channels(config: &FoxgloveConfig, resolve: impl Fn(&str) -> String) -> Re
 /// Where the bridge's channels and messages go.
 pub trait Sink {
     /// Make `channel` known to viewers (once per topic, before its first message).
-    fn advertise(&mut self, channel: &ChannelSpec) -> Result<(), String>;
+    fn advertise(&mut self, channel: &ChannelSpec) -> Result<(), BridgeError>;
     /// Forward one message of `topic` (CDR with its encapsulation header), logged at `log_time_ns`
     /// (ns since the epoch). On a latched channel the sink keeps the latest message and gives it
     /// to every viewer that subscribes later.
@@ -155,7 +191,7 @@ pub struct Bridge<S: Sink> {
 
 impl<S: Sink> Bridge<S> {
     /// Advertise every channel on `sink`.
-    pub fn new(mut sink: S, channels: Vec<ChannelSpec>) -> Result<Bridge<S>, String> {
+    pub fn new(mut sink: S, channels: Vec<ChannelSpec>) -> Result<Bridge<S>, BridgeError> {
         for c in &channels {
             sink.advertise(c)?;
         }
@@ -208,7 +244,7 @@ mod tests {
     }
 
     impl Sink for Fake {
-        fn advertise(&mut self, channel: &ChannelSpec) -> Result<(), String> {
+        fn advertise(&mut self, channel: &ChannelSpec) -> Result<(), BridgeError> {
             self.advertised.push(channel.clone());
             Ok(())
         }
@@ -254,16 +290,16 @@ mod tests {
         let specs = channels(&c, |n| format!("/robot1/{n}")).unwrap();
         let names: Vec<&str> = specs.iter().map(|s| s.topic.as_str()).collect();
         assert_eq!(names, ["/robot1/capsule/odom", "/robot1/coverage"], "table order, once each");
-        let err = channels(&FoxgloveConfig { topics: "/image".into(), ..Default::default() }, root).unwrap_err();
+        let err = channels(&FoxgloveConfig { topics: "/image".into(), ..Default::default() }, root).unwrap_err().to_string();
         assert!(err.starts_with("topics: \"/image\" is not a topic of the table (known: clock, capsule/odom"), "{err}");
-        let err = channels(&FoxgloveConfig { topics: "coverage,episode".into(), ..Default::default() }, |_| "/same".into()).unwrap_err();
+        let err = channels(&FoxgloveConfig { topics: "coverage,episode".into(), ..Default::default() }, |_| "/same".into()).unwrap_err().to_string();
         assert_eq!(err, "two topics of the table are remapped to /same");
     }
 
     #[test]
     fn bad_parameters_are_one_line_errors() {
         let bad = |c: FoxgloveConfig, word: &str| {
-            let e = check_config(&c).unwrap_err();
+            let e = check_config(&c).unwrap_err().to_string();
             assert!(e.contains(word) && !e.contains('\n'), "{e}");
         };
         bad(FoxgloveConfig { host: "example.com".into(), ..Default::default() }, "host");

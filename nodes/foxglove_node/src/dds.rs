@@ -5,7 +5,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::Arc;
 use std::time::Duration;
 
-use anyhow::{anyhow, Error};
+use anyhow::anyhow;
 
 use magscan_bag::raw::RawCdr;
 use magscan_bag::record::wall_ns;
@@ -40,11 +40,11 @@ pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
 /// Serve on network `net` until `stop` is set; returns the counters.
 pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<BridgeStats> {
     let s = magscan_ros::startup_with(NODE_NAME, argv, FoxgloveConfig::default(), net)?;
-    let port = check_config(&s.config).map_err(Error::msg)?;
+    let port = check_config(&s.config)?;
     let config = s.config.clone();
     let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, NodeParameters::of(&config))?;
-    let specs = channels(&config, |name| node.resolve(name)).map_err(Error::msg)?;
-    let server = FoxgloveServer::start(&config.host, port).map_err(Error::msg)?;
+    let specs = channels(&config, |name| node.resolve(name))?;
+    let server = FoxgloveServer::start(&config.host, port)?;
     let url = server.url();
     let mut waiter = Waiter::new()?;
     let mut subs: Vec<(String, Subscription<RawCdr>)> = Vec::new();
@@ -55,7 +55,7 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
         waiter.register(&mut sub)?;
         subs.push((spec.topic.clone(), sub));
     }
-    let mut bridge = Bridge::new(server, specs).map_err(Error::msg)?;
+    let mut bridge = Bridge::new(server, specs)?;
     if !is_loopback(&config.host) {
         node.log(LogLevel::Warn, &format!("listening on {}: anyone who can reach this address can watch (the server has no authentication)", config.host));
     }

@@ -12,7 +12,7 @@ use std::sync::{Arc, Mutex};
 use foxglove::websocket::{ChannelView, Client, ServerListener};
 use foxglove::{ChannelId, Context, PartialMetadata, RawChannel, Schema, WebSocketServer, WebSocketServerHandle};
 
-use crate::bridge::{ChannelSpec, Sink};
+use crate::bridge::{BridgeError, ChannelSpec, Sink};
 
 /// The latest message of each latched channel, replayed to each viewer that subscribes to it.
 #[derive(Default)]
@@ -53,7 +53,7 @@ pub struct FoxgloveServer {
 impl FoxgloveServer {
     /// Listen on `host`:`port` (0 = a free port). A port in use or an address not on this machine
     /// is a one-line error.
-    pub fn start(host: &str, port: u16) -> Result<FoxgloveServer, String> {
+    pub fn start(host: &str, port: u16) -> Result<FoxgloveServer, BridgeError> {
         let context = Context::new();
         let latched = Arc::new(Latched::default());
         let handle = WebSocketServer::new()
@@ -62,7 +62,7 @@ impl FoxgloveServer {
             .context(&context)
             .listener(Arc::new(Replay(latched.clone())))
             .start_blocking()
-            .map_err(|e| format!("cannot serve Foxglove on {host}:{port}: {e}"))?;
+            .map_err(|e| BridgeError::Sink(format!("cannot serve Foxglove on {host}:{port}: {e}")))?;
         let port = handle.port();
         Ok(FoxgloveServer { context, handle: Some(handle), channels: HashMap::new(), latched, host: host.to_string(), port })
     }
@@ -102,14 +102,14 @@ impl Drop for FoxgloveServer {
 }
 
 impl Sink for FoxgloveServer {
-    fn advertise(&mut self, spec: &ChannelSpec) -> Result<(), String> {
+    fn advertise(&mut self, spec: &ChannelSpec) -> Result<(), BridgeError> {
         let channel = self
             .context
             .channel_builder(spec.topic.clone())
             .message_encoding("cdr")
             .schema(Schema::new(spec.type_name, "ros2msg", spec.schema.as_bytes()))
             .build_raw()
-            .map_err(|e| format!("{}: cannot make its Foxglove channel: {e}", spec.topic))?;
+            .map_err(|e| BridgeError::Sink(format!("{}: cannot make its Foxglove channel: {e}", spec.topic)))?;
         if spec.latched {
             self.latched.lock().insert(channel.id(), (channel.clone(), None));
         }

@@ -150,7 +150,7 @@ pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
         [] => None,
         [flag, file] if flag == "--keys" => {
             let text = std::fs::read_to_string(file).with_context(|| format!("--keys {file}"))?;
-            Some(crate::parse_script(&text).map_err(anyhow::Error::msg)?)
+            Some(crate::parse_script(&text)?)
         }
         other => bail!("unexpected arguments {other:?} (usage: teleop_node [--keys FILE] [--ros-args ...])"),
     };

@@ -121,9 +121,46 @@ pub struct TimedKey {
     pub key: char,
 }
 
+/// Why a key script was refused (one line, naming the line).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ScriptError {
+    /// Not two fields.
+    #[error("key script line {line}: expected `TIME_S KEY`, got `{raw}`")]
+    Fields {
+        /// 1-based line number.
+        line: usize,
+        /// The line as written.
+        raw: String,
+    },
+    /// The time is not a non-negative number of seconds.
+    #[error("key script line {line}: `{time}` is not a time in seconds")]
+    Time {
+        /// 1-based line number.
+        line: usize,
+        /// The field as written.
+        time: String,
+    },
+    /// More than one character (and not `space`).
+    #[error("key script line {line}: `{key}` is not a single key")]
+    Key {
+        /// 1-based line number.
+        line: usize,
+        /// The field as written.
+        key: String,
+    },
+    /// Earlier than the line before.
+    #[error("key script line {line}: time {time_s} goes backwards")]
+    Backwards {
+        /// 1-based line number.
+        line: usize,
+        /// The time, s.
+        time_s: f64,
+    },
+}
+
 /// Parses a key script: one `TIME_S KEY` per line (KEY a single character or `space`), `#`
 /// comments and blank lines ignored, times non-decreasing. Errors name the line.
-pub fn parse_script(text: &str) -> Result<Vec<TimedKey>, String> {
+pub fn parse_script(text: &str) -> Result<Vec<TimedKey>, ScriptError> {
     let mut out: Vec<TimedKey> = Vec::new();
     for (i, raw) in text.lines().enumerate() {
         let line = raw.split('#').next().unwrap_or("").trim();
@@ -132,20 +169,20 @@ pub fn parse_script(text: &str) -> Result<Vec<TimedKey>, String> {
         }
         let mut parts = line.split_whitespace();
         let (Some(t), Some(k), None) = (parts.next(), parts.next(), parts.next()) else {
-            return Err(format!("key script line {}: expected `TIME_S KEY`, got `{raw}`", i + 1));
+            return Err(ScriptError::Fields { line: i + 1, raw: raw.to_string() });
         };
         let t_s: f64 = t
             .parse()
             .ok()
             .filter(|t: &f64| t.is_finite() && *t >= 0.0)
-            .ok_or_else(|| format!("key script line {}: `{t}` is not a time in seconds", i + 1))?;
+            .ok_or_else(|| ScriptError::Time { line: i + 1, time: t.to_string() })?;
         let key = match k {
             "space" => ' ',
             s if s.chars().count() == 1 => s.chars().next().unwrap_or(' '),
-            s => return Err(format!("key script line {}: `{s}` is not a single key", i + 1)),
+            s => return Err(ScriptError::Key { line: i + 1, key: s.to_string() }),
         };
         if out.last().is_some_and(|p| p.t_s > t_s) {
-            return Err(format!("key script line {}: time {t_s} goes backwards", i + 1));
+            return Err(ScriptError::Backwards { line: i + 1, time_s: t_s });
         }
         out.push(TimedKey { t_s, key });
     }
@@ -177,9 +214,9 @@ mod tests {
     fn scripts_parse_and_reject_bad_lines() {
         let s = parse_script("# demo\n0.0 I\n1.5 J  # strafe\n3 space\n").unwrap();
         assert_eq!(s, vec![TimedKey { t_s: 0.0, key: 'I' }, TimedKey { t_s: 1.5, key: 'J' }, TimedKey { t_s: 3.0, key: ' ' }]);
-        assert!(parse_script("1.0\n").unwrap_err().contains("line 1"));
-        assert!(parse_script("x i\n").unwrap_err().contains("not a time"));
-        assert!(parse_script("1 i\n0.5 k\n").unwrap_err().contains("backwards"));
-        assert!(parse_script("1 ij\n").unwrap_err().contains("single key"));
+        assert!(parse_script("1.0\n").unwrap_err().to_string().contains("line 1"));
+        assert!(parse_script("x i\n").unwrap_err().to_string().contains("not a time"));
+        assert!(parse_script("1 i\n0.5 k\n").unwrap_err().to_string().contains("backwards"));
+        assert!(parse_script("1 ij\n").unwrap_err().to_string().contains("single key"));
     }
 }

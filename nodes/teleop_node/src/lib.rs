@@ -10,7 +10,7 @@ use std::time::Duration;
 
 use serde::{Deserialize, Serialize};
 
-pub use keys::{parse_script, Teleop, TimedKey, TwistCmd};
+pub use keys::{parse_script, ScriptError, Teleop, TimedKey, TwistCmd};
 
 /// The node's name.
 pub const NODE_NAME: &str = "teleop_node";
