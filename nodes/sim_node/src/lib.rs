@@ -535,6 +535,32 @@ mod tests {
         fn log(&mut self, _warn: bool, _msg: &str) {}
     }
 
+    /// A [`FakeIo`] that keeps every /clock stamp (s) and answers the `asked`-th rate question with
+    /// `rate_change`'s rate (a `ros2 param set rate`).
+    struct ClockRecorder {
+        fake: FakeIo,
+        clocks: Vec<f64>,
+        rate_change: Option<(u32, f64)>,
+        asked: u32,
+    }
+
+    impl SimIo for ClockRecorder {
+        fn publish(&mut self, m: Published) {
+            if let Published::Clock(c) = &m {
+                self.clocks.push(c.clock.sec as f64 + c.clock.nanosec as f64 * 1e-9);
+            }
+            self.fake.publish(m)
+        }
+        fn poll_poses(&mut self, timeout: Duration) -> Vec<(u64, Vec3)> {
+            self.fake.poll_poses(timeout)
+        }
+        fn log(&mut self, _warn: bool, _msg: &str) {}
+        fn new_rate(&mut self) -> Option<f64> {
+            self.asked += 1;
+            self.rate_change.filter(|(at, _)| *at == self.asked).map(|(_, rate)| rate)
+        }
+    }
+
     fn run_with_magnet_path(end_on_bounds: bool, steps: u64, path: Box<dyn Fn(u64) -> Vec3>) -> (EpisodeSummary, Vec<EpisodeMsg>, String) {
         let config = SimNodeConfig { mode: ClockMode::Lockstep, steps, end_on_bounds, publish_mesh: false, ..SimNodeConfig::default() };
         let world = World::new(&config.world).unwrap();
@@ -593,27 +619,14 @@ mod tests {
         let world = World::new(&config.world).unwrap();
         let still = world.magnet_position();
         let clock = magscan_ros::SetClock::default();
-        struct Counting(FakeIo, Vec<f64>);
-        impl SimIo for Counting {
-            fn publish(&mut self, m: Published) {
-                if let Published::Clock(c) = &m {
-                    self.1.push(c.clock.sec as f64 + c.clock.nanosec as f64 * 1e-9);
-                }
-                self.0.publish(m)
-            }
-            fn poll_poses(&mut self, timeout: Duration) -> Vec<(u64, Vec3)> {
-                self.0.poll_poses(timeout)
-            }
-            fn log(&mut self, _warn: bool, _msg: &str) {}
-        }
         let fake = FakeIo { clock: clock.clone(), path: Box::new(move |_| still), initial: None, pending: Vec::new(), episodes: Vec::new(), withheld: None };
-        let mut io = Counting(fake, Vec::new());
+        let mut io = ClockRecorder { fake, clocks: Vec::new(), rate_change: None, asked: 0 };
         let s = run(&config, world, &mut io, &clock, &mut Vec::new()).unwrap();
         assert_eq!((s[0].reason, s[0].coverage_trace.len()), (EndReason::TimeLimit, 21));
         // 20 steps of 0.1 s at twice the wall clock: 1 s of (injected) wall time.
         assert!((s[0].loop_wall_s - 1.0).abs() < 1e-6, "{}", s[0].loop_wall_s);
         // /clock every clock_period_s between the steps' own stamps, never going back.
-        let stamps = &io.1;
+        let stamps = &io.clocks;
         assert!(stamps.windows(2).all(|w| w[1] >= w[0] - 1e-9), "{stamps:?}");
         assert!(stamps.len() >= 200, "{} /clock messages for 2 s of sim time at 0.01 s", stamps.len());
     }
@@ -625,29 +638,13 @@ mod tests {
         let world = World::new(&config.world).unwrap();
         let still = world.magnet_position();
         let clock = magscan_ros::SetClock::default();
-        struct RateChange(FakeIo, u32, Vec<f64>);
-        impl SimIo for RateChange {
-            fn publish(&mut self, m: Published) {
-                if let Published::Clock(c) = &m {
-                    self.2.push(c.clock.sec as f64 + c.clock.nanosec as f64 * 1e-9);
-                }
-                self.0.publish(m)
-            }
-            fn poll_poses(&mut self, timeout: Duration) -> Vec<(u64, Vec3)> {
-                self.0.poll_poses(timeout)
-            }
-            fn log(&mut self, _warn: bool, _msg: &str) {}
-            fn new_rate(&mut self) -> Option<f64> {
-                self.1 += 1;
-                (self.1 == 11).then_some(4.0) // asked before each step: before step 11
-            }
-        }
         let fake = FakeIo { clock: clock.clone(), path: Box::new(move |_| still), initial: None, pending: Vec::new(), episodes: Vec::new(), withheld: None };
-        let mut io = RateChange(fake, 0, Vec::new());
+        // Asked before each step: the 11th time is before step 11.
+        let mut io = ClockRecorder { fake, clocks: Vec::new(), rate_change: Some((11, 4.0)), asked: 0 };
         let s = run(&config, world, &mut io, &clock, &mut Vec::new()).unwrap();
         assert_eq!(s[0].coverage_trace.len(), 21);
         assert!((s[0].loop_wall_s - 0.75).abs() < 1e-6, "{}", s[0].loop_wall_s);
-        assert!(io.2.windows(2).all(|w| w[1] >= w[0] - 1e-9), "/clock never goes back");
+        assert!(io.clocks.windows(2).all(|w| w[1] >= w[0] - 1e-9), "/clock never goes back");
     }
 
     /// The real-time wait once repeated a 0 ns wait forever on an injected clock (a tick or step time a
