@@ -89,9 +89,6 @@ fn first_paragraph(s: &str) -> String {
     s.split("\n\n").next().unwrap_or("").split_whitespace().collect::<Vec<_>>().join(" ")
 }
 
-/// The check a candidate config must pass before a live `set` is accepted (the node's own config check).
-pub type ConfigCheck<C> = fn(&C) -> Result<(), String>;
-
 /// The parameters a node declares: their values, their docs, and which of them may change while it runs.
 pub struct NodeParameters {
     /// Flat `(name, value)` pairs.
@@ -111,7 +108,7 @@ impl From<Vec<(String, ParameterValue)>> for NodeParameters {
 /// The validator and set action behind live parameters (type-erased over the config).
 pub(crate) struct LiveSetter {
     pub(crate) names: Vec<String>,
-    /// Checks a new value: `Ok` = accept.
+    /// Checks a new value: `Ok` = accept, else the reason (a string, as the ROS protocol carries it).
     pub(crate) validate: Box<dyn Fn(&str, &ParameterValue) -> Result<(), String> + Send + Sync>,
     /// Applies an accepted value.
     pub(crate) apply: Box<dyn Fn(&str, &ParameterValue) + Send + Sync>,
@@ -125,9 +122,12 @@ impl NodeParameters {
 
     /// As [`Self::of`], with `names` settable while the node runs: a value is accepted when the config with
     /// it deserializes and passes `check`; the node reads accepted changes from the returned [`LiveConfig`].
-    pub fn live<C>(config: &C, names: &[&str], check: ConfigCheck<C>) -> (NodeParameters, LiveConfig<C>)
+    /// `check` is the node's own config check; its error's message is the reason `set` gives (the ROS
+    /// protocol carries the reason as a string).
+    pub fn live<C, E>(config: &C, names: &[&str], check: fn(&C) -> Result<(), E>) -> (NodeParameters, LiveConfig<C>)
     where
         C: Serialize + DeserializeOwned + JsonSchema + 'static,
+        E: std::fmt::Display + 'static,
     {
         let mut p = Self::of(config);
         let tree = Arc::new(Mutex::new(serde_json::to_value(config).unwrap_or(Value::Null)));
@@ -147,7 +147,7 @@ impl NodeParameters {
             move |name: &str, value: &ParameterValue| -> Result<(), String> {
                 let t = candidate(name, value)?;
                 let c: C = serde_json::from_value(t).map_err(|e| format!("`{name}`: {e}"))?;
-                check(&c)
+                check(&c).map_err(|e| e.to_string())
             }
         };
         let apply = {
@@ -278,7 +278,7 @@ mod tests {
     fn cfg() -> Cfg {
         Cfg { rate: 1.0, mode: Mode::Lockstep, inner: Inner { gap_m: 0.07 }, depth: 10 }
     }
-    fn check(c: &Cfg) -> Result<(), String> {
+    fn check(c: &Cfg) -> Result<(), String> { // any Display error
         if c.rate > 0.0 { Ok(()) } else { Err(format!("rate must be > 0 (got {})", c.rate)) }
     }
 

@@ -87,8 +87,8 @@ impl DdsIo {
 pub const LIVE_PARAMETERS: &[&str] = &["action_mode"];
 
 /// A config's policy, as a live `set` would make it (the check a new value must pass).
-fn check_policy(c: &PolicyNodeConfig) -> Result<(), String> {
-    make_policy(&c.policy, &c.obs_set, &c.action_mode, &c.world).map(|_| ()).map_err(|e| e.to_string())
+fn check_policy(c: &PolicyNodeConfig) -> Result<(), crate::PolicyNodeError> {
+    make_policy(&c.policy, &c.obs_set, &c.action_mode, &c.world).map(|_| ())
 }
 
 impl Subscriptions {

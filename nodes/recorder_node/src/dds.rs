@@ -79,9 +79,7 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
     let config = s.config.clone();
     let dir = PathBuf::from(if config.bag.is_empty() { default_bag_name(wall_ns() / 1_000_000_000) } else { config.bag.clone() });
     // The topic selection (`topics`, `regex`) may change while recording; everything else is read once.
-    let (parameters, mut live) = NodeParameters::live(&config, LIVE_PARAMETERS, |c| {
-        check_config(c).and_then(|_| TopicFilter::new(c).map(|_| ())).map_err(|e| e.to_string())
-    });
+    let (parameters, mut live) = NodeParameters::live(&config, LIVE_PARAMETERS, |c| check_config(c).and_then(|_| TopicFilter::new(c).map(|_| ())));
     let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, parameters)?;
     let namespace = node.namespace();
     let mut filter = TopicFilter::new(&config)?.in_namespace(&namespace);

@@ -171,7 +171,7 @@ pub fn run_node(
     check(&s.config)?;
     let world = sim_core::world::World::new(&s.config.world).context("world")?;
     // `rate` may change while the node runs (real time); everything else is read once.
-    let (parameters, live) = NodeParameters::live(&s.config, LIVE_PARAMETERS, |c| check(c).map_err(|e| e.to_string()));
+    let (parameters, live) = NodeParameters::live(&s.config, LIVE_PARAMETERS, check);
     let node = RosNode::new(NODE_NAME, &s.args, &s.net, parameters)?;
     let mut io = DdsIo::new(node, stop)?.with_live(live);
     let summaries = run(&s.config, world, &mut io, &magscan_ros::ScaledWallClock::new(1.0), out)?;

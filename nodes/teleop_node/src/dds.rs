@@ -154,7 +154,7 @@ pub fn main(argv: Vec<String>) -> anyhow::Result<()> {
         }
         other => bail!("unexpected arguments {other:?} (usage: teleop_node [--keys FILE] [--ros-args ...])"),
     };
-    check(&s.config).map_err(anyhow::Error::msg)?;
+    check(&s.config)?;
     let (parameters, live) = NodeParameters::live(&s.config, LIVE_PARAMETERS, check);
     let mut node = RosNode::new(NODE_NAME, &s.args, &s.net, parameters)?;
     let cmd = node.publisher_on(&topics::CMD_VEL)?;

@@ -100,11 +100,21 @@ pub trait TeleopIo {
 /// The parameters `ros2 param set` changes while the node runs.
 pub const LIVE_PARAMETERS: &[&str] = &["speed"];
 
-/// The config's limits (one line): speeds and rates are finite and not negative.
-pub fn check(c: &TeleopConfig) -> Result<(), String> {
-    for (name, v) in [("speed", c.speed), ("turn", c.turn), ("repeat_rate_hz", c.repeat_rate_hz), ("key_timeout_s", c.key_timeout_s)] {
-        if !(v.is_finite() && v >= 0.0) {
-            return Err(format!("{name} must be a finite number >= 0, got {v}"));
+/// A parameter out of its limits (one line).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{name} must be a finite number >= 0, got {value}")]
+pub struct TeleopConfigError {
+    /// The parameter.
+    pub name: &'static str,
+    /// Its value.
+    pub value: f64,
+}
+
+/// The config's limits: speeds and rates are finite and not negative.
+pub fn check(c: &TeleopConfig) -> Result<(), TeleopConfigError> {
+    for (name, value) in [("speed", c.speed), ("turn", c.turn), ("repeat_rate_hz", c.repeat_rate_hz), ("key_timeout_s", c.key_timeout_s)] {
+        if !(value.is_finite() && value >= 0.0) {
+            return Err(TeleopConfigError { name, value });
         }
     }
     Ok(())

@@ -119,21 +119,21 @@ struct Opts {
     only: Option<String>,
 }
 
-fn opts() -> Result<Opts, String> {
+fn opts() -> anyhow::Result<Opts> {
     let mut o = Opts { policy: "lawnmower".to_string(), runs: 3, latency_steps: 150, only: None };
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
-        let mut value = |name: &str| args.next().ok_or_else(|| format!("{name} needs a value"));
+        let mut value = |name: &str| args.next().ok_or_else(|| anyhow::anyhow!("{name} needs a value"));
         match a.as_str() {
-            "--runs" => o.runs = value("--runs")?.parse().map_err(|e| format!("--runs: {e}"))?,
-            "--latency-steps" => o.latency_steps = value("--latency-steps")?.parse().map_err(|e| format!("--latency-steps: {e}"))?,
+            "--runs" => o.runs = value("--runs")?.parse().map_err(|e| anyhow::anyhow!("--runs: {e}"))?,
+            "--latency-steps" => o.latency_steps = value("--latency-steps")?.parse().map_err(|e| anyhow::anyhow!("--latency-steps: {e}"))?,
             "--only" => o.only = Some(value("--only")?),
-            s if s.starts_with("--") => return Err(format!("unknown option {s}")),
+            s if s.starts_with("--") => anyhow::bail!("unknown option {s}"),
             s => o.policy = s.to_string(),
         }
     }
     if o.runs == 0 || o.latency_steps < 10 {
-        return Err("--runs must be >= 1 and --latency-steps >= 10".to_string());
+        anyhow::bail!("--runs must be >= 1 and --latency-steps >= 10");
     }
     Ok(o)
 }
