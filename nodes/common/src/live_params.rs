@@ -98,6 +98,13 @@ pub struct NodeParameters {
     pub(crate) live: Option<LiveSetter>,
 }
 
+impl LiveSetter {
+    /// Whether `name` is one of the live parameters.
+    pub(crate) fn covers(&self, name: &str) -> bool {
+        self.names.iter().any(|n| n == name)
+    }
+}
+
 /// Undescribed, read-only parameters (probes and tests).
 impl From<Vec<(String, ParameterValue)>> for NodeParameters {
     fn from(values: Vec<(String, ParameterValue)>) -> NodeParameters {
@@ -165,7 +172,7 @@ impl NodeParameters {
 
     /// Whether `name` may be set while the node runs.
     pub fn is_live(&self, name: &str) -> bool {
-        self.live.as_ref().is_some_and(|l| l.names.iter().any(|n| n == name))
+        self.live.as_ref().is_some_and(|l| l.covers(name))
     }
 
     /// The names settable while the node runs.

@@ -133,9 +133,8 @@ impl RosNode {
         for (k, v) in values {
             options = options.declare_parameter(&k, v);
         }
-        let describe_live = live_names.clone();
         options = options.parameter_describer(Box::new(move |name: &str| {
-            docs.get(name).map(|d| d.descriptor(name, !describe_live.iter().any(|n| n == name)))
+            docs.get(name).map(|d| d.descriptor(name, !live_names.iter().any(|n| n == name)))
         }));
         // A node reads most of its config once at start-up, so `ros2 param set` of those is refused with the
         // reason rather than accepted and ignored; the node's live parameters are checked on a copy of its
@@ -149,14 +148,14 @@ impl RosNode {
                 return Ok(());
             }
             match &validating {
-                Some(l) if l.names.iter().any(|n| n == name) => (l.validate)(name, value),
+                Some(l) if l.covers(name) => (l.validate)(name, value),
                 _ => Err(format!("parameter `{name}` is read-only: the node reads it once at start-up (restart it with -p {name}:=VALUE)")),
             }
         }));
         let applying = started.clone();
         options = options.parameter_set_action(Box::new(move |name: &str, value: &ros2_client::ParameterValue| {
             if let Some(l) = &live {
-                if applying.load(Ordering::SeqCst) && l.names.iter().any(|n| n == name) {
+                if applying.load(Ordering::SeqCst) && l.covers(name) {
                     (l.apply)(name, value);
                 }
             }

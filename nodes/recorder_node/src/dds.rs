@@ -72,7 +72,6 @@ pub const LIVE_PARAMETERS: &[&str] = &["topics", "regex"];
 
 /// Record on network `net` until `stop` is set; returns the bag summary, the counters and the
 /// time it took to close the bag.
-
 pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<AtomicBool>) -> anyhow::Result<(BagSummary, RecordStats, Duration)> {
     let s = magscan_ros::startup_with(NODE_NAME, argv, RecorderConfig::default(), net)?;
     check_config(&s.config)?;

@@ -120,11 +120,16 @@ pub fn check(c: &TeleopConfig) -> Result<(), TeleopConfigError> {
     Ok(())
 }
 
+/// The status line after a speed change (teleop_twist_keyboard's).
+fn speed_line(teleop: &Teleop) -> String {
+    format!("currently:\tspeed {:.5}\tturn {:.3}", teleop.speed, teleop.turn)
+}
+
 /// Takes a live speed change: the next command (a held key's repeat included) goes at the new speed.
 fn follow_speed(teleop: &mut Teleop, io: &mut impl TeleopIo) {
     if let Some(speed) = io.new_speed() {
         teleop.speed = speed;
-        io.status(&format!("currently:\tspeed {:.5}\tturn {:.3}", teleop.speed, teleop.turn));
+        io.status(&speed_line(teleop));
     }
 }
 
@@ -159,7 +164,7 @@ pub fn run(config: &TeleopConfig, io: &mut impl TeleopIo) -> u64 {
                 let cmd = teleop.key(c);
                 last_key = io.now_s();
                 if keys::speed_binding(c).is_some() {
-                    io.status(&format!("currently:\tspeed {:.5}\tturn {:.3}", teleop.speed, teleop.turn));
+                    io.status(&speed_line(&teleop));
                 }
                 io.publish(&cmd);
                 published += 1;
