@@ -52,6 +52,10 @@ struct WallWorkspace {
     candidate_box: Option<Aabb>,
     /// The triangles whose bounding boxes meet `candidate_box`, in the BVH's order.
     candidates: Vec<Candidate>,
+    /// Every triangle of the mesh as a fresh candidate, indexed by id: built on the first look-up, so a
+    /// look-up copies what it would otherwise recompute (a normal's square root per triangle). A pair's
+    /// mesh never changes: a world inserts its one wall collider once.
+    all_triangles: Option<std::sync::Arc<Vec<Candidate>>>,
     /// Ids of the candidates within reach this substep, in the same order.
     near: Vec<u32>,
     /// The capsule axis's end points at the previous substep (mesh frame).
@@ -302,8 +306,11 @@ impl WallContactDispatcher {
         if !ws.candidate_box.is_some_and(|b| b.contains(&capsule_box)) {
             let candidate_box = capsule_box.loosened(CANDIDATE_BOX_MARGIN_M);
             ws.candidates.clear();
+            let all = ws.all_triangles.get_or_insert_with(|| {
+                std::sync::Arc::new((0..mesh.num_triangles() as u32).map(|id| Candidate::new(id, mesh.triangle(id))).collect())
+            });
             let ids = mesh.bvh().intersect_aabb(&candidate_box).filter(|&id| id < mesh.num_triangles() as u32);
-            ws.candidates.extend(ids.map(|id| Candidate::new(id, mesh.triangle(id))));
+            ws.candidates.extend(ids.map(|id| all[id as usize]));
             ws.candidate_box = Some(candidate_box);
             ws.travel = 0.0;
         }

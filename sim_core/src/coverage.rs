@@ -3,9 +3,12 @@
 //! Vertex v is seen from optical centre c with axis a when |v − c| ≤ range, angle(v − c, a) ≤ FOV/2, and the
 //! segment c→v crosses no triangle except those touching v. Seen vertices stay seen.
 //!
-//! Work skipped per step: vertices already seen; vertices outside the 3×3×3 grid cells around c (cell
-//! size = range); vertices outside the sphere or the cone (cheap tests before any ray). The ray test uses
-//! parry's BVH of the mesh with a per-triangle callback that ignores the triangles touching v.
+//! Work skipped per step: vertices already seen (each grid cell keeps a list of its unseen vertices,
+//! compacted as they become seen); grid cells (edge = range / 2) farther than the range, or whose
+//! bounding sphere lies wholly outside the cone; vertices outside the sphere or the cone (cheap tests
+//! before any ray). The cell tests are conservative, so the seen set is exactly that of testing every
+//! vertex (`observe_matches_testing_every_vertex`). The ray test uses parry's BVH of the mesh with a
+//! per-triangle callback that ignores the triangles touching v.
 
 use crate::camera::CameraModel;
 use crate::mesh::TriMesh;
@@ -13,7 +16,6 @@ use crate::Vec3;
 use rapier3d::math::Vector;
 use rapier3d::parry::query::{Ray, RayCast};
 use rapier3d::parry::shape::TriMesh as ParryTriMesh;
-use std::collections::HashMap;
 use std::sync::Arc;
 
 /// The immutable geometry the coverage test needs (shared between environments).
@@ -23,11 +25,20 @@ pub struct CoverageGeometry {
     /// CSR adjacency: triangles touching each vertex.
     adjacency_start: Vec<u32>,
     adjacency: Vec<u32>,
+    /// The camera range the grid was built for, m.
+    range: f64,
+    /// Grid cell edge (half the range, so the cells a range sphere reaches hug it), m.
     cell: f64,
     origin: Vec3,
-    /// Grid cell -> vertex indices in that cell.
-    cells: HashMap<[i32; 3], Vec<u32>>,
+    /// Cells along x, y, z.
+    dims: [i32; 3],
+    /// CSR: the vertices of cell i are `cell_vertices[cell_start[i]..cell_start[i + 1]]`, in mesh order.
+    cell_start: Vec<u32>,
+    cell_vertices: Vec<u32>,
 }
+
+/// Cells on each side of the camera's cell that a point within range can lie in (cell edge = range / 2).
+const REACH_CELLS: i32 = 2;
 
 impl CoverageGeometry {
     /// Builds the BVH, adjacency and grid for `mesh`, with grid cells sized for `range_m`.
@@ -52,13 +63,44 @@ impl CoverageGeometry {
                 fill[v as usize] += 1;
             }
         }
-        let (origin, _) = mesh.bounds();
-        let cell = range_m.max(1e-4);
-        let mut cells: HashMap<[i32; 3], Vec<u32>> = HashMap::new();
-        for (i, v) in mesh.vertices.iter().enumerate() {
-            cells.entry(cell_of(v, &origin, cell)).or_default().push(i as u32);
+        let (origin, hi) = mesh.bounds();
+        let range = range_m.max(2e-4);
+        let cell = range / REACH_CELLS as f64;
+        let top = cell_of(&hi, &origin, cell);
+        let dims = [top[0] + 1, top[1] + 1, top[2] + 1];
+        let n_cells = (dims[0] * dims[1] * dims[2]) as usize;
+        let index = |c: [i32; 3]| ((c[0] * dims[1] + c[1]) * dims[2] + c[2]) as usize;
+        let mut cell_start = vec![0u32; n_cells + 1];
+        for v in &mesh.vertices {
+            cell_start[index(cell_of(v, &origin, cell)) + 1] += 1;
         }
-        Arc::new(CoverageGeometry { mesh: parry, vertices: mesh.vertices.clone(), adjacency_start: counts, adjacency, cell, origin, cells })
+        for i in 0..n_cells {
+            cell_start[i + 1] += cell_start[i];
+        }
+        let mut fill = cell_start.clone();
+        let mut cell_vertices = vec![0u32; n];
+        for (i, v) in mesh.vertices.iter().enumerate() {
+            let c = index(cell_of(v, &origin, cell));
+            cell_vertices[fill[c] as usize] = i as u32;
+            fill[c] += 1;
+        }
+        Arc::new(CoverageGeometry {
+            mesh: parry,
+            vertices: mesh.vertices.clone(),
+            adjacency_start: counts,
+            adjacency,
+            range,
+            cell,
+            origin,
+            dims,
+            cell_start,
+            cell_vertices,
+        })
+    }
+
+    /// Index of grid cell `c`, or None outside the grid.
+    fn cell_index(&self, c: [i32; 3]) -> Option<usize> {
+        (0..3).all(|a| (0..self.dims[a]).contains(&c[a])).then(|| ((c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]) as usize)
     }
 
     /// Number of vertices.
@@ -138,22 +180,29 @@ pub struct Coverage {
     seen: Vec<bool>,
     seen_count: usize,
     newly_seen: Vec<u32>,
+    /// Per grid cell, its unseen vertices in mesh order: `unseen[cell_start[i]..cell_start[i] + unseen_len[i]]`.
+    unseen: Vec<u32>,
+    unseen_len: Vec<u32>,
 }
 
 impl Coverage {
     /// Fresh (nothing seen) coverage for `geometry` and `camera`. The grid of `geometry` must have been
     /// built for at least this camera's range.
     pub fn new(geometry: Arc<CoverageGeometry>, camera: CameraModel) -> Coverage {
-        assert!(camera.range_m <= geometry.cell + 1e-12, "coverage grid built for a shorter range");
+        assert!(camera.range_m <= geometry.range + 1e-12, "coverage grid built for a shorter range");
         let n = geometry.len();
-        Coverage {
-            geometry,
+        let mut coverage = Coverage {
             camera,
             cos_half_fov: (camera.fov_rad / 2.0).cos(),
             seen: vec![false; n],
             seen_count: 0,
             newly_seen: Vec::new(),
-        }
+            unseen: Vec::new(),
+            unseen_len: Vec::new(),
+            geometry,
+        };
+        coverage.reset();
+        coverage
     }
 
     /// Forgets everything seen.
@@ -161,39 +210,69 @@ impl Coverage {
         self.seen.iter_mut().for_each(|s| *s = false);
         self.seen_count = 0;
         self.newly_seen.clear();
+        let g = &*self.geometry;
+        self.unseen.clone_from(&g.cell_vertices);
+        self.unseen_len.clear();
+        self.unseen_len.extend(g.cell_start.windows(2).map(|w| w[1] - w[0]));
+    }
+
+    /// Whether any point of grid cell `cell` (corner index) can be within range and in the cone of a camera
+    /// at `c` looking along unit `axis`. Conservative: it tests the cell's bounding sphere, with a margin
+    /// far above rounding, so it never drops a vertex the per-vertex tests would keep.
+    fn cell_may_be_seen(&self, cell: [i32; 3], c: &Vec3, axis: &Vec3) -> bool {
+        const MARGIN: f64 = 1e-9;
+        let g = &*self.geometry;
+        let centre = g.origin + Vec3::new(cell[0] as f64 + 0.5, cell[1] as f64 + 0.5, cell[2] as f64 + 0.5) * g.cell;
+        let radius = g.cell * 3f64.sqrt() / 2.0;
+        let d = centre - c;
+        let l = d.norm();
+        if l <= radius + MARGIN {
+            return true;
+        }
+        if l - radius > self.camera.range_m + MARGIN {
+            return false;
+        }
+        let off_axis = (d.dot(axis) / l).clamp(-1.0, 1.0).acos();
+        off_axis <= self.camera.fov_rad / 2.0 + (radius / l).asin() + MARGIN
     }
 
     /// Marks what the camera at optical centre `c` with unit optical axis `axis` sees now; returns how many
     /// vertices became seen.
     pub fn observe(&mut self, c: &Vec3, axis: &Vec3) -> usize {
-        let g = &*self.geometry;
+        let geometry = Arc::clone(&self.geometry);
+        let g = &*geometry;
         let range2 = self.camera.range_m * self.camera.range_m;
         let base = cell_of(c, &g.origin, g.cell);
         let mut newly = 0;
         self.newly_seen.clear();
-        for dx in -1..=1 {
-            for dy in -1..=1 {
-                for dz in -1..=1 {
-                    let Some(list) = g.cells.get(&[base[0] + dx, base[1] + dy, base[2] + dz]) else { continue };
-                    for &v in list {
-                        if self.seen[v as usize] {
-                            continue;
-                        }
+        for dx in -REACH_CELLS..=REACH_CELLS {
+            for dy in -REACH_CELLS..=REACH_CELLS {
+                for dz in -REACH_CELLS..=REACH_CELLS {
+                    let cell = [base[0] + dx, base[1] + dy, base[2] + dz];
+                    let Some(i) = g.cell_index(cell) else { continue };
+                    let len = self.unseen_len[i] as usize;
+                    if len == 0 || !self.cell_may_be_seen(cell, c, axis) {
+                        continue;
+                    }
+                    // Test the cell's unseen vertices and keep, in order, those still unseen.
+                    let start = g.cell_start[i] as usize;
+                    let mut kept = start;
+                    for r in start..start + len {
+                        let v = self.unseen[r];
                         let d = g.vertices[v as usize] - c;
                         let d2 = d.norm_squared();
-                        if d2 > range2 {
-                            continue;
-                        }
                         // angle(d, axis) <= fov/2  <=>  d·a >= |d| cos(fov/2)
-                        if d.dot(axis) < d2.sqrt() * self.cos_half_fov {
-                            continue;
-                        }
-                        if g.line_of_sight(c, v) {
+                        let visible = d2 <= range2 && d.dot(axis) >= d2.sqrt() * self.cos_half_fov && g.line_of_sight(c, v);
+                        if visible {
                             self.seen[v as usize] = true;
                             self.newly_seen.push(v);
                             newly += 1;
+                        } else {
+                            self.unseen[kept] = v;
+                            kept += 1;
                         }
                     }
+                    self.unseen_len[i] = (kept - start) as u32;
                 }
             }
         }
@@ -329,6 +408,48 @@ mod tests {
         let axis = (Vec3::repeat(0.01) - c).normalize();
         hidden.observe(&c, &axis);
         assert!(!hidden.seen()[6], "corner 6 is occluded by the small box");
+    }
+
+    /// The grid, the cell culling and the unseen lists only skip work: the seen set after every step is
+    /// exactly that of testing every vertex, for the default and a wide camera.
+    #[test]
+    fn observe_matches_testing_every_vertex() {
+        let m = crate::stomach::procedural(None);
+        for cam in [crate::camera::CameraPreset::Vrcaps.model(), crate::camera::CameraPreset::Pillcam.model()] {
+            let g = CoverageGeometry::new(&m, cam.range_m);
+            let mut cov = Coverage::new(Arc::clone(&g), cam);
+            let mut reference = vec![false; g.len()];
+            let (range2, cos_half_fov) = (cam.range_m * cam.range_m, (cam.fov_rad / 2.0).cos());
+            let pose = |k: usize| {
+                let t = k as f64 * 0.37;
+                let c = Vec3::new(-0.03 + 0.0008 * k as f64, 0.006 * (0.5 * t).sin(), 0.004 * (0.3 * t).cos());
+                (c, Vec3::new(t.cos() * (0.7 * t).cos(), t.sin() * (0.7 * t).cos(), (0.7 * t).sin()).normalize())
+            };
+            let mut per_step = Vec::new();
+            for k in 0..80 {
+                let (c, axis) = pose(k);
+                let newly = cov.observe(&c, &axis);
+                per_step.push(newly);
+                let mut reference_newly = 0;
+                for v in 0..g.len() {
+                    let d = g.vertices[v] - c;
+                    let d2 = d.norm_squared();
+                    if !reference[v] && d2 <= range2 && d.dot(&axis) >= d2.sqrt() * cos_half_fov && g.line_of_sight(&c, v as u32) {
+                        reference[v] = true;
+                        reference_newly += 1;
+                    }
+                }
+                assert_eq!(newly, reference_newly, "step {k}");
+                assert_eq!(cov.seen(), &reference[..], "step {k}");
+                assert_eq!(cov.newly_seen().len(), newly);
+            }
+            assert!(cov.seen_count() > 1000, "the walk sees a good part of the stomach ({})", cov.seen_count());
+            // A reset forgets the unseen lists' compaction too: the same walk sees the same again.
+            cov.reset();
+            assert_eq!(cov.seen_count(), 0);
+            let again: Vec<usize> = (0..80).map(&pose).map(|(c, axis)| cov.observe(&c, &axis)).collect();
+            assert_eq!(again, per_step);
+        }
     }
 
     #[test]

@@ -292,6 +292,7 @@ struct Sim<'a, Io: SimIo> {
 impl<Io: SimIo> Sim<'_, Io> {
     fn run_episode(&mut self, seed: u64, index: u32, another_follows: bool) -> Result<EpisodeSummary, SimNodeError> {
         self.episode.reset(seed);
+        self.regions.recount(self.episode.world().coverage().seen());
         let k0 = self.k;
         let start = convert::step_time(k0);
         self.io.publish(Published::Episode(msgs::episode(k0, index, seed, start, Time::default(), "")));
@@ -326,6 +327,7 @@ impl<Io: SimIo> Sim<'_, Io> {
             split.wait_s += stepping - waiting;
             let before = self.episode.report_coverage().so_far();
             let out = self.episode.step_with_magnet(next);
+            self.regions.add_seen(self.episode.world().coverage().newly_seen());
             self.k += 1;
             coverage_trace.push(out.report.coverage_pct);
             let publishing = self.wall.now_s();
@@ -405,7 +407,7 @@ impl<Io: SimIo> Sim<'_, Io> {
         self.io.publish(Published::Odom(msgs::odometry(k, &s)));
         self.io.publish(Published::CameraPose(convert::pose_stamped(k, msgs::WORLD_FRAME, &cam_p, &cam_q)));
         self.io.publish(Published::Coverage(msgs::coverage(k, cov.seen_count(), cov.total(), gain_pct)));
-        self.io.publish(Published::CoverageRegions(self.regions.cloud(k, cov.seen())));
+        self.io.publish(Published::CoverageRegions(self.regions.cloud(k)));
         self.io.publish(Published::Tf(msgs::tf(k, &s)));
         let t = k as f64 * CONTROL_DT;
         if self.config.coverage_map_period_s > 0.0 && t - self.last_map_t >= self.config.coverage_map_period_s - 1e-9 {

@@ -9,6 +9,7 @@ use magscan_msgs::std_msgs::ColorRGBA;
 use magscan_msgs::tf2_msgs::TFMessage;
 use magscan_msgs::visualization_msgs::Marker;
 use magscan_ros::convert;
+use sim_core::env::RegionCounts;
 use sim_core::mesh::TriMesh;
 use sim_core::physics::CapsuleState;
 use sim_core::{UnitQuaternion, Vec3};
@@ -135,24 +136,39 @@ pub fn coverage_map(k: u64, mesh: &TriMesh, seen: &[bool]) -> PointCloud2 {
     }
 }
 
-/// The mesh's coarse regions (the extended observation's map) and their cells' centres.
+/// The mesh's coarse regions (the extended observation's map), their cells' centres, and the running count
+/// of seen vertices per region (kept from each step's newly seen vertices, as the environment keeps it, so a
+/// step does not recount 24,822 vertices).
 #[derive(Clone, Debug)]
 pub struct Regions {
     /// Region of each vertex (`sim_core::env::coarse_regions`).
     pub of_vertex: Vec<u8>,
     /// Centre of each region's cell, m.
     pub centres: Vec<[f64; 3]>,
+    counts: RegionCounts,
 }
 
 impl Regions {
-    /// The regions of `mesh`.
+    /// The regions of `mesh`, nothing seen yet.
     pub fn of(mesh: &TriMesh) -> Regions {
-        Regions { of_vertex: sim_core::env::coarse_regions(mesh), centres: sim_core::env::coarse_cell_centres(mesh) }
+        let of_vertex = sim_core::env::coarse_regions(mesh);
+        let counts = RegionCounts::new(&of_vertex, &vec![false; of_vertex.len()]);
+        Regions { of_vertex, centres: sim_core::env::coarse_cell_centres(mesh), counts }
     }
 
-    /// `/coverage/regions` at step `k`: the environment's `coarse_map` of `seen`.
-    pub fn cloud(&self, k: u64, seen: &[bool]) -> PointCloud2 {
-        magscan_ros::regions::regions_cloud(k, WORLD_FRAME, &self.centres, &sim_core::env::coarse_map(&self.of_vertex, seen))
+    /// Counts `seen` afresh (at an episode's start).
+    pub fn recount(&mut self, seen: &[bool]) {
+        self.counts = RegionCounts::new(&self.of_vertex, seen);
+    }
+
+    /// Adds the vertices a step has just seen (`Coverage::newly_seen`).
+    pub fn add_seen(&mut self, newly_seen: &[u32]) {
+        self.counts.add_seen(&self.of_vertex, newly_seen);
+    }
+
+    /// `/coverage/regions` at step `k`: the environment's `coarse_map` of what is seen.
+    pub fn cloud(&self, k: u64) -> PointCloud2 {
+        magscan_ros::regions::regions_cloud(k, WORLD_FRAME, &self.centres, &self.counts.fractions())
     }
 }
 
@@ -174,7 +190,23 @@ mod tests {
             }
         }
         let seen: Vec<bool> = (0..mesh.vertices.len()).map(|i| i % 3 == 0).collect();
-        let got = magscan_ros::regions::fractions_from_cloud(&r.cloud(4, &seen), sim_core::env::COARSE_MAP_CELLS).unwrap();
+        let mut r = r;
+        r.recount(&seen);
+        let got = magscan_ros::regions::fractions_from_cloud(&r.cloud(4), sim_core::env::COARSE_MAP_CELLS).unwrap();
+        assert_eq!(got, sim_core::env::coarse_map(&r.of_vertex, &seen));
+    }
+
+    #[test]
+    fn a_step_s_newly_seen_vertices_update_the_cloud_as_a_full_recount_would() {
+        let world = sim_core::world::World::new(&sim_core::world::WorldConfig::default()).unwrap();
+        let mut r = Regions::of(world.mesh());
+        let n = world.mesh().vertices.len();
+        let mut seen: Vec<bool> = (0..n).map(|i| i % 5 == 0).collect();
+        r.recount(&seen);
+        let newly: Vec<u32> = (0..n as u32).filter(|i| i % 7 == 1 && !seen[*i as usize]).collect();
+        newly.iter().for_each(|&v| seen[v as usize] = true);
+        r.add_seen(&newly);
+        let got = magscan_ros::regions::fractions_from_cloud(&r.cloud(9), sim_core::env::COARSE_MAP_CELLS).unwrap();
         assert_eq!(got, sim_core::env::coarse_map(&r.of_vertex, &seen));
     }
 
