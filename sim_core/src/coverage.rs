@@ -46,44 +46,17 @@ impl CoverageGeometry {
         let verts: Vec<Vector> = mesh.vertices.iter().map(|v| Vector::new(v.x as f32, v.y as f32, v.z as f32)).collect();
         let parry = ParryTriMesh::new(verts, mesh.triangles.clone()).expect("a validated mesh builds a parry trimesh");
         let n = mesh.vertices.len();
-        let mut counts = vec![0u32; n + 1];
-        for t in &mesh.triangles {
-            for &v in t {
-                counts[v as usize + 1] += 1;
-            }
-        }
-        for i in 0..n {
-            counts[i + 1] += counts[i];
-        }
-        let mut fill = counts.clone();
-        let mut adjacency = vec![0u32; counts[n] as usize];
-        for (ti, t) in mesh.triangles.iter().enumerate() {
-            for &v in t {
-                adjacency[fill[v as usize] as usize] = ti as u32;
-                fill[v as usize] += 1;
-            }
-        }
+        let touching = mesh.triangles.iter().enumerate().flat_map(|(ti, t)| t.iter().map(move |&v| (v as usize, ti as u32)));
+        let (counts, adjacency) = compressed_rows(n, touching);
         let (origin, hi) = mesh.bounds();
         let range = range_m.max(2e-4);
         let cell = range / REACH_CELLS as f64;
         let top = cell_of(&hi, &origin, cell);
         let dims = [top[0] + 1, top[1] + 1, top[2] + 1];
-        let n_cells = (dims[0] * dims[1] * dims[2]) as usize;
-        let index = |c: [i32; 3]| ((c[0] * dims[1] + c[1]) * dims[2] + c[2]) as usize;
-        let mut cell_start = vec![0u32; n_cells + 1];
-        for v in &mesh.vertices {
-            cell_start[index(cell_of(v, &origin, cell)) + 1] += 1;
-        }
-        for i in 0..n_cells {
-            cell_start[i + 1] += cell_start[i];
-        }
-        let mut fill = cell_start.clone();
-        let mut cell_vertices = vec![0u32; n];
-        for (i, v) in mesh.vertices.iter().enumerate() {
-            let c = index(cell_of(v, &origin, cell));
-            cell_vertices[fill[c] as usize] = i as u32;
-            fill[c] += 1;
-        }
+        let in_cell = mesh.vertices.iter().enumerate().map(|(i, v)| {
+            (grid_index(dims, cell_of(v, &origin, cell)).expect("the grid spans the mesh's bounds"), i as u32)
+        });
+        let (cell_start, cell_vertices) = compressed_rows((dims[0] * dims[1] * dims[2]) as usize, in_cell);
         Arc::new(CoverageGeometry {
             mesh: parry,
             vertices: mesh.vertices.clone(),
@@ -98,9 +71,23 @@ impl CoverageGeometry {
         })
     }
 
-    /// Index of grid cell `c`, or None outside the grid.
-    fn cell_index(&self, c: [i32; 3]) -> Option<usize> {
-        (0..3).all(|a| (0..self.dims[a]).contains(&c[a])).then(|| ((c[0] * self.dims[1] + c[1]) * self.dims[2] + c[2]) as usize)
+    /// Whether any point of grid cell `cell` can be within range and in the cone of `camera` at `c` looking
+    /// along unit `axis`. Conservative: it tests the cell's bounding sphere, with a margin far above
+    /// rounding, so it never drops a vertex the per-vertex tests would keep.
+    fn cell_may_be_seen(&self, cell: [i32; 3], c: &Vec3, axis: &Vec3, camera: &CameraModel) -> bool {
+        const MARGIN: f64 = 1e-9;
+        let centre = self.origin + Vec3::new(cell[0] as f64 + 0.5, cell[1] as f64 + 0.5, cell[2] as f64 + 0.5) * self.cell;
+        let radius = self.cell * 3f64.sqrt() / 2.0;
+        let d = centre - c;
+        let l = d.norm();
+        if l <= radius + MARGIN {
+            return true;
+        }
+        if l - radius > camera.range_m + MARGIN {
+            return false;
+        }
+        let off_axis = (d.dot(axis) / l).clamp(-1.0, 1.0).acos();
+        off_axis <= camera.fov_rad / 2.0 + (radius / l).asin() + MARGIN
     }
 
     /// Number of vertices.
@@ -166,6 +153,30 @@ impl CoverageGeometry {
     }
 }
 
+/// Index of cell `c` in a grid of `dims` cells (x-major), or None outside it.
+fn grid_index(dims: [i32; 3], c: [i32; 3]) -> Option<usize> {
+    (0..3).all(|a| (0..dims[a]).contains(&c[a])).then(|| ((c[0] * dims[1] + c[1]) * dims[2] + c[2]) as usize)
+}
+
+/// Compressed rows of `(row, item)` entries: row r's items, in the order given, are
+/// `items[start[r]..start[r + 1]]`. Returns `(start, items)`.
+fn compressed_rows(rows: usize, entries: impl Iterator<Item = (usize, u32)> + Clone) -> (Vec<u32>, Vec<u32>) {
+    let mut start = vec![0u32; rows + 1];
+    for (r, _) in entries.clone() {
+        start[r + 1] += 1;
+    }
+    for r in 0..rows {
+        start[r + 1] += start[r];
+    }
+    let mut fill = start.clone();
+    let mut items = vec![0u32; start[rows] as usize];
+    for (r, item) in entries {
+        items[fill[r] as usize] = item;
+        fill[r] += 1;
+    }
+    (start, items)
+}
+
 fn cell_of(v: &Vec3, origin: &Vec3, cell: f64) -> [i32; 3] {
     let r = (v - origin) / cell;
     [r.x.floor() as i32, r.y.floor() as i32, r.z.floor() as i32]
@@ -216,31 +227,10 @@ impl Coverage {
         self.unseen_len.extend(g.cell_start.windows(2).map(|w| w[1] - w[0]));
     }
 
-    /// Whether any point of grid cell `cell` (corner index) can be within range and in the cone of a camera
-    /// at `c` looking along unit `axis`. Conservative: it tests the cell's bounding sphere, with a margin
-    /// far above rounding, so it never drops a vertex the per-vertex tests would keep.
-    fn cell_may_be_seen(&self, cell: [i32; 3], c: &Vec3, axis: &Vec3) -> bool {
-        const MARGIN: f64 = 1e-9;
-        let g = &*self.geometry;
-        let centre = g.origin + Vec3::new(cell[0] as f64 + 0.5, cell[1] as f64 + 0.5, cell[2] as f64 + 0.5) * g.cell;
-        let radius = g.cell * 3f64.sqrt() / 2.0;
-        let d = centre - c;
-        let l = d.norm();
-        if l <= radius + MARGIN {
-            return true;
-        }
-        if l - radius > self.camera.range_m + MARGIN {
-            return false;
-        }
-        let off_axis = (d.dot(axis) / l).clamp(-1.0, 1.0).acos();
-        off_axis <= self.camera.fov_rad / 2.0 + (radius / l).asin() + MARGIN
-    }
-
     /// Marks what the camera at optical centre `c` with unit optical axis `axis` sees now; returns how many
     /// vertices became seen.
     pub fn observe(&mut self, c: &Vec3, axis: &Vec3) -> usize {
-        let geometry = Arc::clone(&self.geometry);
-        let g = &*geometry;
+        let g = &*self.geometry;
         let range2 = self.camera.range_m * self.camera.range_m;
         let base = cell_of(c, &g.origin, g.cell);
         let mut newly = 0;
@@ -249,9 +239,9 @@ impl Coverage {
             for dy in -REACH_CELLS..=REACH_CELLS {
                 for dz in -REACH_CELLS..=REACH_CELLS {
                     let cell = [base[0] + dx, base[1] + dy, base[2] + dz];
-                    let Some(i) = g.cell_index(cell) else { continue };
+                    let Some(i) = grid_index(g.dims, cell) else { continue };
                     let len = self.unseen_len[i] as usize;
-                    if len == 0 || !self.cell_may_be_seen(cell, c, axis) {
+                    if len == 0 || !g.cell_may_be_seen(cell, c, axis, &self.camera) {
                         continue;
                     }
                     // Test the cell's unseen vertices and keep, in order, those still unseen.
