@@ -128,15 +128,25 @@ impl Policy for Lawnmower {
                 self.next += 1;
                 continue;
             }
-            // Full speed towards the waypoint, slowing within one control step of it.
-            let speed = (d / crate::world::CONTROL_DT).min(self.config.max_speed_mps);
-            return vec![(dx / d * speed / self.config.max_speed_mps) as f32, (dy / d * speed / self.config.max_speed_mps) as f32];
+            return action_towards(dx, dy, d, self.config.max_speed_mps).to_vec();
         }
     }
     fn name(&self) -> String {
         "lawnmower".into()
     }
 }
+
+/// The action that drives the magnet by (`dx`, `dy`) (length `d` > 0, m): full speed towards it, slowing
+/// within one control step of it, so it stops there. Each component is in [-1, 1].
+pub fn action_towards(dx: f64, dy: f64, d: f64, max_speed_mps: f64) -> [f32; 2] {
+    let speed = (d / crate::world::CONTROL_DT).min(max_speed_mps);
+    [(dx / d * speed / max_speed_mps) as f32, (dy / d * speed / max_speed_mps) as f32]
+}
+
+/// How far beyond the stomach's horizontal footprint the lawnmower (and the planner's waypoints) may
+/// take the magnet, m: it pulls the capsule against the side walls and tilts it, which is what shows
+/// the walls.
+pub const SWEEP_MARGIN_M: f64 = 0.03;
 
 /// The lawnmower with default settings for an environment's stomach and actuator.
 pub fn lawnmower_for(env: &crate::env::CapsuleEnv) -> Lawnmower {
@@ -149,10 +159,9 @@ pub fn lawnmower_for_stomach(stomach: &crate::mesh::TriMesh, max_speed_mps: f64)
     Lawnmower::new(LawnmowerConfig {
         footprint: [lo.x, lo.y, hi.x, hi.y],
         // Chosen by `cargo run --release -p sim_core --example lawnmower_scan` (seeds 0-4): lines 8 mm apart,
-        // running 3 cm beyond the stomach's footprint so the magnet pulls the capsule against the side
-        // walls and tilts it, which is what shows the walls.
+        // running SWEEP_MARGIN_M beyond the stomach's footprint.
         line_spacing_m: 0.008,
-        inset_m: -0.03,
+        inset_m: -SWEEP_MARGIN_M,
         tolerance_m: 0.001,
         max_speed_mps,
     })

@@ -474,7 +474,9 @@ impl Default for EnvConfig {
 }
 
 /// The capsule coverage environment: the actuator in front of an [`Episode`] (world, bounds, reward),
-/// and the observation.
+/// and the observation. [`Clone`] copies the episode in progress, actuator included: the planner
+/// ([`crate::planner`]) rolls candidate actions forward on copies.
+#[derive(Clone)]
 pub struct CapsuleEnv {
     config: EnvConfig,
     episode: Episode,

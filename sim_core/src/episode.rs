@@ -162,7 +162,9 @@ pub struct Outcome {
     pub end: Option<EndReason>,
 }
 
-/// One episode at a time on a world: reset, then step until [`Outcome::end`] says it is over.
+/// One episode at a time on a world: reset, then step until [`Outcome::end`] says it is over. [`Clone`]
+/// copies the episode in progress (see [`World`]).
+#[derive(Clone)]
 pub struct Episode {
     world: World,
     rules: RewardConfig,

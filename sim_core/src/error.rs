@@ -64,6 +64,12 @@ pub enum ParseError {
     /// Not an end reason.
     #[error("unknown end reason `{0}`")]
     EndReason(String),
+    /// `family:[FORM:]SEED` with an unknown form or a seed that is not a number.
+    #[error("bad stomach family '{spec}' (use family:SEED or family:FORM:SEED, FORM one of j, bean, cascade)")]
+    StomachFamily {
+        /// The whole spec.
+        spec: String,
+    },
     /// `builtin:SEED` with a seed that is not a number.
     #[error("bad stomach seed '{seed}' in '{spec}'")]
     StomachSeed {

@@ -17,6 +17,7 @@ pub mod error;
 pub mod magnetics;
 pub mod mesh;
 pub mod physics;
+pub mod planner;
 pub mod rollout;
 pub mod stomach;
 pub mod world;

@@ -246,9 +246,7 @@ impl TriMesh {
 
     /// Loads an OBJ, STL or PLY file (by extension), scales it by `scale` and validates it.
     pub fn load(path: &Path, scale: f64) -> Result<TriMesh, MeshError> {
-        if !(scale.is_finite() && scale > 0.0) {
-            return Err(MeshError::Scale(scale));
-        }
+        check_scale(scale)?;
         let ext = path.extension().and_then(|e| e.to_str()).map(str::to_ascii_lowercase).unwrap_or_default();
         let bytes = std::fs::read(path).map_err(|error| MeshError::Read { path: path.to_path_buf(), error })?;
         let mesh = match ext.as_str() {
@@ -415,6 +413,15 @@ impl PlyReader<'_> {
             "float" | "float32" => f32::from_le_bytes(b.try_into().unwrap()) as f64,
             _ => f64::from_le_bytes(b.try_into().unwrap()),
         })
+    }
+}
+
+/// A mesh scale factor must be finite and positive: anything else is a one-line error, not a degenerate mesh.
+pub fn check_scale(scale: f64) -> Result<(), MeshError> {
+    if scale.is_finite() && scale > 0.0 {
+        Ok(())
+    } else {
+        Err(MeshError::Scale(scale))
     }
 }
 

@@ -164,7 +164,8 @@ impl CapsuleState {
     }
 }
 
-/// The rapier world holding the stomach and the capsule.
+/// The rapier world holding the stomach and the capsule. Cloneable ([`Clone`] below): every piece of
+/// simulation state is copied; rapier's pipelines, which hold only per-step workspaces, are made afresh.
 pub struct CapsulePhysics {
     config: PhysicsConfig,
     world: PhysicsWorld,
@@ -175,6 +176,42 @@ pub struct CapsulePhysics {
     c_rot: f64,
     c_rot_quad: f64,
     buoyancy: f64,
+}
+
+impl Clone for CapsulePhysics {
+    /// A copy of the simulation that steps bit-identically to the original (tested in
+    /// `sim_core/tests/planner.rs`): bodies, colliders, broad and narrow phase (contact manifolds with their
+    /// warm-start impulses and the wall dispatcher's workspaces), islands and the CCD solver are cloned;
+    /// `PhysicsPipeline` and `CollisionPipeline` are not `Clone` in rapier and carry only workspaces
+    /// (buffers refilled every step), so the copy gets new ones.
+    fn clone(&self) -> CapsulePhysics {
+        let w = &self.world;
+        let world = PhysicsWorld {
+            gravity: w.gravity,
+            integration_parameters: w.integration_parameters,
+            physics_pipeline: PhysicsPipeline::new(),
+            collision_pipeline: CollisionPipeline::new(),
+            islands: w.islands.clone(),
+            broad_phase: w.broad_phase.clone(),
+            narrow_phase: w.narrow_phase.clone(),
+            bodies: w.bodies.clone(),
+            colliders: w.colliders.clone(),
+            impulse_joints: w.impulse_joints.clone(),
+            multibody_joints: w.multibody_joints.clone(),
+            soft_bodies: w.soft_bodies.clone(),
+            ccd_solver: w.ccd_solver.clone(),
+        };
+        CapsulePhysics {
+            config: self.config.clone(),
+            world,
+            capsule: self.capsule,
+            c_lin: self.c_lin,
+            c_quad: self.c_quad,
+            c_rot: self.c_rot,
+            c_rot_quad: self.c_rot_quad,
+            buoyancy: self.buoyancy,
+        }
+    }
 }
 
 fn to_glam(v: &Vec3) -> Vector {

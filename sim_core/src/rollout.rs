@@ -6,6 +6,7 @@ use crate::baselines::Policy;
 use crate::env::{CapsuleEnv, Environment};
 pub use crate::episode::REPORT_TIMES_S;
 use crate::episode::EndReason;
+use crate::planner::Planner;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -130,12 +131,26 @@ pub struct EpisodeResult {
 }
 
 /// Runs one episode of `policy` from `seed`; calls `on_step` with every step's trace row.
-pub fn run_episode(env: &mut CapsuleEnv, policy: &mut dyn Policy, seed: u64, mut on_step: impl FnMut(&TraceRow)) -> EpisodeResult {
-    let mut obs = env.reset(seed);
+pub fn run_episode(env: &mut CapsuleEnv, policy: &mut dyn Policy, seed: u64, on_step: impl FnMut(&TraceRow)) -> EpisodeResult {
+    let obs = env.reset(seed);
     policy.reset(seed);
+    run_from(env, obs, |_, obs| policy.act(obs), on_step)
+}
+
+/// Runs one episode of the [`Planner`] from `seed`: the same loop as [`run_episode`], but the planner
+/// gets the environment itself (it is privileged: it sees the true world).
+pub fn run_planned_episode(env: &mut CapsuleEnv, planner: &mut Planner, seed: u64, on_step: impl FnMut(&TraceRow)) -> EpisodeResult {
+    let obs = env.reset(seed);
+    planner.reset();
+    run_from(env, obs, |env, _| planner.act(env), on_step)
+}
+
+/// Steps `env` from observation `obs` with the actions of `act` (given the environment and the
+/// observation) until the episode ends.
+fn run_from(env: &mut CapsuleEnv, mut obs: Vec<f32>, mut act: impl FnMut(&CapsuleEnv, &[f32]) -> Vec<f32>, mut on_step: impl FnMut(&TraceRow)) -> EpisodeResult {
     let mut total_reward = 0.0;
     loop {
-        let action = policy.act(&obs);
+        let action = act(env, &obs);
         let step = env.step(&action);
         total_reward += step.reward as f64;
         let w = env.world();

@@ -6,6 +6,11 @@
 //! (patient's left at −x), z = front-back (anterior up). Rings are spaced evenly along the meridian length,
 //! so vertices are spread evenly over the wall. 170 rings × 146 vertices + 2 poles = 24,822 vertices, as in
 //! the paper. The result is scaled to the VR-Caps box (105 × 140 × 45 mm) and centred at the origin.
+//!
+//! `family:[FORM:]SEED` is the wider distribution to train and judge generalisation on ([`FamilyShape`]):
+//! the same sweep from J, bean or cascade centrelines (a cascade's fundus folded back, posteriorly), with
+//! larger seeded variations and local folds, scaled to a volume from an empty (250 ml) to a water-distended
+//! (1000 ml) stomach, and tilted as a patient may lie.
 
 use crate::error::ParseError;
 use crate::mesh::{MeshError, TriMesh};
@@ -27,16 +32,30 @@ pub const BUILTIN_SIZE_M: [f64; 3] = [0.105, 0.140, 0.045];
 pub enum StomachSource {
     /// The procedural stomach; `Some(seed)` gives a seeded shape variation.
     Builtin(Option<u64>),
+    /// A stomach of the wider family distribution ([`FamilyShape`]); `form` `None` draws it from the seed.
+    Family {
+        /// J, bean or cascade; `None`: drawn from the seed.
+        form: Option<Form>,
+        /// The seed of every other parameter.
+        seed: u64,
+    },
     /// A mesh file (OBJ, STL, PLY).
     File(PathBuf),
 }
 
 impl std::str::FromStr for StomachSource {
     type Err = ParseError;
-    /// Parses `builtin`, `builtin:SEED` or a file path.
+    /// Parses `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a file path.
     fn from_str(s: &str) -> Result<Self, ParseError> {
         if s == "builtin" {
             Ok(StomachSource::Builtin(None))
+        } else if let Some(rest) = s.strip_prefix("family:") {
+            let bad = || ParseError::StomachFamily { spec: s.to_string() };
+            let (form, seed) = match rest.split_once(':') {
+                Some((f, seed)) => (Some(f.parse::<Form>().map_err(|_| bad())?), seed),
+                None => (None, rest),
+            };
+            Ok(StomachSource::Family { form, seed: seed.parse().map_err(|_| bad())? })
         } else if let Some(seed) = s.strip_prefix("builtin:") {
             seed.parse().map(|v| StomachSource::Builtin(Some(v))).map_err(|_| ParseError::StomachSeed { seed: seed.to_string(), spec: s.to_string() })
         } else {
@@ -50,6 +69,8 @@ impl std::fmt::Display for StomachSource {
         match self {
             StomachSource::Builtin(None) => write!(f, "builtin"),
             StomachSource::Builtin(Some(s)) => write!(f, "builtin:{s}"),
+            StomachSource::Family { form: None, seed } => write!(f, "family:{seed}"),
+            StomachSource::Family { form: Some(form), seed } => write!(f, "family:{}:{seed}", form.as_str()),
             StomachSource::File(p) => write!(f, "{}", p.display()),
         }
     }
@@ -63,14 +84,183 @@ pub fn build(source: &StomachSource, scale: f64) -> Result<TriMesh, MeshError> {
 /// The stomach mesh (metres) and the surface the physics collides with: for the built-in stomach a coarse
 /// version of the same surface, for a file the file's mesh itself.
 pub fn build_with_collision(source: &StomachSource, scale: f64) -> Result<(TriMesh, Option<TriMesh>), MeshError> {
-    match source {
-        StomachSource::Builtin(seed) => {
-            if !(scale.is_finite() && scale > 0.0) {
-                return Err(MeshError::Scale(scale));
-            }
-            Ok((procedural(*seed).scaled(scale), Some(procedural_collision(*seed).scaled(scale))))
+    crate::mesh::check_scale(scale)?;
+    let (fine, coarse) = match source {
+        StomachSource::Builtin(seed) => (procedural(*seed), procedural_collision(*seed)),
+        StomachSource::Family { form, seed } => FamilyShape::from_seed(*form, *seed).meshes(),
+        StomachSource::File(path) => return Ok((TriMesh::load(path, scale)?, None)),
+    };
+    Ok((fine.scaled(scale), Some(coarse.scaled(scale))))
+}
+
+/// The centreline form of a family stomach.
+#[derive(Clone, Copy, Debug, PartialEq, Eq, serde::Serialize)]
+pub enum Form {
+    /// The built-in J (fundus high, antrum rising to the pylorus).
+    J,
+    /// A kidney bean: one long gentle curve, no rising antrum.
+    Bean,
+    /// A J whose fundus is folded back over the body, towards the patient's back (−z).
+    Cascade,
+}
+
+impl Form {
+    /// Every form, in the order the seed draws from.
+    pub const ALL: [Form; 3] = [Form::J, Form::Bean, Form::Cascade];
+
+    /// `j`, `bean` or `cascade`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Form::J => "j",
+            Form::Bean => "bean",
+            Form::Cascade => "cascade",
         }
-        StomachSource::File(path) => Ok((TriMesh::load(path, scale)?, None)),
+    }
+}
+
+impl std::str::FromStr for Form {
+    type Err = ();
+    fn from_str(s: &str) -> Result<Form, ()> {
+        Form::ALL.into_iter().find(|f| f.as_str() == s).ok_or(())
+    }
+}
+
+/// Bean centreline control points (mm) and half-widths (mm), fundus to pylorus: one long curve.
+const BEAN_CONTROL: [([f64; 2], f64); 8] = [
+    ([-14.0, 70.0], 30.0),
+    ([-22.0, 42.0], 32.0),
+    ([-24.0, 12.0], 33.0),
+    ([-18.0, -18.0], 33.0),
+    ([-6.0, -44.0], 31.0),
+    ([10.0, -64.0], 26.0),
+    ([24.0, -76.0], 18.0),
+    ([34.0, -82.0], 8.0),
+];
+
+/// Ranges of the family distribution (each drawn uniformly from the seed unless said otherwise).
+pub mod family_ranges {
+    /// Control point jitter, ± mm, as the built-in variations' (±10 mm bent the centreline more tightly
+    /// than the tube's half-width at a J's bottom, folding the wall over itself).
+    pub const POINT_JITTER_MM: f64 = 6.0;
+    /// Half-width factor range (the built-in variations: 0.88-1.12).
+    pub const WIDTH_FACTOR: (f64, f64) = (0.85, 1.15);
+    /// Half-thickness cap, mm, before scaling to the volume: a flat empty stomach to a round full one.
+    pub const MAX_HALF_THICKNESS_MM: (f64, f64) = (18.0, 32.0);
+    /// Volume, ml, drawn log-uniformly: an empty stomach (≈ 250 ml) to a water-distended one (≈ 1000 ml,
+    /// as in magnetically controlled capsule gastroscopy, which has the patient drink about a litre).
+    pub const VOLUME_ML: (f64, f64) = (250.0, 1000.0);
+    /// Patient tilt about the left-right (x) and the head-foot (y) axis, ± degrees.
+    pub const TILT_DEG: f64 = 15.0;
+    /// Local folds: Gaussian bumps of the half-width along the stomach (count, ± amplitude fraction,
+    /// width as a fraction of the length). The built-in variations: 4 bumps, ±12 %, 0.05-0.15.
+    pub const FOLDS: usize = 8;
+    /// Fold amplitude, ± fraction of the half-width.
+    pub const FOLD_AMPLITUDE: f64 = 0.2;
+    /// Fold width range, fraction of the stomach's length (at least ≈ 2 rings of the coarse collision
+    /// surface, so it follows the folds the camera sees: narrower folds left mm-sized gaps between them).
+    pub const FOLD_WIDTH: (f64, f64) = (0.05, 0.12);
+    /// Cascade: the fundus is bent back about an x-parallel axis this far below the first control point,
+    /// mm, on a circle of this radius, mm (more than the thickest half-thickness, so the fold never
+    /// turns the wall inside out).
+    pub const CASCADE_BEND_BELOW_FUNDUS_MM: f64 = 25.0;
+    /// Radius of the cascade's bend, mm.
+    pub const CASCADE_BEND_RADIUS_MM: f64 = 36.0;
+}
+
+/// Rings and segments of a family stomach's collision surface: finer along the stomach than the
+/// built-in's [`COLLISION_RESOLUTION`], because a family stomach is up to 1.6 times as long and bends
+/// more tightly (with 56 rings the coarse surface's box was up to 1 mm inside the fine one's).
+pub const FAMILY_COLLISION_RESOLUTION: (usize, usize) = (72, 44);
+
+/// One stomach of the family distribution: every parameter, drawn from the seed by
+/// [`FamilyShape::from_seed`] within [`family_ranges`].
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FamilyShape {
+    /// The centreline form.
+    pub form: Form,
+    /// Centreline control points (mm) and half-widths (mm).
+    pub control: Vec<([f64; 2], f64)>,
+    /// Folds: (amplitude fraction, position along 0-1, width fraction).
+    pub folds: Vec<(f64, f64, f64)>,
+    /// Half-thickness cap, mm (before scaling).
+    pub max_half_thickness_mm: f64,
+    /// Volume of the result, ml.
+    pub volume_ml: f64,
+    /// Tilt about x, then about y, degrees.
+    pub tilt_deg: [f64; 2],
+}
+
+impl FamilyShape {
+    /// The shape of `family:[FORM:]SEED`.
+    pub fn from_seed(form: Option<Form>, seed: u64) -> FamilyShape {
+        use family_ranges::*;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let drawn = Form::ALL[rng.random_range(0..Form::ALL.len())];
+        let form = form.unwrap_or(drawn);
+        let base: &[([f64; 2], f64)] = if form == Form::Bean { &BEAN_CONTROL } else { &CONTROL };
+        let control = base
+            .iter()
+            .map(|&(p, w)| {
+                let p = [p[0] + rng.random_range(-POINT_JITTER_MM..POINT_JITTER_MM), p[1] + rng.random_range(-POINT_JITTER_MM..POINT_JITTER_MM)];
+                (p, w * rng.random_range(WIDTH_FACTOR.0..WIDTH_FACTOR.1))
+            })
+            .collect();
+        let folds = (0..FOLDS).map(|_| (rng.random_range(-FOLD_AMPLITUDE..FOLD_AMPLITUDE), rng.random_range(0.05..0.95), rng.random_range(FOLD_WIDTH.0..FOLD_WIDTH.1))).collect();
+        let max_half_thickness_mm = rng.random_range(MAX_HALF_THICKNESS_MM.0..MAX_HALF_THICKNESS_MM.1);
+        let volume_ml = (rng.random_range(VOLUME_ML.0.ln()..VOLUME_ML.1.ln())).exp();
+        let tilt_deg = [rng.random_range(-TILT_DEG..TILT_DEG), rng.random_range(-TILT_DEG..TILT_DEG)];
+        FamilyShape { form, control, folds, max_half_thickness_mm, volume_ml, tilt_deg }
+    }
+
+    /// The surface in millimetres, `rings` × `segments` + 2 poles, before scaling and tilting.
+    fn surface_mm(&self, rings: usize, segments: usize) -> TriMesh {
+        let mut mesh = swept_surface_mm(&self.control, &self.folds, self.max_half_thickness_mm, rings, segments);
+        if self.form == Form::Cascade {
+            use family_ranges::{CASCADE_BEND_BELOW_FUNDUS_MM, CASCADE_BEND_RADIUS_MM as r};
+            let y0 = self.control[0].0[1] - CASCADE_BEND_BELOW_FUNDUS_MM;
+            for v in &mut mesh.vertices {
+                // Bend the part above y0 around an x-parallel axis at (y0, -r): arc length is kept on the
+                // mid-plane, and z > -r everywhere, so the map keeps the wall's orientation.
+                let t = v.y - y0;
+                if t > 0.0 {
+                    let phi = t / r;
+                    let (sn, cs) = phi.sin_cos();
+                    let (y, z) = (y0 + (v.z + r) * sn, (v.z + r) * cs - r);
+                    v.y = y;
+                    v.z = z;
+                }
+            }
+        }
+        mesh
+    }
+
+    /// The display mesh (the built-in's 24,822 vertices) and the coarse collision surface, in metres:
+    /// scaled to `volume_ml`, tilted about the bounding box's centre, and centred at the origin.
+    pub fn meshes(&self) -> (TriMesh, TriMesh) {
+        let fine = self.surface_mm(RINGS, SEGMENTS);
+        let coarse = self.surface_mm(FAMILY_COLLISION_RESOLUTION.0, FAMILY_COLLISION_RESOLUTION.1);
+        // mm³ -> ml is 1e-3; the uniform scale that gives the volume, then mm -> m.
+        let s = (self.volume_ml / (fine.signed_volume() * 1e-3)).cbrt() * 1e-3;
+        let (lo, hi) = fine.bounds();
+        let mid = (lo + hi) / 2.0;
+        let rot = nalgebra::Rotation3::from_axis_angle(&Vec3::y_axis(), self.tilt_deg[1].to_radians())
+            * nalgebra::Rotation3::from_axis_angle(&Vec3::x_axis(), self.tilt_deg[0].to_radians());
+        let place = |mut m: TriMesh| {
+            for v in &mut m.vertices {
+                *v = rot * ((*v - mid) * s);
+            }
+            m
+        };
+        let (fine, coarse) = (place(fine), place(coarse));
+        let (lo, hi) = fine.bounds();
+        let centre = (lo + hi) / 2.0;
+        let centred = |mut m: TriMesh| {
+            for v in &mut m.vertices {
+                *v -= centre;
+            }
+            m.validated().expect("a family stomach is closed and consistently oriented by construction")
+        };
+        (centred(fine), centred(coarse))
     }
 }
 
@@ -137,6 +327,13 @@ fn procedural_mm(seed: Option<u64>, rings: usize, segments: usize) -> TriMesh {
             *b = (rng.random_range(-0.12..0.12), rng.random_range(0.1..0.9), rng.random_range(0.05..0.15));
         }
     }
+    swept_surface_mm(&control, &bumps, MAX_HALF_THICKNESS, rings, segments)
+}
+
+/// The tube swept along the Catmull-Rom centreline through `control` (points and half-widths, mm), its
+/// half-width modulated by the Gaussian `bumps` (amplitude fraction, position along 0-1, width) and its
+/// half-thickness capped at `max_half_thickness` (mm), closed by a dome at each end.
+fn swept_surface_mm(control: &[([f64; 2], f64)], bumps: &[(f64, f64, f64)], max_half_thickness: f64, rings: usize, segments: usize) -> TriMesh {
     // Dense centreline by Catmull-Rom through the control points.
     let samples = 4000;
     let mut centre = Vec::with_capacity(samples + 1);
@@ -184,7 +381,7 @@ fn procedural_mm(seed: Option<u64>, rings: usize, segments: usize) -> TriMesh {
         let along = s / total;
         let bump: f64 = bumps.iter().map(|&(a, at, wd)| a * (-((along - at) / wd).powi(2)).exp()).sum();
         let w = width[(k - 1) + (f > 0.5) as usize] * (1.0 + bump);
-        (c, tan, w * dome, w.min(MAX_HALF_THICKNESS) * dome)
+        (c, tan, w * dome, w.min(max_half_thickness) * dome)
     };
     // Meridian length (mean of the in-plane and vertical radii changes) to space the rings evenly on the wall.
     let fine = 20000;
@@ -290,10 +487,63 @@ mod tests {
     }
 
     #[test]
+    fn family_stomachs_are_closed_at_their_drawn_volume_and_span_every_form_volume_and_tilt() {
+        use family_ranges::*;
+        let mut forms = std::collections::BTreeSet::new();
+        let (mut smallest, mut largest, mut most_tilted) = (f64::INFINITY, 0.0f64, 0.0f64);
+        for seed in 0..24 {
+            let shape = FamilyShape::from_seed(None, seed);
+            let (fine, coarse) = shape.meshes();
+            assert_eq!(fine.vertices.len(), BUILTIN_VERTICES);
+            let ml = fine.signed_volume() * 1e6;
+            assert!((ml / shape.volume_ml - 1.0).abs() < 1e-9, "seed {seed}: {ml} ml against {}", shape.volume_ml);
+            assert!((VOLUME_ML.0..VOLUME_ML.1).contains(&shape.volume_ml));
+            // The coarse collision surface is the same stomach: the same box within 2 mm, and a volume within
+            // 3 % (its chords and the domes' few rings cut a little off: about 2 % here).
+            assert!((coarse.signed_volume() * 1e6 / ml - 1.0).abs() < 0.03, "seed {seed}: coarse {} ml against {ml}", coarse.signed_volume() * 1e6);
+            let ((a, b), (c, d)) = (fine.bounds(), coarse.bounds());
+            assert!((a - c).norm() < 2e-3 && (b - d).norm() < 2e-3, "seed {seed} ({:?}): boxes differ by {:?} and {:?} m", shape.form, a - c, b - d);
+            assert!(((a + b) / 2.0).norm() < 1e-12, "centred");
+            forms.insert(shape.form.as_str());
+            smallest = smallest.min(shape.volume_ml);
+            largest = largest.max(shape.volume_ml);
+            most_tilted = most_tilted.max(shape.tilt_deg[0].abs()).max(shape.tilt_deg[1].abs());
+        }
+        assert_eq!(forms.len(), 3, "{forms:?}");
+        assert!(smallest < 400.0 && largest > 700.0, "{smallest}..{largest} ml");
+        assert!(most_tilted > 10.0);
+        let again = FamilyShape::from_seed(Some(Form::Bean), 5);
+        assert_eq!(again, FamilyShape::from_seed(Some(Form::Bean), 5));
+        assert_eq!(again.form, Form::Bean);
+    }
+
+    #[test]
+    fn a_cascade_s_fundus_is_folded_back_and_a_j_s_is_not() {
+        let j = FamilyShape::from_seed(Some(Form::J), 3);
+        let cascade = FamilyShape { form: Form::Cascade, ..j.clone() };
+        let (mj, mc) = (j.surface_mm(RINGS, SEGMENTS), cascade.surface_mm(RINGS, SEGMENTS));
+        // The fundus pole is on the mid-plane of a J and well behind it (posterior, -z) in a cascade, which
+        // leaves the rest of the stomach as it is.
+        assert_eq!(mj.vertices[0].z, 0.0);
+        assert!(mc.vertices[0].z < -20.0, "{}", mc.vertices[0].z);
+        assert_eq!(mj.vertices.last(), mc.vertices.last());
+        assert!(mc.clone().validated().is_ok());
+    }
+
+    #[test]
     fn source_parses() {
         assert_eq!("builtin".parse::<StomachSource>().unwrap(), StomachSource::Builtin(None));
         assert_eq!("builtin:7".parse::<StomachSource>().unwrap(), StomachSource::Builtin(Some(7)));
         assert!("builtin:x".parse::<StomachSource>().is_err());
+        assert_eq!("family:7".parse::<StomachSource>().unwrap(), StomachSource::Family { form: None, seed: 7 });
+        assert_eq!("family:cascade:2".parse::<StomachSource>().unwrap(), StomachSource::Family { form: Some(Form::Cascade), seed: 2 });
+        for bad in ["family:cone:1", "family:x", "family:bean:", "family:"] {
+            let e = bad.parse::<StomachSource>().unwrap_err().to_string();
+            assert!(e.contains(bad) && e.contains("family:FORM:SEED"), "{e}");
+        }
+        for spec in ["family:7", "family:bean:3", "builtin:4", "builtin"] {
+            assert_eq!(spec.parse::<StomachSource>().unwrap().to_string(), spec);
+        }
         assert!(matches!("a.obj".parse::<StomachSource>().unwrap(), StomachSource::File(_)));
     }
 }
@@ -301,7 +551,7 @@ mod tests {
 /// One stomach of a [`StomachSet`]: its source and the scale to apply.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StomachSetEntry {
-    /// `builtin`, `builtin:SEED` or a mesh file (resolved against the set file's folder).
+    /// `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a mesh file (resolved against the set file's folder).
     pub source: StomachSource,
     /// Scale applied to the mesh (a file in millimetres needs 0.001).
     pub scale: f64,
@@ -311,7 +561,7 @@ pub struct StomachSetEntry {
 
 /// A list of stomachs to evaluate on (`magscan eval --stomach-set FILE`).
 ///
-/// The file has one stomach per line: `builtin`, `builtin:SEED` or a mesh path, optionally followed
+/// The file has one stomach per line: `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a mesh path, optionally followed
 /// by a scale (`meshes/bean.obj 0.001`). Relative paths are relative to the set file's folder; `#`
 /// starts a comment; blank lines are skipped.
 #[derive(Clone, Debug, PartialEq)]

@@ -25,7 +25,7 @@ const _: () = assert!(CONTROL_DT_NS as f64 / 1e9 == CONTROL_DT, "CONTROL_DT_NS i
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct WorldConfig {
-    /// `builtin`, `builtin:SEED` or a mesh file.
+    /// `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a mesh file.
     pub stomach: String,
     /// Scale applied to the stomach mesh (a file in millimetres needs 0.001).
     pub stomach_scale: f64,
@@ -62,7 +62,8 @@ pub fn default_actuator() -> ActuatorConfig {
         gap_m: 0.07,
         fixed_z_m: 0.15,
         max_vertical_speed_mps: 0.05,
-        // Off by default: it costs the built-in stomach 8-14 points (see configs/world_tall_stomach.yaml).
+        // Off by default: it changes the built-in world the shipped policies were trained in (see
+        // configs/world_tall_stomach.yaml).
         lift_gain_s: 0.0,
         lift_deadband_mps: 0.0,
         workspace_min: [-0.2, -0.2, 0.03],
@@ -104,7 +105,9 @@ pub struct StepReport {
     pub time_s: f64,
 }
 
-/// The world.
+/// The world. [`Clone`] copies the episode in progress (the meshes and BVHs are shared): a copy stepped
+/// with the same magnet poses follows the original bit for bit, and stepping it leaves the original alone.
+#[derive(Clone)]
 pub struct World {
     config: WorldConfig,
     mesh: Arc<TriMesh>,

@@ -5,7 +5,8 @@ use clap::Args;
 use magscan_policy::PolicySpec;
 use sim_core::camera::CameraPreset;
 use sim_core::env::{CapsuleEnv, EnvConfig, ObsSet};
-use sim_core::rollout::{mean_coverage_at, run_episode, TRACE_HEADER};
+use sim_core::planner::{Planner, PlannerConfig};
+use sim_core::rollout::{mean_coverage_at, run_episode, run_planned_episode, TRACE_HEADER};
 use sim_core::world::WorldConfig;
 use sim_core::Vec3;
 use std::io::Write;
@@ -14,7 +15,7 @@ use std::path::PathBuf;
 /// Options every world-building command takes.
 #[derive(Args, Clone, Debug)]
 pub struct WorldArgs {
-    /// `builtin` (default), `builtin:SEED` (a seeded shape variation) or a mesh file (.obj, .stl, .ply).
+    /// `builtin` (default), `builtin:SEED` (a seeded shape variation), `family:[FORM:]SEED` (the wider family: j, bean or cascade, 250-1000 ml, tilted) or a mesh file (.obj, .stl, .ply).
     #[arg(long)]
     pub stomach: Option<String>,
     /// Scale applied to a loaded mesh (0.001 for a mesh in millimetres); default 1.
@@ -160,9 +161,22 @@ pub struct EvalArgs {
     /// capsule or pendulum.
     #[arg(long, default_value = "capsule")]
     env: String,
-    /// A checkpoint (.safetensors), `random` or `lawnmower`.
+    /// A checkpoint (.safetensors), `random`, `lawnmower`, `constant:AX,AY` or `planner` (the
+    /// privileged model-based planner, `sim_core::planner`: it sees the true world; the coverage ceiling).
     #[arg(long)]
     policy: String,
+    /// Planner: waypoints per ring around the magnet (the candidates are the rings, "stay" and the frontier).
+    #[arg(long, default_value_t = sim_core::planner::DEFAULT_DIRECTIONS)]
+    planner_directions: usize,
+    /// Planner: rings of waypoints around the magnet.
+    #[arg(long, default_value_t = sim_core::planner::DEFAULT_RINGS)]
+    planner_rings: usize,
+    /// Planner: look-ahead of each candidate, s (a whole number of 0.1 s control steps).
+    #[arg(long, default_value_t = sim_core::planner::DEFAULT_HORIZON_STEPS as f64 * sim_core::world::CONTROL_DT)]
+    planner_horizon: f64,
+    /// Planner: time between replannings, s (a whole number of control steps).
+    #[arg(long, default_value_t = sim_core::planner::DEFAULT_REPLAN_STEPS as f64 * sim_core::world::CONTROL_DT)]
+    planner_replan: f64,
     /// Episodes to run.
     #[arg(long, default_value_t = 5)]
     episodes: usize,
@@ -182,12 +196,35 @@ pub struct EvalArgs {
     /// sample from the policy, reseeded each episode from SEED and the episode's seed).
     #[arg(long, default_value = "mean")]
     action_mode: magscan_policy::ActionMode,
-    /// Evaluate on every stomach of this set file (one per line: `builtin`, `builtin:SEED` or a mesh path,
+    /// Evaluate on every stomach of this set file (one per line: `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a mesh path,
     /// optionally a scale; the same episode seeds on each): one row per stomach plus the mean.
     #[arg(long, conflicts_with_all = ["stomach", "stomach_scale", "trace"])]
     stomach_set: Option<PathBuf>,
     #[command(flatten)]
     world: WorldArgs,
+}
+
+/// What `magscan eval` runs: a policy from the factory, or the planner (which acts on the world, not on
+/// an observation, so it is not a factory policy).
+enum EvalPolicy {
+    Spec(PolicySpec),
+    Planner(PlannerConfig),
+}
+
+impl EvalArgs {
+    /// The planner's configuration from `--planner-*` (seconds to whole control steps).
+    fn planner_config(&self) -> anyhow::Result<PlannerConfig> {
+        let steps = |s: f64, what: &str| -> anyhow::Result<usize> {
+            let n = s / sim_core::world::CONTROL_DT;
+            if !(n.is_finite() && n >= 0.5 && (n - n.round()).abs() < 1e-6) {
+                bail!("--planner-{what} must be a positive multiple of {} s, got {s}", sim_core::world::CONTROL_DT);
+            }
+            Ok(n.round() as usize)
+        };
+        let c = PlannerConfig { directions: self.planner_directions, rings: self.planner_rings, horizon_steps: steps(self.planner_horizon, "horizon")?, replan_steps: steps(self.planner_replan, "replan")? };
+        c.check().map_err(anyhow::Error::msg)?;
+        Ok(c)
+    }
 }
 
 /// The results of `--episodes` episodes on one world.
@@ -197,6 +234,8 @@ struct WorldEval {
     secs: f64,
     camera: sim_core::camera::CameraModel,
     policy_name: String,
+    /// The planner's cost, when it ran.
+    planner: Option<sim_core::planner::PlannerStats>,
 }
 
 impl WorldEval {
@@ -213,12 +252,19 @@ fn eval_world(
     a: &EvalArgs,
     world: sim_core::world::WorldConfig,
     observation: ObsSet,
-    spec: &PolicySpec,
+    policy: &EvalPolicy,
     progress: &indicatif::ProgressBar,
 ) -> anyhow::Result<WorldEval> {
     let config = EnvConfig { world, observation, ..EnvConfig::default() };
     let mut env = CapsuleEnv::new(config)?;
-    let mut policy = spec.build(observation, a.action_mode, env.world().mesh(), env.config().world.actuator.max_speed_mps)?;
+    enum Actor {
+        Policy(Box<dyn sim_core::baselines::Policy>),
+        Planner(Planner),
+    }
+    let mut actor = match policy {
+        EvalPolicy::Spec(spec) => Actor::Policy(spec.build(observation, a.action_mode, env.world().mesh(), env.config().world.actuator.max_speed_mps)?),
+        EvalPolicy::Planner(c) => Actor::Planner(Planner::new(*c).map_err(anyhow::Error::msg)?),
+    };
     let mut trace = match &a.trace {
         Some(path) => {
             let mut f = std::io::BufWriter::new(std::fs::File::create(path).with_context(|| format!("cannot create {}", path.display()))?);
@@ -232,7 +278,7 @@ fn eval_world(
     let mut steps = 0u64;
     for i in 0..a.episodes {
         let mut write_err = None;
-        let r = run_episode(&mut env, policy.as_mut(), a.seed + i as u64, |row| {
+        let on_step = |row: &sim_core::rollout::TraceRow| {
             if i == 0 {
                 if let Some(f) = trace.as_mut() {
                     if let Err(e) = writeln!(f, "{}", row.csv()) {
@@ -240,7 +286,12 @@ fn eval_world(
                     }
                 }
             }
-        });
+        };
+        let seed = a.seed + i as u64;
+        let r = match &mut actor {
+            Actor::Policy(p) => run_episode(&mut env, p.as_mut(), seed, on_step),
+            Actor::Planner(p) => run_planned_episode(&mut env, p, seed, on_step),
+        };
         if let Some(e) = write_err {
             bail!("cannot write the trace: {e}");
         }
@@ -251,7 +302,11 @@ fn eval_world(
     if let Some(mut f) = trace {
         f.flush()?;
     }
-    Ok(WorldEval { episodes, steps, secs: start.elapsed().as_secs_f64(), camera: env.world().camera(), policy_name: policy.name() })
+    let (policy_name, planner) = match &actor {
+        Actor::Policy(p) => (p.name(), None),
+        Actor::Planner(p) => ("planner".to_string(), Some(*p.stats())),
+    };
+    Ok(WorldEval { episodes, steps, secs: start.elapsed().as_secs_f64(), camera: env.world().camera(), policy_name, planner })
 }
 
 /// Runs the evaluation and prints the design's JSON.
@@ -275,24 +330,35 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
         "capsule" => {}
         other => bail!("unknown --env '{other}' (use capsule or pendulum)"),
     }
-    let spec = PolicySpec::parse(&a.policy, a.action_mode)?;
     // `--observation` must name a set even when a checkpoint's own is used (as before the factory).
     a.observation.parse::<ObsSet>()?;
-    let observation = spec.observation(&a.observation)?;
+    let (policy, observation) = if a.policy == "planner" {
+        if a.action_mode != magscan_policy::ActionMode::Mean {
+            bail!("action mode `{}` applies to checkpoints, not to the planner", a.action_mode);
+        }
+        (EvalPolicy::Planner(a.planner_config()?), a.observation.parse::<ObsSet>()?)
+    } else {
+        let spec = PolicySpec::parse(&a.policy, a.action_mode)?;
+        let observation = spec.observation(&a.observation)?;
+        (EvalPolicy::Spec(spec), observation)
+    };
     if let Some(set_path) = &a.stomach_set {
-        return eval_stomach_set(&a, set_path, observation, &spec);
+        return eval_stomach_set(&a, set_path, observation, &policy);
     }
     let bar = if a.json { indicatif::ProgressBar::hidden() } else { indicatif::ProgressBar::new(a.episodes as u64) };
-    let r = eval_world(&a, a.world.world_config()?, observation, &spec, &bar)?;
+    let r = eval_world(&a, a.world.world_config()?, observation, &policy, &bar)?;
     bar.finish_and_clear();
     let mean = mean_coverage_at(&r.episodes);
-    let out = serde_json::json!({
+    let mut out = serde_json::json!({
         "policy": r.policy_name,
         "episodes": r.json_episodes(),
         "mean_coverage_at": mean,
         "env_steps_per_s": r.steps as f64 / r.secs,
         "camera": {"fov_deg": r.camera.fov_rad.to_degrees(), "range_m": r.camera.range_m},
     });
+    if let EvalPolicy::Planner(c) = &policy {
+        out["planner"] = planner_json(c, r.planner.iter());
+    }
     if a.json {
         println!("{out}");
     } else {
@@ -305,8 +371,49 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
             a.episodes,
             r.steps as f64 / r.secs
         );
+        if let EvalPolicy::Planner(c) = &policy {
+            print_planner_cost(&planner_json(c, r.planner.iter()));
+        }
     }
     Ok(())
+}
+
+/// The planner's hyperparameters and cost per control step, summed over `stats` (one per world).
+fn planner_json<'a>(c: &PlannerConfig, stats: impl Iterator<Item = &'a sim_core::planner::PlannerStats>) -> serde_json::Value {
+    let (mut steps, mut world_steps, mut secs, mut replans, mut frontier_replans, mut given_up) = (0u64, 0u64, 0.0f64, 0u64, 0u64, 0u64);
+    for s in stats {
+        steps += s.control_steps;
+        world_steps += s.world_steps;
+        secs += s.planning_s;
+        replans += s.replans;
+        frontier_replans += s.frontier_replans;
+        given_up += s.frontiers_given_up;
+    }
+    let per = |x: f64| if steps > 0 { x / steps as f64 } else { 0.0 };
+    serde_json::json!({
+        "directions": c.directions,
+        "rings": c.rings,
+        "candidates_per_replan": c.candidates_per_replan(),
+        "horizon_s": c.horizon_steps as f64 * sim_core::world::CONTROL_DT,
+        "replan_s": c.replan_steps as f64 * sim_core::world::CONTROL_DT,
+        "privileged": true,
+        "control_steps": steps,
+        "replans": replans,
+        "frontier_replans": frontier_replans,
+        "frontiers_given_up": given_up,
+        "world_steps_per_control_step": per(world_steps as f64),
+        // Wall time; the candidates are rolled forward on `threads` threads.
+        "threads": sim_core::planner::rollout_threads(),
+        "ms_per_control_step": per(secs * 1e3),
+        "ms_per_world_step": if world_steps > 0 { secs * 1e3 / world_steps as f64 } else { 0.0 },
+    })
+}
+
+fn print_planner_cost(p: &serde_json::Value) {
+    println!(
+        "planner ({} candidates: {} rings of {} waypoints, stay and the frontier; horizon {} s, replanning every {} s; privileged: it sees the true world): {:.1} world steps and {:.2} ms of planning per control step on {} threads ({:.3} ms of wall time per world step)",
+        p["candidates_per_replan"], p["rings"], p["directions"], p["horizon_s"], p["replan_s"], p["world_steps_per_control_step"].as_f64().unwrap_or(0.0), p["ms_per_control_step"].as_f64().unwrap_or(0.0), p["threads"], p["ms_per_world_step"].as_f64().unwrap_or(0.0)
+    );
 }
 
 /// `magscan eval --stomach-set FILE`: the same episodes on every stomach of the set; one row per
@@ -315,7 +422,7 @@ fn eval_stomach_set(
     a: &EvalArgs,
     set_path: &std::path::Path,
     observation: ObsSet,
-    spec: &PolicySpec,
+    policy: &EvalPolicy,
 ) -> anyhow::Result<()> {
     let set = sim_core::stomach::StomachSet::load(set_path)?;
     let base = a.world.world_config()?;
@@ -323,7 +430,7 @@ fn eval_stomach_set(
     let mut rows = Vec::new();
     for entry in &set.entries {
         let world = sim_core::world::WorldConfig { stomach: entry.source.to_string(), stomach_scale: entry.scale, ..base.clone() };
-        let r = eval_world(a, world, observation, spec, &bar).with_context(|| format!("stomach `{}`", entry.label))?;
+        let r = eval_world(a, world, observation, policy, &bar).with_context(|| format!("stomach `{}`", entry.label))?;
         rows.push((entry, r));
     }
     bar.finish_and_clear();
@@ -333,8 +440,12 @@ fn eval_stomach_set(
         keys.iter().map(|k| (k.clone(), means.iter().map(|m| m[k]).sum::<f64>() / means.len() as f64)).collect();
     let (steps, secs) = rows.iter().fold((0u64, 0.0f64), |(n, t), (_, r)| (n + r.steps, t + r.secs));
     let policy_name = rows[0].1.policy_name.clone();
+    let planner = match policy {
+        EvalPolicy::Planner(c) => Some(planner_json(c, rows.iter().filter_map(|(_, r)| r.planner.as_ref()))),
+        EvalPolicy::Spec(_) => None,
+    };
     if a.json {
-        let out = serde_json::json!({
+        let mut out = serde_json::json!({
             "policy": policy_name,
             "stomach_set": set_path.display().to_string(),
             "stomachs": rows.iter().zip(&means).map(|((e, r), m)| serde_json::json!({
@@ -343,6 +454,9 @@ fn eval_stomach_set(
             "mean_coverage_at": overall,
             "env_steps_per_s": steps as f64 / secs,
         });
+        if let Some(p) = planner {
+            out["planner"] = p;
+        }
         println!("{out}");
     } else {
         let width = rows.iter().map(|(e, _)| e.label.len()).max().unwrap_or(0).max(12);
@@ -356,6 +470,9 @@ fn eval_stomach_set(
         }
         row(&format!("mean of {}", rows.len()), &overall);
         println!("{:.0} env-steps/s", steps as f64 / secs);
+        if let Some(p) = &planner {
+            print_planner_cost(p);
+        }
     }
     Ok(())
 }

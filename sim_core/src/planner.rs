@@ -1,0 +1,290 @@
+//! A model-based planner: the coverage ceiling of the actuator (issue 9, item 5).
+//!
+//! **Privileged**: the planner sees the true world (it clones the whole environment, capsule, contacts
+//! and coverage included, and simulates candidate actions on the copies), which no deployable policy
+//! can. It measures how much of the stomach the actuator can show in a given time at all, not what a
+//! controller on the real system's observations could do.
+//!
+//! **Same actuator**: it chooses actions in the policies' action space ([-1, 1]², mapped by
+//! [`crate::env::action_to_velocity`]), and both the candidates and the episode itself are stepped by
+//! [`CapsuleEnv::step`], so the actuator's speed, acceleration, workspace and height regulation and the
+//! episode's bounds are the same as for every policy.
+//!
+//! **Candidates are waypoints for the magnet**, driven to as the lawnmower drives to its own
+//! ([`crate::baselines::action_towards`]: full speed, stopping at the waypoint): `rings` rings of
+//! `directions` waypoints around the magnet (ring k at k / rings of the distance the magnet covers in
+//! the horizon at full speed), kept within the stomach's footprint grown by
+//! [`crate::baselines::SWEEP_MARGIN_M`] as the lawnmower's sweep is; "stay where you are"; and the
+//! current frontier waypoint (below). Every `replan_steps` control steps each candidate is rolled
+//! forward `horizon_steps` steps on a copy of the environment (the copies run in parallel), and the
+//! planner commits to the best for the next `replan_steps` steps.
+//!
+//! Best: the largest coverage gain over the horizon among the candidates that do not end the episode on
+//! a bound (ties go to the earlier candidate, so the planner is deterministic). When none gains at least
+//! [`MIN_GAIN_PCT`], the capsule's surroundings are seen, and the planner heads for the **frontier**:
+//! the unseen vertex nearest to the capsule, the magnet driven to above it. A frontier reached (magnet
+//! within [`FRONTIER_REACHED_M`]) that still shows nothing new is given up, with every unseen vertex
+//! within [`FRONTIER_GIVE_UP_M`] of it, so the planner moves on instead of stalling where the actuator
+//! cannot show what is left. (A greedy planner without the frontier stalled at 45 % by 60 s.)
+
+use crate::baselines::{action_towards, SWEEP_MARGIN_M};
+use crate::env::{CapsuleEnv, Environment};
+use crate::world::CONTROL_DT;
+use rayon::prelude::*;
+use serde::Serialize;
+
+/// Waypoints per ring, evenly spaced around the magnet.
+pub const DEFAULT_DIRECTIONS: usize = 8;
+/// Rings of waypoints around the magnet.
+pub const DEFAULT_RINGS: usize = 2;
+/// Look-ahead of each candidate, control steps (20 = 2 s: the capsule trails the magnet by about 1 s
+/// when it is dragged along the wall).
+pub const DEFAULT_HORIZON_STEPS: usize = 20;
+/// Control steps the chosen action is held before planning again (5 = 0.5 s).
+pub const DEFAULT_REPLAN_STEPS: usize = 5;
+/// Coverage gain over the horizon (percentage points) below which a candidate counts as gaining
+/// nothing and the frontier decides (0.02 % ≈ 5 of the default stomach's 24,822 vertices).
+pub const MIN_GAIN_PCT: f64 = 0.02;
+/// The magnet is at the frontier waypoint when this close to it (horizontally), m.
+pub const FRONTIER_REACHED_M: f64 = 0.003;
+/// Unseen vertices within this distance of a frontier given up are given up with it, m.
+pub const FRONTIER_GIVE_UP_M: f64 = 0.01;
+
+/// The planner's hyperparameters (defaults: the constants above).
+#[derive(Clone, Copy, Debug, PartialEq, Serialize)]
+pub struct PlannerConfig {
+    /// Waypoints per ring ([`DEFAULT_DIRECTIONS`]).
+    pub directions: usize,
+    /// Rings of waypoints ([`DEFAULT_RINGS`]).
+    pub rings: usize,
+    /// Look-ahead, control steps ([`DEFAULT_HORIZON_STEPS`]).
+    pub horizon_steps: usize,
+    /// Control steps between replannings ([`DEFAULT_REPLAN_STEPS`]).
+    pub replan_steps: usize,
+}
+
+impl Default for PlannerConfig {
+    fn default() -> Self {
+        PlannerConfig { directions: DEFAULT_DIRECTIONS, rings: DEFAULT_RINGS, horizon_steps: DEFAULT_HORIZON_STEPS, replan_steps: DEFAULT_REPLAN_STEPS }
+    }
+}
+
+impl PlannerConfig {
+    /// Checks every value is at least 1.
+    pub fn check(&self) -> Result<(), String> {
+        for (name, v) in [("directions", self.directions), ("rings", self.rings), ("horizon_steps", self.horizon_steps), ("replan_steps", self.replan_steps)] {
+            if v == 0 {
+                return Err(format!("planner {name} must be at least 1"));
+            }
+        }
+        Ok(())
+    }
+
+    /// Candidates rolled forward per replanning: the rings, "stay", and the frontier when there is one.
+    pub fn candidates_per_replan(&self) -> usize {
+        self.directions * self.rings + 2
+    }
+
+    /// World steps simulated per control step, at most (candidates × horizon / replanning interval).
+    pub fn world_steps_per_control_step(&self) -> f64 {
+        (self.candidates_per_replan() * self.horizon_steps) as f64 / self.replan_steps as f64
+    }
+}
+
+/// What the planning cost so far.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Serialize)]
+pub struct PlannerStats {
+    /// Control steps acted.
+    pub control_steps: u64,
+    /// Replannings.
+    pub replans: u64,
+    /// Replannings that headed for the frontier (no candidate gained).
+    pub frontier_replans: u64,
+    /// Frontiers given up (reached, nothing new shown).
+    pub frontiers_given_up: u64,
+    /// Control steps simulated on copies while planning.
+    pub world_steps: u64,
+    /// Wall time spent planning (cloning and rolling candidates), s.
+    pub planning_s: f64,
+}
+
+/// The planner (see the module docs). Not a [`crate::baselines::Policy`]: it acts on the environment,
+/// not on an observation.
+#[derive(Clone, Debug)]
+pub struct Planner {
+    config: PlannerConfig,
+    /// The committed waypoint (magnet x, y), m.
+    waypoint: Option<[f64; 2]>,
+    hold: usize,
+    /// Vertices the frontier no longer picks (given up), per mesh vertex; sized at the first replanning.
+    given_up: Vec<bool>,
+    stats: PlannerStats,
+}
+
+/// One candidate's outcome: its waypoint and the coverage gain over the horizon (`None`: it left a bound).
+struct Outcome {
+    waypoint: [f64; 2],
+    gain: Option<f64>,
+}
+
+impl Planner {
+    /// A planner with `config` (refused when a value is 0).
+    pub fn new(config: PlannerConfig) -> Result<Planner, String> {
+        config.check()?;
+        Ok(Planner { config, waypoint: None, hold: 0, given_up: Vec::new(), stats: PlannerStats::default() })
+    }
+
+    /// The hyperparameters.
+    pub fn config(&self) -> &PlannerConfig {
+        &self.config
+    }
+
+    /// Cost so far (kept across episodes).
+    pub fn stats(&self) -> &PlannerStats {
+        &self.stats
+    }
+
+    /// Forgets the plan and the frontiers given up (call at the start of every episode).
+    pub fn reset(&mut self) {
+        self.waypoint = None;
+        self.hold = 0;
+        self.given_up.clear();
+    }
+
+    /// The action for the environment's current state (replanning when the last plan has been held
+    /// `replan_steps` steps).
+    pub fn act(&mut self, env: &CapsuleEnv) -> Vec<f32> {
+        if self.hold == 0 {
+            let start = std::time::Instant::now();
+            self.waypoint = Some(self.plan(env));
+            self.stats.planning_s += start.elapsed().as_secs_f64();
+            self.stats.replans += 1;
+            self.hold = self.config.replan_steps;
+        }
+        self.hold -= 1;
+        self.stats.control_steps += 1;
+        match self.waypoint {
+            Some(w) => towards(env, w).to_vec(),
+            None => vec![0.0, 0.0],
+        }
+    }
+
+    /// Rolls every candidate forward on a copy of `env` and returns the best waypoint.
+    fn plan(&mut self, env: &CapsuleEnv) -> [f64; 2] {
+        let world = env.world();
+        if self.given_up.len() != world.mesh().vertices.len() {
+            self.given_up = vec![false; world.mesh().vertices.len()];
+        }
+        let magnet = world.magnet_position();
+        let here = [magnet.x, magnet.y];
+        let (lo, hi) = world.mesh().bounds();
+        let clamp = |x: f64, y: f64| [x.clamp(lo.x - SWEEP_MARGIN_M, hi.x + SWEEP_MARGIN_M), y.clamp(lo.y - SWEEP_MARGIN_M, hi.y + SWEEP_MARGIN_M)];
+        let reach = env.config().world.actuator.max_speed_mps * self.config.horizon_steps as f64 * CONTROL_DT;
+        let mut waypoints = Vec::with_capacity(self.config.candidates_per_replan());
+        for ring in 1..=self.config.rings {
+            let r = reach * ring as f64 / self.config.rings as f64;
+            for k in 0..self.config.directions {
+                let a = std::f64::consts::TAU * k as f64 / self.config.directions as f64;
+                waypoints.push(clamp(here[0] + r * a.cos(), here[1] + r * a.sin()));
+            }
+        }
+        waypoints.push(here);
+        if let Some(f) = self.frontier(env, false) {
+            waypoints.push(f);
+        }
+        let before = world.coverage().percent();
+        let horizon = self.config.horizon_steps;
+        let outcomes: Vec<(Outcome, u64)> = waypoints
+            .par_iter()
+            .map(|&w| {
+                let mut sim = env.clone();
+                let mut steps = 0;
+                for _ in 0..horizon {
+                    let step = sim.step(&towards(&sim, w));
+                    steps += 1;
+                    if step.terminated {
+                        return (Outcome { waypoint: w, gain: None }, steps);
+                    }
+                    if step.truncated {
+                        break;
+                    }
+                }
+                (Outcome { waypoint: w, gain: Some(sim.world().coverage().percent() - before) }, steps)
+            })
+            .collect();
+        self.stats.world_steps += outcomes.iter().map(|o| o.1).sum::<u64>();
+        let best = outcomes.iter().filter_map(|(o, _)| o.gain.map(|g| (o.waypoint, g))).reduce(|b, c| if c.1 > b.1 { c } else { b });
+        if let Some((w, g)) = best {
+            if g >= MIN_GAIN_PCT {
+                return w;
+            }
+        }
+        match self.frontier(env, true) {
+            Some(f) => {
+                self.stats.frontier_replans += 1;
+                f
+            }
+            // Nothing left to head for: stay.
+            None => here,
+        }
+    }
+
+    /// The frontier waypoint: above the unseen vertex nearest to the capsule that is not given up. With
+    /// `give_up` (no candidate gains anything), a frontier the magnet has reached is given up first.
+    fn frontier(&mut self, env: &CapsuleEnv, give_up: bool) -> Option<[f64; 2]> {
+        let world = env.world();
+        let vertices = &world.mesh().vertices;
+        let seen = world.coverage().seen();
+        let capsule = world.capsule_state().position;
+        let magnet = world.magnet_position();
+        loop {
+            let nearest = (0..vertices.len())
+                .filter(|&i| !seen[i] && !self.given_up[i])
+                .map(|i| (i, (vertices[i] - capsule).norm_squared()))
+                .reduce(|b, c| if c.1 < b.1 { c } else { b })?
+                .0;
+            let v = vertices[nearest];
+            if !give_up || (v.x - magnet.x).hypot(v.y - magnet.y) > FRONTIER_REACHED_M {
+                return Some([v.x, v.y]);
+            }
+            // Reached and nothing new in view from here: give it up with its neighbours.
+            self.stats.frontiers_given_up += 1;
+            for (i, u) in vertices.iter().enumerate() {
+                if !seen[i] && (u - v).norm() <= FRONTIER_GIVE_UP_M {
+                    self.given_up[i] = true;
+                }
+            }
+        }
+    }
+}
+
+/// Threads the candidates are rolled forward on (rayon's pool: one per core unless
+/// `RAYON_NUM_THREADS` says otherwise).
+pub fn rollout_threads() -> usize {
+    rayon::current_num_threads()
+}
+
+/// The action driving `env`'s magnet to the waypoint `w` (stopping there).
+fn towards(env: &CapsuleEnv, w: [f64; 2]) -> [f32; 2] {
+    let m = env.world().magnet_position();
+    let (dx, dy) = (w[0] - m.x, w[1] - m.y);
+    let d = dx.hypot(dy);
+    if d <= 1e-9 {
+        return [0.0, 0.0];
+    }
+    action_towards(dx, dy, d, env.config().world.actuator.max_speed_mps)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_zero_setting_is_refused_and_the_cost_counts_every_candidate() {
+        assert!(PlannerConfig { replan_steps: 0, ..PlannerConfig::default() }.check().is_err());
+        assert!(PlannerConfig { rings: 0, ..PlannerConfig::default() }.check().is_err());
+        let c = PlannerConfig { directions: 8, rings: 2, horizon_steps: 20, replan_steps: 5 };
+        assert_eq!(c.candidates_per_replan(), 18);
+        assert_eq!(c.world_steps_per_control_step(), 72.0);
+    }
+}
