@@ -339,7 +339,8 @@ fn regression_a_missing_stomach_file_is_named_once_in_the_error_chain() {
 
 /// On a tall (80 mm) stomach made outside the project, every lawnmower episode ended within 2-22 s on the
 /// capsule-speed bound: the capsule lifted off, the shrinking gap pulled harder, and it ran away towards
-/// the magnet. The actuator's lift-off damping (configs/world_tall_stomach.yaml) keeps it in hand.
+/// the magnet. The actuator's lift-off damping with a faster vertical axis (configs/world_tall_stomach.yaml)
+/// keeps it in hand.
 #[test]
 fn regression_a_capsule_in_a_tall_stomach_does_not_run_away_with_lift_off_damping() {
     let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
@@ -353,6 +354,7 @@ fn regression_a_capsule_in_a_tall_stomach_does_not_run_away_with_lift_off_dampin
         if damped {
             world.actuator.lift_gain_s = yaml_actuator("lift_gain_s");
             world.actuator.lift_deadband_mps = yaml_actuator("lift_deadband_mps");
+            world.actuator.max_vertical_speed_mps = yaml_actuator("max_vertical_speed_mps");
         }
         let mut env = CapsuleEnv::new(EnvConfig { world, ..EnvConfig::default() }).unwrap();
         let mut policy = lawnmower_for(&env);

@@ -247,6 +247,23 @@ impl WorldEval {
     }
 }
 
+/// The episodes that ended before the time limit, by reason, with the range of their end times:
+/// `capsule_speed ×3 at 18.2-24.0 s`, or `none` (the human form of the JSON's per-episode `reason`).
+fn early_ends(episodes: &[sim_core::rollout::EpisodeResult]) -> String {
+    let mut by_reason: std::collections::BTreeMap<&str, Vec<f64>> = Default::default();
+    for e in episodes.iter().filter(|e| e.reason != sim_core::episode::EndReason::TimeLimit) {
+        by_reason.entry(e.reason.as_str()).or_default().push(e.steps as f64 * sim_core::world::CONTROL_DT);
+    }
+    if by_reason.is_empty() {
+        return "none".to_string();
+    }
+    let range = |t: &[f64]| {
+        let (lo, hi) = t.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &x| (lo.min(x), hi.max(x)));
+        if lo == hi { format!("{lo:.1} s") } else { format!("{lo:.1}-{hi:.1} s") }
+    };
+    by_reason.iter().map(|(reason, t)| format!("{reason} ×{} at {}", t.len(), range(t))).collect::<Vec<_>>().join(", ")
+}
+
 /// Runs the episodes of `a` on `world` with the policy `a.policy` (`checkpoint` when it is one).
 fn eval_world(
     a: &EvalArgs,
@@ -371,6 +388,7 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
             a.episodes,
             r.steps as f64 / r.secs
         );
+        println!("ended early: {}", early_ends(&r.episodes));
         if let EvalPolicy::Planner(c) = &policy {
             print_planner_cost(&planner_json(c, r.planner.iter()));
         }
@@ -461,14 +479,14 @@ fn eval_stomach_set(
     } else {
         let width = rows.iter().map(|(e, _)| e.label.len()).max().unwrap_or(0).max(12);
         println!("{policy_name}, {} episodes per stomach from seed {}: coverage (%) at", a.episodes, a.seed);
-        println!("{:width$}  {:>7} {:>7} {:>7}", "stomach", "60 s", "120 s", "150 s");
-        let row = |label: &str, m: &std::collections::BTreeMap<String, f64>| {
-            println!("{label:width$}  {:>7.2} {:>7.2} {:>7.2}", m["60"], m["120"], m["150"]);
+        println!("{:width$}  {:>7} {:>7} {:>7}  ended early", "stomach", "60 s", "120 s", "150 s");
+        let row = |label: &str, m: &std::collections::BTreeMap<String, f64>, ends: &str| {
+            println!("{}", format!("{label:width$}  {:>7.2} {:>7.2} {:>7.2}  {ends}", m["60"], m["120"], m["150"]).trim_end());
         };
-        for ((e, _), m) in rows.iter().zip(&means) {
-            row(&e.label, m);
+        for ((e, r), m) in rows.iter().zip(&means) {
+            row(&e.label, m, &early_ends(&r.episodes));
         }
-        row(&format!("mean of {}", rows.len()), &overall);
+        row(&format!("mean of {}", rows.len()), &overall, "");
         println!("{:.0} env-steps/s", steps as f64 / secs);
         if let Some(p) = &planner {
             print_planner_cost(p);

@@ -53,3 +53,25 @@ fn bad_stomach_sets_are_one_line_errors() {
         assert!(!out.status.success() && err.contains(needle) && err.trim().lines().count() == 1, "{content:?}: {err}");
     }
 }
+
+#[test]
+fn the_table_says_which_episodes_ended_early_and_when_as_the_json_does() {
+    let dir = tempfile::tempdir().unwrap();
+    let set = dir.path().join("set.txt");
+    std::fs::write(&set, "builtin\n").unwrap();
+    // Full speed along +x takes the magnet off the stomach: the episode ends on magnet_bounds.
+    let common = ["eval", "--policy", "constant:1,0", "--episodes", "2", "--seed", "3", "--stomach-set", set.to_str().unwrap()];
+    let mut json_args = common.to_vec();
+    json_args.push("--json");
+    let all = json(&magscan(&json_args));
+    let episodes = all["stomachs"][0]["episodes"].as_array().unwrap();
+    let times: Vec<f64> = episodes.iter().map(|e| {
+        assert_eq!(e["reason"], "magnet_bounds");
+        e["steps"].as_f64().unwrap() * 0.1
+    }).collect();
+    let (lo, hi) = (times.iter().cloned().fold(f64::INFINITY, f64::min), times.iter().cloned().fold(0.0, f64::max));
+    let expected = if lo == hi { format!("magnet_bounds ×2 at {lo:.1} s") } else { format!("magnet_bounds ×2 at {lo:.1}-{hi:.1} s") };
+    let table = magscan(&common);
+    let text = String::from_utf8_lossy(&table.stdout);
+    assert!(text.contains("ended early") && text.contains(&expected), "{expected}\n{text}");
+}
