@@ -23,6 +23,14 @@ pub enum ConfigError {
         /// The value given.
         value: f64,
     },
+    /// A count that must be at least 1 is 0.
+    #[error("{section} {name} must be at least 1")]
+    ZeroCount {
+        /// The config section (`planner`).
+        section: &'static str,
+        /// The field.
+        name: &'static str,
+    },
     /// `actuator.gap_m` or `actuator.fixed_z_m` is not finite.
     #[error("actuator.gap_m and fixed_z_m must be finite")]
     ActuatorHeightNotFinite,

@@ -29,6 +29,7 @@
 
 use crate::baselines::{action_towards, SWEEP_MARGIN_M};
 use crate::env::{CapsuleEnv, Environment};
+use crate::error::ConfigError;
 use crate::world::CONTROL_DT;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -71,10 +72,10 @@ impl Default for PlannerConfig {
 
 impl PlannerConfig {
     /// Checks every value is at least 1.
-    pub fn check(&self) -> Result<(), String> {
+    pub fn check(&self) -> Result<(), ConfigError> {
         for (name, v) in [("directions", self.directions), ("rings", self.rings), ("horizon_steps", self.horizon_steps), ("replan_steps", self.replan_steps)] {
             if v == 0 {
-                return Err(format!("planner {name} must be at least 1"));
+                return Err(ConfigError::ZeroCount { section: "planner", name });
             }
         }
         Ok(())
@@ -83,11 +84,6 @@ impl PlannerConfig {
     /// Candidates rolled forward per replanning: the rings, "stay", and the frontier when there is one.
     pub fn candidates_per_replan(&self) -> usize {
         self.directions * self.rings + 2
-    }
-
-    /// World steps simulated per control step, at most (candidates × horizon / replanning interval).
-    pub fn world_steps_per_control_step(&self) -> f64 {
-        (self.candidates_per_replan() * self.horizon_steps) as f64 / self.replan_steps as f64
     }
 }
 
@@ -106,6 +102,18 @@ pub struct PlannerStats {
     pub world_steps: u64,
     /// Wall time spent planning (cloning and rolling candidates), s.
     pub planning_s: f64,
+}
+
+impl std::ops::AddAssign<&PlannerStats> for PlannerStats {
+    /// Adds another run's cost (several worlds of one evaluation).
+    fn add_assign(&mut self, o: &PlannerStats) {
+        self.control_steps += o.control_steps;
+        self.replans += o.replans;
+        self.frontier_replans += o.frontier_replans;
+        self.frontiers_given_up += o.frontiers_given_up;
+        self.world_steps += o.world_steps;
+        self.planning_s += o.planning_s;
+    }
 }
 
 /// The planner (see the module docs). Not a [`crate::baselines::Policy`]: it acts on the environment,
@@ -129,7 +137,7 @@ struct Outcome {
 
 impl Planner {
     /// A planner with `config` (refused when a value is 0).
-    pub fn new(config: PlannerConfig) -> Result<Planner, String> {
+    pub fn new(config: PlannerConfig) -> Result<Planner, ConfigError> {
         config.check()?;
         Ok(Planner { config, waypoint: None, hold: 0, given_up: Vec::new(), stats: PlannerStats::default() })
     }
@@ -282,9 +290,16 @@ mod tests {
     #[test]
     fn a_zero_setting_is_refused_and_the_cost_counts_every_candidate() {
         assert!(PlannerConfig { replan_steps: 0, ..PlannerConfig::default() }.check().is_err());
-        assert!(PlannerConfig { rings: 0, ..PlannerConfig::default() }.check().is_err());
+        assert_eq!(PlannerConfig { rings: 0, ..PlannerConfig::default() }.check().unwrap_err().to_string(), "planner rings must be at least 1");
         let c = PlannerConfig { directions: 8, rings: 2, horizon_steps: 20, replan_steps: 5 };
         assert_eq!(c.candidates_per_replan(), 18);
-        assert_eq!(c.world_steps_per_control_step(), 72.0);
+    }
+
+    #[test]
+    fn stats_add_up_field_by_field() {
+        let a = PlannerStats { control_steps: 1, replans: 2, frontier_replans: 3, frontiers_given_up: 4, world_steps: 5, planning_s: 0.5 };
+        let mut sum = a;
+        sum += &a;
+        assert_eq!(sum, PlannerStats { control_steps: 2, replans: 4, frontier_replans: 6, frontiers_given_up: 8, world_steps: 10, planning_s: 1.0 });
     }
 }

@@ -222,7 +222,7 @@ impl EvalArgs {
             Ok(n.round() as usize)
         };
         let c = PlannerConfig { directions: self.planner_directions, rings: self.planner_rings, horizon_steps: steps(self.planner_horizon, "horizon")?, replan_steps: steps(self.planner_replan, "replan")? };
-        c.check().map_err(anyhow::Error::msg)?;
+        c.check()?;
         Ok(c)
     }
 }
@@ -280,7 +280,7 @@ fn eval_world(
     }
     let mut actor = match policy {
         EvalPolicy::Spec(spec) => Actor::Policy(spec.build(observation, a.action_mode, env.world().mesh(), env.config().world.actuator.max_speed_mps)?),
-        EvalPolicy::Planner(c) => Actor::Planner(Planner::new(*c).map_err(anyhow::Error::msg)?),
+        EvalPolicy::Planner(c) => Actor::Planner(Planner::new(*c)?),
     };
     let mut trace = match &a.trace {
         Some(path) => {
@@ -398,15 +398,11 @@ pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
 
 /// The planner's hyperparameters and cost per control step, summed over `stats` (one per world).
 fn planner_json<'a>(c: &PlannerConfig, stats: impl Iterator<Item = &'a sim_core::planner::PlannerStats>) -> serde_json::Value {
-    let (mut steps, mut world_steps, mut secs, mut replans, mut frontier_replans, mut given_up) = (0u64, 0u64, 0.0f64, 0u64, 0u64, 0u64);
+    let mut total = sim_core::planner::PlannerStats::default();
     for s in stats {
-        steps += s.control_steps;
-        world_steps += s.world_steps;
-        secs += s.planning_s;
-        replans += s.replans;
-        frontier_replans += s.frontier_replans;
-        given_up += s.frontiers_given_up;
+        total += s;
     }
+    let (steps, world_steps, secs) = (total.control_steps, total.world_steps, total.planning_s);
     let per = |x: f64| if steps > 0 { x / steps as f64 } else { 0.0 };
     serde_json::json!({
         "directions": c.directions,
@@ -416,9 +412,9 @@ fn planner_json<'a>(c: &PlannerConfig, stats: impl Iterator<Item = &'a sim_core:
         "replan_s": c.replan_steps as f64 * sim_core::world::CONTROL_DT,
         "privileged": true,
         "control_steps": steps,
-        "replans": replans,
-        "frontier_replans": frontier_replans,
-        "frontiers_given_up": given_up,
+        "replans": total.replans,
+        "frontier_replans": total.frontier_replans,
+        "frontiers_given_up": total.frontiers_given_up,
         "world_steps_per_control_step": per(world_steps as f64),
         // Wall time; the candidates are rolled forward on `threads` threads.
         "threads": sim_core::planner::rollout_threads(),
