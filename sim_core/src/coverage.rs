@@ -132,6 +132,13 @@ impl CoverageGeometry {
         self.mesh.distance_to_local_point(Vector::new(p.x as f32, p.y as f32, p.z as f32), false) as f64
     }
 
+    /// Distance from `p` along unit `dir` to the first wall it meets, m; `max_m` when there is none that near.
+    pub fn ray_distance(&self, p: &Vec3, dir: &Vec3, max_m: f64) -> f64 {
+        let ray = Ray::new(Vector::new(p.x as f32, p.y as f32, p.z as f32), Vector::new(dir.x as f32, dir.y as f32, dir.z as f32));
+        let hit = self.mesh.bvh().cast_ray(&ray, max_m as f32, |tri, best| self.mesh.triangle(tri).cast_local_ray(&ray, best, false));
+        hit.map_or(max_m, |(_, t)| (t as f64).min(max_m))
+    }
+
     /// Whether the segment from `c` to vertex `v` crosses no triangle other than those touching `v`.
     pub fn line_of_sight(&self, c: &Vec3, v: u32) -> bool {
         let target = self.vertices[v as usize];

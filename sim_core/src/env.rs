@@ -241,6 +241,11 @@ pub enum ObsSet {
     /// seen fraction of each of [`COARSE_MAP_CELLS`] regions of the stomach (a 4 × 4 × 2 grid over its
     /// bounding box).
     Extended,
+    /// What transfers between stomachs (issue 9): the extended set with the capsule's position in the
+    /// stomach's own extent instead of metres, the magnet relative to the capsule instead of the world
+    /// origin, the stomach's half-extent, and [`RANGE_RAYS`] wall distances seen from the camera (as depth
+    /// from the image would give). See [`layout`].
+    Relative,
 }
 
 impl std::str::FromStr for ObsSet {
@@ -249,6 +254,7 @@ impl std::str::FromStr for ObsSet {
         match s {
             "paper" => Ok(ObsSet::Paper),
             "extended" => Ok(ObsSet::Extended),
+            "relative" => Ok(ObsSet::Relative),
             o => Err(crate::error::ParseError::ObsSet(o.to_string())),
         }
     }
@@ -260,17 +266,28 @@ pub const COARSE_GRID: [usize; 3] = [4, 4, 2];
 /// Number of regions in the extended observation's coarse coverage map.
 pub const COARSE_MAP_CELLS: usize = COARSE_GRID[0] * COARSE_GRID[1] * COARSE_GRID[2];
 
-/// Where each quantity sits in the observation vector (the paper's 13 values first; the extended set
-/// appends the rest). All SI; the quaternion is x, y, z, w.
+/// Wall-distance rays of the relative observation: the optical axis and six around it.
+pub const RANGE_RAYS: usize = 7;
+/// Angle of the six outer range rays from the optical axis, rad: 30°, inside the narrower camera's
+/// 38.5° half-cone (VR-Caps, [`crate::camera::CameraPreset`]), so every ray is in the image.
+pub const RANGE_RAY_ANGLE_RAD: f64 = std::f64::consts::PI / 6.0;
+/// Farthest wall distance a range reading reports, m (farther reads as this). An assumption, not a sensor
+/// specification: 10 cm is past any distance across which a capsule camera's light shows the gastric
+/// wall well enough for depth from the image.
+pub const RANGE_MAX_M: f64 = 0.1;
+
+/// Where each quantity sits in the observation vector (the paper's 13 values first; the extended and
+/// relative sets append the rest). All SI; the quaternion is x, y, z, w.
 pub mod layout {
     use std::ops::Range;
-    /// Capsule position, m.
+    /// Capsule position, m. Relative set: (position − stomach centre) / half-extent per axis, so the
+    /// stomach's bounding box spans −1..1.
     pub const POSITION: Range<usize> = 0..3;
     /// Capsule orientation quaternion x, y, z, w.
     pub const ORIENTATION: Range<usize> = 3..7;
     /// Capsule velocity in its own frame, m/s.
     pub const BODY_VELOCITY: Range<usize> = 7..10;
-    /// EPM position, m.
+    /// EPM position, m. Relative set: EPM position − capsule position, m.
     pub const MAGNET: Range<usize> = 10..13;
     /// Length of the paper's observation.
     pub const PAPER_LEN: usize = 13;
@@ -280,6 +297,12 @@ pub mod layout {
     pub const COVERAGE_FRACTION: usize = 14;
     /// Extended: seen fraction of each coarse region.
     pub const COARSE_MAP: Range<usize> = 15..15 + super::COARSE_MAP_CELLS;
+    /// Relative: the stomach's half-extent (half its bounding box) per axis, m.
+    pub const EXTENT: Range<usize> = COARSE_MAP.end..COARSE_MAP.end + 3;
+    /// Relative: wall distance along each range ray over [`super::RANGE_MAX_M`] (0 = touching, 1 = that far
+    /// or farther); the optical axis first, then the rays at [`super::RANGE_RAY_ANGLE_RAD`] around it from
+    /// the capsule's +x axis towards +y.
+    pub const RANGES: Range<usize> = EXTENT.end..EXTENT.end + super::RANGE_RAYS;
 }
 
 impl ObsSet {
@@ -288,7 +311,13 @@ impl ObsSet {
         match self {
             ObsSet::Paper => "paper",
             ObsSet::Extended => "extended",
+            ObsSet::Relative => "relative",
         }
+    }
+
+    /// Whether the set carries the coverage and the coarse map (so a node needs `/coverage/regions`).
+    pub fn uses_coverage(self) -> bool {
+        self != ObsSet::Paper
     }
 
     /// Observation length.
@@ -296,6 +325,7 @@ impl ObsSet {
         match self {
             ObsSet::Paper => layout::PAPER_LEN,
             ObsSet::Extended => layout::COARSE_MAP.end,
+            ObsSet::Relative => layout::RANGES.end,
         }
     }
 }
@@ -313,8 +343,57 @@ pub struct ObsInputs<'a> {
     pub episode_s: f64,
     /// Coverage, percent.
     pub coverage_pct: f64,
-    /// Seen fraction per coarse region (len [`COARSE_MAP_CELLS`]); only used by `Extended`.
+    /// Seen fraction per coarse region (len [`COARSE_MAP_CELLS`]); used by `Extended` and `Relative`.
     pub coarse_map: &'a [f32],
+    /// The stomach's extent and surface; used by `Relative` only.
+    pub stomach: Option<&'a StomachFrame>,
+}
+
+/// What the relative observation knows of the stomach: its bounding box (from the scan the mesh came from)
+/// and its surface, for the range readings. Cheap to clone (the surface is shared).
+#[derive(Clone)]
+pub struct StomachFrame {
+    centre: Vec3,
+    half_extent: Vec3,
+    surface: std::sync::Arc<crate::coverage::CoverageGeometry>,
+}
+
+impl std::fmt::Debug for StomachFrame {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("StomachFrame").field("centre", &self.centre).field("half_extent", &self.half_extent).finish_non_exhaustive()
+    }
+}
+
+impl StomachFrame {
+    /// The frame of `mesh`, whose surface (BVH) is `surface` (the coverage geometry built from it).
+    pub fn new(mesh: &crate::mesh::TriMesh, surface: std::sync::Arc<crate::coverage::CoverageGeometry>) -> StomachFrame {
+        let (lo, hi) = mesh.bounds();
+        StomachFrame { centre: (lo + hi) / 2.0, half_extent: ((hi - lo) / 2.0).map(|h| h.max(1e-9)), surface }
+    }
+
+    /// The frame of `mesh`, building its BVH (for a node, which has no world).
+    pub fn of_mesh(mesh: &crate::mesh::TriMesh) -> StomachFrame {
+        StomachFrame::new(mesh, crate::coverage::CoverageGeometry::new(mesh, RANGE_MAX_M))
+    }
+
+    /// The relative observation's readings for a capsule in `state`: position in the extent, half-extent,
+    /// and the range readings (see [`layout`]).
+    fn readings(&self, state: &CapsuleState) -> ([f64; 3], [f64; 3], [f64; RANGE_RAYS]) {
+        let p = state.position;
+        let rel = std::array::from_fn(|a| (p[a] - self.centre[a]) / self.half_extent[a]);
+        let (origin, rotation) = state.camera_pose();
+        let ranges = std::array::from_fn(|k| {
+            let local = if k == 0 {
+                Vec3::z()
+            } else {
+                let azimuth = (k - 1) as f64 * std::f64::consts::TAU / (RANGE_RAYS - 1) as f64;
+                let (s, c) = RANGE_RAY_ANGLE_RAD.sin_cos();
+                Vec3::new(s * azimuth.cos(), s * azimuth.sin(), c)
+            };
+            self.surface.ray_distance(&origin, &(rotation * local), RANGE_MAX_M) / RANGE_MAX_M
+        });
+        (rel, self.half_extent.into(), ranges)
+    }
 }
 
 /// The capsule's velocity in its own frame (what `/capsule/odom` carries, as REP-105 wants the twist in
@@ -333,12 +412,24 @@ pub fn observe(inputs: &ObsInputs, set: ObsSet) -> Vec<f32> {
         .map(|&x| x as f32)
         .collect();
     debug_assert_eq!(obs.len(), layout::PAPER_LEN);
-    if set == ObsSet::Extended {
+    if set.uses_coverage() {
         obs.push((inputs.time_s / inputs.episode_s) as f32);
         obs.push((inputs.coverage_pct / 100.0) as f32);
         assert_eq!(inputs.coarse_map.len(), COARSE_MAP_CELLS, "coarse map length");
         obs.extend_from_slice(inputs.coarse_map);
     }
+    if set == ObsSet::Relative {
+        let frame = inputs.stomach.expect("the relative observation needs the stomach's frame");
+        let (rel, half_extent, ranges) = frame.readings(s);
+        for (slot, v) in obs[layout::POSITION].iter_mut().zip(rel) {
+            *slot = v as f32;
+        }
+        for (slot, v) in obs[layout::MAGNET].iter_mut().zip((inputs.magnet - s.position).iter()) {
+            *slot = *v as f32;
+        }
+        obs.extend(half_extent.iter().chain(&ranges).map(|&v| v as f32));
+    }
+    debug_assert_eq!(obs.len(), set.dim());
     obs
 }
 
@@ -484,17 +575,43 @@ pub struct CapsuleEnv {
     regions: Vec<u8>,
     /// The extended observation's coarse map, kept up to date step by step.
     region_counts: RegionCounts,
+    /// The relative observation's view of the stomach.
+    frame: StomachFrame,
+    /// `Some(prefix)` when the stomach is drawn anew each episode ([`per_episode_stomach`]).
+    stomach_per_episode: Option<String>,
+}
+
+/// The spec before the `*` when `spec` draws a new stomach every episode: `family:*` or `family:FORM:*`
+/// (episode seed S gets the stomach `family:S` or `family:FORM:S`); `None` for a fixed stomach.
+pub fn per_episode_stomach(spec: &str) -> Option<&str> {
+    spec.strip_suffix('*').filter(|prefix| prefix.starts_with("family:") && prefix.ends_with(':'))
+}
+
+/// `config` with the stomach of episode `seed` when its stomach is drawn per episode.
+fn with_episode_stomach(config: &WorldConfig, prefix: &str, seed: u64) -> WorldConfig {
+    WorldConfig { stomach: format!("{prefix}{seed}"), ..config.clone() }
 }
 
 impl CapsuleEnv {
     /// Builds the environment (the world's mesh is built or loaded here).
+    /// A stomach drawn per episode (`family:*`, [`per_episode_stomach`]) starts as that of seed 0; every
+    /// `reset(seed)` then builds the world anew on the stomach of `seed`.
     pub fn new(config: EnvConfig) -> Result<CapsuleEnv, WorldError> {
-        let world = World::new(&config.world)?;
-        Ok(Self::from_world(config, world))
+        let prefix = per_episode_stomach(&config.world.stomach).map(str::to_string);
+        let world = match &prefix {
+            Some(prefix) => World::new(&with_episode_stomach(&config.world, prefix, 0))?,
+            None => World::new(&config.world)?,
+        };
+        let mut env = Self::from_world(config, world);
+        env.stomach_per_episode = prefix;
+        Ok(env)
     }
 
-    /// Builds `n` environments sharing one mesh (for batching).
+    /// Builds `n` environments sharing one mesh (for batching; a stomach drawn per episode is not shared).
     pub fn many(config: EnvConfig, n: usize) -> Result<Vec<CapsuleEnv>, WorldError> {
+        if per_episode_stomach(&config.world.stomach).is_some() {
+            return (0..n).map(|_| Self::new(config.clone())).collect();
+        }
         let first = World::new(&config.world)?;
         let (mesh, collision) = (first.mesh().clone(), first.collision_mesh().clone());
         let mut out = vec![Self::from_world(config.clone(), first)];
@@ -508,8 +625,14 @@ impl CapsuleEnv {
         let regions = coarse_regions(world.mesh());
         let actuator = Actuator::new(config.world.actuator.clone(), world.magnet_position());
         let region_counts = RegionCounts::new(&regions, world.coverage().seen());
+        let frame = StomachFrame::new(world.mesh(), world.surface().clone());
         let episode = Episode::new(world, config.reward.clone(), config.max_steps);
-        CapsuleEnv { config, episode, actuator, regions, region_counts }
+        CapsuleEnv { config, episode, actuator, regions, region_counts, frame, stomach_per_episode: None }
+    }
+
+    /// The stomach spec of the running episode (`family:S` when drawn per episode, else the config's).
+    pub fn stomach(&self) -> &str {
+        &self.episode.world().config().stomach
     }
 
     /// The world (capsule, magnet, coverage).
@@ -529,7 +652,7 @@ impl CapsuleEnv {
 
     /// The current observation.
     pub fn observation(&self) -> Vec<f32> {
-        let map = if self.config.observation == ObsSet::Extended { self.region_counts.fractions() } else { Vec::new() };
+        let map = if self.config.observation.uses_coverage() { self.region_counts.fractions() } else { Vec::new() };
         let world = self.episode.world();
         observe(
             &ObsInputs {
@@ -539,6 +662,7 @@ impl CapsuleEnv {
                 episode_s: self.episode.duration_s(),
                 coverage_pct: world.coverage().percent(),
                 coarse_map: &map,
+                stomach: Some(&self.frame),
             },
             self.config.observation,
         )
@@ -560,6 +684,15 @@ impl Environment for CapsuleEnv {
     }
 
     fn reset(&mut self, seed: u64) -> Vec<f32> {
+        if let Some(prefix) = self.stomach_per_episode.take() {
+            match World::new(&with_episode_stomach(&self.config.world, &prefix, seed)) {
+                Ok(world) => *self = Self::from_world(self.config.clone(), world),
+                // The family's ranges are tested to build; should a seed still fail, the episode runs on the
+                // previous stomach (deterministically) rather than stopping a training run.
+                Err(e) => eprintln!("warning: stomach {prefix}{seed}: {e}; this episode keeps the previous stomach"),
+            }
+            self.stomach_per_episode = Some(prefix);
+        }
         self.episode.reset(seed);
         let world = self.episode.world();
         self.actuator = Actuator::new(self.config.world.actuator.clone(), world.magnet_position());

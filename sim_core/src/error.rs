@@ -67,7 +67,7 @@ pub enum ParseError {
     #[error("unknown camera preset '{0}' (use vrcaps or pillcam)")]
     CameraPreset(String),
     /// Not an observation set.
-    #[error("unknown observation set '{0}' (use paper or extended)")]
+    #[error("unknown observation set '{0}' (use paper, extended or relative)")]
     ObsSet(String),
     /// Not an end reason.
     #[error("unknown end reason `{0}`")]

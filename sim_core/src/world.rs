@@ -236,6 +236,11 @@ impl World {
         StepReport { newly_seen, coverage_pct, gain_pct: coverage_pct - before, time_s: self.time_s }
     }
 
+    /// The coverage mesh's surface (BVH), which the camera sees.
+    pub fn surface(&self) -> &Arc<CoverageGeometry> {
+        &self.inside
+    }
+
     /// The capsule's state.
     pub fn capsule_state(&self) -> CapsuleState {
         self.physics.state()

@@ -480,3 +480,75 @@ fn action_to_velocity_scales_clamps_and_zeroes_non_finite_components() {
     assert_eq!(action_to_velocity(&[0.2], 0.1), [0.2f32 as f64 * 0.1, 0.0]);
     assert_eq!(action_to_velocity(&[], 0.1), [0.0, 0.0]);
 }
+
+#[test]
+fn relative_observation_reads_the_extent_and_the_wall_distances_of_a_box() {
+    use sim_core::env::{layout, observe, ObsInputs, ObsSet, StomachFrame, RANGE_MAX_M, RANGE_RAY_ANGLE_RAD};
+    use sim_core::physics::CapsuleState;
+    // A 10 × 10 × 10 cm box centred on the origin; the capsule 2.5 cm along +x from its centre, camera up (+z).
+    let half = 0.05;
+    let frame = StomachFrame::of_mesh(&box_mesh(Vec3::repeat(-half), Vec3::repeat(half), 4));
+    let capsule = CapsuleState { position: Vec3::new(0.025, 0.0, 0.0), orientation: UnitQuaternion::identity(), linvel: Vec3::zeros(), angvel: Vec3::zeros() };
+    let magnet = Vec3::new(0.03, -0.01, 0.12);
+    let map = vec![0.0; sim_core::env::COARSE_MAP_CELLS];
+    let inputs = ObsInputs { capsule, magnet, time_s: 15.0, episode_s: 150.0, coverage_pct: 40.0, coarse_map: &map, stomach: Some(&frame) };
+    let obs = observe(&inputs, ObsSet::Relative);
+    assert_eq!(obs.len(), ObsSet::Relative.dim());
+    let close = |got: f32, want: f64, what: &str| assert!((got as f64 - want).abs() < 1e-5, "{what}: {got} against {want}");
+    for (a, want) in [0.5, 0.0, 0.0].iter().enumerate() {
+        close(obs[layout::POSITION][a], *want, "position in the extent");
+    }
+    for (a, want) in [0.005, -0.01, 0.12].iter().enumerate() {
+        close(obs[layout::MAGNET][a], *want, "magnet relative to the capsule");
+    }
+    for a in 0..3 {
+        close(obs[layout::EXTENT][a], half, "half-extent");
+    }
+    close(obs[layout::TIME_FRACTION], 0.1, "time fraction");
+    // The optical centre is 13 mm above the capsule's centre: 37 mm below the lid along the axis, 37 / cos 30° mm
+    // along the six rays around it, none of which reaches a side wall first (the nearest, +x, is 25 mm away
+    // horizontally; a ray travels 37 tan 30° = 21.4 mm sideways).
+    let up = half - sim_core::camera::OPTICAL_CENTRE_OFFSET_M;
+    let ranges = &obs[layout::RANGES];
+    close(ranges[0], up / RANGE_MAX_M, "range along the axis");
+    for (k, r) in ranges[1..].iter().enumerate() {
+        close(*r, up / RANGE_RAY_ANGLE_RAD.cos() / RANGE_MAX_M, &format!("range of ray {}", k + 1));
+    }
+    // Looking along +x instead, at the wall 25 mm − 13 mm away; a far reading saturates at RANGE_MAX_M.
+    let sideways = CapsuleState { orientation: UnitQuaternion::rotation_between(&Vec3::z(), &Vec3::x()).unwrap(), ..capsule };
+    let obs = observe(&ObsInputs { capsule: sideways, ..inputs.clone() }, ObsSet::Relative);
+    close(obs[layout::RANGES][0], (half - 0.025 - sim_core::camera::OPTICAL_CENTRE_OFFSET_M) / RANGE_MAX_M, "range towards +x");
+    let big = StomachFrame::of_mesh(&box_mesh(Vec3::repeat(-0.5), Vec3::repeat(0.5), 2));
+    let obs = observe(&ObsInputs { stomach: Some(&big), ..inputs }, ObsSet::Relative);
+    assert!(obs[layout::RANGES].iter().all(|&r| r == 1.0), "beyond the range: {:?}", &obs[layout::RANGES]);
+}
+
+#[test]
+fn a_stomach_drawn_per_episode_is_the_family_shape_of_the_episode_seed() {
+    use sim_core::env::{per_episode_stomach, ObsSet};
+    assert_eq!(per_episode_stomach("family:*"), Some("family:"));
+    assert_eq!(per_episode_stomach("family:bean:*"), Some("family:bean:"));
+    assert_eq!(per_episode_stomach("family:7"), None);
+    assert_eq!(per_episode_stomach("builtin:*"), None);
+    let config = |stomach: &str| EnvConfig {
+        world: WorldConfig { stomach: stomach.into(), ..WorldConfig::default() },
+        observation: ObsSet::Relative,
+        max_steps: 40,
+        ..EnvConfig::default()
+    };
+    let run = |env: &mut CapsuleEnv, seed: u64| -> Vec<u32> {
+        let mut obs = env.reset(seed);
+        for k in 0..20 {
+            obs = env.step(&[(k as f32 * 0.3).sin(), 0.5]).obs;
+        }
+        obs.iter().map(|v| v.to_bits()).collect()
+    };
+    let mut drawn = CapsuleEnv::new(config("family:*")).unwrap();
+    let first = run(&mut drawn, 7);
+    assert_eq!(drawn.stomach(), "family:7");
+    assert_eq!(first, run(&mut CapsuleEnv::new(config("family:7")).unwrap(), 7), "seed 7 is the stomach family:7");
+    let other = run(&mut drawn, 8);
+    assert_eq!(drawn.stomach(), "family:8");
+    assert_ne!(first, other);
+    assert_eq!(run(&mut drawn, 7), first, "drawing seed 7 again gives the same episode");
+}

@@ -15,7 +15,7 @@ use std::path::PathBuf;
 /// Options every world-building command takes.
 #[derive(Args, Clone, Debug)]
 pub struct WorldArgs {
-    /// `builtin` (default), `builtin:SEED` (a seeded shape variation), `family:[FORM:]SEED` (the wider family: j, bean or cascade, 250-1000 ml, tilted) or a mesh file (.obj, .stl, .ply).
+    /// `builtin` (default), `builtin:SEED` (a seeded shape variation), `family:[FORM:]SEED` (the wider family: j, bean or cascade, 250-1000 ml, tilted), `family:*` or `family:FORM:*` (a new family shape each episode, that of the episode seed; training and checkpoint evaluation) or a mesh file (.obj, .stl, .ply).
     #[arg(long)]
     pub stomach: Option<String>,
     /// Scale applied to a loaded mesh (0.001 for a mesh in millimetres); default 1.
@@ -189,7 +189,7 @@ pub struct EvalArgs {
     /// Write episode 1's per-step trace to this CSV.
     #[arg(long)]
     trace: Option<PathBuf>,
-    /// Observation set for scripted policies (a checkpoint says its own): paper or extended.
+    /// Observation set for scripted policies (a checkpoint says its own): paper, extended or relative.
     #[arg(long, default_value = "paper")]
     observation: String,
     /// How a checkpoint acts: `mean` (deterministic) or `sample[:SEED]` (ML-Agents' default inference: a
@@ -272,6 +272,9 @@ fn eval_world(
     policy: &EvalPolicy,
     progress: &indicatif::ProgressBar,
 ) -> anyhow::Result<WorldEval> {
+    if sim_core::env::per_episode_stomach(&world.stomach).is_some() && matches!(policy, EvalPolicy::Spec(PolicySpec::Lawnmower)) {
+        bail!("--stomach {}: a stomach drawn per episode leaves the lawnmower no fixed footprint to sweep; list fixed stomachs in a --stomach-set", world.stomach);
+    }
     let config = EnvConfig { world, observation, ..EnvConfig::default() };
     let mut env = CapsuleEnv::new(config)?;
     enum Actor {

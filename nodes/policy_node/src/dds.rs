@@ -166,7 +166,7 @@ pub fn run_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop: Arc<At
         bail!("world.actuator.max_speed_mps must be a positive speed, got {max_speed}");
     }
     let (policy, obs_set) = make_policy(&s.config.policy, &s.config.obs_set, &s.config.action_mode, &s.config.world)?;
-    let (observe, needs_coverage) = observer(&obs_set, s.config.steps)?;
+    let (observe, needs_coverage) = observer(&obs_set, s.config.steps, &s.config.world)?;
     let name = policy.name();
     let core = PolicyCore::new(s.config.mode, policy, observe, needs_coverage, max_speed);
     let (parameters, live) = NodeParameters::live(&s.config, LIVE_PARAMETERS, check_policy);

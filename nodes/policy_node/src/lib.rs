@@ -1,5 +1,5 @@
 //! `policy_node`: closes the loop. Subscribes `/capsule/odom`, `/magnet/pose`, `/coverage` and
-//! `/episode` (and `/coverage/regions` for the `extended` observation), builds the observation
+//! `/episode` (and `/coverage/regions` for the `extended` and `relative` observations), builds the observation
 //! exactly as the in-process environment does, and publishes one
 //! `/magnet/cmd_vel` per control step from a checkpoint (`magscan_policy::load_policy`) or a
 //! scripted baseline (`random`, `lawnmower`). [`run`] is the node behind a [`PolicyIo`]; [`dds`] is
@@ -15,7 +15,7 @@ use magscan_policy::{ActionMode, PolicySpec};
 use magscan_ros::ClockMode;
 use serde::{Deserialize, Serialize};
 use sim_core::baselines::Policy;
-use sim_core::env::{layout, observe, ObsInputs, ObsSet};
+use sim_core::env::{layout, observe, ObsInputs, ObsSet, StomachFrame};
 use sim_core::physics::CapsuleState;
 use sim_core::world::{WorldConfig, CONTROL_DT};
 
@@ -36,7 +36,7 @@ pub struct PolicyNodeConfig {
     pub action_mode: String,
     /// `realtime` or `lockstep` (lock-step waits for the magnet pose of the same step).
     pub mode: ClockMode,
-    /// Observation set for the scripted baselines (`paper` or `extended`; a checkpoint carries its own).
+    /// Observation set for the scripted baselines (`paper`, `extended` or `relative`; a checkpoint carries its own).
     pub obs_set: String,
     /// Control steps per episode, as the sim's `steps` (the extended observation's time fraction is
     /// the episode time over this length).
@@ -131,14 +131,23 @@ pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldCo
     Ok((policy, observation.name().to_string()))
 }
 
-/// The environment's observation function for `obs_set` in episodes of `steps` control steps, and
-/// whether it needs the coverage and the region map (`extended`): `sim_core::env::observe` on the state
-/// from the subscriptions, with the body-frame velocity taken as transmitted (bit-identical to the
-/// environment's `body_velocity`), the episode time from `/episode`'s start, the coverage from
-/// `/coverage`'s counts and the map from `/coverage/regions`.
-pub fn observer(obs_set: &str, steps: u64) -> Result<(ObserveFn, bool), PolicyNodeError> {
+/// The environment's observation function for `obs_set` in episodes of `steps` control steps on the stomach
+/// of `world`, and whether it needs the coverage and the region map (`extended`, `relative`):
+/// `sim_core::env::observe` on the state from the subscriptions, with the body-frame velocity taken as
+/// transmitted (bit-identical to the environment's `body_velocity`), the episode time from `/episode`'s
+/// start, the coverage from `/coverage`'s counts, the map from `/coverage/regions`, and for `relative` the
+/// stomach's extent and wall distances from the node's own copy of the stomach mesh.
+pub fn observer(obs_set: &str, steps: u64, world: &WorldConfig) -> Result<(ObserveFn, bool), PolicyNodeError> {
     let set: ObsSet = obs_set.parse()?;
     let episode_s = steps as f64 * CONTROL_DT;
+    let frame = match set {
+        ObsSet::Relative => {
+            let source: sim_core::stomach::StomachSource = world.stomach.parse()?;
+            let stomach = sim_core::stomach::build(&source, world.stomach_scale).map_err(PolicyNodeError::Stomach)?;
+            Some(StomachFrame::of_mesh(&stomach))
+        }
+        ObsSet::Paper | ObsSet::Extended => None,
+    };
     let f: ObserveFn = Box::new(move |i: &StepInputs| {
         let c = i.capsule;
         let inputs = ObsInputs {
@@ -148,6 +157,7 @@ pub fn observer(obs_set: &str, steps: u64) -> Result<(ObserveFn, bool), PolicyNo
             episode_s,
             coverage_pct: i.coverage_pct,
             coarse_map: i.regions,
+            stomach: frame.as_ref(),
         };
         let mut obs = observe(&inputs, set);
         for (slot, v) in obs[layout::BODY_VELOCITY].iter_mut().zip([c.body_linvel.x, c.body_linvel.y, c.body_linvel.z]) {
@@ -155,7 +165,7 @@ pub fn observer(obs_set: &str, steps: u64) -> Result<(ObserveFn, bool), PolicyNo
         }
         obs
     });
-    Ok((f, set == ObsSet::Extended))
+    Ok((f, set.uses_coverage()))
 }
 
 /// Coverage in percent from `/coverage`'s counts (`sim_core::coverage::percent`, so the observation's
@@ -181,7 +191,7 @@ mod tests {
         assert!(e.contains("bad.safetensors") && !e.contains('\n'), "{e}");
         let _ = std::fs::remove_dir_all(&dir);
         assert!(make_policy("constant:1", "paper", "mean", &w).is_err());
-        assert!(observer("full", 1500).is_err());
+        assert!(observer("full", 1500, &WorldConfig::default()).is_err());
     }
 
     fn shipped(name: &str) -> String {
@@ -220,7 +230,7 @@ mod tests {
 
     #[test]
     fn observation_equals_the_environments() {
-        for (name, set) in [("paper", ObsSet::Paper), ("extended", ObsSet::Extended)] {
+        for (name, set) in [("paper", ObsSet::Paper), ("extended", ObsSet::Extended), ("relative", ObsSet::Relative)] {
             assert_observation_equals_the_environments(name, set, 1500);
         }
     }
@@ -254,8 +264,8 @@ mod tests {
             // What sim_node publishes on /coverage/regions, through the message.
             let cloud = magscan_ros::regions::regions_cloud(25, "world", &[[0.0; 3]; 32], &coarse_map(&coarse_regions(w.mesh()), cov.seen()));
             let regions = magscan_ros::regions::fractions_from_cloud(&cloud, sim_core::env::COARSE_MAP_CELLS).unwrap();
-            let (f, needs_coverage) = observer(name, steps).unwrap();
-            assert_eq!(needs_coverage, set == ObsSet::Extended);
+            let (f, needs_coverage) = observer(name, steps, &WorldConfig::default()).unwrap();
+            assert_eq!(needs_coverage, set != ObsSet::Paper);
             let inputs = StepInputs {
                 capsule: &c,
                 magnet: &w.magnet_position(),
