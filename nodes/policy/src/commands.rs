@@ -82,6 +82,9 @@ pub fn train_env(
     }
     if let Some((config_text, command_line)) = provenance {
         write_provenance(out, resume.is_some(), config_text, command_line)?;
+        if let EnvSpec::Capsule(c) = env {
+            write_world(out, resume.is_some(), &c.world)?;
+        }
     }
     let opts = TrainOptions {
         out_dir: out.to_path_buf(),
@@ -99,6 +102,16 @@ pub fn train_env(
         EnvSpec::Pendulum => trainer::train(vec![Pendulum::new(); n], behavior, &opts),
         EnvSpec::Capsule(c) => trainer::train(capsule_envs(c, &behavior.env_settings)?, behavior, &opts),
     }
+}
+
+/// Writes the world a capsule run trains in beside it (`world.yaml`, or `world.resumed.yaml` for a resumed
+/// segment): `magscan eval --world-config DIR/world.yaml` evaluates the policy in that world, and
+/// `nodes/policy/trained/evaluate.sh` does so for a shipped policy with a `world.yaml`.
+pub fn write_world(out: &Path, resumed: bool, world: &sim_core::world::WorldConfig) -> crate::Result<()> {
+    let path = out.join(if resumed { "world.resumed.yaml" } else { "world.yaml" });
+    let yaml = serde_norway::to_string(world).map_err(|e| Error::Run(format!("cannot write the world config: {e}")))?;
+    let text = format!("# The world this run trained in (magscan eval --world-config {} evaluates in it).\n{yaml}", path.display());
+    std::fs::write(&path, text).map_err(|e| Error::file("cannot write", &path, e))
 }
 
 /// Writes what reproduces a run beside it: the config (`config.yaml`, or `config.resumed.yaml` for a

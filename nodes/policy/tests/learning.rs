@@ -594,3 +594,20 @@ fn learner_flop_counts_match_a_hand_count() {
     let (pa, pc) = (2.0 * 512.0 * 18_304.0, 2.0 * 512.0 * 18_176.0);
     assert_eq!(magscan_policy::commands::ppo_minibatch_flops(512, 13, 2, 128, 2), 3.0 * (pa + pc));
 }
+
+#[test]
+fn a_capsule_run_writes_the_world_it_trained_in_and_it_reads_back() {
+    let dir = tempfile::tempdir().unwrap();
+    let world = sim_core::world::WorldConfig {
+        stomach: "family:*".into(),
+        actuator: sim_core::actuator::ActuatorConfig { lift_gain_s: 4.0, ..sim_core::world::default_actuator() },
+        ..Default::default()
+    };
+    magscan_policy::commands::write_world(dir.path(), false, &world).unwrap();
+    let text = std::fs::read_to_string(dir.path().join("world.yaml")).unwrap();
+    assert!(text.starts_with("# The world this run trained in"), "{text}");
+    let back: sim_core::world::WorldConfig = serde_norway::from_str(&text).unwrap();
+    assert_eq!(back, world);
+    magscan_policy::commands::write_world(dir.path(), true, &world).unwrap();
+    assert!(dir.path().join("world.resumed.yaml").exists() && dir.path().join("world.yaml").exists());
+}

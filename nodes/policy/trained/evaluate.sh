@@ -5,8 +5,12 @@
 # seeded shapes (builtin:1..5, 4 episodes each = 20), and on the held-out set configs/stomachs_heldout.txt
 # (4 episodes on each stomach, one row per stomach). Writes eval_*.json beside each policy.
 # `reference` measures the lawnmower and the privileged planner (the coverage ceiling, sim_core::planner;
-# about 30 s per episode on 2 cores, so 2 episodes per held-out stomach) into reference/{lawnmower,planner}/.
-# Usage: bash nodes/policy/trained/evaluate.sh [POLICY_DIR... | reference]   (default: ppo ppo_extended ppo_extended_shapes sac)
+# about 30 s per episode on 2 cores, so 2 episodes per held-out stomach) into reference/{lawnmower,planner}/;
+# `reference-tall` the same in the tall-stomach world (configs/world_tall_stomach.yaml), into *_tall.json.
+# A policy with a world.yaml beside it (the world it trained in, written by magscan train) is evaluated in
+# that world; the others in the default world.
+# Usage: bash nodes/policy/trained/evaluate.sh [POLICY_DIR... | reference | reference-tall]
+#        (default: every shipped capsule policy)
 set -euo pipefail
 HERE="$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)"
 REPO="$(cd "$HERE/../../.." && pwd)"
@@ -26,29 +30,33 @@ dirs=("$@")
 [ ${#dirs[@]} -gt 0 ] || dirs=(ppo ppo_extended ppo_extended_shapes sac)
 printf '%-14s %-7s %-8s %6s %6s %6s\n' policy mode stomach 60s 120s 150s
 for d in "${dirs[@]}"; do
-    if [ "$d" = reference ]; then
+    if [ "$d" = reference ] || [ "$d" = reference-tall ]; then
+        world=(); suffix=""
+        [ "$d" = reference-tall ] && { world=(--world-config configs/world_tall_stomach.yaml); suffix=_tall; }
         for ref in lawnmower planner; do
             dir="$HERE/reference/$ref"; mkdir -p "$dir"
-            eval_into "$dir/eval_seed$SEED.json" --policy $ref --episodes $EPISODES --seed $SEED
-            printf '%-14s %-7s %-8s %s\n' "$ref" - default "$(summary "$dir/eval_seed$SEED.json")"
+            eval_into "$dir/eval_seed$SEED$suffix.json" --policy $ref --episodes $EPISODES --seed $SEED "${world[@]}"
+            printf '%-14s %-7s %-8s %s\n' "$ref$suffix" - default "$(summary "$dir/eval_seed$SEED$suffix.json")"
             n=$HELDOUT_EPISODES; [ $ref = planner ] && n=2
-            eval_into "$dir/eval_heldout.json" --policy $ref --episodes $n --seed $SEED --stomach-set "$HELDOUT"
-            printf '%-14s %-7s %-8s %s\n' "$ref" - held-out "$(summary "$dir/eval_heldout.json")"
+            eval_into "$dir/eval_heldout$suffix.json" --policy $ref --episodes $n --seed $SEED --stomach-set "$HELDOUT" "${world[@]}"
+            printf '%-14s %-7s %-8s %s\n' "$ref$suffix" - held-out "$(summary "$dir/eval_heldout$suffix.json")"
         done
         continue
     fi
     dir="$HERE/$d"
+    world=()
+    [ -f "$dir/world.yaml" ] && world=(--world-config "$dir/world.yaml")
     for mode in mean sample; do
         am="$mode"; [ "$mode" = sample ] && am="sample:0"
         out="$dir/eval_${mode}_seed$SEED.json"
-        eval_into "$out" --policy "$dir/policy.safetensors" --episodes $EPISODES --seed $SEED --action-mode "$am"
+        eval_into "$out" --policy "$dir/policy.safetensors" --episodes $EPISODES --seed $SEED --action-mode "$am" "${world[@]}"
         printf '%-14s %-7s %-8s %s\n' "$d" "$mode" default "$(summary "$out")"
         # Unseen shapes: one JSON per shape, then the mean over all 20 episodes.
         parts=()
         for s in "${SHAPES[@]}"; do
             part="$dir/.unseen_${mode}_$s.json"
             "$MAGSCAN" eval --policy "$dir/policy.safetensors" --episodes $((EPISODES / ${#SHAPES[@]})) --seed $((SEED + 100 * s)) \
-                --stomach "builtin:$s" --action-mode "$am" --json >"$part"
+                --stomach "builtin:$s" --action-mode "$am" "${world[@]}" --json >"$part"
             parts+=("$part")
         done
         out="$dir/eval_${mode}_unseen_builtin1-5.json"
@@ -66,7 +74,7 @@ PY
         rm -f "${parts[@]}"
         printf '%-14s %-7s %-8s %s\n' "$d" "$mode" unseen "$(summary "$out")"
         out="$dir/eval_${mode}_heldout.json"
-        eval_into "$out" --policy "$dir/policy.safetensors" --episodes $HELDOUT_EPISODES --seed $SEED --action-mode "$am" --stomach-set "$HELDOUT"
+        eval_into "$out" --policy "$dir/policy.safetensors" --episodes $HELDOUT_EPISODES --seed $SEED --action-mode "$am" --stomach-set "$HELDOUT" "${world[@]}"
         printf '%-14s %-7s %-8s %s\n' "$d" "$mode" held-out "$(summary "$out")"
     done
 done
