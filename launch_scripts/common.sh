@@ -92,3 +92,15 @@ wait_for() {
         sleep 0.2
     done
 }
+
+# A --params-file for a world config file W (configs/world.yaml's keys, top-level keys unindented, nested ones
+# by two spaces): sim_node and policy_node get it as `world`, magnet_actuator_node its `actuator` section.
+world_params_file() {
+    local node
+    for node in sim_node policy_node; do
+        printf '%s:\n  ros__parameters:\n    world:\n' "$node"
+        grep -v -e '^[[:space:]]*#' -e '^[[:space:]]*$' "$1" | sed 's/^/      /'
+    done
+    printf 'magnet_actuator_node:\n  ros__parameters:\n    actuator:\n'
+    awk '/^actuator:/ {on = 1; next} /^[^ #]/ {on = 0} on' "$1" | grep -v -e '^[[:space:]]*#' -e '^[[:space:]]*$' | sed 's/^/    /'
+}
