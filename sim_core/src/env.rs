@@ -243,8 +243,9 @@ pub enum ObsSet {
     Extended,
     /// What transfers between stomachs (issue 9): the extended set with the capsule's position in the
     /// stomach's own extent instead of metres, the magnet relative to the capsule instead of the world
-    /// origin, the stomach's half-extent, and [`RANGE_RAYS`] wall distances seen from the camera (as depth
-    /// from the image would give). See [`layout`].
+    /// origin, the stomach's half-extent, the magnet relative to the stomach's centre (where its bound is
+    /// measured from), and [`RANGE_RAYS`] wall distances seen from the camera (as depth from the image
+    /// would give). See [`layout`].
     Relative,
 }
 
@@ -299,10 +300,13 @@ pub mod layout {
     pub const COARSE_MAP: Range<usize> = 15..15 + super::COARSE_MAP_CELLS;
     /// Relative: the stomach's half-extent (half its bounding box) per axis, m.
     pub const EXTENT: Range<usize> = COARSE_MAP.end..COARSE_MAP.end + 3;
+    /// Relative: EPM position − the stomach's centre, m (the EPM's bound, `RewardConfig::magnet_bounds_m`, is
+    /// a distance from that centre in metres).
+    pub const MAGNET_IN_STOMACH: Range<usize> = EXTENT.end..EXTENT.end + 3;
     /// Relative: wall distance along each range ray over [`super::RANGE_MAX_M`] (0 = touching, 1 = that far
     /// or farther); the optical axis first, then the rays at [`super::RANGE_RAY_ANGLE_RAD`] around it from
     /// the capsule's +x axis towards +y.
-    pub const RANGES: Range<usize> = EXTENT.end..EXTENT.end + super::RANGE_RAYS;
+    pub const RANGES: Range<usize> = MAGNET_IN_STOMACH.end..MAGNET_IN_STOMACH.end + super::RANGE_RAYS;
 }
 
 impl ObsSet {
@@ -427,7 +431,8 @@ pub fn observe(inputs: &ObsInputs, set: ObsSet) -> Vec<f32> {
         for (slot, v) in obs[layout::MAGNET].iter_mut().zip((inputs.magnet - s.position).iter()) {
             *slot = *v as f32;
         }
-        obs.extend(half_extent.iter().chain(&ranges).map(|&v| v as f32));
+        let magnet_in_stomach: [f64; 3] = (inputs.magnet - frame.centre).into();
+        obs.extend(half_extent.iter().chain(&magnet_in_stomach).chain(&ranges).map(|&v| v as f32));
     }
     debug_assert_eq!(obs.len(), set.dim());
     obs

@@ -503,6 +503,7 @@ fn relative_observation_reads_the_extent_and_the_wall_distances_of_a_box() {
     }
     for a in 0..3 {
         close(obs[layout::EXTENT][a], half, "half-extent");
+        close(obs[layout::MAGNET_IN_STOMACH][a], magnet[a], "magnet relative to the stomach's centre");
     }
     close(obs[layout::TIME_FRACTION], 0.1, "time fraction");
     // The optical centre is 13 mm above the capsule's centre: 37 mm below the lid along the axis, 37 / cos 30° mm

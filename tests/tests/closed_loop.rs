@@ -8,6 +8,8 @@ use sim_core::env::{EndReason, EnvConfig, ObsSet};
 use sim_core::world::WorldConfig;
 
 const POLICY: &str = "lawnmower";
+/// The shipped generalist (relative observation, trained on family:* stomachs in the tall-stomach world).
+const GENERALIST: &str = "ppo_relative_family";
 
 fn lockstep_params(steps: u64) -> (Vec<String>, Vec<String>, Vec<String>) {
     (
@@ -100,6 +102,37 @@ fn lockstep_with_an_extended_observation_checkpoint_equals_the_in_process_rollou
     let results = g.finish(Duration::from_secs(120));
     let dds = &sim_summaries(&results)[0];
     let config = EnvConfig { observation: ObsSet::Extended, ..EnvConfig::default() };
+    let reference = in_process_rollout_with(config, 7, steps, policy_with_mode(&ckpt, "mean"));
+    assert!(reference.coverage_trace.len() > 100, "{} steps", reference.coverage_trace.len());
+    assert_same_trace(&dds.coverage_trace, &reference.coverage_trace);
+}
+
+#[test]
+fn lockstep_with_the_generalist_in_its_own_world_equals_the_in_process_rollout() {
+    // The relative observation (policy_node builds the stomach's extent and wall distances from its own copy
+    // of the mesh) in the world the policy trained in (its world.yaml), given to all three nodes as parameters.
+    let (ckpt, steps) = (shipped_policy(GENERALIST), 400);
+    let world_yaml = std::path::Path::new(&ckpt).with_file_name("world.yaml");
+    let text = std::fs::read_to_string(&world_yaml).unwrap_or_else(|e| panic!("{}: {e}", world_yaml.display()));
+    let world: WorldConfig = serde_norway::from_str(&text).unwrap();
+    assert_eq!(world, WorldConfig { actuator: world.actuator.clone(), ..WorldConfig::default() }, "only the actuator differs from the default world");
+    assert_ne!(world.actuator, WorldConfig::default().actuator, "{} is the default world", world_yaml.display());
+    let actuator_params = |prefix: &str| -> Vec<String> {
+        let fields = serde_json::to_value(&world.actuator).unwrap();
+        fields.as_object().unwrap().iter().map(|(k, v)| format!("{prefix}{k}:={v}")).collect()
+    };
+    let (mut sim, mut act, _) = lockstep_params(steps);
+    sim.extend(actuator_params("world.actuator."));
+    act.extend(actuator_params("actuator."));
+    let mut pol = vec!["mode:=lockstep".into(), format!("policy:={ckpt}")];
+    pol.extend(actuator_params("world.actuator."));
+    let mut g = Graph::new(magscan_ros::test_domains::E2E_RELATIVE_OBSERVATION);
+    g.start(NodeKind::Sim, &sim);
+    g.start(NodeKind::Policy, &pol);
+    g.start(NodeKind::Actuator, &act);
+    let results = g.finish(Duration::from_secs(120));
+    let dds = &sim_summaries(&results)[0];
+    let config = EnvConfig { world, observation: ObsSet::Relative, ..EnvConfig::default() };
     let reference = in_process_rollout_with(config, 7, steps, policy_with_mode(&ckpt, "mean"));
     assert!(reference.coverage_trace.len() > 100, "{} steps", reference.coverage_trace.len());
     assert_same_trace(&dds.coverage_trace, &reference.coverage_trace);

@@ -81,6 +81,8 @@ registry! {
         E2E_TWO_NAMESPACES = 65;
         /// `regression_lockstep_episodes_after_the_first_equal_their_in_process_rollouts`.
         E2E_EPISODES_AFTER_THE_FIRST = 66;
+        /// `lockstep_with_the_generalist_in_its_own_world_equals_the_in_process_rollout`.
+        E2E_RELATIVE_OBSERVATION = 67;
 
         // tests/tests/graph.rs (magscan_e2e).
         /// `clock_has_one_type_on_the_graph`.
