@@ -110,7 +110,7 @@ pub fn train_env(
 pub fn write_world(out: &Path, resumed: bool, world: &sim_core::world::WorldConfig) -> crate::Result<()> {
     let path = out.join(if resumed { "world.resumed.yaml" } else { "world.yaml" });
     let yaml = serde_norway::to_string(world).map_err(|e| Error::Run(format!("cannot write the world config: {e}")))?;
-    let text = format!("# The world this run trained in (magscan eval --world-config {} evaluates in it).\n{yaml}", path.display());
+    let text = format!("# The world this run trained in (`magscan eval --world-config` this file evaluates in it).\n{yaml}");
     std::fs::write(&path, text).map_err(|e| Error::file("cannot write", &path, e))
 }
 
