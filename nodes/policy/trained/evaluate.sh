@@ -27,7 +27,7 @@ HELDOUT_EPISODES=4
 eval_into() { local out="$1"; shift; "$MAGSCAN" eval "$@" --json >"$out.tmp"; mv "$out.tmp" "$out"; }
 summary() { python3 -c 'import json,sys; m=json.load(open(sys.argv[1]))["mean_coverage_at"]; print("%6.2f %6.2f %6.2f" % (m["60"], m["120"], m["150"]))' "$1"; }
 dirs=("$@")
-[ ${#dirs[@]} -gt 0 ] || dirs=(ppo ppo_extended ppo_extended_shapes sac)
+[ ${#dirs[@]} -gt 0 ] || dirs=(ppo ppo_extended ppo_extended_shapes ppo_relative_family sac)
 printf '%-14s %-7s %-8s %6s %6s %6s\n' policy mode stomach 60s 120s 150s
 for d in "${dirs[@]}"; do
     if [ "$d" = reference ] || [ "$d" = reference-tall ]; then
