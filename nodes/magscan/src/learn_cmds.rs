@@ -61,6 +61,11 @@ pub struct TrainArgs {
     /// Observation set for the capsule task: paper, extended or relative (sim_core::env::ObsSet).
     #[arg(long, default_value = "paper")]
     pub observation: String,
+    /// Threads for network arithmetic (the same bits on any count). 2 pays for SAC with
+    /// `concurrent_actor_update: true` (its critic and actor steps run side by side); otherwise 1 is as
+    /// fast and leaves the other core to the environments.
+    #[arg(long, default_value_t = 1)]
+    pub compute_threads: usize,
     #[command(flatten)]
     world: WorldArgs,
 }
@@ -136,6 +141,7 @@ fn command_line() -> String {
 /// Runs `magscan train`.
 pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     let spec = env_spec(a.env, &a.world, &a.observation)?;
+    magscan_policy::set_compute_threads(a.compute_threads)?;
     let s = commands::train_command(&spec, &a.config, &a.out, a.resume.as_deref(), a.max_steps, &command_line())?;
     eprintln!("{} (in {})", s.line(), a.out.display());
     Ok(())

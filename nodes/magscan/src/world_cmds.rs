@@ -163,6 +163,8 @@ pub struct EvalArgs {
     env: String,
     /// A checkpoint (.safetensors), `random`, `lawnmower`, `constant:AX,AY` or `planner` (the
     /// privileged model-based planner, `sim_core::planner`: it sees the true world; the coverage ceiling).
+    /// A checkpoint with a world.yaml beside it (the world it trained in) is evaluated in that world
+    /// unless --world-config names another.
     #[arg(long)]
     policy: String,
     /// Planner: waypoints per ring around the magnet (the candidates are the rings, "stay" and the frontier).
@@ -330,7 +332,13 @@ fn eval_world(
 }
 
 /// Runs the evaluation and prints the design's JSON.
-pub fn eval(a: EvalArgs) -> anyhow::Result<()> {
+pub fn eval(mut a: EvalArgs) -> anyhow::Result<()> {
+    if a.world.world_config.is_none() {
+        a.world.world_config = magscan_policy::commands::world_beside(std::path::Path::new(&a.policy));
+        if let Some(w) = &a.world.world_config {
+            eprintln!("world: {} (the policy's own; --world-config overrides)", w.display());
+        }
+    }
     if a.episodes == 0 {
         bail!("--episodes must be at least 1");
     }

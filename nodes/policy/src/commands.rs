@@ -104,14 +104,25 @@ pub fn train_env(
     }
 }
 
-/// Writes the world a capsule run trains in beside it (`world.yaml`, or `world.resumed.yaml` for a resumed
-/// segment): `magscan eval --world-config DIR/world.yaml` evaluates the policy in that world, and
-/// `nodes/policy/trained/evaluate.sh` does so for a shipped policy with a `world.yaml`.
+/// The file beside a capsule run's policy that holds the world it trained in ([`write_world`]).
+pub const WORLD_FILE: &str = "world.yaml";
+
+/// Writes the world a capsule run trains in beside it ([`WORLD_FILE`], or `world.resumed.yaml` for a
+/// resumed segment): `magscan eval` of a policy with that file beside it evaluates in that world
+/// ([`world_beside`]), as `launch_scripts/closed_loop.sh` runs its nodes in it.
 pub fn write_world(out: &Path, resumed: bool, world: &sim_core::world::WorldConfig) -> crate::Result<()> {
-    let path = out.join(if resumed { "world.resumed.yaml" } else { "world.yaml" });
+    let path = out.join(if resumed { "world.resumed.yaml" } else { WORLD_FILE });
     let yaml = serde_norway::to_string(world).map_err(|e| Error::Run(format!("cannot write the world config: {e}")))?;
     let text = format!("# The world this run trained in (`magscan eval --world-config` this file evaluates in it).\n{yaml}");
     std::fs::write(&path, text).map_err(|e| Error::file("cannot write", &path, e))
+}
+
+/// The world a checkpoint trained in: the [`WORLD_FILE`] beside it, if there is one. A run resumed in
+/// another world wrote `world.resumed.yaml` too; the first segment's world stays the policy's, as the
+/// config does (`config.yaml`).
+pub fn world_beside(policy: &Path) -> Option<PathBuf> {
+    let path = policy.parent()?.join(WORLD_FILE);
+    path.is_file().then_some(path)
 }
 
 /// Writes what reproduces a run beside it: the config (`config.yaml`, or `config.resumed.yaml` for a

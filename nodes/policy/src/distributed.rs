@@ -137,7 +137,7 @@ pub struct WorkerSummary {
 /// thread it gets in process ([`crate::on_compute_thread`]; the same bits), and a worker and a
 /// learner in one process (tests) do not queue behind each other.
 fn on_own_compute_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
-    crate::compute_pool().install(f)
+    crate::compute_pool(1).install(f)
 }
 
 /// Runs a rollout worker on `envs` (its share, in order) until the learner says training is over

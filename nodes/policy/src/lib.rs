@@ -82,19 +82,41 @@ pub trait Algorithm {
     fn checkpoint(&self, meta: checkpoint::CheckpointMeta) -> checkpoint::Checkpoint;
 }
 
-/// Runs `f` on the single thread reserved for network arithmetic (burn flex uses rayon; one
-/// compute thread measured faster than two on this 2-core machine and leaves a core to the
-/// simulator).
-pub fn on_compute_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
-    static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
-    POOL.get_or_init(compute_pool).install(f)
+static COMPUTE_THREADS: std::sync::OnceLock<usize> = std::sync::OnceLock::new();
+
+/// Sets how many threads network arithmetic gets in this process ([`on_compute_thread`]; `magscan train
+/// --compute-threads`), before its first use. Errors when it is zero or already in force with another
+/// count. The thread count changes no bit: burn flex splits a product over its output, never its sums.
+pub fn set_compute_threads(threads: usize) -> Result<()> {
+    if threads == 0 {
+        fail!(Config, "--compute-threads must be at least 1");
+    }
+    let set = *COMPUTE_THREADS.get_or_init(|| threads);
+    if set != threads {
+        fail!(Config, "network arithmetic already runs on {set} thread(s) in this process");
+    }
+    Ok(())
 }
 
-/// A one-thread rayon pool for network arithmetic (see [`on_compute_thread`]).
-pub fn compute_pool() -> rayon::ThreadPool {
+/// Threads for network arithmetic in this process (1 unless [`set_compute_threads`] said otherwise).
+pub fn compute_threads() -> usize {
+    *COMPUTE_THREADS.get_or_init(|| 1)
+}
+
+/// Runs `f` on the threads reserved for network arithmetic (burn flex uses rayon). One by default: a
+/// second measured no faster for one PPO minibatch or one SAC update in SB3's order, and it leaves a core
+/// to the simulator; SAC in ML-Agents' order (`concurrent_actor_update`) runs its critic and actor steps
+/// on two (`cargo bench --workspace --bench updates`).
+pub fn on_compute_thread<R: Send>(f: impl FnOnce() -> R + Send) -> R {
+    static POOL: std::sync::OnceLock<rayon::ThreadPool> = std::sync::OnceLock::new();
+    POOL.get_or_init(|| compute_pool(compute_threads())).install(f)
+}
+
+/// A rayon pool of `threads` threads for network arithmetic (see [`on_compute_thread`]).
+pub fn compute_pool(threads: usize) -> rayon::ThreadPool {
     rayon::ThreadPoolBuilder::new()
-        .num_threads(1)
-        .thread_name(|_| "magscan-nn".into())
+        .num_threads(threads)
+        .thread_name(|i| format!("magscan-nn{i}"))
         .build()
-        .expect("a one-thread rayon pool always builds")
+        .expect("a rayon pool of a few threads always builds")
 }

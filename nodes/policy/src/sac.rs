@@ -13,7 +13,9 @@
 //! * Update schedule (ML-Agents): nothing before `buffer_init_steps` environment steps (those steps
 //!   act uniformly at random, as SB3's `learning_starts`); afterwards one update per
 //!   `steps_per_update` environment steps (fractions give several updates per step).
-//! * Order per update (SB3's): critic step with the current α, then actor and α steps.
+//! * Order per update (SB3's): critic step with the current α, then actor and α steps; with
+//!   `concurrent_actor_update` ML-Agents' instead (the actor step against the critics before the critic
+//!   step), the two steps on two threads.
 //! * Adam with ε = 1e-8 for actor, critics and α; no gradient clipping (ML-Agents, SB3).
 
 use burn::module::{Module, Param};
@@ -62,6 +64,11 @@ pub struct SacHyperparameters {
     /// SAC diagnosis runs lost coverage as the entropy fell (nodes/policy/README.md).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub target_entropy: Option<f64>,
+    /// Extension: the actor and α step use the critics from before the update's critic step (ML-Agents'
+    /// order; default false: SB3's, the critic step first), so the two steps are independent and run on two
+    /// compute threads (`magscan train --compute-threads 2`). Same bits on one thread or two.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub concurrent_actor_update: bool,
 }
 
 impl Default for SacHyperparameters {
@@ -78,6 +85,7 @@ impl Default for SacHyperparameters {
             save_replay_buffer: false,
             reward_signal_steps_per_update: None,
             target_entropy: None,
+            concurrent_actor_update: false,
         }
     }
 }
@@ -358,44 +366,29 @@ impl Sac {
         let not_term: Vec<f32> = idx.iter().map(|&i| 1.0 - self.replay.term[i]).collect();
         let lr = self.learning_rate(step);
         let alpha = self.alpha();
-        let p = plain_device();
         let d = networks::train_device();
-
-        // Critic target on the plain device (no graph).
+        // Both noises first, in the order the sequential update drew them (nothing else draws between).
         let noise_next = self.noise(b);
-        let actor_plain = self.plain_actor().clone();
-        let next_x = tensor2(next_obs, b, od, &p);
-        let (next_a, next_lp) = sample_squashed(&actor_plain, next_x.clone(), tensor2(noise_next, b, ad, &p), ad);
-        let (t1, t2) = self.targets.forward(Tensor::cat(vec![next_x, next_a], 1));
-        let soft_q = t1.min_pair(t2) - next_lp.mul_scalar(alpha);
-        let y = tensor2(rew, b, 1, &p) + tensor2(not_term, b, 1, &p) * soft_q.mul_scalar(self.gamma);
-        let y_mean = scalar(y.clone().mean());
-        let y = Tensor::<2>::from_data(y.into_data(), &d);
-
-        // Critic step: ½ Σ_i MSE(Q_i, y).
-        let x = tensor2(obs, b, od, &d);
-        let sa = Tensor::cat(vec![x.clone(), tensor2(act, b, ad, &d)], 1);
-        let (q1, q2) = self.critics.forward(sa);
-        let q_mean = scalar(q1.clone().detach().mean());
-        let critic_loss = ((q1 - y.clone()).powi_scalar(2).mean() + (q2 - y).powi_scalar(2).mean()).mul_scalar(0.5);
-        let grads = GradientsParams::from_grads(critic_loss.backward(), &self.critics);
-        let critics = std::mem::replace(&mut self.critics, empty_twin());
-        self.critics = self.critic_opt.step(lr, critics, grads);
-
-        // Actor and α steps from one sample of π(s).
         let noise = self.noise(b);
-        let (a_pi, lp) = sample_squashed(&self.actor, x.clone(), tensor2(noise, b, ad, &d), ad);
-        let (qp1, qp2) = self.critics.forward(Tensor::cat(vec![x, a_pi], 1));
-        let actor_loss = (lp.clone().mul_scalar(alpha) - qp1.min_pair(qp2)).mean();
-        let lp_detached = lp.detach();
-        let alpha_loss = (self.log_alpha.value.val().unsqueeze::<2>().expand([b, 1]) * lp_detached.clone().add_scalar(self.target_entropy)).mean().neg();
-        let mut grads = (actor_loss.clone() + alpha_loss).backward();
-        let actor_grads = GradientsParams::from_module(&mut grads, &self.actor);
-        let alpha_grads = GradientsParams::from_module(&mut grads, &self.log_alpha);
-        let actor = std::mem::replace(&mut self.actor, Mlp { layers: Vec::new(), activation: Activation::Relu });
-        self.actor = self.actor_opt.step(lr, actor, actor_grads);
-        let la = std::mem::replace(&mut self.log_alpha, LogAlpha { value: Param::from_tensor(Tensor::zeros([1], &p)) });
-        self.log_alpha = self.alpha_opt.step(lr, la, alpha_grads);
+        let actor_plain = self.plain_actor().clone();
+        let x = tensor2(obs, b, od, &d);
+        let batch = CriticBatch { x: x.clone(), act, rew, not_term, next_obs, noise_next };
+        let (gamma, target_entropy) = (self.gamma, self.target_entropy);
+        let Sac { critics, critic_opt, targets, actor, actor_opt, log_alpha, alpha_opt, .. } = self;
+        let (critic, actor_out) = if self.h.concurrent_actor_update {
+            // ML-Agents' order: the actor and α step see the critics from before this update's critic
+            // step, so the two steps are independent and run on two compute threads.
+            let critics_before = critics.clone().no_grad();
+            rayon::join(
+                || critic_step(critics, critic_opt, targets, &actor_plain, batch, lr, alpha, gamma),
+                || actor_step(actor, actor_opt, log_alpha, alpha_opt, critics_before, x, noise, lr, alpha, target_entropy),
+            )
+        } else {
+            // SB3's order: critic step first, then the actor and α step against the updated critics.
+            let critic = critic_step(critics, critic_opt, targets, &actor_plain, batch, lr, alpha, gamma);
+            let critics_after = critics.clone().no_grad();
+            (critic, actor_step(actor, actor_opt, log_alpha, alpha_opt, critics_after, x, noise, lr, alpha, target_entropy))
+        };
         self.actor_plain = None;
 
         // Polyak update of the targets.
@@ -404,11 +397,11 @@ impl Sac {
         self.targets.q2.soft_update_from(&online.q2, self.h.tau);
         self.updates_done += 1;
         UpdateStats {
-            policy_loss: scalar(actor_loss),
-            value_loss: scalar(critic_loss),
-            entropy: -scalar(lp_detached.mean()),
-            value_mean: q_mean,
-            value_target_mean: y_mean,
+            policy_loss: actor_out.loss,
+            value_loss: critic.loss,
+            entropy: actor_out.entropy,
+            value_mean: critic.q_mean,
+            value_target_mean: critic.y_mean,
             entropy_coef: alpha,
         }
     }
@@ -434,6 +427,96 @@ impl Sac {
         r.next = (i + 1) % r.cap;
         r.len = (r.len + 1).min(r.cap);
     }
+}
+
+/// One update's minibatch as the critic step needs it (observations normalised).
+struct CriticBatch {
+    x: Tensor<2>,
+    act: Vec<f32>,
+    rew: Vec<f32>,
+    not_term: Vec<f32>,
+    next_obs: Vec<f32>,
+    noise_next: Vec<f32>,
+}
+
+/// What one critic step reports.
+struct CriticStepped {
+    loss: f64,
+    q_mean: f64,
+    y_mean: f64,
+}
+
+/// What one actor and α step reports.
+struct ActorStepped {
+    loss: f64,
+    entropy: f64,
+}
+
+/// The critic step: the target y on the plain device (no graph), then one Adam step on ½ Σ_i MSE(Q_i, y).
+#[allow(clippy::too_many_arguments)]
+fn critic_step(
+    critics: &mut TwinQ,
+    opt: &mut ModuleOptimizer,
+    targets: &TwinQ,
+    actor_plain: &Mlp,
+    batch: CriticBatch,
+    lr: f64,
+    alpha: f64,
+    gamma: f64,
+) -> CriticStepped {
+    let CriticBatch { x, act, rew, not_term, next_obs, noise_next } = batch;
+    let b = rew.len();
+    let (od, ad) = (next_obs.len() / b, act.len() / b);
+    let (p, d) = (plain_device(), networks::train_device());
+    let next_x = tensor2(next_obs, b, od, &p);
+    let (next_a, next_lp) = sample_squashed(actor_plain, next_x.clone(), tensor2(noise_next, b, ad, &p), ad);
+    let (t1, t2) = targets.forward(Tensor::cat(vec![next_x, next_a], 1));
+    let soft_q = t1.min_pair(t2) - next_lp.mul_scalar(alpha);
+    let y = tensor2(rew, b, 1, &p) + tensor2(not_term, b, 1, &p) * soft_q.mul_scalar(gamma);
+    let y_mean = scalar(y.clone().mean());
+    let y = Tensor::<2>::from_data(y.into_data(), &d);
+    let sa = Tensor::cat(vec![x, tensor2(act, b, ad, &d)], 1);
+    let (q1, q2) = critics.forward(sa);
+    let q_mean = scalar(q1.clone().detach().mean());
+    let critic_loss = ((q1 - y.clone()).powi_scalar(2).mean() + (q2 - y).powi_scalar(2).mean()).mul_scalar(0.5);
+    let loss = scalar(critic_loss.clone());
+    let grads = GradientsParams::from_grads(critic_loss.backward(), &*critics);
+    let stepped = std::mem::replace(critics, empty_twin());
+    *critics = opt.step(lr, stepped, grads);
+    CriticStepped { loss, q_mean, y_mean }
+}
+
+/// The actor and α step from one sample of π(s), against `critics` (a frozen copy: their weights get no
+/// gradient, which saves the backward pass their weight gradients would cost and changes no bit).
+#[allow(clippy::too_many_arguments)]
+fn actor_step(
+    actor: &mut Mlp,
+    actor_opt: &mut ModuleOptimizer,
+    log_alpha: &mut LogAlpha,
+    alpha_opt: &mut ModuleOptimizer,
+    critics: TwinQ,
+    x: Tensor<2>,
+    noise: Vec<f32>,
+    lr: f64,
+    alpha: f64,
+    target_entropy: f64,
+) -> ActorStepped {
+    let b = x.dims()[0];
+    let ad = noise.len() / b;
+    let (p, d) = (plain_device(), networks::train_device());
+    let (a_pi, lp) = sample_squashed(actor, x.clone(), tensor2(noise, b, ad, &d), ad);
+    let (qp1, qp2) = critics.forward(Tensor::cat(vec![x, a_pi], 1));
+    let actor_loss = (lp.clone().mul_scalar(alpha) - qp1.min_pair(qp2)).mean();
+    let lp_detached = lp.detach();
+    let alpha_loss = (log_alpha.value.val().unsqueeze::<2>().expand([b, 1]) * lp_detached.clone().add_scalar(target_entropy)).mean().neg();
+    let mut grads = (actor_loss.clone() + alpha_loss).backward();
+    let actor_grads = GradientsParams::from_module(&mut grads, &*actor);
+    let alpha_grads = GradientsParams::from_module(&mut grads, &*log_alpha);
+    let stepped = std::mem::replace(actor, Mlp { layers: Vec::new(), activation: Activation::Relu });
+    *actor = actor_opt.step(lr, stepped, actor_grads);
+    let la = std::mem::replace(log_alpha, LogAlpha { value: Param::from_tensor(Tensor::zeros([1], &p)) });
+    *log_alpha = alpha_opt.step(lr, la, alpha_grads);
+    ActorStepped { loss: scalar(actor_loss), entropy: -scalar(lp_detached.mean()) }
 }
 
 fn empty_twin() -> TwinQ {

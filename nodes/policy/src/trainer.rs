@@ -506,7 +506,7 @@ impl Progress {
             .append(true)
             .open(&log_path)
             .map_err(|e| Error::file("cannot write", &log_path, e))?;
-        writeln!(log, "{}\n{}", summary.line(), crate::cpu::describe())?;
+        writeln!(log, "{}\n{}; compute threads: {}", summary.line(), crate::cpu::describe(), crate::compute_threads())?;
         Ok(summary)
     }
 }

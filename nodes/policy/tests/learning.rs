@@ -138,7 +138,7 @@ fn shipped_configs_parse_with_table_one_values() {
     let sac = magscan_policy::config::load_config(&root.join("sac.yaml")).unwrap();
     let Trainer::Sac(h) = &sac.trainer else { panic!("sac.yaml is SAC") };
     assert_eq!((h.batch_size, h.buffer_size, h.learning_rate, h.tau), (512, 512_000, 5e-4, 0.005));
-    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml", "capsule_ppo_gamma995_3m.yaml", "capsule_ppo_shapes_1500k.yaml", "capsule_ppo_shapes_gamma995_3m.yaml", "capsule_sac_paper_obs_600k.yaml"] {
+    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml", "capsule_ppo_gamma995_3m.yaml", "capsule_ppo_shapes_1500k.yaml", "capsule_ppo_shapes_gamma995_3m.yaml", "capsule_sac_paper_obs_600k.yaml", "capsule_sac_extended_3m.yaml"] {
         magscan_policy::config::load_config(&root.join(f)).unwrap();
     }
 }
@@ -163,6 +163,36 @@ fn saved_small_sac(dir: &Path) -> (magscan_policy::config::Behavior, Sac, PathBu
     let path = dir.join("p.safetensors");
     sac.checkpoint(meta(&b)).save(&path).unwrap();
     (b, sac, path)
+}
+
+/// The bytes of a small SAC's networks (actor, critics, α; the policy file's tensors) after five updates on a
+/// pool of `threads` compute threads.
+fn small_sac_bytes_after_updates(concurrent: bool, threads: usize, dir: &Path) -> Vec<u8> {
+    let text = format!("behaviors:\n  p:\n    trainer_type: sac\n    hyperparameters: {{batch_size: 64, buffer_size: 10000, learning_rate: 1.0e-3, buffer_init_steps: 200, concurrent_actor_update: {concurrent}}}\n    network_settings: {{hidden_units: 32, num_layers: 2, activation: relu}}\n    max_steps: 3000\n");
+    let b = parse_config(&text, "test").unwrap();
+    let Trainer::Sac(h) = &b.trainer else { unreachable!() };
+    let path = dir.join(format!("sac_{concurrent}_{threads}.safetensors"));
+    magscan_policy::compute_pool(threads).install(|| {
+        let mut sac = Sac::new(&b, h, 3, 1, 7);
+        sac.fill_random(256);
+        for _ in 0..5 {
+            sac.update_once(0);
+        }
+        sac.checkpoint(meta(&b)).policy_only().save(&path).unwrap();
+    });
+    std::fs::read(&path).unwrap()
+}
+
+#[test]
+fn concurrent_sac_updates_give_the_same_bits_on_one_compute_thread_or_two() {
+    let dir = tempfile::tempdir().unwrap();
+    let concurrent = small_sac_bytes_after_updates(true, 1, dir.path());
+    // (assert! rather than assert_eq!: a failure would print the files.)
+    assert!(concurrent == small_sac_bytes_after_updates(true, 2, dir.path()), "ML-Agents' order, 1 vs 2 threads");
+    let sequential = small_sac_bytes_after_updates(false, 1, dir.path());
+    assert!(sequential == small_sac_bytes_after_updates(false, 2, dir.path()), "SB3's order, 1 vs 2 threads");
+    // The two orders are two algorithms: the actor steps against other critics.
+    assert!(concurrent != sequential);
 }
 
 #[test]

@@ -8,7 +8,7 @@
 # about 30 s per episode on 2 cores, so 2 episodes per held-out stomach) into reference/{lawnmower,planner}/;
 # `reference-tall` the same in the tall-stomach world (configs/world_tall_stomach.yaml), into *_tall.json.
 # A policy with a world.yaml beside it (the world it trained in, written by magscan train) is evaluated in
-# that world; the others in the default world.
+# that world (magscan eval's rule); the others in the default world.
 # Usage: bash nodes/policy/trained/evaluate.sh [POLICY_DIR... | reference | reference-tall]
 #        (default: every shipped capsule policy)
 set -euo pipefail
@@ -44,19 +44,17 @@ for d in "${dirs[@]}"; do
         continue
     fi
     dir="$HERE/$d"
-    world=()
-    [ -f "$dir/world.yaml" ] && world=(--world-config "$dir/world.yaml")
     for mode in mean sample; do
         am="$mode"; [ "$mode" = sample ] && am="sample:0"
         out="$dir/eval_${mode}_seed$SEED.json"
-        eval_into "$out" --policy "$dir/policy.safetensors" --episodes $EPISODES --seed $SEED --action-mode "$am" "${world[@]}"
+        eval_into "$out" --policy "$dir/policy.safetensors" --episodes $EPISODES --seed $SEED --action-mode "$am"
         printf '%-14s %-7s %-8s %s\n' "$d" "$mode" default "$(summary "$out")"
         # Unseen shapes: one JSON per shape, then the mean over all 20 episodes.
         parts=()
         for s in "${SHAPES[@]}"; do
             part="$dir/.unseen_${mode}_$s.json"
             "$MAGSCAN" eval --policy "$dir/policy.safetensors" --episodes $((EPISODES / ${#SHAPES[@]})) --seed $((SEED + 100 * s)) \
-                --stomach "builtin:$s" --action-mode "$am" "${world[@]}" --json >"$part"
+                --stomach "builtin:$s" --action-mode "$am" --json >"$part"
             parts+=("$part")
         done
         out="$dir/eval_${mode}_unseen_builtin1-5.json"
@@ -74,7 +72,7 @@ PY
         rm -f "${parts[@]}"
         printf '%-14s %-7s %-8s %s\n' "$d" "$mode" unseen "$(summary "$out")"
         out="$dir/eval_${mode}_heldout.json"
-        eval_into "$out" --policy "$dir/policy.safetensors" --episodes $HELDOUT_EPISODES --seed $SEED --action-mode "$am" --stomach-set "$HELDOUT" "${world[@]}"
+        eval_into "$out" --policy "$dir/policy.safetensors" --episodes $HELDOUT_EPISODES --seed $SEED --action-mode "$am" --stomach-set "$HELDOUT"
         printf '%-14s %-7s %-8s %s\n' "$d" "$mode" held-out "$(summary "$out")"
     done
 done
