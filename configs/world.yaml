@@ -17,7 +17,7 @@ physics:
   wall_friction: 0.3
   wall_restitution: 0.0
   substeps: 10                      # physics substeps per 0.1 s control step
-  wall_contacts: in_reach           # in_reach (fast; sim_core/src/contact.rs) | rapier_default (before issue 11)
+  wall_contacts: in_reach           # in_reach (fast; sim_core/src/contact.rs) | in_reach_closest_points (exact normals, faster; not yet default) | rapier_default (before issue 11)
 actuator:
   max_speed_mps: 0.1
   max_accel_mps2: 0.5

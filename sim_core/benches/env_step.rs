@@ -1,16 +1,31 @@
 //! One control step of the capsule environment (physics substeps + exact coverage on 24,822 vertices),
-//! with the lawnmower driving, on one core.
+//! with the lawnmower driving, on one core: in the default world and with each wall-contact routine
+//! (`physics.wall_contacts`).
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use sim_core::baselines::{lawnmower_for, Policy};
 use sim_core::env::{CapsuleEnv, EnvConfig, Environment};
 
 fn env_step(c: &mut Criterion) {
-    let mut env = CapsuleEnv::new(EnvConfig::default()).unwrap();
+    use sim_core::physics::WallContacts;
+    for (name, contacts) in [
+        ("capsule_env_step_lawnmower", WallContacts::default()),
+        ("capsule_env_step_lawnmower_closest_points", WallContacts::InReachClosestPoints),
+    ] {
+        let mut config = EnvConfig::default();
+        config.world.physics.wall_contacts = contacts;
+        bench_steps(c, name, config);
+    }
+    let mut world = sim_core::world::World::new(&Default::default()).unwrap();
+    c.bench_function("world_reset", |b| b.iter(|| world.reset(3)));
+}
+
+fn bench_steps(c: &mut Criterion, name: &str, config: EnvConfig) {
+    let mut env = CapsuleEnv::new(config).unwrap();
     let mut policy = lawnmower_for(&env);
     let mut obs = env.reset(0);
     policy.reset(0);
-    c.bench_function("capsule_env_step_lawnmower", |b| {
+    c.bench_function(name, |b| {
         b.iter(|| {
             let a = policy.act(&obs);
             let s = env.step(&a);
@@ -22,8 +37,6 @@ fn env_step(c: &mut Criterion) {
             };
         })
     });
-    let mut world = sim_core::world::World::new(&Default::default()).unwrap();
-    c.bench_function("world_reset", |b| b.iter(|| world.reset(3)));
 }
 
 criterion_group!(benches, env_step);

@@ -19,6 +19,13 @@
 //! contact constraints matters, and sorting them by triangle id moved the lawnmower's coverage at 60 s by
 //! −2.6 points (20 episodes), where the BVH's order moves it by less than one.
 //!
+//! With `closest_points` ([`WallContacts::InReachClosestPoints`](crate::physics::WallContacts)), each manifold
+//! starts from the exact closest points the reach test found instead of parry's GJK, which stops when its
+//! distance bounds agree to 0.1 % and so leaves the contact normal loose where the distance barely changes
+//! with it (a capsule across a triangle's edge: 4.2° off and 13 µm too far in
+//! `closest_points_manifold_has_the_exact_distance_and_normal_where_gjk_stops_early`). It is not the default:
+//! it changes the lawnmower's coverage by more than the 1 point the default world is held to (docs/RESULTS.md).
+//!
 //! What changes: a triangle that comes back into reach starts a fresh manifold, where parry would have
 //! kept its GJK warm-start direction; and parry's GJK, whose tolerances are absolute, reports speculative
 //! contacts up to ~0.2 mm beyond its margin on millimetre triangles, which the exact test leaves out. So
@@ -34,7 +41,9 @@ use rapier3d::parry::query::{
     NonlinearRigidMotion, PersistentQueryDispatcher, QueryDispatcher, ShapeCastHit, ShapeCastOptions,
     ShapeDistance, ShapeIntersection, Unsupported,
 };
-use rapier3d::parry::shape::{Capsule, Shape, Triangle, TriMesh};
+use rapier3d::parry::query::details::NormalConstraintsPair;
+use rapier3d::parry::query::TrackedContact;
+use rapier3d::parry::shape::{Capsule, PackedFeatureId, PolygonalFeature, PolygonalFeatureMap, Shape, Triangle, TriMesh};
 
 /// Slack added to the contact margin before a pair is skipped: covers f32 rounding in the distance below
 /// (coordinates ≤ 1 m, so rounding stays near 1e-7 m) with room to spare.
@@ -56,8 +65,8 @@ struct WallWorkspace {
     /// look-up copies what it would otherwise recompute (a normal's square root per triangle). A pair's
     /// mesh never changes: a world inserts its one wall collider once.
     all_triangles: Option<std::sync::Arc<Vec<Candidate>>>,
-    /// Ids of the candidates within reach this substep, in the same order.
-    near: Vec<u32>,
+    /// The candidates within reach this substep (id and closest points, mesh frame), in the same order.
+    near: Vec<(u32, Closest)>,
     /// The capsule axis's end points at the previous substep (mesh frame).
     last_axis: Option<(Vector, Vector)>,
     /// An upper bound on how far any point of the axis has moved since the candidates were looked up, m:
@@ -78,11 +87,122 @@ impl WorkspaceData for WallWorkspace {
 /// parry's default dispatcher, except that a capsule against a triangle mesh is tested only against the
 /// triangles in reach (module docs).
 #[derive(Clone, Copy, Debug, Default)]
-pub struct WallContactDispatcher;
+pub struct WallContactDispatcher {
+    /// Each manifold from the exact closest points the reach test found, where parry would run GJK to find
+    /// them again ([`closest_points_manifold`]); parry's GJK otherwise.
+    pub closest_points: bool,
+}
+
+/// cos 1°: how far the contact normal may turn before a manifold's points are computed again rather than
+/// moved with the bodies (parry's `COS_1_DEGREES`, which its polygonal-feature manifolds use; crate-private
+/// there).
+const COS_1_DEGREE: Real = 0.999_847_7;
+
+/// parry's polygonal-feature manifold (`contact_manifold_pfm_pfm`, parry3d 0.31.1) for a triangle and the
+/// capsule's core segment, with GJK's closest points replaced by `closest` (mesh frame), the exact ones the
+/// reach test computed: the same normal correction, feature clipping, extra closest-point contact, radius
+/// offset and impulse transfer, in the same order. `pos12` is shape 2's pose in shape 1's frame; `flipped`
+/// when shape 1 is the capsule (then shape 2 is the mesh's triangle). GJK stops within its tolerance of the
+/// closest points; these are exact to f32 rounding, so the contacts differ from GJK's in the last bits.
+#[allow(clippy::too_many_arguments)]
+fn closest_points_manifold<ManifoldData, ContactData, S1, S2>(
+    pos12: &Pose,
+    pfm1: &S1,
+    border_radius1: Real,
+    normal_constraints1: Option<&dyn NormalConstraints>,
+    pfm2: &S2,
+    border_radius2: Real,
+    normal_constraints2: Option<&dyn NormalConstraints>,
+    closest: Closest,
+    flipped: bool,
+    prediction: Real,
+    manifold: &mut ContactManifold<ManifoldData, ContactData>,
+) where
+    S1: PolygonalFeatureMap,
+    S2: PolygonalFeatureMap,
+    ContactData: Default + Copy,
+{
+    if manifold.try_update_contacts_eps(pos12, COS_1_DEGREE, 1.0e-6) {
+        return;
+    }
+    let total_prediction = prediction + border_radius1 + border_radius2;
+    // GJK's result, in shape 1's frame: p1 on shape 1, p2_1 on shape 2.
+    let (p1, p2_1) = if flipped {
+        (*pos12 * closest.on_segment, *pos12 * closest.on_triangle)
+    } else {
+        (closest.on_triangle, closest.on_segment)
+    };
+    let old_manifold_points = manifold.points.clone();
+    manifold.clear();
+    let gap = p2_1 - p1;
+    if closest.distance <= 0.0 || gap == Vector::ZERO {
+        // The cores intersect (GJK's `Intersection`): no contact, and no cached direction.
+        manifold.local_n1 = Vector::ZERO;
+    } else if closest.distance > total_prediction {
+        // GJK's `NoIntersection`: the direction is kept as a cache.
+        manifold.local_n1 = gap.normalize();
+    } else {
+        let dir = gap.normalize();
+        let mut local_n1 = dir;
+        let mut local_n2 = pos12.rotation.inverse() * -dir;
+        let dist = gap.dot(local_n1);
+        if !(normal_constraints1, normal_constraints2).project_local_normals(pos12, &mut local_n1, &mut local_n2) {
+            // The contact got completely discarded by the normal correction (parry returns here too).
+            return;
+        }
+        let mut feature1 = PolygonalFeature::default();
+        let mut feature2 = PolygonalFeature::default();
+        pfm1.local_support_feature_toward(local_n1, p1, &mut feature1);
+        pfm2.local_support_feature_toward(local_n2, pos12.inverse_transform_point(p2_1), &mut feature2);
+        PolygonalFeature::contacts(pos12, &pos12.inverse(), local_n1, local_n2, &feature1, &feature2, manifold, false);
+        if local_n1 == dir {
+            manifold.points.push(TrackedContact::new(
+                p1,
+                pos12.inverse_transform_point(p2_1),
+                PackedFeatureId::UNKNOWN,
+                PackedFeatureId::UNKNOWN,
+                gap.dot(local_n1),
+            ));
+        }
+        if normal_constraints1.is_some() || normal_constraints2.is_some() {
+            // parry's guard against normal corrections that give far too deep points.
+            manifold.points.retain(|pt| dist >= 0.0 || pt.dist >= 0.0 || pt.dist >= dist * 5.0);
+        }
+        if border_radius1 != 0.0 || border_radius2 != 0.0 {
+            for contact in &mut manifold.points {
+                contact.local_p1 += local_n1 * border_radius1;
+                contact.local_p2 += local_n2 * border_radius2;
+                contact.dist -= border_radius1 + border_radius2;
+            }
+        }
+        manifold.local_n1 = local_n1;
+        manifold.local_n2 = local_n2;
+    }
+    manifold.match_contacts(&old_manifold_points);
+}
 
 /// The distance between the segment `[a, b]` and the triangle, both in one frame (0 when the segment
 /// pierces the triangle).
 pub fn segment_triangle_distance(a: Vector, b: Vector, tri: &Triangle) -> Real {
+    segment_triangle_closest(a, b, tri).distance
+}
+
+/// The closest points of a segment and a triangle, and their distance.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Closest {
+    /// The distance between the two, m (0 when the segment pierces the triangle).
+    pub distance: Real,
+    /// The point of the segment nearest the triangle.
+    pub on_segment: Vector,
+    /// The point of the triangle nearest the segment.
+    pub on_triangle: Vector,
+}
+
+/// The closest points of the segment `[a, b]` and the (solid) triangle, both in one frame: where the
+/// segment pierces the triangle, else the nearest of its end points' projections and its closest points to
+/// the triangle's edges (Ericson, Real-Time Collision Detection, 5.1.10). Where several pairs are equally
+/// near (a segment parallel to the face), the first found.
+pub fn segment_triangle_closest(a: Vector, b: Vector, tri: &Triangle) -> Closest {
     let n = (tri.b - tri.a).cross(tri.c - tri.a);
     let (da, db) = ((a - tri.a).dot(n), (b - tri.a).dot(n));
     if da * db <= 0.0 && da != db {
@@ -90,58 +210,68 @@ pub fn segment_triangle_distance(a: Vector, b: Vector, tri: &Triangle) -> Real {
         let p = a + (b - a) * (da / (da - db));
         let inside = [(tri.a, tri.b), (tri.b, tri.c), (tri.c, tri.a)].iter().all(|(p0, p1)| (*p1 - *p0).cross(p - *p0).dot(n) >= 0.0);
         if inside {
-            return 0.0;
+            return Closest { distance: 0.0, on_segment: p, on_triangle: p };
         }
     }
-    let endpoints = point_triangle_distance(a, tri).min(point_triangle_distance(b, tri));
-    [(tri.a, tri.b), (tri.b, tri.c), (tri.c, tri.a)]
-        .iter()
-        .map(|(p, q)| segment_segment_distance(a, b, *p, *q))
-        .fold(endpoints, Real::min)
+    let at_a = point_triangle_closest(a, tri);
+    let mut best = Closest { distance: (a - at_a).length(), on_segment: a, on_triangle: at_a };
+    let at_b = point_triangle_closest(b, tri);
+    let to_b = (b - at_b).length();
+    if to_b < best.distance {
+        best = Closest { distance: to_b, on_segment: b, on_triangle: at_b };
+    }
+    for (p, q) in [(tri.a, tri.b), (tri.b, tri.c), (tri.c, tri.a)] {
+        let (on_segment, on_edge) = segment_segment_closest(a, b, p, q);
+        let d = (on_segment - on_edge).length();
+        if d < best.distance {
+            best = Closest { distance: d, on_segment, on_triangle: on_edge };
+        }
+    }
+    best
 }
 
-/// Distance from `p` to the (solid) triangle (Ericson, Real-Time Collision Detection, 5.1.5); the same
+/// The point of the (solid) triangle nearest `p` (Ericson, Real-Time Collision Detection, 5.1.5); the same
 /// as parry's point projection, without the feature bookkeeping this test does not need.
-fn point_triangle_distance(p: Vector, tri: &Triangle) -> Real {
+fn point_triangle_closest(p: Vector, tri: &Triangle) -> Vector {
     let (a, b, c) = (tri.a, tri.b, tri.c);
     let (ab, ac, ap) = (b - a, c - a, p - a);
     let (d1, d2) = (ab.dot(ap), ac.dot(ap));
     if d1 <= 0.0 && d2 <= 0.0 {
-        return ap.length();
+        return a;
     }
     let bp = p - b;
     let (d3, d4) = (ab.dot(bp), ac.dot(bp));
     if d3 >= 0.0 && d4 <= d3 {
-        return bp.length();
+        return b;
     }
     let vc = d1 * d4 - d3 * d2;
     if vc <= 0.0 && d1 >= 0.0 && d3 <= 0.0 {
-        return (p - (a + ab * (d1 / (d1 - d3)))).length();
+        return a + ab * (d1 / (d1 - d3));
     }
     let cp = p - c;
     let (d5, d6) = (ab.dot(cp), ac.dot(cp));
     if d6 >= 0.0 && d5 <= d6 {
-        return cp.length();
+        return c;
     }
     let vb = d5 * d2 - d1 * d6;
     if vb <= 0.0 && d2 >= 0.0 && d6 <= 0.0 {
-        return (p - (a + ac * (d2 / (d2 - d6)))).length();
+        return a + ac * (d2 / (d2 - d6));
     }
     let va = d3 * d6 - d5 * d4;
     if va <= 0.0 && d4 - d3 >= 0.0 && d5 - d6 >= 0.0 {
-        return (p - (b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6))))).length();
+        return b + (c - b) * ((d4 - d3) / ((d4 - d3) + (d5 - d6)));
     }
     let denom = 1.0 / (va + vb + vc);
-    (p - (a + ab * (vb * denom) + ac * (vc * denom))).length()
+    a + ab * (vb * denom) + ac * (vc * denom)
 }
 
-/// Distance between segments `[p1, q1]` and `[p2, q2]` (Ericson, Real-Time Collision Detection, 5.1.9).
+/// The closest points of segments `[p1, q1]` and `[p2, q2]` (Ericson, Real-Time Collision Detection, 5.1.9).
 ///
 /// Written here rather than taken from parry: parry's `closest_points_segment_segment_with_locations_nD`
 /// treats segments as parallel when `|d1|²|d2|² − (d1·d2)²` is below f32's epsilon, an absolute bound
 /// that every pair of millimetre segments in metres falls under (it then returns an endpoint, not the
 /// closest point: 5.59 mm instead of 5.50 mm in `segment_triangle_distance_matches_hand_built_cases`).
-fn segment_segment_distance(p1: Vector, q1: Vector, p2: Vector, q2: Vector) -> Real {
+fn segment_segment_closest(p1: Vector, q1: Vector, p2: Vector, q2: Vector) -> (Vector, Vector) {
     let (d1, d2, r) = (q1 - p1, q2 - p2, p1 - p2);
     let (a, e, f) = (d1.length_squared(), d2.length_squared(), d2.dot(r));
     let (s, t) = if a <= Real::MIN_POSITIVE && e <= Real::MIN_POSITIVE {
@@ -168,7 +298,7 @@ fn segment_segment_distance(p1: Vector, q1: Vector, p2: Vector, q2: Vector) -> R
             (s, t)
         }
     };
-    ((p1 + d1 * s) - (p2 + d2 * t)).length()
+    (p1 + d1 * s, p2 + d2 * t)
 }
 
 /// A BVH candidate with what the cheap tests need, computed once when the candidates are looked up.
@@ -196,29 +326,32 @@ impl Candidate {
     }
 
     /// A lower bound on the distance between the segment `[a, b]` (the capsule's axis, in the mesh
-    /// frame) and the triangle, exact when it is not above `margin`: two cheap bounds, then the exact
-    /// distance when they do not settle it.
-    fn distance_bound(&self, a: Vector, b: Vector, margin: Real) -> Real {
+    /// frame) and the triangle, exact when it is not above `margin` (then with the closest points): two
+    /// cheap bounds, then the exact distance when they do not settle it.
+    fn distance_bound(&self, a: Vector, b: Vector, margin: Real) -> (Real, Option<Closest>) {
         // Both ends on one side of the triangle's plane: at least the nearer end's height above it.
         let (da, db) = ((a - self.centre).dot(self.normal), (b - self.centre).dot(self.normal));
         let above_plane = if self.normal != Vector::ZERO && da * db > 0.0 { da.abs().min(db.abs()) } else { 0.0 };
         // The triangle lies within `reach` of its centroid.
         let bound = above_plane.max(point_segment_distance(self.centre, a, b) - self.reach);
         if bound > margin {
-            return bound;
+            return (bound, None);
         }
-        segment_triangle_distance(a, b, &self.triangle)
+        let closest = segment_triangle_closest(a, b, &self.triangle);
+        (closest.distance, Some(closest))
     }
 
-    /// Whether the axis `[a, b]`, which has travelled `travel` so far, is farther than `margin` from the
-    /// triangle; measures again only when the last bound, less the travel since, no longer settles it.
-    fn is_beyond(&mut self, a: Vector, b: Vector, margin: Real, travel: Real) -> bool {
+    /// The closest points of the axis `[a, b]`, which has travelled `travel` so far, and the triangle when
+    /// they are within `margin`, else `None`; measures again only when the last bound, less the travel
+    /// since, no longer settles it.
+    fn within(&mut self, a: Vector, b: Vector, margin: Real, travel: Real) -> Option<Closest> {
         if self.distance - (travel - self.travel_at) > margin {
-            return true;
+            return None;
         }
-        self.distance = self.distance_bound(a, b, margin);
+        let (distance, closest) = self.distance_bound(a, b, margin);
+        self.distance = distance;
         self.travel_at = travel;
-        self.distance > margin
+        closest.filter(|c| c.distance <= margin)
     }
 }
 
@@ -234,7 +367,7 @@ fn point_segment_distance(p: Vector, a: Vector, b: Vector) -> Real {
 #[cfg(test)]
 fn is_beyond_contact(tri: &Triangle, capsule: &Capsule, pos: &Pose, prediction: Real) -> bool {
     let (a, b) = (pos * capsule.segment.a, pos * capsule.segment.b);
-    Candidate::new(0, *tri).is_beyond(a, b, prediction + capsule.radius + SKIP_SLACK_M, 0.0)
+    Candidate::new(0, *tri).within(a, b, prediction + capsule.radius + SKIP_SLACK_M, 0.0).is_none()
 }
 
 impl QueryDispatcher for WallContactDispatcher {
@@ -321,12 +454,12 @@ impl WallContactDispatcher {
         let margin = prediction + capsule.radius + SKIP_SLACK_M;
         let WallWorkspace { candidates, near, travel, .. } = ws;
         near.clear();
-        near.extend(candidates.iter_mut().filter_map(|c| (!c.is_beyond(a, b, margin, *travel)).then_some(c.id)));
+        near.extend(candidates.iter_mut().filter_map(|c| c.within(a, b, margin, *travel).map(|closest| (c.id, closest))));
 
         let triangle_of = |m: &ContactManifold<ManifoldData, ContactData>| if flipped { m.subshape2 } else { m.subshape1 };
         let mut old = std::mem::take(manifolds);
         let inverse = pos.inverse();
-        for &id in near.iter() {
+        for &(id, closest) in near.iter() {
             let mut manifold = match old.iter().position(|m| triangle_of(m) == id) {
                 Some(i) => old.swap_remove(i),
                 None if flipped => ContactManifold::with_data(0, id, ManifoldData::default()),
@@ -335,6 +468,15 @@ impl WallContactDispatcher {
             let triangle = mesh.triangle(id);
             let normals = mesh.triangle_normal_constraints(id);
             let normals = normals.as_ref().map(|n| n as &dyn NormalConstraints);
+            if self.closest_points {
+                if flipped {
+                    closest_points_manifold(&inverse, &capsule.segment, capsule.radius, None, &triangle, 0.0, normals, closest, true, prediction, &mut manifold);
+                } else {
+                    closest_points_manifold(pos, &triangle, 0.0, normals, &capsule.segment, capsule.radius, None, closest, false, prediction, &mut manifold);
+                }
+                manifolds.push(manifold);
+                continue;
+            }
             // Unsupported cannot happen: parry handles every convex pair, and a capsule-triangle one is convex.
             let _ = if flipped {
                 DefaultQueryDispatcher.contact_manifold_convex_convex(&inverse, capsule, &triangle, None, normals, prediction, &mut manifold)
@@ -451,5 +593,69 @@ mod tests {
             }
         }
         assert!(skipped > checked / 4 && skipped < checked, "the sweep should cover both cases: {skipped}/{checked}");
+    }
+    /// The closest points of `[a, b]` and `tri` by brute force over a grid (f64): the distance, to ~1 µm.
+    fn brute_force_distance(a: Vector, b: Vector, tri: &Triangle) -> f64 {
+        let (a, b) = (a.as_dvec3(), b.as_dvec3());
+        let (ta, tb, tc) = (tri.a.as_dvec3(), tri.b.as_dvec3(), tri.c.as_dvec3());
+        let mut best = f64::MAX;
+        for si in 0..=1000 {
+            let p = a + (b - a) * (si as f64 / 1000.0);
+            for ui in 0..=60 {
+                for vi in 0..=(60 - ui) {
+                    best = best.min((p - (ta + (tb - ta) * (ui as f64 / 60.0) + (tc - ta) * (vi as f64 / 60.0))).length());
+                }
+            }
+        }
+        best
+    }
+
+    /// A capsule tilted across a triangle's long edge, 0.08 mm clear of it (radius 5.5 mm, 2 mm triangle).
+    fn capsule_across_an_edge() -> (Triangle, Capsule, Pose) {
+        let tri = Triangle::new(v(0.0, 0.0, 0.0), v(0.002, 0.0, 0.0), v(0.0, 0.002, 0.0));
+        let rot = rapier3d::parry::math::Rotation::from_axis_angle(Vector::X, 1.2);
+        (tri, Capsule::new_z(0.0075, 0.0055), Pose::from_parts(v(0.0035, 0.001, 0.0054), rot))
+    }
+
+    #[test]
+    fn closest_points_manifold_has_the_exact_distance_and_normal_where_gjk_stops_early() {
+        let (tri, capsule, pos) = capsule_across_an_edge();
+        let (a, b) = (pos * capsule.segment.a, pos * capsule.segment.b);
+        let closest = segment_triangle_closest(a, b, &tri);
+        let exact = brute_force_distance(a, b, &tri);
+        assert!((closest.distance as f64 - exact).abs() < 2e-6, "{} vs brute force {exact}", closest.distance);
+        let mut m = ContactManifold::<(), ()>::new();
+        closest_points_manifold(&pos, &tri, 0.0, None, &capsule.segment, capsule.radius, None, closest, false, 2e-4, &mut m);
+        let normal = (closest.on_segment - closest.on_triangle).normalize();
+        assert!((m.local_n1 - normal).length() < 1e-5, "normal {:?}, closest points say {normal:?}", m.local_n1);
+        let deepest = m.points.iter().map(|p| p.dist).fold(Real::MAX, Real::min);
+        assert!((deepest as f64 - (exact - capsule.radius as f64)).abs() < 2e-6, "gap {deepest} vs {}", exact - capsule.radius as f64);
+        // parry's GJK stops when its distance bounds agree to 0.1 %, which leaves the direction loose where
+        // the distance barely changes with it (a long segment across an edge): here it is off by 4.2°
+        // and its contact 13 µm farther (measured, parry3d 0.31.1).
+        let mut gjk = ContactManifold::<(), ()>::new();
+        DefaultQueryDispatcher.contact_manifold_convex_convex(&pos, &tri, &capsule, None, None, 2e-4, &mut gjk).unwrap();
+        assert!(gjk.local_n1.dot(normal) < 0.999, "GJK's normal is no longer off: {:?}", gjk.local_n1);
+    }
+
+    #[test]
+    fn closest_points_manifold_equals_parrys_for_a_capsule_lying_on_a_face() {
+        // Lying flat over the face, 0.05 mm clear: two clipped points and the closest one, as parry's.
+        let tri = Triangle::new(v(-0.02, -0.02, 0.0), v(0.03, -0.02, 0.0), v(-0.02, 0.03, 0.0));
+        let capsule = Capsule::new_z(0.0075, 0.0055);
+        let rot = rapier3d::parry::math::Rotation::from_axis_angle(Vector::Y, std::f32::consts::FRAC_PI_2);
+        let pos = Pose::from_parts(v(0.001, 0.002, 0.00555), rot);
+        let (a, b) = (pos * capsule.segment.a, pos * capsule.segment.b);
+        let mut ours = ContactManifold::<(), ()>::new();
+        closest_points_manifold(&pos, &tri, 0.0, None, &capsule.segment, capsule.radius, None, segment_triangle_closest(a, b, &tri), false, 2e-4, &mut ours);
+        let mut parrys = ContactManifold::<(), ()>::new();
+        DefaultQueryDispatcher.contact_manifold_convex_convex(&pos, &tri, &capsule, None, None, 2e-4, &mut parrys).unwrap();
+        assert!((ours.local_n1 - parrys.local_n1).length() < 1e-5, "{:?} vs {:?}", ours.local_n1, parrys.local_n1);
+        let dists = |m: &ContactManifold<(), ()>| m.points.iter().map(|p| p.dist).collect::<Vec<_>>();
+        assert_eq!(ours.points.len(), parrys.points.len());
+        assert!(ours.points.len() >= 2, "two clipped end points at least");
+        for (x, y) in dists(&ours).iter().zip(dists(&parrys)) {
+            assert!((x - y).abs() < 1e-7 && (x - 5e-5).abs() < 1e-6, "{x} vs {y}");
+        }
     }
 }

@@ -65,6 +65,9 @@ pub enum WallContacts {
     /// capsule only (exact distance; [`crate::contact::WallContactDispatcher`]): about twice as fast.
     #[default]
     InReach,
+    /// As `in_reach`, with each manifold built from the exact closest points the reach test found instead
+    /// of parry's GJK (then parry's own feature clipping; [`crate::contact::WallContactDispatcher`]).
+    InReachClosestPoints,
     /// parry's default trimesh routine, a manifold for every triangle in a loosened box around the
     /// capsule: the world before issue 11, for comparison.
     RapierDefault,
@@ -227,8 +230,12 @@ impl CapsulePhysics {
     pub fn new(config: PhysicsConfig, stomach: &TriMesh, start: &CapsuleState) -> Result<CapsulePhysics, ConfigError> {
         config.check()?;
         let mut world = PhysicsWorld::new();
-        if config.wall_contacts == WallContacts::InReach {
-            world.narrow_phase = NarrowPhase::with_query_dispatcher(WallContactDispatcher);
+        match config.wall_contacts {
+            WallContacts::InReach => world.narrow_phase = NarrowPhase::with_query_dispatcher(WallContactDispatcher { closest_points: false }),
+            WallContacts::InReachClosestPoints => {
+                world.narrow_phase = NarrowPhase::with_query_dispatcher(WallContactDispatcher { closest_points: true })
+            }
+            WallContacts::RapierDefault => {}
         }
         world.gravity = Vector::new(0.0, 0.0, -GRAVITY as f32);
         let p = &mut world.integration_parameters;

@@ -375,10 +375,10 @@ fn regression_no_environment_variable_changes_the_physics() {
 }
 
 /// The capsule lying along the fall line of a flat wall tilted by `tilt_deg`, released at rest with no
-/// magnet; returns its downhill travel (m) after each control step for `steps` steps.
-fn downhill_travel_on_a_tilted_wall(tilt_deg: f64, steps: usize) -> Vec<f64> {
+/// magnet, with the wall-contact routine `contacts`; returns its downhill travel (m) after each control step for `steps` steps.
+fn downhill_travel_on_a_tilted_wall(tilt_deg: f64, steps: usize, contacts: sim_core::physics::WallContacts) -> Vec<f64> {
     use sim_core::physics::{CapsulePhysics, CapsuleState, PhysicsConfig};
-    let mut config = PhysicsConfig::default();
+    let mut config = PhysicsConfig { wall_contacts: contacts, ..PhysicsConfig::default() };
     config.epm_moment_am2 = [0.0; 3];
     let t = tilt_deg.to_radians();
     let uphill = Vec3::new(0.0, t.cos(), t.sin());
@@ -413,9 +413,12 @@ fn capsule_on_a_wall_tilted_below_the_friction_angle_stays_and_above_it_slides()
     let friction_angle = mu.atan().to_degrees(); // 16.7° for μ = 0.3
     // 4° below the friction angle: after settling into contact in the first substeps (0.1-0.15 mm down
     // the slope), no creep over 3 s.
-    let below = downhill_travel_on_a_tilted_wall(friction_angle - 4.0, 30);
-    let creep = below[29] - below[1];
-    assert!(below[1] < 3e-4 && creep.abs() < 1e-5, "settled {:.3} mm, then crept {:.4} mm", below[1] * 1e3, creep * 1e3);
+    use sim_core::physics::WallContacts;
+    for contacts in [WallContacts::InReach, WallContacts::InReachClosestPoints] {
+        let below = downhill_travel_on_a_tilted_wall(friction_angle - 4.0, 30, contacts);
+        let creep = below[29] - below[1];
+        assert!(below[1] < 3e-4 && creep.abs() < 1e-5, "{contacts:?}: settled {:.3} mm, then crept {:.4} mm", below[1] * 1e3, creep * 1e3);
+    }
     // 4° above it: sliding, with Coulomb friction, buoyancy and fluid drag (the ODE of the sinking test
     // with the net weight's downhill part less μ times its normal part).
     let tilt = (friction_angle + 4.0).to_radians();
@@ -436,10 +439,12 @@ fn capsule_on_a_wall_tilted_below_the_friction_angle_stays_and_above_it_slides()
         x += dt * v;
         v += dt / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
     }
-    let above = downhill_travel_on_a_tilted_wall(friction_angle + 4.0, 5);
-    // Measured: 35.1 mm against the ODE's 33.3 mm (+5 %); parry's default trimesh contacts
-    // (`wall_contacts: rapier_default`) slide 38.6 mm (+16 %).
-    assert!((above[4] - x).abs() < 0.1 * x, "slid {:.1} mm in 0.5 s, Coulomb + drag ODE says {:.1} mm", above[4] * 1e3, x * 1e3);
+    // Measured: 35.1 mm against the ODE's 33.3 mm (+5 %), with the closest-points manifolds too; parry's
+    // default trimesh contacts (`wall_contacts: rapier_default`) slide 38.6 mm (+16 %).
+    for contacts in [WallContacts::InReach, WallContacts::InReachClosestPoints] {
+        let above = downhill_travel_on_a_tilted_wall(friction_angle + 4.0, 5, contacts);
+        assert!((above[4] - x).abs() < 0.1 * x, "{contacts:?}: slid {:.1} mm in 0.5 s, Coulomb + drag ODE says {:.1} mm", above[4] * 1e3, x * 1e3);
+    }
 }
 
 #[test]
