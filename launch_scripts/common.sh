@@ -14,10 +14,19 @@ PIDS=()
 NAMES=()
 
 # The whole workspace, as every other script builds it (launch_scripts/build.sh): one build serves all.
+# cargo's no-op check of the workspace takes 0.7 s, a fifth of closed_loop.sh's run (issue 11): skip it when
+# no file of the checkout (outside target/, runs/ and .git/) changed since the last build through here
+# (the stamp). Any change, a git checkout included, builds as before; MAGSCAN_NO_BUILD=1 never builds.
+BUILD_STAMP="${CARGO_TARGET_DIR:-$REPO/target}/.launch_build_$PROFILE"
 build_nodes() {
-    if [ "${MAGSCAN_NO_BUILD:-0}" != 1 ]; then
-        MAGSCAN_PROFILE="$PROFILE" bash "$REPO/launch_scripts/build.sh" -q || { echo "launch: build failed" >&2; exit 1; }
+    [ "${MAGSCAN_NO_BUILD:-0}" = 1 ] && return
+    if [ -f "$BUILD_STAMP" ] && [ -z "$(find "$REPO" \( -path "$REPO/target" -o -path "$REPO/runs" -o -path "$REPO/.git" -o -path "${CARGO_TARGET_DIR:-$REPO/target}" \) -prune -o -newer "$BUILD_STAMP" -print -quit)" ]; then
+        return
     fi
+    local stamp_next="$BUILD_STAMP.next"
+    : >"$stamp_next"  # taken before the build: a file changed during it builds again next time
+    MAGSCAN_PROFILE="$PROFILE" bash "$REPO/launch_scripts/build.sh" -q || { echo "launch: build failed" >&2; exit 1; }
+    mv "$stamp_next" "$BUILD_STAMP"
 }
 
 start_node() { # name, then the command

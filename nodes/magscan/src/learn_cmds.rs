@@ -195,6 +195,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             .iter()
             .map(|r| serde_json::json!({
                 "activation": r.activation, "sac_update_ms": r.sac_update_ms, "sac_update_flops": r.sac_update_flops,
+                "sac_update_concurrent_2_threads_ms": r.sac_update_concurrent_2_threads_ms,
                 "ppo_minibatch_ms": r.ppo_minibatch_ms, "ppo_minibatch_flops": r.ppo_minibatch_flops,
                 "inference_us": r.inference_us, "peak_flops_per_core": peak, "cpu": magscan_policy::cpu::describe(),
             }))
@@ -209,9 +210,14 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
     }
     println!("{:<8} {:<30} {:>10} {:>9} {:>9} {:>8}", "hidden", "work (batch 512, 2 x 128)", "MFLOP", "ms", "GFLOP/s", "of peak");
     for r in &rows {
-        for (name, flops, ms) in [("SAC update", r.sac_update_flops, r.sac_update_ms), ("PPO minibatch", r.ppo_minibatch_flops, r.ppo_minibatch_ms)] {
+        for (name, flops, ms, cores) in [
+            ("SAC update", r.sac_update_flops, r.sac_update_ms, 1.0),
+            ("SAC update, concurrent, 2 thr", r.sac_update_flops, r.sac_update_concurrent_2_threads_ms, 2.0),
+            ("PPO minibatch", r.ppo_minibatch_flops, r.ppo_minibatch_ms, 1.0),
+        ] {
             let rate = flops / (ms * 1e-3);
-            let of_peak = peak.map(|p| format!("{:.0} %", 100.0 * rate / p)).unwrap_or_else(|| "-".into());
+            // Two threads are held to the peak of two cores.
+            let of_peak = peak.map(|p| format!("{:.0} %", 100.0 * rate / (p * cores))).unwrap_or_else(|| "-".into());
             println!("{:<8} {:<30} {:>10.1} {:>9.2} {:>9.1} {:>8}", r.activation, name, flops / 1e6, ms, rate / 1e9, of_peak);
         }
         println!("{:<8} {:<30} {:>10} {:>9.2} (µs per deterministic action, plain Rust)", r.activation, "inference", "", r.inference_us);

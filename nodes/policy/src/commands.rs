@@ -285,6 +285,8 @@ pub struct BenchResult {
     pub activation: String,
     /// One SAC update (actor + twin critics + α, batch 512, 2×128), ms.
     pub sac_update_ms: f64,
+    /// The same in ML-Agents' order (`concurrent_actor_update`) on two compute threads, ms.
+    pub sac_update_concurrent_2_threads_ms: f64,
     /// One PPO minibatch (forward + backward + Adam, batch 512, 2×128), ms.
     pub ppo_minibatch_ms: f64,
     /// One deterministic action of a loaded checkpoint (plain Rust), µs.
@@ -303,12 +305,13 @@ pub fn mlp_forward_flops(batch: usize, input: usize, hidden: usize, layers: usiz
 
 /// GEMM FLOPs of one SAC update (`Sac::update_once`): targets (actor and both target critics forward
 /// on the next observations), the critic step (both critics forward and backward), the actor step
-/// (actor and both critics forward and backward). A backward pass costs two forward passes (the
-/// gradients of the inputs and of the weights); element-wise work and Adam are left out.
+/// (actor forward and backward; both critics forward and backward to their inputs only, their weights
+/// being frozen there). A backward pass costs two forward passes (the gradients of the inputs and of the
+/// weights), one without the weights'; element-wise work and Adam are left out.
 pub fn sac_update_flops(batch: usize, obs_dim: usize, act_dim: usize, hidden: usize, layers: usize) -> f64 {
     let actor = mlp_forward_flops(batch, obs_dim, hidden, layers, 2 * act_dim);
     let critic = mlp_forward_flops(batch, obs_dim + act_dim, hidden, layers, 1);
-    (actor + 2.0 * critic) + 3.0 * 2.0 * critic + 3.0 * (actor + 2.0 * critic)
+    (actor + 2.0 * critic) + 3.0 * 2.0 * critic + 3.0 * actor + 2.0 * 2.0 * critic
 }
 
 /// GEMM FLOPs of one PPO minibatch: actor and critic forward and backward.
@@ -321,7 +324,8 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// Times one SAC update, one PPO minibatch and one inference on the compute thread.
+/// Times one SAC update (one compute thread, and in ML-Agents' order on two), one PPO minibatch and one
+/// inference.
 pub fn bench(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> BenchResult {
     crate::on_compute_thread(|| {
         let text = format!("behaviors:\n  b:\n    trainer_type: sac\n    network_settings: {{activation: {activation}}}\n");
@@ -341,6 +345,25 @@ pub fn bench(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> B
                 })
                 .collect(),
         );
+        let concurrent = format!("behaviors:\n  b:\n    trainer_type: sac\n    hyperparameters: {{concurrent_actor_update: true}}\n    network_settings: {{activation: {activation}}}\n");
+        let concurrent = crate::config::parse_config(&concurrent, "bench").expect("valid");
+        let Trainer::Sac(hc) = &concurrent.trainer else { unreachable!() };
+        let mut sac_concurrent = crate::sac::Sac::new(&concurrent, hc, obs_dim, act_dim, 0);
+        sac_concurrent.fill_random(4096);
+        let sac_concurrent_ms = crate::compute_pool(2).install(|| {
+            for _ in 0..5 {
+                sac_concurrent.update_once(0);
+            }
+            median(
+                (0..reps)
+                    .map(|_| {
+                        let t = Instant::now();
+                        sac_concurrent.update_once(0);
+                        t.elapsed().as_secs_f64() * 1e3
+                    })
+                    .collect(),
+            )
+        });
         let ppo_ms = crate::ppo::bench_minibatch(obs_dim, act_dim, reps, activation);
         let ck = crate::Algorithm::checkpoint(
             &sac,
@@ -367,6 +390,7 @@ pub fn bench(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> B
         BenchResult {
             activation: activation.to_string(),
             sac_update_ms: sac_ms,
+            sac_update_concurrent_2_threads_ms: sac_concurrent_ms,
             ppo_minibatch_ms: ppo_ms,
             inference_us: t.elapsed().as_secs_f64() * 1e6 / n as f64,
             sac_update_flops: sac_update_flops(h.batch_size, obs_dim, act_dim, ns.hidden_units, ns.num_layers),

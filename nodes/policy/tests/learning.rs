@@ -616,10 +616,11 @@ fn run_wall_time_sums_the_segments_of_training_txt_and_curves_draw_by_steps_and_
 fn learner_flop_counts_match_a_hand_count() {
     // Table I networks, paper observation (13) and 2 actions, batch 512: actor 13·128 + 128·128 + 128·4 =
     // 18,560 weights, a critic 15·128 + 128·128 + 128 = 18,432. SAC: 4 actor passes (target forward,
-    // actor step forward + backward) and 14 critic passes (2 target, 6 critic step, 6 actor step).
+    // actor step forward + backward) and 12 critic passes (2 target, 6 critic step, 4 actor step: forward
+    // and the input gradients, the critics' weights being frozen there).
     let (a, c) = (2.0 * 512.0 * 18_560.0, 2.0 * 512.0 * 18_432.0);
-    assert_eq!(magscan_policy::commands::sac_update_flops(512, 13, 2, 128, 2), 4.0 * a + 14.0 * c);
-    assert_eq!(4.0 * a + 14.0 * c, 340_262_912.0);
+    assert_eq!(magscan_policy::commands::sac_update_flops(512, 13, 2, 128, 2), 4.0 * a + 12.0 * c);
+    assert_eq!(4.0 * a + 12.0 * c, 302_514_176.0);
     // PPO: actor (13 → 2) and critic (13 → 1) forward + backward.
     let (pa, pc) = (2.0 * 512.0 * 18_304.0, 2.0 * 512.0 * 18_176.0);
     assert_eq!(magscan_policy::commands::ppo_minibatch_flops(512, 13, 2, 128, 2), 3.0 * (pa + pc));
