@@ -5,30 +5,18 @@
 //! `cargo bench --workspace --bench updates`; criterion prints medians.
 
 use criterion::{criterion_group, criterion_main, Criterion};
-use magscan_policy::config::{parse_config, Trainer};
-use magscan_policy::sac::Sac;
 
 fn benches(c: &mut Criterion) {
     for threads in [1, 2] {
         let pool = magscan_policy::compute_pool(threads);
         for act in ["relu", "swish"] {
-            let text = format!("behaviors:\n  b:\n    trainer_type: sac\n    network_settings: {{activation: {act}}}\n");
-            let b = parse_config(&text, "bench").unwrap();
-            let Trainer::Sac(h) = &b.trainer else { unreachable!() };
-            let mut sac = Sac::new(&b, h, 13, 2, 0);
-            sac.fill_random(4096);
-            c.bench_function(&format!("sac_update_batch512_{act}_threads{threads}"), |bench| {
-                bench.iter(|| pool.install(|| sac.update_once(0)))
-            });
-            // ML-Agents' order: the critic and actor steps of an update run side by side.
-            let text = format!("behaviors:\n  b:\n    trainer_type: sac\n    hyperparameters: {{concurrent_actor_update: true}}\n    network_settings: {{activation: {act}}}\n");
-            let b = parse_config(&text, "bench").unwrap();
-            let Trainer::Sac(h) = &b.trainer else { unreachable!() };
-            let mut sac = Sac::new(&b, h, 13, 2, 0);
-            sac.fill_random(4096);
-            c.bench_function(&format!("sac_update_batch512_{act}_concurrent_threads{threads}"), |bench| {
-                bench.iter(|| pool.install(|| sac.update_once(0)))
-            });
+            // SB3's order (the default), then ML-Agents' (the critic and actor steps side by side).
+            for (order, concurrent) in [("", false), ("_concurrent", true)] {
+                let (_, mut sac) = magscan_policy::commands::bench_sac(13, 2, act, concurrent);
+                c.bench_function(&format!("sac_update_batch512_{act}{order}_threads{threads}"), |bench| {
+                    bench.iter(|| pool.install(|| sac.update_once(0)))
+                });
+            }
             c.bench_function(&format!("ppo_minibatch_batch512_{act}_threads{threads}"), |bench| {
                 bench.iter_custom(|iters| {
                     let per = pool.install(|| magscan_policy::ppo::bench_minibatch(13, 2, iters.max(1) as usize, act));

@@ -324,46 +324,42 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// A Table I SAC (`concurrent`: in ML-Agents' update order) with a replay buffer of random transitions, to
+/// time updates on (`magscan bench`, `cargo bench --workspace --bench updates`).
+pub fn bench_sac(obs_dim: usize, act_dim: usize, activation: &str, concurrent: bool) -> (crate::config::Behavior, crate::sac::Sac) {
+    let text = format!("behaviors:\n  b:\n    trainer_type: sac\n    hyperparameters: {{concurrent_actor_update: {concurrent}}}\n    network_settings: {{activation: {activation}}}\n");
+    let behavior = crate::config::parse_config(&text, "bench").expect("valid");
+    let Trainer::Sac(h) = &behavior.trainer else { unreachable!() };
+    let mut sac = crate::sac::Sac::new(&behavior, h, obs_dim, act_dim, 0);
+    sac.fill_random(4096);
+    (behavior, sac)
+}
+
+/// The median wall time of `reps` SAC updates after 5 warm-up ones, ms.
+fn median_update_ms(sac: &mut crate::sac::Sac, reps: usize) -> f64 {
+    for _ in 0..5 {
+        sac.update_once(0);
+    }
+    median(
+        (0..reps)
+            .map(|_| {
+                let t = Instant::now();
+                sac.update_once(0);
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect(),
+    )
+}
+
 /// Times one SAC update (one compute thread, and in ML-Agents' order on two), one PPO minibatch and one
 /// inference.
 pub fn bench(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> BenchResult {
     crate::on_compute_thread(|| {
-        let text = format!("behaviors:\n  b:\n    trainer_type: sac\n    network_settings: {{activation: {activation}}}\n");
-        let behavior = crate::config::parse_config(&text, "bench").expect("valid");
+        let (behavior, mut sac) = bench_sac(obs_dim, act_dim, activation, false);
+        let sac_ms = median_update_ms(&mut sac, reps);
+        let (_, mut sac_concurrent) = bench_sac(obs_dim, act_dim, activation, true);
+        let sac_concurrent_ms = crate::compute_pool(2).install(|| median_update_ms(&mut sac_concurrent, reps));
         let Trainer::Sac(h) = &behavior.trainer else { unreachable!() };
-        let mut sac = crate::sac::Sac::new(&behavior, h, obs_dim, act_dim, 0);
-        sac.fill_random(4096);
-        for _ in 0..5 {
-            sac.update_once(0);
-        }
-        let sac_ms = median(
-            (0..reps)
-                .map(|_| {
-                    let t = Instant::now();
-                    sac.update_once(0);
-                    t.elapsed().as_secs_f64() * 1e3
-                })
-                .collect(),
-        );
-        let concurrent = format!("behaviors:\n  b:\n    trainer_type: sac\n    hyperparameters: {{concurrent_actor_update: true}}\n    network_settings: {{activation: {activation}}}\n");
-        let concurrent = crate::config::parse_config(&concurrent, "bench").expect("valid");
-        let Trainer::Sac(hc) = &concurrent.trainer else { unreachable!() };
-        let mut sac_concurrent = crate::sac::Sac::new(&concurrent, hc, obs_dim, act_dim, 0);
-        sac_concurrent.fill_random(4096);
-        let sac_concurrent_ms = crate::compute_pool(2).install(|| {
-            for _ in 0..5 {
-                sac_concurrent.update_once(0);
-            }
-            median(
-                (0..reps)
-                    .map(|_| {
-                        let t = Instant::now();
-                        sac_concurrent.update_once(0);
-                        t.elapsed().as_secs_f64() * 1e3
-                    })
-                    .collect(),
-            )
-        });
         let ppo_ms = crate::ppo::bench_minibatch(obs_dim, act_dim, reps, activation);
         let ck = crate::Algorithm::checkpoint(
             &sac,
