@@ -344,9 +344,24 @@ impl Candidate {
     /// The closest points of the axis `[a, b]`, which has travelled `travel` so far, and the triangle when
     /// they are within `margin`, else `None`; measures again only when the last bound, less the travel
     /// since, no longer settles it.
-    fn within(&mut self, a: Vector, b: Vector, margin: Real, travel: Real) -> Option<Closest> {
+    /// `exact`: the closest points are wanted; otherwise a triangle with a vertex within `margin` of the axis
+    /// is in reach without them (any of its points bounds the distance from above), and its `Closest` holds
+    /// that vertex and its distance.
+    fn within(&mut self, a: Vector, b: Vector, margin: Real, travel: Real, exact: bool) -> Option<Closest> {
         if self.distance - (travel - self.travel_at) > margin {
             return None;
+        }
+        if !exact {
+            let t = &self.triangle;
+            for vertex in [t.a, t.b, t.c] {
+                let on_segment = point_segment_closest(vertex, a, b);
+                let distance = (vertex - on_segment).length();
+                if distance <= margin {
+                    // In reach now, so measured again next substep (0 is a lower bound).
+                    (self.distance, self.travel_at) = (0.0, travel);
+                    return Some(Closest { distance, on_segment, on_triangle: vertex });
+                }
+            }
         }
         let (distance, closest) = self.distance_bound(a, b, margin);
         self.distance = distance;
@@ -357,17 +372,22 @@ impl Candidate {
 
 /// Distance from `p` to the segment `[a, b]`.
 fn point_segment_distance(p: Vector, a: Vector, b: Vector) -> Real {
+    (p - point_segment_closest(p, a, b)).length()
+}
+
+/// The point of the segment `[a, b]` nearest `p`.
+fn point_segment_closest(p: Vector, a: Vector, b: Vector) -> Vector {
     let ab = b - a;
     let len2 = ab.length_squared();
     let t = if len2 > 0.0 { ((p - a).dot(ab) / len2).clamp(0.0, 1.0) } else { 0.0 };
-    (p - (a + ab * t)).length()
+    a + ab * t
 }
 
 /// Whether the capsule (`pos` = its pose in the triangle's frame) is out of reach of the triangle.
 #[cfg(test)]
 fn is_beyond_contact(tri: &Triangle, capsule: &Capsule, pos: &Pose, prediction: Real) -> bool {
     let (a, b) = (pos * capsule.segment.a, pos * capsule.segment.b);
-    Candidate::new(0, *tri).within(a, b, prediction + capsule.radius + SKIP_SLACK_M, 0.0).is_none()
+    Candidate::new(0, *tri).within(a, b, prediction + capsule.radius + SKIP_SLACK_M, 0.0, true).is_none()
 }
 
 impl QueryDispatcher for WallContactDispatcher {
@@ -454,7 +474,8 @@ impl WallContactDispatcher {
         let margin = prediction + capsule.radius + SKIP_SLACK_M;
         let WallWorkspace { candidates, near, travel, .. } = ws;
         near.clear();
-        near.extend(candidates.iter_mut().filter_map(|c| c.within(a, b, margin, *travel).map(|closest| (c.id, closest))));
+        let exact = self.closest_points;
+        near.extend(candidates.iter_mut().filter_map(|c| c.within(a, b, margin, *travel, exact).map(|closest| (c.id, closest))));
 
         let triangle_of = |m: &ContactManifold<ManifoldData, ContactData>| if flipped { m.subshape2 } else { m.subshape1 };
         let mut old = std::mem::take(manifolds);
