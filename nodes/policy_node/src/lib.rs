@@ -125,10 +125,28 @@ pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldCo
     let spec = PolicySpec::parse(spec, mode)?;
     let observation = spec.observation(obs_set)?;
     // Only the stomach's mesh: no physics world is needed for the footprint.
-    let source: sim_core::stomach::StomachSource = world.stomach.parse()?;
-    let stomach = sim_core::stomach::build(&source, world.stomach_scale).map_err(PolicyNodeError::Stomach)?;
+    let stomach = stomach_mesh(world)?;
     let policy = spec.build(observation, mode, &stomach, world.actuator.max_speed_mps)?;
     Ok((policy, observation.name().to_string()))
+}
+
+/// The stomach mesh of `world`, built once per process for the last stomach asked for: the policy (the
+/// lawnmower's footprint), the relative observation's frame and a live action-mode change all want it, and a
+/// build takes tens of milliseconds.
+fn stomach_mesh(world: &WorldConfig) -> Result<std::sync::Arc<sim_core::mesh::TriMesh>, PolicyNodeError> {
+    type Built = ((String, u64), std::sync::Arc<sim_core::mesh::TriMesh>);
+    static LAST: std::sync::Mutex<Option<Built>> = std::sync::Mutex::new(None);
+    let key = (world.stomach.clone(), world.stomach_scale.to_bits());
+    let mut last = LAST.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+    if let Some((k, mesh)) = last.as_ref() {
+        if *k == key {
+            return Ok(mesh.clone());
+        }
+    }
+    let source: sim_core::stomach::StomachSource = world.stomach.parse()?;
+    let mesh = std::sync::Arc::new(sim_core::stomach::build(&source, world.stomach_scale).map_err(PolicyNodeError::Stomach)?);
+    *last = Some((key, mesh.clone()));
+    Ok(mesh)
 }
 
 /// The environment's observation function for `obs_set` in episodes of `steps` control steps on the stomach
@@ -141,11 +159,7 @@ pub fn observer(obs_set: &str, steps: u64, world: &WorldConfig) -> Result<(Obser
     let set: ObsSet = obs_set.parse()?;
     let episode_s = steps as f64 * CONTROL_DT;
     let frame = match set {
-        ObsSet::Relative => {
-            let source: sim_core::stomach::StomachSource = world.stomach.parse()?;
-            let stomach = sim_core::stomach::build(&source, world.stomach_scale).map_err(PolicyNodeError::Stomach)?;
-            Some(StomachFrame::of_mesh(&stomach))
-        }
+        ObsSet::Relative => Some(StomachFrame::of_mesh(&*stomach_mesh(world)?)),
         ObsSet::Paper | ObsSet::Extended => None,
     };
     let f: ObserveFn = Box::new(move |i: &StepInputs| {
