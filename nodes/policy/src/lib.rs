@@ -72,8 +72,18 @@ impl UpdateStats {
 pub trait Algorithm {
     /// Exploration actions (each in [-1, 1]) for the current observation of every environment.
     fn act(&mut self, obs: &[Vec<f32>], total_steps: u64) -> Vec<Vec<f32>>;
-    /// Stores the batched step that followed the last `act`, and updates when due.
+    /// Stores the batched step that followed the last `act`, and updates when due (unless
+    /// [`Algorithm::overlaps_env_steps`]: then the due updates wait for [`Algorithm::run_pending_updates`]).
     fn observe(&mut self, steps: &[BatchedStep], total_steps: u64) -> Option<UpdateStats>;
+    /// Whether the trainer should run the updates due after a batch while the environments step the next
+    /// one (SAC's `overlap_env_steps`).
+    fn overlaps_env_steps(&self) -> bool {
+        false
+    }
+    /// Makes the updates that fell due at the last `observe` and were left for later, if any.
+    fn run_pending_updates(&mut self) -> Option<UpdateStats> {
+        None
+    }
     /// The learning rate in force at `step`.
     fn learning_rate(&self, step: u64) -> f64;
     /// Deterministic actions (for evaluation).

@@ -69,6 +69,12 @@ pub struct SacHyperparameters {
     /// compute threads (`magscan train --compute-threads 2`). Same bits on one thread or two.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub concurrent_actor_update: bool,
+    /// Extension: the updates due after a batch of environment steps run while the environments take the
+    /// next batch (on another thread), so they do not see that next batch's transitions and the policy
+    /// acting lags by one batch (default false: update, then step). In-process training only; the
+    /// distributed learner updates as it ingests.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub overlap_env_steps: bool,
 }
 
 impl Default for SacHyperparameters {
@@ -86,6 +92,7 @@ impl Default for SacHyperparameters {
             reward_signal_steps_per_update: None,
             target_entropy: None,
             concurrent_actor_update: false,
+            overlap_env_steps: false,
         }
     }
 }
@@ -165,6 +172,10 @@ struct SacState {
     actor_ids: Vec<u64>,
     critic_ids: Vec<u64>,
     log_alpha_ids: Vec<u64>,
+    /// Updates due but not yet made (`overlap_env_steps`): the update count to reach and the step they
+    /// fell due at.
+    #[serde(default)]
+    pending: Option<(u64, u64)>,
 }
 
 /// A ring buffer of transitions (raw observations; normalised when sampled).
@@ -215,6 +226,8 @@ pub struct Sac {
     replay: Replay,
     rng: ChaCha8Rng,
     updates_done: u64,
+    /// Updates due but not yet made: the count to reach and the step they fell due at.
+    pending: Option<(u64, u64)>,
     start_step: Option<u64>,
     last_obs: Vec<Vec<f32>>,
     last_actions: Vec<Vec<f32>>,
@@ -277,6 +290,7 @@ impl Sac {
             replay: Replay::new(h.buffer_size, obs_dim, act_dim),
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5341_4300),
             updates_done: 0,
+            pending: None,
             start_step: None,
             last_obs: Vec::new(),
             last_actions: Vec::new(),
@@ -316,6 +330,7 @@ impl Sac {
         sac.alpha_opt = resume::get_optimizer(ck, "alpha_adam", sac.alpha_opt)?;
         sac.rng = state.rng.restore()?;
         sac.updates_done = state.updates_done;
+        sac.pending = state.pending;
         sac.start_step = state.start_step;
         let r = &mut sac.replay;
         ensure!(state.replay_len <= r.cap, TrainingState, "training state holds {} transitions, buffer_size is {}", state.replay_len, r.cap);
@@ -553,9 +568,22 @@ impl Algorithm for Sac {
             return None;
         }
         let due = ((since - self.h.buffer_init_steps) as f64 / self.h.steps_per_update).floor() as u64;
+        self.pending = Some((due, total_steps));
+        if self.h.overlap_env_steps {
+            return None;
+        }
+        self.run_pending_updates()
+    }
+
+    fn overlaps_env_steps(&self) -> bool {
+        self.h.overlap_env_steps
+    }
+
+    fn run_pending_updates(&mut self) -> Option<UpdateStats> {
+        let (due, step) = self.pending.take()?;
         let (mut sum, mut k) = (UpdateStats::default(), 0u64);
         while self.updates_done < due {
-            sum.accumulate(&self.update_once(total_steps));
+            sum.accumulate(&self.update_once(step));
             k += 1;
         }
         (k > 0).then(|| sum.divided(k as f64))
@@ -598,6 +626,7 @@ impl Algorithm for Sac {
         let state = SacState {
             rng: resume::RngState::of(&self.rng),
             updates_done: self.updates_done,
+            pending: self.pending,
             start_step: self.start_step,
             replay_len: r.len,
             replay_next: r.next,
@@ -704,7 +733,9 @@ impl Sac {
         self.norm.update(obs);
         self.last_obs = obs.to_vec();
         self.last_actions = actions.to_vec();
-        self.observe(steps, total_steps)
+        let overlapped = self.observe(steps, total_steps);
+        // `overlap_env_steps` does not apply here: the updates are made as the steps come in.
+        overlapped.or_else(|| self.run_pending_updates())
     }
 
     /// Gradient updates made so far.

@@ -551,7 +551,21 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
             break;
         }
         let actions = algo.act(&obs, step);
-        let results = venv.step(&actions);
+        let results = if algo.overlaps_env_steps() {
+            // The environments step on a thread of their own while this one (the compute pool's) makes the
+            // updates that fell due after the last batch.
+            let (results, update) = std::thread::scope(|scope| {
+                let stepping = scope.spawn(|| venv.step(&actions));
+                let update = algo.run_pending_updates();
+                (stepping.join().unwrap_or_else(|panic| std::panic::resume_unwind(panic)), update)
+            });
+            if let Some(u) = update {
+                progress.add_update(&u);
+            }
+            results
+        } else {
+            venv.step(&actions)
+        };
         step += n_envs as u64;
         for (i, r) in results.iter().enumerate() {
             progress.record(i, &r.step, &actions[i]);

@@ -437,6 +437,8 @@ const CHILD_RUN_VAR: &str = "MAGSCAN_TEST_CHILD_RUN";
 fn resume_config(algo: &str) -> magscan_policy::config::Behavior {
     let text = match algo {
         "sac" => "behaviors:\n  p:\n    trainer_type: sac\n    hyperparameters: {batch_size: 64, buffer_size: 10000, learning_rate: 1.0e-3, buffer_init_steps: 200}\n    network_settings: {hidden_units: 32, num_layers: 2, activation: relu, normalize: true}\n    max_steps: 5000\n    summary_freq: 500\n    checkpoint_interval: 1100\nenv_settings: {num_envs: 2, seed: 3}\n",
+        // ML-Agents' order, the updates made while the environments step (a checkpoint can fall between).
+        "sac_overlap" => "behaviors:\n  p:\n    trainer_type: sac\n    hyperparameters: {batch_size: 64, buffer_size: 10000, learning_rate: 1.0e-3, buffer_init_steps: 200, concurrent_actor_update: true, overlap_env_steps: true}\n    network_settings: {hidden_units: 32, num_layers: 2, activation: relu, normalize: true}\n    max_steps: 5000\n    summary_freq: 500\n    checkpoint_interval: 1100\nenv_settings: {num_envs: 2, seed: 3}\n",
         // The capsule task with 400-step episodes, so episodes end and restart on reused worlds.
         "ppo_capsule" => "behaviors:\n  p:\n    trainer_type: ppo\n    hyperparameters: {batch_size: 64, buffer_size: 512, learning_rate: 1.0e-3, num_epoch: 2}\n    network_settings: {hidden_units: 32, num_layers: 2, normalize: true}\n    max_steps: 4000\n    time_horizon: 64\n    summary_freq: 500\n    checkpoint_interval: 1700\nenv_settings: {num_envs: 2, seed: 5}\n",
         _ => "behaviors:\n  p:\n    trainer_type: ppo\n    hyperparameters: {batch_size: 64, buffer_size: 512, learning_rate: 1.0e-3, num_epoch: 3}\n    network_settings: {hidden_units: 32, num_layers: 2, normalize: true}\n    max_steps: 40000\n    time_horizon: 64\n    summary_freq: 2000\n    checkpoint_interval: 3300\nenv_settings: {num_envs: 2, seed: 3}\n",
@@ -513,6 +515,11 @@ fn killed_and_resumed_equals_uninterrupted(algo: &str) {
 #[test]
 fn exact_resume_sac_after_sigkill_equals_the_uninterrupted_run() {
     killed_and_resumed_equals_uninterrupted("sac");
+}
+
+#[test]
+fn exact_resume_sac_with_updates_overlapping_the_env_steps_equals_the_uninterrupted_run() {
+    killed_and_resumed_equals_uninterrupted("sac_overlap");
 }
 
 #[test]
