@@ -1,5 +1,6 @@
-# configs/pendulum_sac.yaml in ML-Agents' update order (concurrent_actor_update): the critic and actor steps side by
-# side on two compute threads (magscan train --compute-threads 2); issue 10's Pendulum speed figure.
+# configs/pendulum_sac.yaml in ML-Agents' update order (concurrent_actor_update: the critic and actor steps side
+# by side on two compute threads, magscan train --compute-threads 2) with the updates made while the environment
+# steps (overlap_env_steps); issue 10's Pendulum speed figure.
 behaviors:
   pendulum:
     trainer_type: sac
@@ -13,6 +14,7 @@ behaviors:
       steps_per_update: 1
       init_entcoef: 1.0
       concurrent_actor_update: true
+      overlap_env_steps: true
     network_settings:
       hidden_units: 128
       num_layers: 2
