@@ -1,10 +1,10 @@
-# SAC on the paper observation, from the SAC diagnosis (nodes/policy/README.md, "Why SAC lagged"):
-# Table I hyperparameters except: reward x 10 (reward_signals.extrinsic.strength; Algorithm 2's rewards of
-# 0.1·ΔC are tiny against the entropy bonus, so the critic's values were dominated by α·H for the first
-# ~50k steps), one update per 4 environment steps after 5000 warm-up steps, ReLU, observation
-# normalisation on, the bounds penalty -2 of the PPO configs, a 600k-step budget (one session here), and
-# target_entropy 1.0 (PPO's final entropy on this task; with the default -2 coverage fell as the entropy fell).
-# The paper observation: at equal steps SAC learned far faster on it than on the extended one.
+# SAC on the extended observation, at the speed of ML-Agents' update order (issue 10, items 2 and 4):
+# the shipped SAC's settings (configs/capsule_sac_paper_obs_600k.yaml: Table I, reward x 10, target entropy
+# 1.0, one update per 4 steps after 5000 warm-up steps, ReLU, normalisation) with what made PPO beat the
+# paper on this task: the extended observation (clock and coverage map: the last few per cent need memory
+# of where the camera has been, which the paper observation lacks), gamma 0.995 and the bounds penalty -3
+# (configs/capsule_ppo_gamma995_3m.yaml). concurrent_actor_update runs the critic and actor steps side by
+# side (`magscan train --compute-threads 2`), 1.6x the update rate of SB3's order on this machine.
 behaviors:
   capsule:
     trainer_type: sac
@@ -18,6 +18,7 @@ behaviors:
       steps_per_update: 4
       init_entcoef: 1.0
       target_entropy: 1.0
+      concurrent_actor_update: true
     network_settings:
       hidden_units: 128
       num_layers: 2
@@ -25,9 +26,9 @@ behaviors:
       activation: relu
     reward_signals:
       extrinsic:
-        gamma: 0.99
+        gamma: 0.995
         strength: 10.0
-    max_steps: 600000
+    max_steps: 3000000
     time_horizon: 1024
     summary_freq: 20000
     checkpoint_interval: 100000
@@ -36,4 +37,4 @@ env_settings:
   seed: 0
   num_threads: 1
   reward:
-    out_of_bounds_penalty: -2.0
+    out_of_bounds_penalty: -3.0
