@@ -11,6 +11,7 @@ pub mod config;
 pub mod cpu;
 pub mod distributed;
 pub mod factory;
+pub mod fused;
 pub mod networks;
 pub mod pendulum;
 pub mod plots;

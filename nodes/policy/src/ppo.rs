@@ -31,6 +31,7 @@ use sim_core::env::BatchedStep;
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
 use crate::error::Error;
 use crate::config::{Behavior, Schedule, Trainer};
+use crate::fused::{FusedPpo, LossTerms, Minibatch};
 use crate::networks::{self, clip_grad_norm, gaussian_log_prob, plain_device, scalar, tensor2, to_vec, Mlp, RunningNorm};
 use crate::resume;
 use crate::{Algorithm, UpdateStats};
@@ -72,6 +73,9 @@ pub struct PpoHyperparameters {
     pub max_grad_norm: Option<f64>,
     /// Extension: initial log-std of the policy (ML-Agents and SB3: 0).
     pub log_std_init: f64,
+    /// Extension: take each minibatch step with the hand-fused learner ([`crate::fused`]) instead of burn's
+    /// autodiff (default false). Same loss, clipping and Adam; it rounds differently.
+    pub fused_learner: bool,
 }
 
 impl Default for PpoHyperparameters {
@@ -93,6 +97,7 @@ impl Default for PpoHyperparameters {
             normalize_advantage: true,
             max_grad_norm: None,
             log_std_init: 0.0,
+            fused_learner: false,
         }
     }
 }
@@ -203,6 +208,9 @@ struct PpoState {
     rng: resume::RngState,
     net_ids: Vec<u64>,
     rollout_lens: Vec<usize>,
+    /// The fused learner's Adam step count (its moments are arrays); `None` for burn's optimizer.
+    #[serde(default)]
+    fused_adam_time: Option<i32>,
 }
 
 /// What `act` computed and `observe` needs, per environment acted for.
@@ -259,6 +267,9 @@ pub struct Ppo {
     nets: PpoNets,
     plain: Option<PpoNets>,
     optim: ModuleOptimizer,
+    /// The hand-fused learner when `fused_learner` is set; it owns the parameters then, and `nets` is
+    /// refreshed from it after every update.
+    fused: Option<FusedPpo>,
     norm: RunningNorm,
     rng: ChaCha8Rng,
     steps_per_env: usize,
@@ -283,6 +294,9 @@ impl Ppo {
 
     #[allow(clippy::too_many_arguments)]
     fn with_nets(behavior: &Behavior, h: &PpoHyperparameters, nets: PpoNets, norm: RunningNorm, obs_dim: usize, act_dim: usize, n_envs: usize, seed: u64) -> Self {
+        let fused = h.fused_learner.then(|| {
+            FusedPpo::new(&nets.actor.export(), to_vec(nets.log_std.val()), &nets.critic.export(), behavior.network_settings.activation)
+        });
         Ppo {
             h: h.clone(),
             gamma: behavior.reward_signals.extrinsic.gamma,
@@ -294,6 +308,7 @@ impl Ppo {
             nets,
             plain: None,
             optim: AdamConfig::new().with_epsilon(ADAM_EPSILON).init(),
+            fused,
             norm,
             rng: ChaCha8Rng::seed_from_u64(seed ^ 0x5050_4f00),
             steps_per_env: h.buffer_size.div_ceil(n_envs),
@@ -315,6 +330,16 @@ impl Ppo {
         let nets = resume::with_param_ids(nets, &state.net_ids)?;
         let mut ppo = Self::with_nets(behavior, h, nets, ck.norm.clone(), o, a, n_envs, seed);
         ppo.optim = resume::get_optimizer(ck, "adam", ppo.optim)?;
+        match (ppo.fused.as_mut(), state.fused_adam_time) {
+            (Some(fused), Some(time)) => {
+                let (_, first) = resume::get_array(ck, "fused_adam.first", 1)?;
+                let (_, second) = resume::get_array(ck, "fused_adam.second", 1)?;
+                fused.set_adam_state(time, &first, &second)?;
+            }
+            (None, None) => {}
+            (Some(_), None) => fail!(TrainingState, "the checkpoint's run did not use the fused learner; resume it without `fused_learner: true`"),
+            (None, Some(_)) => fail!(TrainingState, "the checkpoint's run used the fused learner; resume it with `fused_learner: true`"),
+        }
         ppo.rng = state.rng.restore()?;
         ensure!(state.rollout_lens.len() == n_envs, TrainingState, "training state has {} environments' rollouts, the run {n_envs}", state.rollout_lens.len());
         for (i, &n) in state.rollout_lens.iter().enumerate() {
@@ -359,6 +384,9 @@ impl Ppo {
     /// (means, values) for a batch of normalised observations, on the plain device.
     fn forward_plain(&mut self, norm_obs: &[Vec<f32>]) -> (Vec<f32>, Vec<f32>, Vec<f32>) {
         let n = norm_obs.len();
+        if let Some(fused) = &self.fused {
+            return fused.forward(&norm_obs.concat(), n);
+        }
         let od = self.obs_dim;
         let nets = self.plain_nets();
         let x = tensor2(norm_obs.concat(), n, od, &plain_device());
@@ -474,7 +502,7 @@ impl Ppo {
     /// (no optimizer, no rollout).
     pub fn worker_checkpoint(&self, meta: CheckpointMeta) -> Checkpoint {
         let mut ck = self.checkpoint(meta).policy_only();
-        let state = PpoState { rng: resume::RngState::of(&self.rng), net_ids: Vec::new(), rollout_lens: Vec::new() };
+        let state = PpoState { rng: resume::RngState::of(&self.rng), net_ids: Vec::new(), rollout_lens: Vec::new(), fused_adam_time: None };
         resume::set_part(&mut ck, true, serde_json::to_value(state).expect("plain data serialises"));
         ck
     }
@@ -540,6 +568,14 @@ impl Ppo {
                 let b = chunk.len();
                 let gather = |src: &[Vec<f32>]| chunk.iter().flat_map(|&i| src[i].iter().copied()).collect::<Vec<f32>>();
                 let pick = |src: &[f32]| chunk.iter().map(|&i| src[i]).collect::<Vec<f32>>();
+                if let Some(fused) = self.fused.as_mut() {
+                    let (x, act, old_lp, old_v, adv, ret) = (gather(&obs), gather(&actions), pick(&old_logp), pick(&old_values), pick(&advs), pick(&rets));
+                    let mb = Minibatch { obs: &x, actions: &act, old_log_probs: &old_lp, old_values: &old_v, advantages: &adv, returns: &ret, rows: b };
+                    let terms = LossTerms { epsilon: eps, beta, value_coef: self.h.value_coef, clip_value: self.h.clip_value };
+                    let [p, v, e] = fused.step(&mb, terms, self.h.max_grad_norm, lr);
+                    (sum_p, sum_v, sum_e, batches) = (sum_p + p, sum_v + v, sum_e + e, batches + 1);
+                    continue;
+                }
                 let x = tensor2(gather(&obs), b, self.obs_dim, &device);
                 let act = tensor2(gather(&actions), b, self.act_dim, &device);
                 let old_lp = tensor2(pick(&old_logp), b, 1, &device);
@@ -559,6 +595,9 @@ impl Ppo {
                 sum_e += scalar(entropy);
                 batches += 1;
             }
+        }
+        if let Some(fused) = &self.fused {
+            self.nets = fused_nets(fused, &device);
         }
         self.plain = None;
         let k = batches.max(1) as f64;
@@ -605,6 +644,16 @@ impl Ppo {
         let half_ln_2pi_e = 0.5 * (2.0 * std::f64::consts::PI * std::f64::consts::E).ln();
         let entropy = self.nets.log_std.val().add_scalar(half_ln_2pi_e).sum();
         (p_loss, v_loss, entropy)
+    }
+}
+
+/// burn networks holding the fused learner's parameters (for checkpoints and the burn code paths).
+fn fused_nets(fused: &FusedPpo, device: &burn::tensor::Device) -> PpoNets {
+    let n = fused.log_std.len();
+    PpoNets {
+        actor: Mlp::import(&fused.actor.to_plain(), fused.actor.activation, device),
+        log_std: Param::from_tensor(Tensor::from_data(TensorData::new(fused.log_std.clone(), [n]), device)),
+        critic: Mlp::import(&fused.critic.to_plain(), fused.critic.activation, device),
     }
 }
 
@@ -677,10 +726,17 @@ impl Algorithm for Ppo {
                 .collect();
             resume::put_array(&mut ck, &format!("rollout{i}.scalars"), n, ROLLOUT_SCALARS, scalars);
         }
+        let fused_adam_time = self.fused.as_ref().map(|fused| {
+            let (time, first, second) = fused.adam_state();
+            resume::put_array(&mut ck, "fused_adam.first", first.len(), 1, first);
+            resume::put_array(&mut ck, "fused_adam.second", second.len(), 1, second);
+            time
+        });
         let state = PpoState {
             rng: resume::RngState::of(&self.rng),
             net_ids: resume::param_ids(&self.nets),
             rollout_lens: self.rollout.iter().map(Vec::len).collect(),
+            fused_adam_time,
         };
         resume::set_part(&mut ck, true, serde_json::to_value(state).expect("plain data serialises"));
         ck
@@ -722,4 +778,128 @@ pub fn bench_minibatch(obs_dim: usize, act_dim: usize, reps: usize, activation: 
     }
     times.sort_by(|a, b| a.total_cmp(b));
     times[times.len() / 2]
+}
+
+#[cfg(test)]
+mod fused_tests {
+    //! The fused learner ([`crate::fused`]) against burn's autodiff and optimizer on the same networks.
+    use super::*;
+    use crate::fused::fast_tanh;
+
+    fn learner(activation: &str, clip_value: bool, max_grad_norm: &str) -> Ppo {
+        let text = format!(
+            "behaviors:\n  b:\n    trainer_type: ppo\n    hyperparameters: {{batch_size: 37, buffer_size: 512, clip_value: {clip_value}{max_grad_norm}}}\n    network_settings: {{hidden_units: 16, num_layers: 2, activation: {activation}}}\n"
+        );
+        let behavior = crate::config::parse_config(&text, "test").expect("valid");
+        let Trainer::Ppo(h) = &behavior.trainer else { unreachable!() };
+        Ppo::new(&behavior, h, 5, 2, 1, 7)
+    }
+
+    /// A minibatch whose ratios fall inside and outside the clip range and whose values move by more and
+    /// less than ε from the old ones.
+    fn minibatch(fused: &FusedPpo, rows: usize) -> [Vec<f32>; 6] {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut normal = |n: usize, s: f32| -> Vec<f32> { (0..n).map(|_| { let z: f64 = StandardNormal.sample(&mut rng); s * z as f32 }).collect() };
+        let obs = normal(rows * 5, 1.0);
+        let actions = normal(rows * 2, 1.0);
+        let (mean, values, log_std) = fused.forward(&obs, rows);
+        let half_ln_2pi = 0.5 * (2.0 * std::f32::consts::PI).ln();
+        let shift = normal(rows, 0.3);
+        let old_lp = (0..rows)
+            .map(|i| {
+                let lp: f32 = (0..2).map(|d| { let z = (actions[i * 2 + d] - mean[i * 2 + d]) * (-log_std[d]).exp(); -0.5 * z * z - log_std[d] - half_ln_2pi }).sum();
+                lp + shift[i]
+            })
+            .collect();
+        let old_v = values.iter().zip(normal(rows, 0.3)).map(|(v, s)| v + s).collect();
+        [obs, actions, old_lp, old_v, normal(rows, 1.0), normal(rows, 1.0)]
+    }
+
+    fn fused_of(ppo: &Ppo) -> FusedPpo {
+        FusedPpo::new(&ppo.nets.actor.export(), to_vec(ppo.nets.log_std.val()), &ppo.nets.critic.export(), ppo.nets.actor.activation)
+    }
+
+    /// burn's gradients in the fused learner's parameter order, and the three loss terms.
+    fn burn_gradients(ppo: &Ppo, data: &[Vec<f32>; 6], rows: usize, terms: LossTerms) -> (Vec<Vec<f32>>, [f64; 3], GradientsParams) {
+        let d = networks::train_device();
+        let t = |v: &Vec<f32>, cols: usize| tensor2(v.clone(), rows, cols, &d);
+        let (p, v, e) = ppo.losses(t(&data[0], 5), t(&data[1], 2), t(&data[2], 1), t(&data[3], 1), t(&data[4], 1), t(&data[5], 1), terms.epsilon);
+        let terms_out = [scalar(p.clone()), scalar(v.clone()), scalar(e.clone())];
+        let loss = p + v.mul_scalar(terms.value_coef) - e.mul_scalar(terms.beta);
+        let grads = GradientsParams::from_grads(loss.backward(), &ppo.nets);
+        let mut out = Vec::new();
+        let layers = |mlp: &Mlp, out: &mut Vec<Vec<f32>>| {
+            for l in &mlp.layers {
+                out.push(to_vec(grads.get::<2>(l.weight.id).expect("weight gradient")));
+                out.push(to_vec(grads.get::<1>(l.bias.as_ref().expect("bias").id).expect("bias gradient")));
+            }
+        };
+        layers(&ppo.nets.actor, &mut out);
+        out.push(to_vec(grads.get::<1>(ppo.nets.log_std.id).expect("log-std gradient")));
+        layers(&ppo.nets.critic, &mut out);
+        (out, terms_out, grads)
+    }
+
+    fn assert_close(what: &str, a: &[f32], b: &[f32], tol: f32) {
+        assert_eq!(a.len(), b.len(), "{what}: sizes");
+        let scale = b.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+        let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+        assert!(worst <= tol * (1.0 + scale), "{what}: differs by {worst} (largest value {scale})");
+    }
+
+    #[test]
+    fn fused_gradients_match_burns() {
+        for activation in ["tanh", "swish", "relu"] {
+            for clip_value in [false, true] {
+                let ppo = learner(activation, clip_value, "");
+                let fused = fused_of(&ppo);
+                let rows = 37;
+                let data = minibatch(&fused, rows);
+                let terms = LossTerms { epsilon: 0.2, beta: 0.01, value_coef: 0.5, clip_value };
+                let mb = Minibatch { obs: &data[0], actions: &data[1], old_log_probs: &data[2], old_values: &data[3], advantages: &data[4], returns: &data[5], rows };
+                let (ours, our_terms) = fused.gradients(&mb, terms);
+                let (theirs, their_terms, _) = burn_gradients(&ppo, &data, rows, terms);
+                assert_eq!(ours.len(), theirs.len());
+                for (i, (a, b)) in ours.iter().zip(&theirs).enumerate() {
+                    assert_close(&format!("{activation}, clip_value {clip_value}, parameter {i}"), a, b, 2e-5);
+                }
+                for (a, b) in our_terms.iter().zip(their_terms) {
+                    assert!((a - b).abs() <= 1e-5 * (1.0 + b.abs()), "{activation}: loss terms {our_terms:?} against {their_terms:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn a_fused_step_matches_burns() {
+        // Three Adam steps with the global-norm clip active (0.05 is far below these gradients' norm).
+        let mut ppo = learner("tanh", false, ", max_grad_norm: 0.05");
+        let mut fused = fused_of(&ppo);
+        let rows = 37;
+        let data = minibatch(&fused, rows);
+        let terms = LossTerms { epsilon: 0.2, beta: 0.01, value_coef: 0.5, clip_value: false };
+        for _ in 0..3 {
+            let mb = Minibatch { obs: &data[0], actions: &data[1], old_log_probs: &data[2], old_values: &data[3], advantages: &data[4], returns: &data[5], rows };
+            fused.step(&mb, terms, Some(0.05), 1e-3);
+            let (_, _, mut grads) = burn_gradients(&ppo, &data, rows, terms);
+            let norm = clip_grad_norm(&mut grads, &ppo.nets, 0.05);
+            assert!(norm > 0.05, "the clip must be active (norm {norm})");
+            let nets = std::mem::replace(&mut ppo.nets, placeholder_nets());
+            ppo.nets = ppo.optim.step(1e-3, nets, grads);
+        }
+        let theirs = fused_of(&ppo);
+        for (a, b) in fused.actor.to_plain().iter().chain(&fused.critic.to_plain()).zip(theirs.actor.to_plain().iter().chain(&theirs.critic.to_plain())) {
+            assert_close("weights after three steps", &a.weight, &b.weight, 1e-5);
+            assert_close("biases after three steps", &a.bias, &b.bias, 1e-5);
+        }
+        assert_close("log-std after three steps", &fused.log_std, &theirs.log_std, 1e-5);
+    }
+
+    #[test]
+    fn fast_tanh_is_within_a_few_ulp_of_tanh() {
+        let worst = (-12_000..=12_000).map(|i| i as f32 * 1e-3).map(|x| (f64::from(fast_tanh(x)) - f64::from(x).tanh()).abs()).fold(0.0, f64::max);
+        assert!(worst < 5e-7, "off by {worst}");
+        assert_eq!(fast_tanh(0.0), 0.0);
+        assert!(fast_tanh(1e4) <= 1.0 && fast_tanh(-1e4) >= -1.0 && fast_tanh(-0.3) == -fast_tanh(0.3));
+    }
 }

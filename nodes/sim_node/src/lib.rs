@@ -2,8 +2,9 @@
 //! publishes, and publishes every sim topic of docs/ARCHITECTURE.md's node graph. [`run`] is the node behind a
 //! [`SimIo`] and an injected [`Clock`]; [`dds`] is the ROS 2 transport.
 //!
-//! Per control step k (global index; stamps are `k · CONTROL_DT`): publish /clock, /capsule/odom,
-//! /capsule/camera/pose, /coverage, /coverage/regions, /tf (and /coverage/map at a low rate), then
+//! Per control step k (global index; stamps are `k · CONTROL_DT`): publish /capsule/odom, /coverage,
+//! /coverage/regions (what the loop waits on), /clock, /capsule/camera/pose, /tf (and /coverage/map at a
+//! low rate), then
 //! obtain the magnet pose for step k+1 (lock-step: wait for it; real time: the newest when the
 //! clock reaches t_{k+1}) and step the `sim_core::episode::Episode`, which owns the step's order,
 //! reward, bounds and end reason, exactly as in process. The lock-step and episode protocol (start
@@ -403,11 +404,13 @@ impl<Io: SimIo> Sim<'_, Io> {
         let s = world.capsule_state();
         let (cam_p, cam_q) = world.camera_pose();
         let cov = world.coverage();
-        self.io.publish(Published::Clock(ClockMsg { clock: convert::step_time(k) }));
+        // What the loop waits on first (the actuator and the policy answer odometry, coverage and regions),
+        // so the next hop starts while the rest is published.
         self.io.publish(Published::Odom(msgs::odometry(k, &s)));
-        self.io.publish(Published::CameraPose(convert::pose_stamped(k, msgs::WORLD_FRAME, &cam_p, &cam_q)));
         self.io.publish(Published::Coverage(msgs::coverage(k, cov.seen_count(), cov.total(), gain_pct)));
         self.io.publish(Published::CoverageRegions(self.regions.cloud(k)));
+        self.io.publish(Published::Clock(ClockMsg { clock: convert::step_time(k) }));
+        self.io.publish(Published::CameraPose(convert::pose_stamped(k, msgs::WORLD_FRAME, &cam_p, &cam_q)));
         self.io.publish(Published::Tf(msgs::tf(k, &s)));
         let t = k as f64 * CONTROL_DT;
         if self.config.coverage_map_period_s > 0.0 && t - self.last_map_t >= self.config.coverage_map_period_s - 1e-9 {
