@@ -197,6 +197,8 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
                 "activation": r.activation, "sac_update_ms": r.sac_update_ms, "sac_update_flops": r.sac_update_flops,
                 "sac_update_concurrent_2_threads_ms": r.sac_update_concurrent_2_threads_ms,
                 "ppo_minibatch_ms": r.ppo_minibatch_ms, "ppo_minibatch_flops": r.ppo_minibatch_flops,
+                "ppo_minibatch_fused_ms": r.ppo_minibatch_fused_ms,
+                "ppo_pendulum_minibatch_ms": r.ppo_pendulum_minibatch_ms, "ppo_pendulum_minibatch_flops": r.ppo_pendulum_minibatch_flops,
                 "inference_us": r.inference_us, "peak_flops_per_core": peak, "cpu": magscan_policy::cpu::describe(),
             }))
             .collect();
@@ -209,18 +211,26 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         None => println!("peak of one core: unknown"),
     }
     println!("{:<8} {:<30} {:>10} {:>9} {:>9} {:>8}", "hidden", "work (batch 512, 2 x 128)", "MFLOP", "ms", "GFLOP/s", "of peak");
+    let print = |activation: &str, name: &str, flops: f64, ms: f64, cores: f64| {
+        let rate = flops / (ms * 1e-3);
+        // Two threads are held to the peak of two cores.
+        let of_peak = peak.map(|p| format!("{:.0} %", 100.0 * rate / (p * cores))).unwrap_or_else(|| "-".into());
+        println!("{:<8} {:<30} {:>10.1} {:>9.3} {:>9.1} {:>8}", activation, name, flops / 1e6, ms, rate / 1e9, of_peak);
+    };
     for r in &rows {
         for (name, flops, ms, cores) in [
             ("SAC update", r.sac_update_flops, r.sac_update_ms, 1.0),
             ("SAC update, concurrent, 2 thr", r.sac_update_flops, r.sac_update_concurrent_2_threads_ms, 2.0),
             ("PPO minibatch", r.ppo_minibatch_flops, r.ppo_minibatch_ms, 1.0),
+            ("PPO minibatch, fused learner", r.ppo_minibatch_flops, r.ppo_minibatch_fused_ms, 1.0),
         ] {
-            let rate = flops / (ms * 1e-3);
-            // Two threads are held to the peak of two cores.
-            let of_peak = peak.map(|p| format!("{:.0} %", 100.0 * rate / (p * cores))).unwrap_or_else(|| "-".into());
-            println!("{:<8} {:<30} {:>10.1} {:>9.2} {:>9.1} {:>8}", r.activation, name, flops / 1e6, ms, rate / 1e9, of_peak);
+            print(&r.activation, name, flops, ms, cores);
         }
         println!("{:<8} {:<30} {:>10} {:>9.2} (µs per deterministic action, plain Rust)", r.activation, "inference", "", r.inference_us);
     }
+    // SB3's Pendulum PPO networks (batch 64, 2 x 64 tanh; configs/pendulum_ppo{,_fused}.yaml).
+    let r = &rows[0];
+    print("tanh", "Pendulum PPO mb (64, 2 x 64)", r.ppo_pendulum_minibatch_flops, r.ppo_pendulum_minibatch_ms[0], 1.0);
+    print("tanh", "the same, fused learner", r.ppo_pendulum_minibatch_flops, r.ppo_pendulum_minibatch_ms[1], 1.0);
     Ok(())
 }

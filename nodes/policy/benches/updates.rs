@@ -1,7 +1,8 @@
 //! Criterion benchmarks of the learning arithmetic (burn flex): one SAC update (actor + twin critics + α,
 //! batch 512, 2×128) and one PPO minibatch (batch 512, 2×128), for ReLU and Swish hidden units, each on a
 //! rayon pool of one and of two compute threads (`magscan train --compute-threads`), and the SAC update in
-//! ML-Agents' order (`concurrent_actor_update`), whose critic and actor steps run side by side.
+//! ML-Agents' order (`concurrent_actor_update`), whose critic and actor steps run side by side; and the PPO
+//! minibatch of the hand-fused learner (`fused_learner`).
 //! `cargo bench --workspace --bench updates`; criterion prints medians.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -23,6 +24,15 @@ fn benches(c: &mut Criterion) {
                     std::time::Duration::from_secs_f64(per * 1e-3 * iters as f64)
                 })
             });
+            if threads == 1 {
+                // The fused learner (magscan_policy::fused) runs on the calling thread only.
+                c.bench_function(&format!("ppo_minibatch_batch512_{act}_fused"), |bench| {
+                    bench.iter_custom(|iters| {
+                        let per = magscan_policy::ppo::bench_minibatch_fused(13, 2, iters.max(1) as usize, act, 512, 128);
+                        std::time::Duration::from_secs_f64(per * 1e-3 * iters as f64)
+                    })
+                });
+            }
         }
     }
 }

@@ -289,12 +289,18 @@ pub struct BenchResult {
     pub sac_update_concurrent_2_threads_ms: f64,
     /// One PPO minibatch (forward + backward + Adam, batch 512, 2×128), ms.
     pub ppo_minibatch_ms: f64,
+    /// The same with the fused learner (`fused_learner: true`), ms.
+    pub ppo_minibatch_fused_ms: f64,
+    /// A Pendulum PPO minibatch (batch 64, 2×64 tanh, SB3's) with burn and with the fused learner, ms.
+    pub ppo_pendulum_minibatch_ms: [f64; 2],
     /// One deterministic action of a loaded checkpoint (plain Rust), µs.
     pub inference_us: f64,
     /// GEMM FLOPs of one SAC update ([`sac_update_flops`]).
     pub sac_update_flops: f64,
     /// GEMM FLOPs of one PPO minibatch ([`ppo_minibatch_flops`]).
     pub ppo_minibatch_flops: f64,
+    /// GEMM FLOPs of one Pendulum PPO minibatch.
+    pub ppo_pendulum_minibatch_flops: f64,
 }
 
 /// Multiply-add FLOPs of one forward pass of an MLP `input → hidden × layers → output` on `batch` rows.
@@ -361,6 +367,8 @@ pub fn bench(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> B
         let sac_concurrent_ms = crate::compute_pool(2).install(|| median_update_ms(&mut sac_concurrent, reps));
         let Trainer::Sac(h) = &behavior.trainer else { unreachable!() };
         let ppo_ms = crate::ppo::bench_minibatch(obs_dim, act_dim, reps, activation);
+        let ppo_fused_ms = crate::ppo::bench_minibatch_fused(obs_dim, act_dim, reps, activation, 512, 128);
+        let pendulum = [crate::ppo::bench_minibatch_sized(3, 1, reps, "tanh", 64, 64), crate::ppo::bench_minibatch_fused(3, 1, reps, "tanh", 64, 64)];
         let ck = crate::Algorithm::checkpoint(
             &sac,
             crate::checkpoint::CheckpointMeta {
@@ -388,9 +396,12 @@ pub fn bench(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> B
             sac_update_ms: sac_ms,
             sac_update_concurrent_2_threads_ms: sac_concurrent_ms,
             ppo_minibatch_ms: ppo_ms,
+            ppo_minibatch_fused_ms: ppo_fused_ms,
+            ppo_pendulum_minibatch_ms: pendulum,
             inference_us: t.elapsed().as_secs_f64() * 1e6 / n as f64,
             sac_update_flops: sac_update_flops(h.batch_size, obs_dim, act_dim, ns.hidden_units, ns.num_layers),
             ppo_minibatch_flops: ppo_minibatch_flops(512, obs_dim, act_dim, ns.hidden_units, ns.num_layers),
+            ppo_pendulum_minibatch_flops: ppo_minibatch_flops(64, 3, 1, 64, 2),
         }
     })
 }

@@ -743,10 +743,41 @@ impl Algorithm for Ppo {
     }
 }
 
+/// Median wall time (ms) of one minibatch step of the fused learner ([`crate::fused`]) at batch `batch`,
+/// `hidden`×2 networks: what [`bench_minibatch`] times, without burn.
+pub fn bench_minibatch_fused(obs_dim: usize, act_dim: usize, reps: usize, activation: &str, batch: usize, hidden: usize) -> f64 {
+    use std::time::Instant;
+    let text = format!("behaviors:\n  b:\n    trainer_type: ppo\n    hyperparameters: {{fused_learner: true, batch_size: {batch}, buffer_size: {}}}\n    network_settings: {{activation: {activation}, hidden_units: {hidden}}}\n", batch.max(4096));
+    let behavior = crate::config::parse_config(&text, "bench").expect("valid");
+    let Trainer::Ppo(h) = &behavior.trainer else { unreachable!() };
+    let mut fused = Ppo::new(&behavior, h, obs_dim, act_dim, 1, 0).fused.expect("fused_learner");
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let mut rand_vec = |n: usize| -> Vec<f32> { (0..n).map(|_| StandardNormal.sample(&mut rng)).collect() };
+    let b = batch;
+    let data = [rand_vec(b * obs_dim), rand_vec(b * act_dim), rand_vec(b), rand_vec(b), rand_vec(b), rand_vec(b)];
+    let terms = LossTerms { epsilon: 0.2, beta: 0.005, value_coef: 0.5, clip_value: true };
+    let mut times = Vec::new();
+    for k in 0..reps + 5 {
+        let t = Instant::now();
+        let mb = Minibatch { obs: &data[0], actions: &data[1], old_log_probs: &data[2], old_values: &data[3], advantages: &data[4], returns: &data[5], rows: b };
+        std::hint::black_box(fused.step(&mb, terms, None, 1e-4));
+        if k >= 5 {
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+    }
+    times.sort_by(|a, b| a.total_cmp(b));
+    times[times.len() / 2]
+}
+
 /// Median wall time (ms) of one PPO minibatch (batch 512, Table I networks) — for `bench`.
 pub fn bench_minibatch(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> f64 {
+    bench_minibatch_sized(obs_dim, act_dim, reps, activation, 512, 128)
+}
+
+/// [`bench_minibatch`] at batch `batch` with `hidden`×2 networks.
+pub fn bench_minibatch_sized(obs_dim: usize, act_dim: usize, reps: usize, activation: &str, batch: usize, hidden: usize) -> f64 {
     use std::time::Instant;
-    let text = format!("behaviors:\n  b:\n    trainer_type: ppo\n    network_settings: {{activation: {activation}}}\n");
+    let text = format!("behaviors:\n  b:\n    trainer_type: ppo\n    hyperparameters: {{batch_size: {batch}, buffer_size: {}}}\n    network_settings: {{activation: {activation}, hidden_units: {hidden}}}\n", batch.max(4096));
     let behavior = crate::config::parse_config(&text, "bench").expect("valid");
     let Trainer::Ppo(h) = &behavior.trainer else { unreachable!() };
     let mut ppo = Ppo::new(&behavior, h, obs_dim, act_dim, 1, 0);
