@@ -1,6 +1,7 @@
 //! PPO's minibatch step for small MLPs by hand (issue 10, item 4): forward, backward, global-norm clipping
 //! and Adam in plain Rust over `gemm` (the GEMM crate burn's flex backend multiplies with), with no tensor
-//! graph, when a config sets `fused_learner: true`.
+//! graph, when a config sets `fused_learner: true`. tanh and swish's sigmoid go through [`fast_tanh`] and
+//! [`fast_exp`], branch-free so their loops vectorise, where libm is a call per element.
 //!
 //! Why: at Pendulum's sizes (batch 64, 2×64 tanh) one burn minibatch is ≈ 1 ms, almost none of it
 //! arithmetic: perf put half of a Pendulum PPO run in libm's `tanhf`/`expm1f` called one element at a time,
@@ -95,37 +96,72 @@ pub fn fast_tanh(x: f32) -> f32 {
     x * p / q
 }
 
-/// A hidden unit's activation (tanh by [`fast_tanh`]).
-fn activate(a: Activation, x: f32) -> f32 {
+/// e^x by Cephes' `expf` scheme (x = n·ln 2 + r, |r| ≤ ½ ln 2, a degree-6 polynomial for e^r, 2^n into the
+/// exponent bits), branch-free so a loop of it vectorises: within 3e-7 relative of exp
+/// (`fast_exp_is_within_a_few_ulp_of_exp`). Clamped to [−87, 88], where e^x is a normal f32.
+pub fn fast_exp(x: f32) -> f32 {
+    const LOG2_E: f32 = std::f32::consts::LOG2_E;
+    // ln 2 split so n·LN2_HI is exact for |n| < 2^9.
+    const LN2_HI: f32 = 0.693_359_4;
+    const LN2_LO: f32 = -2.121_944_4e-4;
+    // Rounds to the nearest integer by the float adder (1.5 · 2^23).
+    const ROUND: f32 = 12_582_912.0;
+    const P: [f32; 6] = [1.987_569_1e-4, 1.398_199_9e-3, 8.333_452e-3, 4.166_579_6e-2, 1.666_666_5e-1, 5.000_000_1e-1];
+    let x = x.clamp(-87.0, 88.0);
+    let rounded = x * LOG2_E + ROUND;
+    let n = rounded - ROUND;
+    // The integer n sits in the low mantissa bits of `rounded` (no float-to-int conversion in the loop).
+    let n_bits = rounded.to_bits().wrapping_sub(ROUND.to_bits());
+    let r = x - n * LN2_HI - n * LN2_LO;
+    let mut p = P[0];
+    for &c in &P[1..] {
+        p = p * r + c;
+    }
+    let e_r = p * r * r + r + 1.0;
+    e_r * f32::from_bits(n_bits.wrapping_add(127) << 23)
+}
+
+/// Applies the activation to a layer's outputs in place and writes its slope at each unit into `slopes`
+/// (tanh by [`fast_tanh`], the sigmoid of swish by [`fast_exp`]); one loop per activation, so each
+/// vectorises.
+fn activate_with_slopes(a: Activation, y: &mut [f32], slopes: &mut Vec<f32>) {
+    slopes.clear();
+    slopes.resize(y.len(), 0.0);
+    let pairs = y.iter_mut().zip(slopes.iter_mut());
     match a {
-        Activation::Tanh => fast_tanh(x),
-        other => other.apply(x),
+        Activation::Tanh => pairs.for_each(|(v, s)| {
+            let t = fast_tanh(*v);
+            *v = t;
+            *s = 1.0 - t * t;
+        }),
+        Activation::Relu => pairs.for_each(|(v, s)| {
+            let positive = *v > 0.0;
+            *s = if positive { 1.0 } else { 0.0 };
+            *v = if positive { *v } else { 0.0 };
+        }),
+        Activation::Swish => pairs.for_each(|(v, s)| {
+            let x = *v;
+            let sigmoid = 1.0 / (1.0 + fast_exp(-x));
+            *v = x * sigmoid;
+            *s = sigmoid * (1.0 + x * (1.0 - sigmoid));
+        }),
     }
 }
 
-/// The derivative of the activation at a hidden unit, from its input `pre` and output `post`.
-fn activation_slope(a: Activation, pre: f32, post: f32) -> f32 {
+/// Applies the activation to a layer's outputs in place (one loop per activation).
+fn activate(a: Activation, y: &mut [f32]) {
     match a {
-        Activation::Tanh => 1.0 - post * post,
-        Activation::Relu => {
-            if pre > 0.0 {
-                1.0
-            } else {
-                0.0
-            }
-        }
-        Activation::Swish => {
-            let s = 1.0 / (1.0 + (-pre).exp());
-            s * (1.0 + pre * (1.0 - s))
-        }
+        Activation::Tanh => y.iter_mut().for_each(|v| *v = fast_tanh(*v)),
+        Activation::Relu => y.iter_mut().for_each(|v| *v = v.max(0.0)),
+        Activation::Swish => y.iter_mut().for_each(|v| *v /= 1.0 + fast_exp(-*v)),
     }
 }
 
-/// What a backward pass needs from the forward one: each layer's input and each hidden layer's input to
-/// its activation.
+/// What a backward pass needs from the forward one: each layer's input and the activation's slope at each
+/// hidden unit.
 struct Tape {
     inputs: Vec<Vec<f32>>,
-    pre_activations: Vec<Vec<f32>>,
+    slopes: Vec<Vec<f32>>,
 }
 
 /// A multilayer perceptron (hidden layers with the activation, then a linear output), as [`crate::networks::Mlp`].
@@ -184,24 +220,26 @@ impl FusedMlp {
     pub fn forward(&self, x: &[f32], rows: usize) -> Vec<f32> {
         let mut h = Self::affine(&self.layers[0], x, rows);
         for layer in &self.layers[1..] {
-            h.iter_mut().for_each(|v| *v = activate(self.activation, *v));
+            activate(self.activation, &mut h);
             h = Self::affine(layer, &h, rows);
         }
         h
     }
 
     fn forward_taped(&self, x: Vec<f32>, rows: usize) -> (Vec<f32>, Tape) {
-        let mut tape = Tape { inputs: Vec::with_capacity(self.layers.len()), pre_activations: Vec::new() };
+        let mut tape = Tape { inputs: Vec::with_capacity(self.layers.len()), slopes: Vec::new() };
         let mut h = x;
         let last = self.layers.len() - 1;
         for (i, layer) in self.layers.iter().enumerate() {
-            let y = Self::affine(layer, &h, rows);
+            let mut y = Self::affine(layer, &h, rows);
             tape.inputs.push(h);
             if i == last {
                 return (y, tape);
             }
-            h = y.iter().map(|&v| activate(self.activation, v)).collect();
-            tape.pre_activations.push(y);
+            let mut slopes = Vec::new();
+            activate_with_slopes(self.activation, &mut y, &mut slopes);
+            h = y;
+            tape.slopes.push(slopes);
         }
         unreachable!("an MLP has an output layer")
     }
@@ -223,10 +261,7 @@ impl FusedMlp {
                 let mut d_x = vec![0.0f32; rows * layer.d_in];
                 // d_out·Wᵀ.
                 matmul(rows, layer.d_in, layer.d_out, &d_out, layer.d_out, 1, &layer.weight, 1, layer.d_out, &mut d_x, false);
-                let (pre, post) = (&tape.pre_activations[i - 1], &tape.inputs[i]);
-                for ((g, &p), &q) in d_x.iter_mut().zip(pre).zip(post) {
-                    *g *= activation_slope(self.activation, p, q);
-                }
+                d_x.iter_mut().zip(&tape.slopes[i - 1]).for_each(|(g, s)| *g *= s);
                 d_out = d_x;
             }
             per_layer.push((d_weight, d_bias));

@@ -815,7 +815,7 @@ pub fn bench_minibatch_sized(obs_dim: usize, act_dim: usize, reps: usize, activa
 mod fused_tests {
     //! The fused learner ([`crate::fused`]) against burn's autodiff and optimizer on the same networks.
     use super::*;
-    use crate::fused::fast_tanh;
+    use crate::fused::{fast_exp, fast_tanh};
 
     fn learner(activation: &str, clip_value: bool, max_grad_norm: &str) -> Ppo {
         let text = format!(
@@ -932,5 +932,13 @@ mod fused_tests {
         assert!(worst < 5e-7, "off by {worst}");
         assert_eq!(fast_tanh(0.0), 0.0);
         assert!(fast_tanh(1e4) <= 1.0 && fast_tanh(-1e4) >= -1.0 && fast_tanh(-0.3) == -fast_tanh(0.3));
+    }
+
+    #[test]
+    fn fast_exp_is_within_a_few_ulp_of_exp() {
+        let worst = (-8_700..=8_800).map(|i| i as f32 * 1e-2).map(|x| ((f64::from(fast_exp(x)) - f64::from(x).exp()) / f64::from(x).exp()).abs()).fold(0.0, f64::max);
+        assert!(worst < 3e-7, "off by {worst} relative");
+        assert_eq!(fast_exp(0.0), 1.0);
+        assert!(fast_exp(-1e4) > 0.0 && fast_exp(1e4).is_finite());
     }
 }
