@@ -17,10 +17,10 @@ repo="$(cd "$here/../../.." && pwd)"
 config=sac reps=3 threads=1 python=/opt/sb3/bin/python
 while [[ $# -gt 0 ]]; do
   case "$1" in
-    --*) echo "compare_pendulum.sh: unknown option '$1' (--reps N, --threads T, --python PY)" >&2; exit 2 ;;
     --reps) reps="$2"; shift ;;
     --threads) threads="$2"; shift ;;
     --python) python="$2"; shift ;;
+    --*) echo "compare_pendulum.sh: unknown option '$1' (--reps N, --threads T, --python PY)" >&2; exit 2 ;;
     *) config="$1" ;;
   esac
   shift
