@@ -16,7 +16,7 @@
 //! order), and `fused_gradients_match_burns` / `a_fused_step_matches_burns` hold it to burn's numbers.
 
 use crate::config::Activation;
-use crate::networks::PlainLinear;
+use crate::networks::{transpose, PlainLinear};
 
 /// Adam's β₁ and β₂ (burn's and PyTorch's defaults, which ML-Agents and SB3 use).
 const ADAM_BETAS: (f32, f32) = (0.9, 0.999);
@@ -63,7 +63,8 @@ fn matmul(m: usize, n: usize, k: usize, a: &[f32], a_rs: usize, a_cs: usize, b: 
     }
 }
 
-/// A linear layer `y = x·W + b` with `W` stored `[d_in, d_out]` row-major (burn's layout).
+/// A linear layer `y = x·W + b` with `W` stored `[d_in, d_out]` row-major (burn's layout; [`PlainLinear`],
+/// the checkpoints' form, stores `[d_out, d_in]`).
 #[derive(Clone, Debug, PartialEq)]
 pub struct Dense {
     /// `[d_in, d_out]` row-major.
@@ -178,15 +179,7 @@ impl FusedMlp {
     pub fn from_plain(layers: &[PlainLinear], activation: Activation) -> Self {
         let layers = layers
             .iter()
-            .map(|p| {
-                let mut weight = vec![0.0f32; p.weight.len()];
-                for o in 0..p.d_out {
-                    for i in 0..p.d_in {
-                        weight[i * p.d_out + o] = p.weight[o * p.d_in + i];
-                    }
-                }
-                Dense { weight, bias: p.bias.clone(), d_in: p.d_in, d_out: p.d_out }
-            })
+            .map(|p| Dense { weight: transpose(&p.weight, p.d_out, p.d_in), bias: p.bias.clone(), d_in: p.d_in, d_out: p.d_out })
             .collect();
         FusedMlp { layers, activation }
     }
@@ -195,15 +188,7 @@ impl FusedMlp {
     pub fn to_plain(&self) -> Vec<PlainLinear> {
         self.layers
             .iter()
-            .map(|l| {
-                let mut weight = vec![0.0f32; l.weight.len()];
-                for i in 0..l.d_in {
-                    for o in 0..l.d_out {
-                        weight[o * l.d_in + i] = l.weight[i * l.d_out + o];
-                    }
-                }
-                PlainLinear { weight, bias: l.bias.clone(), d_in: l.d_in, d_out: l.d_out }
-            })
+            .map(|l| PlainLinear { weight: transpose(&l.weight, l.d_in, l.d_out), bias: l.bias.clone(), d_in: l.d_in, d_out: l.d_out })
             .collect()
     }
 

@@ -127,19 +127,25 @@ impl Mlp {
             .map(|p| {
                 // [out, in] → [in, out] in plain Rust so the tensor is contiguous (a transposed view
                 // would multiply in another order and round differently).
-                let mut w = vec![0.0f32; p.weight.len()];
-                for o in 0..p.d_out {
-                    for i in 0..p.d_in {
-                        w[i * p.d_out + o] = p.weight[o * p.d_in + i];
-                    }
-                }
-                let w_t = tensor2(w, p.d_in, p.d_out, device);
+                let w_t = tensor2(transpose(&p.weight, p.d_out, p.d_in), p.d_in, p.d_out, device);
                 let b = Tensor::<1>::from_data(TensorData::new(p.bias.clone(), [p.d_out]), device);
                 Linear { weight: Param::from_tensor(w_t), bias: Some(Param::from_tensor(b)) }
             })
             .collect();
         Mlp { layers, activation }
     }
+}
+
+/// The transpose `[cols, rows]` of a row-major `[rows, cols]` matrix.
+pub fn transpose(m: &[f32], rows: usize, cols: usize) -> Vec<f32> {
+    debug_assert_eq!(m.len(), rows * cols);
+    let mut t = vec![0.0f32; m.len()];
+    for r in 0..rows {
+        for c in 0..cols {
+            t[c * rows + r] = m[r * cols + c];
+        }
+    }
+    t
 }
 
 /// A linear layer in plain Rust: `y = W·x + b`, `W` stored `[out, in]` row-major.
