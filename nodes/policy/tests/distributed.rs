@@ -172,6 +172,23 @@ fn synchronous_ppo_with_two_workers_equals_in_process_training_byte_for_byte() {
 }
 
 #[test]
+fn synchronous_fused_ppo_with_two_workers_equals_in_process_training_byte_for_byte() {
+    // The fused learner acts with its own networks; the workers get them through the weights they are sent.
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = load_config(&Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs/pendulum_ppo_fused.yaml")).unwrap();
+    b.max_steps = 10_000;
+    let whole = dir.path().join("whole");
+    trainer::train(vec![Pendulum::new(); 4], &b, &options(&whole, "pendulum")).unwrap();
+    let split = dir.path().join("split");
+    train_distributed(&b, &split, "pendulum", |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
+    assert_same_run(&whole, &split, "fused, 2 workers");
+    // Control: the burn learner on the same config gives another policy.
+    let burn = dir.path().join("burn");
+    trainer::train(vec![Pendulum::new(); 4], &pendulum_ppo(10_000), &options(&burn, "pendulum")).unwrap();
+    assert!(std::fs::read(burn.join(trainer::POLICY_FILE)).unwrap() != std::fs::read(whole.join(trainer::POLICY_FILE)).unwrap());
+}
+
+#[test]
 fn synchronous_ppo_on_the_capsule_task_equals_in_process_training() {
     // 200-step episodes end and restart inside rollouts, so auto-reset seeds of a worker's share and
     // the coverage bookkeeping are exercised.
