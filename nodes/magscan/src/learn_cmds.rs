@@ -61,13 +61,20 @@ pub struct TrainArgs {
     /// Observation set for the capsule task: paper, extended or relative (sim_core::env::ObsSet).
     #[arg(long, default_value = "paper")]
     pub observation: String,
+    #[command(flatten)]
+    pub compute: ComputeArgs,
+    #[command(flatten)]
+    world: WorldArgs,
+}
+
+/// The network arithmetic's thread count, for `magscan train` and `magscan sweep`.
+#[derive(Args, Debug)]
+pub struct ComputeArgs {
     /// Threads for network arithmetic (the same bits on any count). 2 pays for SAC with
     /// `concurrent_actor_update: true` (its critic and actor steps run side by side); otherwise 1 is as
     /// fast and leaves the other core to the environments.
     #[arg(long, default_value_t = 1)]
     pub compute_threads: usize,
-    #[command(flatten)]
-    world: WorldArgs,
 }
 
 /// `magscan curves`.
@@ -131,6 +138,8 @@ pub struct SweepArgs {
     #[arg(long, default_value = "paper")]
     pub observation: String,
     #[command(flatten)]
+    pub compute: ComputeArgs,
+    #[command(flatten)]
     world: WorldArgs,
 }
 
@@ -141,7 +150,7 @@ fn command_line() -> String {
 /// Runs `magscan train`.
 pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     let spec = env_spec(a.env, &a.world, &a.observation)?;
-    magscan_policy::set_compute_threads(a.compute_threads)?;
+    magscan_policy::set_compute_threads(a.compute.compute_threads)?;
     let s = commands::train_command(&spec, &a.config, &a.out, a.resume.as_deref(), a.max_steps, &command_line())?;
     eprintln!("{} (in {})", s.line(), a.out.display());
     Ok(())
@@ -162,6 +171,7 @@ pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
         bail!("{} is a {} config, --algo asks for {algo}", config.display(), behavior.trainer.name());
     }
     let spec = env_spec(a.env, &a.world, &a.observation)?;
+    magscan_policy::set_compute_threads(a.compute.compute_threads)?;
     let results = commands::sweep_command(&spec, &behavior, &a.lr, &a.out, a.max_steps, &command_line())?;
     for (lr, s) in results {
         println!("{algo} lr {lr:e}: {} steps, {:.0} env-steps/s, last mean return {:?}", s.steps, s.steps_per_s, s.last_mean_return);
