@@ -422,14 +422,13 @@ impl FusedPpo {
             }
         }
         let (b1, b2) = ADAM_BETAS;
-        self.adam.time += 1;
-        let t = self.adam.time;
-        let bias_correction2_sqrt = (1.0 - b2.powi(t)).sqrt();
-        let factor = bias_correction2_sqrt / (1.0 - b1.powi(t));
+        // Taken out while the parameters are borrowed mutably, put back below.
+        let mut adam = std::mem::take(&mut self.adam);
+        adam.time += 1;
+        let bias_correction2_sqrt = (1.0 - b2.powi(adam.time)).sqrt();
+        let factor = bias_correction2_sqrt / (1.0 - b1.powi(adam.time));
         let eps = crate::ppo::ADAM_EPSILON * bias_correction2_sqrt;
         let lr = lr as f32;
-        let Adam { first, second, .. } = std::mem::take(&mut self.adam);
-        let mut adam = Adam { first, second, time: t };
         for (((p, g), m), v) in self.params_mut().zip(&grads).zip(&mut adam.first).zip(&mut adam.second) {
             for (((p, &g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
                 *m = b1 * *m + (1.0 - b1) * g;
