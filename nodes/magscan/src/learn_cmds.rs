@@ -206,6 +206,7 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
             .map(|r| serde_json::json!({
                 "activation": r.activation, "sac_update_ms": r.sac_update_ms, "sac_update_flops": r.sac_update_flops,
                 "sac_update_concurrent_2_threads_ms": r.sac_update_concurrent_2_threads_ms,
+                "sac_update_fused_ms": r.sac_update_fused_ms,
                 "ppo_minibatch_ms": r.ppo_minibatch_ms, "ppo_minibatch_flops": r.ppo_minibatch_flops,
                 "ppo_minibatch_fused_ms": r.ppo_minibatch_fused_ms,
                 "ppo_pendulum_minibatch_ms": r.ppo_pendulum_minibatch_ms, "ppo_pendulum_minibatch_flops": r.ppo_pendulum_minibatch_flops,
@@ -231,6 +232,8 @@ pub fn bench(a: BenchArgs) -> anyhow::Result<()> {
         for (name, flops, ms, cores) in [
             ("SAC update", r.sac_update_flops, r.sac_update_ms, 1.0),
             ("SAC update, concurrent, 2 thr", r.sac_update_flops, r.sac_update_concurrent_2_threads_ms, 2.0),
+            ("SAC update, fused learner", r.sac_update_flops, r.sac_update_fused_ms[0], 1.0),
+            ("the same, concurrent, 2 thr", r.sac_update_flops, r.sac_update_fused_ms[1], 2.0),
             ("PPO minibatch", r.ppo_minibatch_flops, r.ppo_minibatch_ms, 1.0),
             ("PPO minibatch, fused learner", r.ppo_minibatch_flops, r.ppo_minibatch_fused_ms, 1.0),
         ] {

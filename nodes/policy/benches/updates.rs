@@ -2,7 +2,7 @@
 //! batch 512, 2×128) and one PPO minibatch (batch 512, 2×128), for ReLU and Swish hidden units, each on a
 //! rayon pool of one and of two compute threads (`magscan train --compute-threads`), and the SAC update in
 //! ML-Agents' order (`concurrent_actor_update`), whose critic and actor steps run side by side; and the PPO
-//! minibatch of the hand-fused learner (`fused_learner`).
+//! minibatch and the SAC update of the hand-fused learners (`fused_learner`).
 //! `cargo bench --workspace --bench updates`; criterion prints medians.
 
 use criterion::{criterion_group, criterion_main, Criterion};
@@ -13,10 +13,17 @@ fn benches(c: &mut Criterion) {
         for act in ["relu", "swish"] {
             // SB3's order (the default), then ML-Agents' (the critic and actor steps side by side).
             for (order, concurrent) in [("", false), ("_concurrent", true)] {
-                let (_, mut sac) = magscan_policy::commands::bench_sac(13, 2, act, concurrent);
+                let (_, mut sac) = magscan_policy::commands::bench_sac(13, 2, act, concurrent, false);
                 c.bench_function(&format!("sac_update_batch512_{act}{order}_threads{threads}"), |bench| {
                     bench.iter(|| pool.install(|| sac.update_once(0)))
                 });
+                // The fused learner (magscan_policy::fused_sac): SB3's order on one thread, ML-Agents' on two.
+                if (threads == 2) == concurrent {
+                    let (_, mut fused) = magscan_policy::commands::bench_sac(13, 2, act, concurrent, true);
+                    c.bench_function(&format!("sac_update_batch512_{act}{order}_fused_threads{threads}"), |bench| {
+                        bench.iter(|| pool.install(|| fused.update_once(0)))
+                    });
+                }
             }
             c.bench_function(&format!("ppo_minibatch_batch512_{act}_threads{threads}"), |bench| {
                 bench.iter_custom(|iters| {

@@ -287,6 +287,8 @@ pub struct BenchResult {
     pub sac_update_ms: f64,
     /// The same in ML-Agents' order (`concurrent_actor_update`) on two compute threads, ms.
     pub sac_update_concurrent_2_threads_ms: f64,
+    /// The fused learner's update (`fused_learner: true`): SB3's order on one thread, ML-Agents' on two, ms.
+    pub sac_update_fused_ms: [f64; 2],
     /// One PPO minibatch (forward + backward + Adam, batch 512, 2×128), ms.
     pub ppo_minibatch_ms: f64,
     /// The same with the fused learner (`fused_learner: true`), ms.
@@ -330,10 +332,10 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
-/// A Table I SAC (`concurrent`: in ML-Agents' update order) with a replay buffer of random transitions, to
-/// time updates on (`magscan bench`, `cargo bench --workspace --bench updates`).
-pub fn bench_sac(obs_dim: usize, act_dim: usize, activation: &str, concurrent: bool) -> (crate::config::Behavior, crate::sac::Sac) {
-    let text = format!("behaviors:\n  b:\n    trainer_type: sac\n    hyperparameters: {{concurrent_actor_update: {concurrent}}}\n    network_settings: {{activation: {activation}}}\n");
+/// A Table I SAC (`concurrent`: in ML-Agents' update order; `fused`: the hand-fused learner) with a replay
+/// buffer of random transitions, to time updates on (`magscan bench`, `cargo bench --workspace --bench updates`).
+pub fn bench_sac(obs_dim: usize, act_dim: usize, activation: &str, concurrent: bool, fused: bool) -> (crate::config::Behavior, crate::sac::Sac) {
+    let text = format!("behaviors:\n  b:\n    trainer_type: sac\n    hyperparameters: {{concurrent_actor_update: {concurrent}, fused_learner: {fused}}}\n    network_settings: {{activation: {activation}}}\n");
     let behavior = crate::config::parse_config(&text, "bench").expect("valid");
     let Trainer::Sac(h) = &behavior.trainer else { unreachable!() };
     let mut sac = crate::sac::Sac::new(&behavior, h, obs_dim, act_dim, 0);
@@ -361,10 +363,13 @@ fn median_update_ms(sac: &mut crate::sac::Sac, reps: usize) -> f64 {
 /// inference.
 pub fn bench(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> BenchResult {
     crate::on_compute_thread(|| {
-        let (behavior, mut sac) = bench_sac(obs_dim, act_dim, activation, false);
+        let (behavior, mut sac) = bench_sac(obs_dim, act_dim, activation, false, false);
         let sac_ms = median_update_ms(&mut sac, reps);
-        let (_, mut sac_concurrent) = bench_sac(obs_dim, act_dim, activation, true);
+        let (_, mut sac_concurrent) = bench_sac(obs_dim, act_dim, activation, true, false);
         let sac_concurrent_ms = crate::compute_pool(2).install(|| median_update_ms(&mut sac_concurrent, reps));
+        let (_, mut fused) = bench_sac(obs_dim, act_dim, activation, false, true);
+        let (_, mut fused_concurrent) = bench_sac(obs_dim, act_dim, activation, true, true);
+        let sac_update_fused_ms = [median_update_ms(&mut fused, reps), crate::compute_pool(2).install(|| median_update_ms(&mut fused_concurrent, reps))];
         let Trainer::Sac(h) = &behavior.trainer else { unreachable!() };
         let ppo_ms = crate::ppo::bench_minibatch(obs_dim, act_dim, reps, activation);
         let ppo_fused_ms = crate::ppo::bench_minibatch_fused(obs_dim, act_dim, reps, activation, 512, 128);
@@ -395,6 +400,7 @@ pub fn bench(obs_dim: usize, act_dim: usize, reps: usize, activation: &str) -> B
             activation: activation.to_string(),
             sac_update_ms: sac_ms,
             sac_update_concurrent_2_threads_ms: sac_concurrent_ms,
+            sac_update_fused_ms,
             ppo_minibatch_ms: ppo_ms,
             ppo_minibatch_fused_ms: ppo_fused_ms,
             ppo_pendulum_minibatch_ms: pendulum,

@@ -160,7 +160,7 @@ fn activate(a: Activation, y: &mut [f32]) {
 
 /// What a backward pass needs from the forward one: each layer's input and the activation's slope at each
 /// hidden unit.
-struct Tape {
+pub(crate) struct Tape {
     inputs: Vec<Vec<f32>>,
     slopes: Vec<Vec<f32>>,
 }
@@ -192,7 +192,7 @@ impl FusedMlp {
             .collect()
     }
 
-    fn affine(layer: &Dense, x: &[f32], rows: usize) -> Vec<f32> {
+    pub(crate) fn affine(layer: &Dense, x: &[f32], rows: usize) -> Vec<f32> {
         let mut y = Vec::with_capacity(rows * layer.d_out);
         for _ in 0..rows {
             y.extend_from_slice(&layer.bias);
@@ -211,7 +211,7 @@ impl FusedMlp {
         h
     }
 
-    fn forward_taped(&self, x: Vec<f32>, rows: usize) -> (Vec<f32>, Tape) {
+    pub(crate) fn forward_taped(&self, x: Vec<f32>, rows: usize) -> (Vec<f32>, Tape) {
         let mut tape = Tape { inputs: Vec::with_capacity(self.layers.len()), slopes: Vec::new() };
         let mut h = x;
         let last = self.layers.len() - 1;
@@ -231,7 +231,7 @@ impl FusedMlp {
 
     /// Appends each layer's weight and bias gradients (layer order) to `grads`, given the gradient of the
     /// loss with respect to the outputs.
-    fn backward(&self, tape: &Tape, mut d_out: Vec<f32>, rows: usize, grads: &mut Vec<Vec<f32>>) {
+    pub(crate) fn backward(&self, tape: &Tape, mut d_out: Vec<f32>, rows: usize, grads: &mut Vec<Vec<f32>>) {
         let mut per_layer = Vec::with_capacity(self.layers.len());
         for (i, layer) in self.layers.iter().enumerate().rev() {
             let x = &tape.inputs[i];
@@ -257,11 +257,32 @@ impl FusedMlp {
         }
     }
 
-    fn params_mut(&mut self) -> impl Iterator<Item = &mut Vec<f32>> {
+    /// The gradient of the loss with respect to the network's input, given the gradient with respect to
+    /// its outputs, without the weight gradients (a frozen network in the chain rule).
+    pub(crate) fn backward_to_input(&self, tape: &Tape, mut d_out: Vec<f32>, rows: usize) -> Vec<f32> {
+        for (i, layer) in self.layers.iter().enumerate().rev() {
+            let mut d_x = vec![0.0f32; rows * layer.d_in];
+            matmul(rows, layer.d_in, layer.d_out, &d_out, layer.d_out, 1, &layer.weight, 1, layer.d_out, &mut d_x, false);
+            if i > 0 {
+                d_x.iter_mut().zip(&tape.slopes[i - 1]).for_each(|(g, s)| *g *= s);
+            }
+            d_out = d_x;
+        }
+        d_out
+    }
+
+    /// Polyak averaging `self ← τ·online + (1 − τ)·self`, as [`crate::networks::Mlp::soft_update_from`].
+    pub(crate) fn soft_update_from(&mut self, online: &FusedMlp, tau: f32) {
+        for (t, o) in self.params_mut().zip(online.params()) {
+            t.iter_mut().zip(o).for_each(|(t, &o)| *t = *t * (1.0 - tau) + o * tau);
+        }
+    }
+
+    pub(crate) fn params_mut(&mut self) -> impl Iterator<Item = &mut Vec<f32>> {
         self.layers.iter_mut().flat_map(|l| [&mut l.weight, &mut l.bias])
     }
 
-    fn params(&self) -> impl Iterator<Item = &Vec<f32>> {
+    pub(crate) fn params(&self) -> impl Iterator<Item = &Vec<f32>> {
         self.layers.iter().flat_map(|l| [&l.weight, &l.bias])
     }
 }
@@ -310,12 +331,62 @@ pub struct FusedPpo {
     adam: Adam,
 }
 
-/// Adam's moments per parameter (the order of [`FusedPpo::params`]) and its step count.
+/// burn's Adam (`burn-optim` 0.22.1's `AdaptiveMomentum`: PyTorch's Adam with ε scaled by √(1 − β₂ᵗ)) for a
+/// fixed list of parameters: the moments per parameter and the step count.
 #[derive(Clone, Debug, Default, PartialEq)]
-struct Adam {
+pub(crate) struct Adam {
     first: Vec<Vec<f32>>,
     second: Vec<Vec<f32>>,
     time: i32,
+}
+
+impl Adam {
+    /// Zero moments for parameters of these sizes.
+    pub(crate) fn for_sizes(sizes: impl Iterator<Item = usize>) -> Adam {
+        let first: Vec<Vec<f32>> = sizes.map(|n| vec![0.0; n]).collect();
+        Adam { second: first.clone(), first, time: 0 }
+    }
+
+    /// One step at `lr` with ε `epsilon` on `params` (in the order the moments were made for).
+    pub(crate) fn step<'a>(&mut self, params: impl Iterator<Item = &'a mut Vec<f32>>, grads: &[Vec<f32>], lr: f64, epsilon: f32) {
+        let (b1, b2) = ADAM_BETAS;
+        self.time += 1;
+        let bias_correction2_sqrt = (1.0 - b2.powi(self.time)).sqrt();
+        let factor = bias_correction2_sqrt / (1.0 - b1.powi(self.time));
+        let eps = epsilon * bias_correction2_sqrt;
+        let lr = lr as f32;
+        for (((p, g), m), v) in params.zip(grads).zip(&mut self.first).zip(&mut self.second) {
+            for (((p, &g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
+                *m = b1 * *m + (1.0 - b1) * g;
+                *v = b2 * *v + (1.0 - b2) * g * g;
+                *p -= lr * (*m * factor / (v.sqrt() + eps));
+            }
+        }
+    }
+
+    /// The step count and both moments, each parameter after the other (for a checkpoint).
+    pub(crate) fn state(&self) -> (i32, Vec<f32>, Vec<f32>) {
+        (self.time, self.first.concat(), self.second.concat())
+    }
+
+    /// Restores what [`Adam::state`] gave; an error names a size that does not fit.
+    pub(crate) fn set_state(&mut self, time: i32, first: &[f32], second: &[f32]) -> crate::Result<()> {
+        let sizes: Vec<usize> = self.first.iter().map(Vec::len).collect();
+        let total: usize = sizes.iter().sum();
+        ensure!(first.len() == total && second.len() == total, TrainingState, "fused Adam moments have {} / {} values, the networks {total}", first.len(), second.len());
+        let split = |flat: &[f32]| {
+            let mut at = 0;
+            sizes
+                .iter()
+                .map(|&n| {
+                    at += n;
+                    flat[at - n..at].to_vec()
+                })
+                .collect()
+        };
+        *self = Adam { first: split(first), second: split(second), time };
+        Ok(())
+    }
 }
 
 impl FusedPpo {
@@ -327,9 +398,7 @@ impl FusedPpo {
             critic: FusedMlp::from_plain(critic, activation),
             adam: Adam::default(),
         };
-        let sizes: Vec<usize> = fused.params().map(Vec::len).collect();
-        fused.adam.first = sizes.iter().map(|&n| vec![0.0; n]).collect();
-        fused.adam.second = fused.adam.first.clone();
+        fused.adam = Adam::for_sizes(fused.params().map(Vec::len));
         fused
     }
 
@@ -421,46 +490,20 @@ impl FusedPpo {
                 grads.iter_mut().flatten().for_each(|g| *g *= s);
             }
         }
-        let (b1, b2) = ADAM_BETAS;
         // Taken out while the parameters are borrowed mutably, put back below.
         let mut adam = std::mem::take(&mut self.adam);
-        adam.time += 1;
-        let bias_correction2_sqrt = (1.0 - b2.powi(adam.time)).sqrt();
-        let factor = bias_correction2_sqrt / (1.0 - b1.powi(adam.time));
-        let eps = crate::ppo::ADAM_EPSILON * bias_correction2_sqrt;
-        let lr = lr as f32;
-        for (((p, g), m), v) in self.params_mut().zip(&grads).zip(&mut adam.first).zip(&mut adam.second) {
-            for (((p, &g), m), v) in p.iter_mut().zip(g).zip(m.iter_mut()).zip(v.iter_mut()) {
-                *m = b1 * *m + (1.0 - b1) * g;
-                *v = b2 * *v + (1.0 - b2) * g * g;
-                *p -= lr * (*m * factor / (v.sqrt() + eps));
-            }
-        }
+        adam.step(self.params_mut(), &grads, lr, crate::ppo::ADAM_EPSILON);
         self.adam = adam;
         losses
     }
 
     /// Adam's state for a checkpoint: the step count and both moments, each parameter after the other.
     pub fn adam_state(&self) -> (i32, Vec<f32>, Vec<f32>) {
-        (self.adam.time, self.adam.first.concat(), self.adam.second.concat())
+        self.adam.state()
     }
 
     /// Restores what [`FusedPpo::adam_state`] gave; an error names a size that does not fit.
     pub fn set_adam_state(&mut self, time: i32, first: &[f32], second: &[f32]) -> crate::Result<()> {
-        let sizes: Vec<usize> = self.params().map(Vec::len).collect();
-        let total: usize = sizes.iter().sum();
-        ensure!(first.len() == total && second.len() == total, TrainingState, "fused Adam moments have {} / {} values, the networks {total}", first.len(), second.len());
-        let split = |flat: &[f32]| {
-            let mut at = 0;
-            sizes
-                .iter()
-                .map(|&n| {
-                    at += n;
-                    flat[at - n..at].to_vec()
-                })
-                .collect()
-        };
-        self.adam = Adam { first: split(first), second: split(second), time };
-        Ok(())
+        self.adam.set_state(time, first, second)
     }
 }

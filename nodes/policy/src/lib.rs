@@ -12,6 +12,7 @@ pub mod cpu;
 pub mod distributed;
 pub mod factory;
 pub mod fused;
+pub mod fused_sac;
 pub mod networks;
 pub mod pendulum;
 pub mod plots;

@@ -30,7 +30,8 @@ use sim_core::env::BatchedStep;
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
 use crate::config::{Activation, Behavior, Schedule};
 use crate::resume;
-use crate::networks::{self, plain_device, scalar, squashed_log_prob, tensor2, to_vec, Mlp, RunningNorm};
+use crate::fused_sac::{FusedSac, SacBatch, SacTerms};
+use crate::networks::{self, plain_device, scalar, squashed_log_prob, tensor2, to_vec, Mlp, PlainLinear, RunningNorm};
 use crate::{Algorithm, UpdateStats};
 
 /// SAC hyperparameters; field names are ML-Agents' (`hyperparameters:` block), defaults are the
@@ -75,6 +76,11 @@ pub struct SacHyperparameters {
     /// distributed learner updates as it ingests.
     #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub overlap_env_steps: bool,
+    /// Extension: make each update with the hand-fused learner ([`crate::fused_sac`]) instead of burn's
+    /// autodiff (default false). Same formulas and optimizer, other rounding, so not bit-equal to a burn
+    /// run of the same config; a checkpoint records which learner made it.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub fused_learner: bool,
 }
 
 impl Default for SacHyperparameters {
@@ -93,6 +99,7 @@ impl Default for SacHyperparameters {
             target_entropy: None,
             concurrent_actor_update: false,
             overlap_env_steps: false,
+            fused_learner: false,
         }
     }
 }
@@ -176,6 +183,10 @@ struct SacState {
     /// fell due at.
     #[serde(default)]
     pending: Option<(u64, u64)>,
+    /// The fused learner's Adam step counts (actor, critics, α; the moments are arrays); `None` for burn's
+    /// optimizers.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    fused_adam_times: Option<[i32; 3]>,
 }
 
 /// A ring buffer of transitions (raw observations; normalised when sampled).
@@ -218,6 +229,9 @@ pub struct Sac {
     critics: TwinQ,
     targets: TwinQ,
     log_alpha: LogAlpha,
+    /// The hand-fused learner when `fused_learner` is set; it owns the parameters then, and the burn
+    /// networks above hold their values at the start of the run only.
+    fused: Option<FusedSac>,
     actor_plain: Option<Mlp>,
     actor_opt: ModuleOptimizer,
     critic_opt: ModuleOptimizer,
@@ -269,6 +283,12 @@ impl Sac {
         seed: u64,
     ) -> Self {
         let targets = targets.unwrap_or_else(|| critics.valid());
+        let fused = h.fused_learner.then(|| {
+            let (c, t) = (critics.valid(), &targets);
+            let (c1, c2, t1, t2) = (c.q1.export(), c.q2.export(), t.q1.export(), t.q2.export());
+            let la = to_vec(log_alpha.value.val())[0];
+            FusedSac::new(&actor.valid().export(), [&c1, &c2], [&t1, &t2], la, behavior.network_settings.activation)
+        });
         let adam = || AdamConfig::new().with_epsilon(ADAM_EPSILON).init();
         Sac {
             h: h.clone(),
@@ -282,6 +302,7 @@ impl Sac {
             critics,
             targets,
             log_alpha,
+            fused,
             actor_plain: None,
             actor_opt: adam(),
             critic_opt: adam(),
@@ -328,6 +349,19 @@ impl Sac {
         sac.actor_opt = resume::get_optimizer(ck, "actor_adam", sac.actor_opt)?;
         sac.critic_opt = resume::get_optimizer(ck, "critic_adam", sac.critic_opt)?;
         sac.alpha_opt = resume::get_optimizer(ck, "alpha_adam", sac.alpha_opt)?;
+        match (sac.fused.as_mut(), state.fused_adam_times) {
+            (Some(fused), Some(times)) => {
+                let get = |name: &str, time: i32| -> crate::Result<(i32, Vec<f32>, Vec<f32>)> {
+                    let (_, first) = resume::get_array(ck, &format!("fused_{name}_adam.first"), 1)?;
+                    let (_, second) = resume::get_array(ck, &format!("fused_{name}_adam.second"), 1)?;
+                    Ok((time, first, second))
+                };
+                fused.set_adam_states([get("actor", times[0])?, get("critic", times[1])?, get("alpha", times[2])?])?;
+            }
+            (None, None) => {}
+            (Some(_), None) => fail!(TrainingState, "the checkpoint's run did not use the fused learner; resume it without `fused_learner: true`"),
+            (None, Some(_)) => fail!(TrainingState, "the checkpoint's run used the fused learner; resume it with `fused_learner: true`"),
+        }
         sac.rng = state.rng.restore()?;
         sac.updates_done = state.updates_done;
         sac.pending = state.pending;
@@ -364,7 +398,10 @@ impl Sac {
 
     /// Current α.
     pub fn alpha(&self) -> f64 {
-        scalar(self.log_alpha.value.val()).exp()
+        match &self.fused {
+            Some(fused) => f64::from(fused.log_alpha[0]).exp(),
+            None => scalar(self.log_alpha.value.val()).exp(),
+        }
     }
 
     /// One gradient update on a sampled minibatch; public for the benchmark.
@@ -385,10 +422,24 @@ impl Sac {
         // Both noises first, in the order the sequential update drew them (nothing else draws between).
         let noise_next = self.noise(b);
         let noise = self.noise(b);
+        let (gamma, target_entropy) = (self.gamma, self.target_entropy);
+        if let Some(fused) = self.fused.as_mut() {
+            let batch = SacBatch { obs: &obs, actions: &act, rewards: &rew, not_terminated: &not_term, next_obs: &next_obs, noise_next: &noise_next, noise: &noise, rows: b };
+            let terms = SacTerms { alpha, gamma, target_entropy, lr, tau: self.h.tau, concurrent: self.h.concurrent_actor_update };
+            let out = fused.update(&batch, terms);
+            self.updates_done += 1;
+            return UpdateStats {
+                policy_loss: out.actor_loss,
+                value_loss: out.critic_loss,
+                entropy: out.entropy,
+                value_mean: out.q_mean,
+                value_target_mean: out.y_mean,
+                entropy_coef: alpha,
+            };
+        }
         let actor_plain = self.plain_actor().clone();
         let x = tensor2(obs, b, od, &d);
         let batch = CriticBatch { x: x.clone(), act, rew, not_term, next_obs, noise_next };
-        let (gamma, target_entropy) = (self.gamma, self.target_entropy);
         let Sac { critics, critic_opt, targets, actor, actor_opt, log_alpha, alpha_opt, .. } = self;
         let (critic, actor_out) = if self.h.concurrent_actor_update {
             // ML-Agents' order: the actor and α step see the critics from before this update's critic
@@ -479,6 +530,16 @@ fn critic_step(
     alpha: f64,
     gamma: f64,
 ) -> CriticStepped {
+    let (critic_loss, q_mean, y_mean) = critic_loss(critics, targets, actor_plain, batch, alpha, gamma);
+    let loss = scalar(critic_loss.clone());
+    let grads = GradientsParams::from_grads(critic_loss.backward(), &*critics);
+    let stepped = std::mem::replace(critics, empty_twin());
+    *critics = opt.step(lr, stepped, grads);
+    CriticStepped { loss, q_mean, y_mean }
+}
+
+/// The critic step's loss ½ Σ_i MSE(Q_i, y) (with its graph), mean Q1 and mean y.
+fn critic_loss(critics: &TwinQ, targets: &TwinQ, actor_plain: &Mlp, batch: CriticBatch, alpha: f64, gamma: f64) -> (Tensor<1>, f64, f64) {
     let CriticBatch { x, act, rew, not_term, next_obs, noise_next } = batch;
     let b = rew.len();
     let (od, ad) = (next_obs.len() / b, act.len() / b);
@@ -494,11 +555,7 @@ fn critic_step(
     let (q1, q2) = critics.forward(sa);
     let q_mean = scalar(q1.clone().detach().mean());
     let critic_loss = ((q1 - y.clone()).powi_scalar(2).mean() + (q2 - y).powi_scalar(2).mean()).mul_scalar(0.5);
-    let loss = scalar(critic_loss.clone());
-    let grads = GradientsParams::from_grads(critic_loss.backward(), &*critics);
-    let stepped = std::mem::replace(critics, empty_twin());
-    *critics = opt.step(lr, stepped, grads);
-    CriticStepped { loss, q_mean, y_mean }
+    (critic_loss, q_mean, y_mean)
 }
 
 /// The actor and α step from one sample of π(s), against `critics` (a frozen copy: their weights get no
@@ -516,14 +573,8 @@ fn actor_step(
     alpha: f64,
     target_entropy: f64,
 ) -> ActorStepped {
-    let b = x.dims()[0];
-    let ad = noise.len() / b;
-    let (p, d) = (plain_device(), networks::train_device());
-    let (a_pi, lp) = sample_squashed(actor, x.clone(), tensor2(noise, b, ad, &d), ad);
-    let (qp1, qp2) = critics.forward(Tensor::cat(vec![x, a_pi], 1));
-    let actor_loss = (lp.clone().mul_scalar(alpha) - qp1.min_pair(qp2)).mean();
-    let lp_detached = lp.detach();
-    let alpha_loss = (log_alpha.value.val().unsqueeze::<2>().expand([b, 1]) * lp_detached.clone().add_scalar(target_entropy)).mean().neg();
+    let p = plain_device();
+    let (actor_loss, alpha_loss, lp_detached) = actor_losses(actor, log_alpha, critics, x, noise, alpha, target_entropy);
     let mut grads = (actor_loss.clone() + alpha_loss).backward();
     let actor_grads = GradientsParams::from_module(&mut grads, &*actor);
     let alpha_grads = GradientsParams::from_module(&mut grads, &*log_alpha);
@@ -532,6 +583,19 @@ fn actor_step(
     let la = std::mem::replace(log_alpha, LogAlpha { value: Param::from_tensor(Tensor::zeros([1], &p)) });
     *log_alpha = alpha_opt.step(lr, la, alpha_grads);
     ActorStepped { loss: scalar(actor_loss), entropy: -scalar(lp_detached.mean()) }
+}
+
+/// The actor loss mean(α log π − min Q) and the α loss (with their graphs), and log π detached.
+fn actor_losses(actor: &Mlp, log_alpha: &LogAlpha, critics: TwinQ, x: Tensor<2>, noise: Vec<f32>, alpha: f64, target_entropy: f64) -> (Tensor<1>, Tensor<1>, Tensor<2>) {
+    let b = x.dims()[0];
+    let ad = noise.len() / b;
+    let d = networks::train_device();
+    let (a_pi, lp) = sample_squashed(actor, x.clone(), tensor2(noise, b, ad, &d), ad);
+    let (qp1, qp2) = critics.forward(Tensor::cat(vec![x, a_pi], 1));
+    let actor_loss = (lp.clone().mul_scalar(alpha) - qp1.min_pair(qp2)).mean();
+    let lp_detached = lp.detach();
+    let alpha_loss = (log_alpha.value.val().unsqueeze::<2>().expand([b, 1]) * lp_detached.clone().add_scalar(target_entropy)).mean().neg();
+    (actor_loss, alpha_loss, lp_detached)
 }
 
 fn empty_twin() -> TwinQ {
@@ -546,8 +610,16 @@ impl Algorithm for Sac {
             uniform_actions(&mut self.rng, obs.len(), self.act_dim)
         } else {
             let noise = self.noise(obs.len());
-            let actor = self.plain_actor().clone();
-            squashed_actions(&actor, &self.norm, obs, noise, self.act_dim)
+            match &self.fused {
+                Some(fused) => {
+                    let normed: Vec<f32> = obs.iter().flat_map(|o| self.norm.apply(o)).collect();
+                    fused.sample(&normed, &noise, obs.len()).chunks(self.act_dim).map(<[f32]>::to_vec).collect()
+                }
+                None => {
+                    let actor = self.plain_actor().clone();
+                    squashed_actions(&actor, &self.norm, obs, noise, self.act_dim)
+                }
+            }
         };
         self.last_obs = obs.to_vec();
         self.last_actions = actions.clone();
@@ -596,6 +668,9 @@ impl Algorithm for Sac {
     fn deterministic(&mut self, obs: &[Vec<f32>]) -> Vec<Vec<f32>> {
         let n = obs.len();
         let normed: Vec<f32> = obs.iter().flat_map(|o| self.norm.apply(o)).collect();
+        if let Some(fused) = &self.fused {
+            return fused.deterministic(&normed, n).chunks(self.act_dim).map(<[f32]>::to_vec).collect();
+        }
         let actor = self.plain_actor().clone();
         let out = to_vec(actor.forward(tensor2(normed, n, self.obs_dim, &plain_device())));
         out.chunks(2 * self.act_dim).map(|c| c[..self.act_dim].iter().map(|m| m.tanh()).collect()).collect()
@@ -605,13 +680,14 @@ impl Algorithm for Sac {
         meta.algo = "sac".into();
         meta.behavior = self.behavior.clone();
         let mut ck = Checkpoint::new(meta, self.norm.clone());
-        ck.put_layers("actor", &self.actor.valid().export());
-        let critics = self.critics.valid();
-        ck.put_layers("q1", &critics.q1.export());
-        ck.put_layers("q2", &critics.q2.export());
-        ck.put_layers("q_target1", &self.targets.q1.export());
-        ck.put_layers("q_target2", &self.targets.q2.export());
-        ck.put("log_alpha", vec![1], to_vec(self.log_alpha.value.val()));
+        let [actor, q1, q2, target1, target2] = self.exported();
+        ck.put_layers("actor", &actor);
+        ck.put_layers("q1", &q1);
+        ck.put_layers("q2", &q2);
+        ck.put_layers("q_target1", &target1);
+        ck.put_layers("q_target2", &target2);
+        let log_alpha = self.fused.as_ref().map_or_else(|| to_vec(self.log_alpha.value.val()), |f| f.log_alpha.clone());
+        ck.put("log_alpha", vec![1], log_alpha);
         // The training state (crate::resume).
         let r = &self.replay;
         let (n, od, ad) = (r.len, self.obs_dim, self.act_dim);
@@ -623,6 +699,16 @@ impl Algorithm for Sac {
         resume::put_optimizer(&mut ck, "actor_adam", &self.actor_opt);
         resume::put_optimizer(&mut ck, "critic_adam", &self.critic_opt);
         resume::put_optimizer(&mut ck, "alpha_adam", &self.alpha_opt);
+        let fused_adam_times = self.fused.as_ref().map(|fused| {
+            let states = fused.adam_states();
+            let mut times = [0; 3];
+            for (k, (name, (time, first, second))) in ["actor", "critic", "alpha"].into_iter().zip(states).enumerate() {
+                resume::put_array(&mut ck, &format!("fused_{name}_adam.first"), first.len(), 1, first);
+                resume::put_array(&mut ck, &format!("fused_{name}_adam.second"), second.len(), 1, second);
+                times[k] = time;
+            }
+            times
+        });
         let state = SacState {
             rng: resume::RngState::of(&self.rng),
             updates_done: self.updates_done,
@@ -633,6 +719,7 @@ impl Algorithm for Sac {
             actor_ids: resume::param_ids(&self.actor),
             critic_ids: resume::param_ids(&self.critics),
             log_alpha_ids: resume::param_ids(&self.log_alpha),
+            fused_adam_times,
         };
         resume::set_part(&mut ck, true, serde_json::to_value(state).expect("plain data serialises"));
         ck
@@ -715,7 +802,8 @@ impl Sac {
         meta.algo = "sac".into();
         meta.behavior = self.behavior.clone();
         let mut ck = Checkpoint::new(meta, self.norm.clone());
-        ck.put_layers("actor", &self.actor.valid().export());
+        let [actor, ..] = self.exported();
+        ck.put_layers("actor", &actor);
         let random_until = self.start_step.unwrap_or(0) + self.h.buffer_init_steps;
         resume::set_part(&mut ck, true, serde_json::to_value(ExplorerState { random_until }).expect("plain data serialises"));
         ck
@@ -741,5 +829,209 @@ impl Sac {
     /// Gradient updates made so far.
     pub fn updates_done(&self) -> u64 {
         self.updates_done
+    }
+
+    /// Actor, critics and targets as checkpoints store them, from whichever learner holds them.
+    fn exported(&self) -> [Vec<PlainLinear>; 5] {
+        match &self.fused {
+            Some(f) => [f.actor.to_plain(), f.q1.to_plain(), f.q2.to_plain(), f.target1.to_plain(), f.target2.to_plain()],
+            None => {
+                let critics = self.critics.valid();
+                [self.actor.valid().export(), critics.q1.export(), critics.q2.export(), self.targets.q1.export(), self.targets.q2.export()]
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod fused_tests {
+    //! The fused SAC learner ([`crate::fused_sac`]) against burn's autodiff and optimizer on the same
+    //! networks.
+    use super::*;
+    use crate::config::Trainer;
+    use crate::checkpoint::CheckpointMeta;
+
+    fn learner(activation: &str, concurrent: bool, fused: bool) -> Sac {
+        let text = format!(
+            "behaviors:\n  b:\n    trainer_type: sac\n    hyperparameters: {{batch_size: 37, buffer_size: 512, init_entcoef: 0.3, target_entropy: 0.5, concurrent_actor_update: {concurrent}, fused_learner: {fused}}}\n    network_settings: {{hidden_units: 16, num_layers: 2, activation: {activation}}}\n    reward_signals: {{extrinsic: {{gamma: 0.97, strength: 1.0}}}}\n"
+        );
+        let behavior = crate::config::parse_config(&text, "test").expect("valid");
+        let Trainer::Sac(h) = &behavior.trainer else { unreachable!() };
+        let mut sac = Sac::new(&behavior, h, 5, 2, 7);
+        sac.fill_random(300);
+        // Some terminal transitions, so the (1 − d) factor is exercised.
+        for i in (0..300).step_by(7) {
+            sac.replay.term[i] = 1.0;
+        }
+        sac
+    }
+
+    fn fused_of(sac: &Sac) -> FusedSac {
+        let [actor, q1, q2, t1, t2] = sac.exported();
+        FusedSac::new(&actor, [&q1, &q2], [&t1, &t2], to_vec(sac.log_alpha.value.val())[0], sac.actor.activation)
+    }
+
+    /// Targets that differ from the critics (a fresh learner's are equal), so the test sees which is used.
+    fn move_targets(sac: &mut Sac) {
+        for mlp in [&mut sac.targets.q1, &mut sac.targets.q2] {
+            for l in &mut mlp.layers {
+                l.weight = Param::from_tensor(l.weight.val().mul_scalar(0.9).add_scalar(0.01)).set_require_grad(false);
+            }
+        }
+    }
+
+    struct Data {
+        obs: Vec<f32>,
+        act: Vec<f32>,
+        rew: Vec<f32>,
+        not_term: Vec<f32>,
+        next_obs: Vec<f32>,
+        noise_next: Vec<f32>,
+        noise: Vec<f32>,
+    }
+
+    fn data(rows: usize) -> Data {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let mut normal = |n: usize, s: f32| -> Vec<f32> { (0..n).map(|_| { let z: f64 = StandardNormal.sample(&mut rng); s * z as f32 }).collect() };
+        let act = normal(rows * 2, 0.5).into_iter().map(f32::tanh).collect();
+        Data {
+            obs: normal(rows * 5, 1.0),
+            act,
+            rew: normal(rows, 1.0),
+            not_term: (0..rows).map(|i| if i % 5 == 0 { 0.0 } else { 1.0 }).collect(),
+            next_obs: normal(rows * 5, 1.0),
+            noise_next: normal(rows * 2, 1.0),
+            noise: normal(rows * 2, 1.0),
+        }
+    }
+
+    fn layer_grads(grads: &GradientsParams, mlp: &Mlp, out: &mut Vec<Vec<f32>>) {
+        for l in &mlp.layers {
+            out.push(to_vec(grads.get::<2>(l.weight.id).expect("weight gradient")));
+            out.push(to_vec(grads.get::<1>(l.bias.as_ref().expect("bias").id).expect("bias gradient")));
+        }
+    }
+
+    fn assert_close(what: &str, a: &[f32], b: &[f32], tol: f32) {
+        assert_eq!(a.len(), b.len(), "{what}: sizes");
+        let scale = b.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+        let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+        assert!(worst <= tol * (1.0 + scale), "{what}: differs by {worst} (largest value {scale})");
+    }
+
+    /// burn's layout `[in, out]` for a fused gradient of a weight (`[in, out]` too) is the same: compare as is.
+    #[test]
+    fn fused_sac_gradients_match_burns() {
+        let rows = 37;
+        for activation in ["relu", "swish", "tanh"] {
+            let mut sac = learner(activation, false, false);
+            move_targets(&mut sac);
+            let fused = fused_of(&sac);
+            let dt = data(rows);
+            let (alpha, gamma, te) = (0.3f64, 0.97f64, 0.5f64);
+            let d = networks::train_device();
+
+            // Critics.
+            let batch = CriticBatch {
+                x: tensor2(dt.obs.clone(), rows, 5, &d),
+                act: dt.act.clone(),
+                rew: dt.rew.clone(),
+                not_term: dt.not_term.clone(),
+                next_obs: dt.next_obs.clone(),
+                noise_next: dt.noise_next.clone(),
+            };
+            let (loss, q_mean, y_mean) = critic_loss(&sac.critics, &sac.targets, &sac.actor.valid(), batch, alpha, gamma);
+            let their_loss = scalar(loss.clone());
+            let grads = GradientsParams::from_grads(loss.backward(), &sac.critics);
+            let mut theirs = Vec::new();
+            layer_grads(&grads, &sac.critics.q1, &mut theirs);
+            layer_grads(&grads, &sac.critics.q2, &mut theirs);
+            let sb = crate::fused_sac::SacBatch {
+                obs: &dt.obs,
+                actions: &dt.act,
+                rewards: &dt.rew,
+                not_terminated: &dt.not_term,
+                next_obs: &dt.next_obs,
+                noise_next: &dt.noise_next,
+                noise: &dt.noise,
+                rows,
+            };
+            let ours = fused.critic_gradients(&sb, alpha as f32, gamma as f32);
+            assert_eq!(ours.grads.len(), theirs.len());
+            for (i, (a, b)) in ours.grads.iter().zip(&theirs).enumerate() {
+                assert_close(&format!("{activation}: critic parameter {i}"), a, b, 2e-5);
+            }
+            for (what, a, b) in [("critic loss", ours.loss, their_loss), ("mean Q", ours.q_mean, q_mean), ("mean y", ours.y_mean, y_mean)] {
+                assert!((a - b).abs() <= 1e-5 * (1.0 + b.abs()), "{activation}: {what} {a} against {b}");
+            }
+
+            // Actor and α, against the critics frozen.
+            let (actor_loss, alpha_loss, lp) = actor_losses(&sac.actor, &sac.log_alpha, sac.critics.clone().no_grad(), tensor2(dt.obs.clone(), rows, 5, &d), dt.noise.clone(), alpha, te);
+            let (their_loss, their_entropy) = (scalar(actor_loss.clone()), -scalar(lp.mean()));
+            let mut grads = (actor_loss + alpha_loss).backward();
+            let actor_grads = GradientsParams::from_module(&mut grads, &sac.actor);
+            let alpha_grads = GradientsParams::from_module(&mut grads, &sac.log_alpha);
+            let mut theirs = Vec::new();
+            layer_grads(&actor_grads, &sac.actor, &mut theirs);
+            let their_alpha = to_vec(alpha_grads.get::<1>(sac.log_alpha.value.id).expect("log α gradient"))[0];
+            let ours = fused.actor_gradients([&fused.q1, &fused.q2], &dt.obs, &dt.noise, rows, alpha as f32, te as f32);
+            for (i, (a, b)) in ours.grads.iter().zip(&theirs).enumerate() {
+                assert_close(&format!("{activation}: actor parameter {i}"), a, b, 2e-5);
+            }
+            assert!((ours.log_alpha - their_alpha).abs() <= 1e-5 * (1.0 + their_alpha.abs()), "{activation}: log α gradient {} against {their_alpha}", ours.log_alpha);
+            assert!((ours.loss - their_loss).abs() <= 1e-5 * (1.0 + their_loss.abs()), "{activation}: actor loss {} against {their_loss}", ours.loss);
+            assert!((ours.entropy - their_entropy).abs() <= 1e-5 * (1.0 + their_entropy.abs()), "{activation}: entropy");
+        }
+    }
+
+    #[test]
+    fn fused_sac_updates_match_burns() {
+        // Three whole updates (critics, actor, α, targets) in both orders, from the same replay and RNG.
+        for concurrent in [false, true] {
+            let mut burn = learner("relu", concurrent, false);
+            let mut fused = learner("relu", concurrent, true);
+            for step in 0..3 {
+                let (a, b) = (burn.update_once(step), fused.update_once(step));
+                assert!((a.value_loss - b.value_loss).abs() <= 1e-4 * (1.0 + a.value_loss.abs()), "critic loss {a:?} against {b:?}");
+                assert!((a.policy_loss - b.policy_loss).abs() <= 1e-4 * (1.0 + a.policy_loss.abs()), "actor loss {a:?} against {b:?}");
+            }
+            for (k, (a, b)) in burn.exported().iter().zip(fused.exported().iter()).enumerate() {
+                for (la, lb) in a.iter().zip(b) {
+                    assert_close(&format!("concurrent {concurrent}: network {k} weights"), &lb.weight, &la.weight, 1e-5);
+                    assert_close(&format!("concurrent {concurrent}: network {k} biases"), &lb.bias, &la.bias, 1e-5);
+                }
+            }
+            assert!((burn.alpha() - fused.alpha()).abs() < 1e-6, "α {} against {}", burn.alpha(), fused.alpha());
+        }
+    }
+
+    #[test]
+    fn resuming_with_the_other_learner_is_an_error_naming_the_key() {
+        let meta = |sac: &Sac| CheckpointMeta { algo: String::new(), env_kind: "test".into(), obs_set: "test".into(), obs_dim: 5, action_dim: 2, step: 3, behavior: sac.behavior.clone() };
+        for (made_fused, resumed_fused) in [(true, false), (false, true)] {
+            let mut made = learner("relu", false, made_fused);
+            made.update_once(0);
+            let ck = made.checkpoint(meta(&made));
+            let other = learner("relu", false, resumed_fused);
+            let Err(e) = Sac::from_checkpoint(&ck, &other.behavior, &other.h, 7) else { panic!("resumed a {made_fused} run with fused_learner {resumed_fused}") };
+            assert!(e.to_string().contains("fused_learner"), "{e}");
+        }
+        // The same learner resumes, with the fused Adam moments.
+        let mut made = learner("relu", false, true);
+        made.update_once(0);
+        let ck = made.checkpoint(meta(&made));
+        let mut resumed = Sac::from_checkpoint(&ck, &made.behavior, &made.h, 7).expect("resumes");
+        assert_eq!(made.update_once(1), resumed.update_once(1));
+    }
+
+    #[test]
+    fn fused_sac_gives_the_same_bits_on_one_thread_or_two() {
+        let run = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new().num_threads(threads).build().expect("pool");
+            let mut sac = learner("relu", true, true);
+            pool.install(|| (0..3).for_each(|s| { sac.update_once(s); }));
+            sac.exported().iter().flatten().flat_map(|l| l.weight.iter().chain(&l.bias).map(|x| x.to_bits())).collect::<Vec<u32>>()
+        };
+        assert_eq!(run(1), run(2));
     }
 }

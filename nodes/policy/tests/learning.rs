@@ -138,7 +138,7 @@ fn shipped_configs_parse_with_table_one_values() {
     let sac = magscan_policy::config::load_config(&root.join("sac.yaml")).unwrap();
     let Trainer::Sac(h) = &sac.trainer else { panic!("sac.yaml is SAC") };
     assert_eq!((h.batch_size, h.buffer_size, h.learning_rate, h.tau), (512, 512_000, 5e-4, 0.005));
-    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml", "capsule_ppo_gamma995_3m.yaml", "capsule_ppo_shapes_1500k.yaml", "capsule_ppo_shapes_gamma995_3m.yaml", "capsule_sac_paper_obs_600k.yaml", "capsule_sac_extended_3m.yaml", "pendulum_sac_concurrent.yaml", "capsule_sac_paper_obs_fast.yaml", "pendulum_ppo_fused.yaml", "capsule_ppo_gamma995_3m_fast.yaml"] {
+    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml", "capsule_ppo_gamma995_3m.yaml", "capsule_ppo_shapes_1500k.yaml", "capsule_ppo_shapes_gamma995_3m.yaml", "capsule_sac_paper_obs_600k.yaml", "capsule_sac_extended_3m.yaml", "pendulum_sac_concurrent.yaml", "capsule_sac_paper_obs_fast.yaml", "pendulum_ppo_fused.yaml", "capsule_ppo_gamma995_3m_fast.yaml", "capsule_sac_extended_gamma998_3m.yaml", "capsule_sac_paper_obs_fused.yaml", "pendulum_sac_fused.yaml", "capsule_sac_extended_3m_fused.yaml"] {
         magscan_policy::config::load_config(&root.join(f)).unwrap();
     }
 }
@@ -439,6 +439,8 @@ fn resume_config(algo: &str) -> magscan_policy::config::Behavior {
         "sac" => "behaviors:\n  p:\n    trainer_type: sac\n    hyperparameters: {batch_size: 64, buffer_size: 10000, learning_rate: 1.0e-3, buffer_init_steps: 200}\n    network_settings: {hidden_units: 32, num_layers: 2, activation: relu, normalize: true}\n    max_steps: 5000\n    summary_freq: 500\n    checkpoint_interval: 1100\nenv_settings: {num_envs: 2, seed: 3}\n",
         // ML-Agents' order, the updates made while the environments step (a checkpoint can fall between).
         "sac_overlap" => "behaviors:\n  p:\n    trainer_type: sac\n    hyperparameters: {batch_size: 64, buffer_size: 10000, learning_rate: 1.0e-3, buffer_init_steps: 200, concurrent_actor_update: true, overlap_env_steps: true}\n    network_settings: {hidden_units: 32, num_layers: 2, activation: relu, normalize: true}\n    max_steps: 5000\n    summary_freq: 500\n    checkpoint_interval: 1100\nenv_settings: {num_envs: 2, seed: 3}\n",
+        // The hand-fused SAC learner (magscan_policy::fused_sac) in ML-Agents' order, overlapping the env steps.
+        "sac_fused" => "behaviors:\n  p:\n    trainer_type: sac\n    hyperparameters: {batch_size: 64, buffer_size: 10000, learning_rate: 1.0e-3, buffer_init_steps: 200, concurrent_actor_update: true, overlap_env_steps: true, fused_learner: true}\n    network_settings: {hidden_units: 32, num_layers: 2, activation: relu, normalize: true}\n    max_steps: 5000\n    summary_freq: 500\n    checkpoint_interval: 1100\nenv_settings: {num_envs: 2, seed: 3}\n",
         // The capsule task with 400-step episodes, so episodes end and restart on reused worlds.
         "ppo_capsule" => "behaviors:\n  p:\n    trainer_type: ppo\n    hyperparameters: {batch_size: 64, buffer_size: 512, learning_rate: 1.0e-3, num_epoch: 2}\n    network_settings: {hidden_units: 32, num_layers: 2, normalize: true}\n    max_steps: 4000\n    time_horizon: 64\n    summary_freq: 500\n    checkpoint_interval: 1700\nenv_settings: {num_envs: 2, seed: 5}\n",
         // The hand-fused learner (magscan_policy::fused), with SB3's tanh and gradient clipping.
@@ -522,6 +524,11 @@ fn exact_resume_sac_after_sigkill_equals_the_uninterrupted_run() {
 #[test]
 fn exact_resume_sac_with_updates_overlapping_the_env_steps_equals_the_uninterrupted_run() {
     killed_and_resumed_equals_uninterrupted("sac_overlap");
+}
+
+#[test]
+fn exact_resume_fused_sac_after_sigkill_equals_the_uninterrupted_run() {
+    killed_and_resumed_equals_uninterrupted("sac_fused");
 }
 
 #[test]
