@@ -3,7 +3,8 @@
 # at 150 s (docs/runs/sac_extended_to_5500k/): with gamma 0.995 (a 20 s horizon) the last patches at 120-150 s
 # are worth little. gamma 0.998 (a 50 s horizon). The bounds penalty grows with it so that leaving still costs
 # more than idling to the end: the idle penalty's discounted sum over a whole episode is
-# 0.01 (1 - 0.998^1500) / (1 - 0.998) = 4.75 < 6.
+# 0.01 (1 - 0.998^1500) / (1 - 0.998) = 4.75 < 6. With the fused SAC learner and the updates overlapping the
+# environment steps (configs/capsule_sac_extended_3m_fused.yaml), run with `--compute-threads 2`.
 behaviors:
   capsule:
     trainer_type: sac
@@ -18,6 +19,8 @@ behaviors:
       init_entcoef: 1.0
       target_entropy: 1.0
       concurrent_actor_update: true
+      overlap_env_steps: true
+      fused_learner: true
     network_settings:
       hidden_units: 128
       num_layers: 2

@@ -507,3 +507,27 @@ impl FusedPpo {
         self.adam.set_state(time, first, second)
     }
 }
+
+/// Test helpers shared by the fused learners' tests against burn (in `ppo.rs` and `sac.rs`).
+#[cfg(test)]
+pub(crate) mod test_support {
+    use crate::networks::{to_vec, Mlp};
+    use burn::optim::GradientsParams;
+
+    /// Appends burn's gradients of each layer's weight and bias (layer order; the weight `[in, out]`, as
+    /// [`super::Dense`] stores it) to `out`.
+    pub(crate) fn layer_grads(grads: &GradientsParams, mlp: &Mlp, out: &mut Vec<Vec<f32>>) {
+        for l in &mlp.layers {
+            out.push(to_vec(grads.get::<2>(l.weight.id).expect("weight gradient")));
+            out.push(to_vec(grads.get::<1>(l.bias.as_ref().expect("bias").id).expect("bias gradient")));
+        }
+    }
+
+    /// `a` equals `b` within `tol` relative to `b`'s largest magnitude (plus `tol` absolute).
+    pub(crate) fn assert_close(what: &str, a: &[f32], b: &[f32], tol: f32) {
+        assert_eq!(a.len(), b.len(), "{what}: sizes");
+        let scale = b.iter().fold(0.0f32, |m, x| m.max(x.abs()));
+        let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
+        assert!(worst <= tol * (1.0 + scale), "{what}: differs by {worst} (largest value {scale})");
+    }
+}

@@ -815,6 +815,7 @@ pub fn bench_minibatch_sized(obs_dim: usize, act_dim: usize, reps: usize, activa
 mod fused_tests {
     //! The fused learner ([`crate::fused`]) against burn's autodiff and optimizer on the same networks.
     use super::*;
+    use crate::fused::test_support::{assert_close, layer_grads};
     use crate::fused::{fast_exp, fast_tanh};
 
     fn learner(activation: &str, clip_value: bool, max_grad_norm: &str) -> Ppo {
@@ -859,23 +860,10 @@ mod fused_tests {
         let loss = p + v.mul_scalar(terms.value_coef) - e.mul_scalar(terms.beta);
         let grads = GradientsParams::from_grads(loss.backward(), &ppo.nets);
         let mut out = Vec::new();
-        let layers = |mlp: &Mlp, out: &mut Vec<Vec<f32>>| {
-            for l in &mlp.layers {
-                out.push(to_vec(grads.get::<2>(l.weight.id).expect("weight gradient")));
-                out.push(to_vec(grads.get::<1>(l.bias.as_ref().expect("bias").id).expect("bias gradient")));
-            }
-        };
-        layers(&ppo.nets.actor, &mut out);
+        layer_grads(&grads, &ppo.nets.actor, &mut out);
         out.push(to_vec(grads.get::<1>(ppo.nets.log_std.id).expect("log-std gradient")));
-        layers(&ppo.nets.critic, &mut out);
+        layer_grads(&grads, &ppo.nets.critic, &mut out);
         (out, terms_out, grads)
-    }
-
-    fn assert_close(what: &str, a: &[f32], b: &[f32], tol: f32) {
-        assert_eq!(a.len(), b.len(), "{what}: sizes");
-        let scale = b.iter().fold(0.0f32, |m, x| m.max(x.abs()));
-        let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
-        assert!(worst <= tol * (1.0 + scale), "{what}: differs by {worst} (largest value {scale})");
     }
 
     #[test]

@@ -850,6 +850,7 @@ mod fused_tests {
     use super::*;
     use crate::config::Trainer;
     use crate::checkpoint::CheckpointMeta;
+    use crate::fused::test_support::{assert_close, layer_grads};
 
     fn learner(activation: &str, concurrent: bool, fused: bool) -> Sac {
         let text = format!(
@@ -905,21 +906,6 @@ mod fused_tests {
         }
     }
 
-    fn layer_grads(grads: &GradientsParams, mlp: &Mlp, out: &mut Vec<Vec<f32>>) {
-        for l in &mlp.layers {
-            out.push(to_vec(grads.get::<2>(l.weight.id).expect("weight gradient")));
-            out.push(to_vec(grads.get::<1>(l.bias.as_ref().expect("bias").id).expect("bias gradient")));
-        }
-    }
-
-    fn assert_close(what: &str, a: &[f32], b: &[f32], tol: f32) {
-        assert_eq!(a.len(), b.len(), "{what}: sizes");
-        let scale = b.iter().fold(0.0f32, |m, x| m.max(x.abs()));
-        let worst = a.iter().zip(b).map(|(x, y)| (x - y).abs()).fold(0.0f32, f32::max);
-        assert!(worst <= tol * (1.0 + scale), "{what}: differs by {worst} (largest value {scale})");
-    }
-
-    /// burn's layout `[in, out]` for a fused gradient of a weight (`[in, out]` too) is the same: compare as is.
     #[test]
     fn fused_sac_gradients_match_burns() {
         let rows = 37;
