@@ -533,6 +533,31 @@ pub struct RewardConfig {
     pub capsule_bounds_margin_m: f64,
     /// The EPM must stay within this horizontal distance of the stomach's centre on each axis, m.
     pub magnet_bounds_m: f64,
+    /// Extension (default false, the paper's reward): a rewarded gain is worth `gain_scale` per percentage
+    /// point *of what was still unseen* before the step, `gain_scale · gain · 100 / max(100 − C, 1)`, so the
+    /// last patches of the stomach pay as much as the first (the paper's reward makes 95 → 98 % worth 3 % of an
+    /// episode's return). The same as the paper's at C = 0.
+    #[serde(skip_serializing_if = "std::ops::Not::not")]
+    pub gain_relative_to_unseen: bool,
+}
+
+/// The share of the stomach below which [`RewardConfig::gain_relative_to_unseen`] stops growing, percentage points.
+pub const MIN_UNSEEN_PCT: f64 = 1.0;
+
+impl RewardConfig {
+    /// The reward of a step that saw `gain_pct` new percentage points with `coverage_before_pct` seen before
+    /// it (Algorithm 2, or its relative form), before the bounds are checked.
+    pub fn coverage_reward(&self, gain_pct: f64, coverage_before_pct: f64) -> f64 {
+        // Written so that a NaN gain is idle, as before.
+        if !(gain_pct > self.gain_threshold_pct) {
+            return self.idle_penalty;
+        }
+        if self.gain_relative_to_unseen {
+            self.gain_scale * gain_pct * 100.0 / (100.0 - coverage_before_pct).max(MIN_UNSEEN_PCT)
+        } else {
+            self.gain_scale * gain_pct
+        }
+    }
 }
 
 impl Default for RewardConfig {
@@ -545,6 +570,7 @@ impl Default for RewardConfig {
             max_capsule_speed_mps: 0.5,
             capsule_bounds_margin_m: 0.002,
             magnet_bounds_m: 0.15,
+            gain_relative_to_unseen: false,
         }
     }
 }

@@ -200,7 +200,7 @@ impl Episode {
         let report = self.world.step_with_magnet(magnet);
         self.report.record(report.time_s, report.coverage_pct);
         let r = &self.rules;
-        let mut reward = if report.gain_pct > r.gain_threshold_pct { r.gain_scale * report.gain_pct } else { r.idle_penalty };
+        let mut reward = r.coverage_reward(report.gain_pct, report.coverage_pct - report.gain_pct);
         let mut end = self.bounds.check(&self.world);
         if end.is_some() {
             reward = r.out_of_bounds_penalty;
@@ -238,6 +238,20 @@ impl Episode {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_relative_reward_pays_for_a_share_of_what_was_unseen() {
+        let paper = RewardConfig::default();
+        let relative = RewardConfig { gain_relative_to_unseen: true, ..RewardConfig::default() };
+        // From nothing seen, both are 0.1 per point.
+        assert_eq!(relative.coverage_reward(2.0, 0.0), paper.coverage_reward(2.0, 0.0));
+        // Half of the remaining 4 points at 96 %: as much as 50 points from 0.
+        assert!((relative.coverage_reward(2.0, 96.0) - paper.coverage_reward(50.0, 0.0)).abs() < 1e-12);
+        assert!((paper.coverage_reward(2.0, 96.0) - 0.2).abs() < 1e-12);
+        // Gains below the threshold are idle either way; the factor stops growing below 1 % unseen.
+        assert_eq!(relative.coverage_reward(0.01, 90.0), paper.idle_penalty);
+        assert_eq!(relative.coverage_reward(0.5, 99.8), relative.coverage_reward(0.5, 99.0));
+    }
 
     #[test]
     fn end_reasons_round_trip_through_their_wire_form() {
