@@ -1,10 +1,10 @@
-# SAC on the extended observation, at the speed of ML-Agents' update order (issue 10, items 2 and 4):
-# the shipped SAC's settings (configs/capsule_sac_paper_obs_600k.yaml: Table I, reward x 10, target entropy
-# 1.0, one update per 4 steps after 5000 warm-up steps, ReLU, normalisation) with what made PPO beat the
-# paper on this task: the extended observation (clock and coverage map: the last few per cent need memory
-# of where the camera has been, which the paper observation lacks), gamma 0.995 and the bounds penalty -3
-# (configs/capsule_ppo_gamma995_3m.yaml). concurrent_actor_update runs the critic and actor steps side by
-# side (`magscan train --compute-threads 2`), 1.6x the update rate of SB3's order on this machine.
+# The shipped SAC's settings on the fused learner (configs/capsule_sac_extended_3m_fused.yaml) with the reward
+# relative to what is still unseen (issue 10, item 2: the last per cent at 150 s). With the paper's reward
+# (0.1 per point of coverage) going from 95 to 98 % is worth 3 % of an episode's return, and extending the
+# shipped run to 5.5M steps traded coverage at 150 s for coverage at 60 s (docs/runs/sac_extended_to_5500k/);
+# a longer horizon instead (gamma 0.998, configs/capsule_sac_extended_gamma998_3m.yaml) learned far slower.
+# `gain_relative_to_unseen` pays 0.1 per point of the share still unseen (the same as the paper's at 0 %), so
+# 95 -> 98 % is worth as much as 0 -> 60 %. Run with `magscan train --compute-threads 2`.
 behaviors:
   capsule:
     trainer_type: sac
@@ -19,6 +19,8 @@ behaviors:
       init_entcoef: 1.0
       target_entropy: 1.0
       concurrent_actor_update: true
+      overlap_env_steps: true
+      fused_learner: true
     network_settings:
       hidden_units: 128
       num_layers: 2
@@ -38,3 +40,4 @@ env_settings:
   num_threads: 1
   reward:
     out_of_bounds_penalty: -3.0
+    gain_relative_to_unseen: true
