@@ -138,7 +138,7 @@ fn shipped_configs_parse_with_table_one_values() {
     let sac = magscan_policy::config::load_config(&root.join("sac.yaml")).unwrap();
     let Trainer::Sac(h) = &sac.trainer else { panic!("sac.yaml is SAC") };
     assert_eq!((h.batch_size, h.buffer_size, h.learning_rate, h.tau), (512, 512_000, 5e-4, 0.005));
-    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml", "capsule_ppo_gamma995_3m.yaml", "capsule_ppo_shapes_1500k.yaml", "capsule_ppo_shapes_gamma995_3m.yaml", "capsule_sac_paper_obs_600k.yaml", "capsule_sac_extended_3m.yaml", "pendulum_sac_concurrent.yaml", "capsule_sac_paper_obs_fast.yaml", "pendulum_ppo_fused.yaml", "capsule_ppo_gamma995_3m_fast.yaml", "capsule_sac_extended_gamma998_3m.yaml", "capsule_sac_paper_obs_fused.yaml", "pendulum_sac_fused.yaml", "capsule_sac_extended_3m_fused.yaml"] {
+    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml", "capsule_ppo_gamma995_3m.yaml", "capsule_ppo_shapes_1500k.yaml", "capsule_ppo_shapes_gamma995_3m.yaml", "capsule_sac_paper_obs_600k.yaml", "capsule_sac_extended_3m.yaml", "pendulum_sac_concurrent.yaml", "capsule_sac_paper_obs_fast.yaml", "pendulum_ppo_fused.yaml", "capsule_ppo_gamma995_3m_fast.yaml", "capsule_sac_extended_gamma998_3m.yaml", "capsule_sac_paper_obs_fused.yaml", "pendulum_sac_fused.yaml", "capsule_sac_extended_3m_fused.yaml", "capsule_sac_extended_relative_3m.yaml", "capsule_ppo_relative_family_relative_reward.yaml"] {
         magscan_policy::config::load_config(&root.join(f)).unwrap();
     }
 }
