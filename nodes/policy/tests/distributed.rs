@@ -210,7 +210,9 @@ fn a_dead_ppo_worker_is_dropped_and_training_goes_on_with_the_rest() {
     let b = pendulum_ppo(5 * 4096);
     let out = dir.path().join("run");
     let t0 = Instant::now();
-    let log = train_distributed(&b, &out, "pendulum", |s| vec![Pendulum::new(); s.count], 2, &[None, Some(2)], Duration::from_millis(500));
+    // The live worker must answer within the timeout even on a loaded machine: with 500 ms this test failed
+    // once beside a clean-clone build on both cores. The dead one is dropped after the timeout either way.
+    let log = train_distributed(&b, &out, "pendulum", |s| vec![Pendulum::new(); s.count], 2, &[None, Some(2)], Duration::from_secs(3));
     assert!(log.iter().any(|l| l.contains("dropped")), "{log:?}");
     assert!(out.join(trainer::POLICY_FILE).exists());
     let text = std::fs::read_to_string(out.join(trainer::CSV_FILE)).unwrap();
