@@ -537,7 +537,6 @@ pub struct RewardConfig {
     /// point *of what was still unseen* before the step, `gain_scale · gain · 100 / max(100 − C, 1)`, so the
     /// last patches of the stomach pay as much as the first (the paper's reward makes 95 → 98 % worth 3 % of an
     /// episode's return). The same as the paper's at C = 0.
-    #[serde(skip_serializing_if = "std::ops::Not::not")]
     pub gain_relative_to_unseen: bool,
 }
 
