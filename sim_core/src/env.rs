@@ -247,6 +247,12 @@ pub enum ObsSet {
     /// measured from), and [`RANGE_RAYS`] wall distances seen from the camera (as depth from the image
     /// would give). See [`layout`].
     Relative,
+    /// The relative set plus where the unseen wall is, from the coarse map and the stomach's scan (issue 9:
+    /// what the planner's frontier knows and the policy had to infer): the unseen vertices' centroid and the
+    /// nearest region with at least [`FRONTIER_MIN_UNSEEN_SHARE`] of the wall unseen, each relative to the
+    /// capsule in units of the stomach's half-extent. A real system has both: the scan, the capsule's pose
+    /// and the camera model give the coverage map. See [`layout`].
+    Frontier,
 }
 
 impl std::str::FromStr for ObsSet {
@@ -256,6 +262,7 @@ impl std::str::FromStr for ObsSet {
             "paper" => Ok(ObsSet::Paper),
             "extended" => Ok(ObsSet::Extended),
             "relative" => Ok(ObsSet::Relative),
+            "frontier" => Ok(ObsSet::Frontier),
             o => Err(crate::error::ParseError::ObsSet(o.to_string())),
         }
     }
@@ -276,6 +283,10 @@ pub const RANGE_RAY_ANGLE_RAD: f64 = std::f64::consts::PI / 6.0;
 /// specification: 10 cm is past any distance across which a capsule camera's light shows the gastric
 /// wall well enough for depth from the image.
 pub const RANGE_MAX_M: f64 = 0.1;
+/// Share of the whole wall's vertices a coarse region must still have unseen to be the frontier
+/// observation's nearest unseen region: 0.5 %, about a sixth of an average region (1/32 of the wall), so a
+/// few stray vertices at a region's edge do not pull the policy there.
+pub const FRONTIER_MIN_UNSEEN_SHARE: f64 = 0.005;
 
 /// Where each quantity sits in the observation vector (the paper's 13 values first; the extended and
 /// relative sets append the rest). All SI; the quaternion is x, y, z, w.
@@ -307,15 +318,24 @@ pub mod layout {
     /// or farther); the optical axis first, then the rays at [`super::RANGE_RAY_ANGLE_RAD`] around it from
     /// the capsule's +x axis towards +y.
     pub const RANGES: Range<usize> = MAGNET_IN_STOMACH.end..MAGNET_IN_STOMACH.end + super::RANGE_RAYS;
+    /// Frontier: (centroid of the unseen vertices − capsule position) / half-extent per axis, the centroid
+    /// estimated from the coarse map (each region's unseen count at the mean of its vertices); 0 when all
+    /// is seen.
+    pub const UNSEEN_CENTROID: Range<usize> = RANGES.end..RANGES.end + 3;
+    /// Frontier: (mean of the nearest region's vertices − capsule position) / half-extent, for the region
+    /// nearest the capsule with at least [`super::FRONTIER_MIN_UNSEEN_SHARE`] of the wall unseen; 0 when
+    /// there is none.
+    pub const NEAREST_UNSEEN: Range<usize> = UNSEEN_CENTROID.end..UNSEEN_CENTROID.end + 3;
 }
 
 impl ObsSet {
-    /// The name configs, checkpoints and parameters use: `paper` or `extended`.
+    /// The name configs, checkpoints and parameters use: `paper`, `extended`, `relative` or `frontier`.
     pub fn name(self) -> &'static str {
         match self {
             ObsSet::Paper => "paper",
             ObsSet::Extended => "extended",
             ObsSet::Relative => "relative",
+            ObsSet::Frontier => "frontier",
         }
     }
 
@@ -330,7 +350,13 @@ impl ObsSet {
             ObsSet::Paper => layout::PAPER_LEN,
             ObsSet::Extended => layout::COARSE_MAP.end,
             ObsSet::Relative => layout::RANGES.end,
+            ObsSet::Frontier => layout::NEAREST_UNSEEN.end,
         }
+    }
+
+    /// Whether the set needs the stomach's frame ([`StomachFrame`]: its extent and surface).
+    pub fn uses_stomach_frame(self) -> bool {
+        matches!(self, ObsSet::Relative | ObsSet::Frontier)
     }
 }
 
@@ -349,7 +375,7 @@ pub struct ObsInputs<'a> {
     pub coverage_pct: f64,
     /// Seen fraction per coarse region (len [`COARSE_MAP_CELLS`]); used by `Extended` and `Relative`.
     pub coarse_map: &'a [f32],
-    /// The stomach's extent and surface; used by `Relative` only.
+    /// The stomach's extent and surface; used by `Relative` and `Frontier` only.
     pub stomach: Option<&'a StomachFrame>,
 }
 
@@ -360,6 +386,9 @@ pub struct StomachFrame {
     centre: Vec3,
     half_extent: Vec3,
     surface: std::sync::Arc<crate::coverage::CoverageGeometry>,
+    /// Vertices of each coarse region and the mean of their positions, m (the frontier observation's
+    /// estimate of where a region's unseen wall is).
+    regions: std::sync::Arc<[(u32, Vec3); COARSE_MAP_CELLS]>,
 }
 
 impl std::fmt::Debug for StomachFrame {
@@ -372,7 +401,37 @@ impl StomachFrame {
     /// The frame of `mesh`, whose surface (BVH) is `surface` (the coverage geometry built from it).
     pub fn new(mesh: &crate::mesh::TriMesh, surface: std::sync::Arc<crate::coverage::CoverageGeometry>) -> StomachFrame {
         let (lo, hi) = mesh.bounds();
-        StomachFrame { centre: (lo + hi) / 2.0, half_extent: ((hi - lo) / 2.0).map(|h| h.max(1e-9)), surface }
+        let mut regions = [(0u32, Vec3::zeros()); COARSE_MAP_CELLS];
+        for (v, r) in mesh.vertices.iter().zip(coarse_regions(mesh)) {
+            regions[r as usize].0 += 1;
+            regions[r as usize].1 += v;
+        }
+        for (n, sum) in regions.iter_mut() {
+            *sum /= (*n).max(1) as f64;
+        }
+        StomachFrame { centre: (lo + hi) / 2.0, half_extent: ((hi - lo) / 2.0).map(|h| h.max(1e-9)), surface, regions: std::sync::Arc::new(regions) }
+    }
+
+    /// The frontier observation's readings for a capsule at `p` with the coarse map `seen_fractions`:
+    /// the unseen centroid and the nearest unseen region, relative to `p` over the half-extent (see
+    /// [`layout::UNSEEN_CENTROID`], [`layout::NEAREST_UNSEEN`]).
+    fn frontier(&self, p: &Vec3, seen_fractions: &[f32]) -> ([f64; 3], [f64; 3]) {
+        let total: u32 = self.regions.iter().map(|r| r.0).sum();
+        let in_extent = |x: Vec3| -> [f64; 3] { std::array::from_fn(|a| (x[a] - p[a]) / self.half_extent[a]) };
+        let (mut unseen, mut weighted) = (0.0, Vec3::zeros());
+        let mut nearest: Option<(f64, Vec3)> = None;
+        for (&(n, mean), &f) in self.regions.iter().zip(seen_fractions) {
+            // From the f32 fraction, as a node receives it, so the node's vector is the environment's.
+            let u = n as f64 * (1.0 - f as f64).max(0.0);
+            unseen += u;
+            weighted += mean * u;
+            let d = (mean - p).norm();
+            if u >= FRONTIER_MIN_UNSEEN_SHARE * total as f64 && nearest.is_none_or(|(best, _)| d < best) {
+                nearest = Some((d, mean));
+            }
+        }
+        let centroid = if unseen > 0.0 { in_extent(weighted / unseen) } else { [0.0; 3] };
+        (centroid, nearest.map_or([0.0; 3], |(_, m)| in_extent(m)))
     }
 
     /// The frame of `mesh`, building its BVH (for a node, which has no world).
@@ -422,8 +481,8 @@ pub fn observe(inputs: &ObsInputs, set: ObsSet) -> Vec<f32> {
         assert_eq!(inputs.coarse_map.len(), COARSE_MAP_CELLS, "coarse map length");
         obs.extend_from_slice(inputs.coarse_map);
     }
-    if set == ObsSet::Relative {
-        let frame = inputs.stomach.expect("the relative observation needs the stomach's frame");
+    if set.uses_stomach_frame() {
+        let frame = inputs.stomach.expect("the relative and frontier observations need the stomach's frame");
         let (rel, half_extent, ranges) = frame.readings(s);
         for (slot, v) in obs[layout::POSITION].iter_mut().zip(rel) {
             *slot = v as f32;
@@ -433,6 +492,10 @@ pub fn observe(inputs: &ObsInputs, set: ObsSet) -> Vec<f32> {
         }
         let magnet_in_stomach: [f64; 3] = (inputs.magnet - frame.centre).into();
         obs.extend(half_extent.iter().chain(&magnet_in_stomach).chain(&ranges).map(|&v| v as f32));
+        if set == ObsSet::Frontier {
+            let (centroid, nearest) = frame.frontier(&s.position, inputs.coarse_map);
+            obs.extend(centroid.iter().chain(&nearest).map(|&v| v as f32));
+        }
     }
     debug_assert_eq!(obs.len(), set.dim());
     obs

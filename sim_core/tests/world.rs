@@ -529,6 +529,53 @@ fn relative_observation_reads_the_extent_and_the_wall_distances_of_a_box() {
     assert!(obs[layout::RANGES].iter().all(|&r| r == 1.0), "beyond the range: {:?}", &obs[layout::RANGES]);
 }
 
+/// The frontier observation on a hand-built box: with one coarse region left unseen, both the unseen
+/// centroid and the nearest unseen region are the mean of that region's vertices, relative to the capsule in
+/// units of the half-extent; with everything seen both are 0; a region with fewer unseen vertices than
+/// `FRONTIER_MIN_UNSEEN_SHARE` of the wall counts in the centroid but is not the nearest.
+#[test]
+fn frontier_observation_points_at_the_unseen_region_of_a_box() {
+    use sim_core::env::{layout, observe, ObsInputs, ObsSet, StomachFrame, COARSE_MAP_CELLS, FRONTIER_MIN_UNSEEN_SHARE};
+    use sim_core::physics::CapsuleState;
+    let half = 0.05;
+    let mesh = box_mesh(Vec3::repeat(-half), Vec3::repeat(half), 9); // no vertex on a cell boundary
+    let frame = StomachFrame::of_mesh(&mesh);
+    let capsule = CapsuleState { position: Vec3::new(0.025, 0.0, 0.0), orientation: UnitQuaternion::identity(), linvel: Vec3::zeros(), angvel: Vec3::zeros() };
+    let observe_map = |map: &[f32]| {
+        let inputs = ObsInputs { capsule, magnet: Vec3::new(0.0, 0.0, 0.1), time_s: 1.0, episode_s: 150.0, coverage_pct: 50.0, coarse_map: map, stomach: Some(&frame) };
+        let obs = observe(&inputs, ObsSet::Frontier);
+        assert_eq!(obs.len(), ObsSet::Frontier.dim());
+        assert_eq!(obs[..ObsSet::Relative.dim()], observe(&inputs, ObsSet::Relative)[..], "the relative set first");
+        (obs[layout::UNSEEN_CENTROID].to_vec(), obs[layout::NEAREST_UNSEEN].to_vec())
+    };
+    // Region 0 is the cell at the box's low x, low y, low z corner (4 × 4 × 2 cells): x, y < −2.5 cm, z < 0.
+    let in_region_0: Vec<&Vec3> = mesh.vertices.iter().filter(|v| v.x < -0.025 && v.y < -0.025 && v.z < 0.0).collect();
+    let mean = in_region_0.iter().fold(Vec3::zeros(), |a, v| a + **v) / in_region_0.len() as f64;
+    let want: Vec<f64> = (0..3).map(|a| (mean[a] - capsule.position[a]) / half).collect();
+    assert!(want.iter().all(|&w| w < 0.0), "region 0 is below, behind and left of the capsule: {want:?}");
+    let close = |got: &[f32], want: &[f64], what: &str| {
+        assert!(got.iter().zip(want).all(|(g, w)| (*g as f64 - w).abs() < 1e-6), "{what}: {got:?} against {want:?}")
+    };
+    let mut map = vec![1.0f32; COARSE_MAP_CELLS];
+    map[0] = 0.0;
+    let (centroid, nearest) = observe_map(&map);
+    close(&centroid, &want, "unseen centroid");
+    close(&nearest, &want, "nearest unseen region");
+    let (centroid, nearest) = observe_map(&[1.0; COARSE_MAP_CELLS]);
+    close(&centroid, &[0.0; 3], "centroid with everything seen");
+    close(&nearest, &[0.0; 3], "nearest with everything seen");
+    // A few unseen vertices in the capsule's own region (ix 2, iy 2, iz 1: x in 0..2.5 cm, y in 0..2.5 cm,
+    // z > 0), below the share: they pull the centroid towards the capsule but do not become the nearest.
+    let own = (2 * 4 + 2) * 2 + 1;
+    let own_vertices = mesh.vertices.iter().filter(|v| (0.0..0.025).contains(&v.x) && (0.0..0.025).contains(&v.y) && v.z >= 0.0).count();
+    let few = (FRONTIER_MIN_UNSEEN_SHARE * mesh.vertices.len() as f64 * 0.5).max(1.0);
+    assert!(few < own_vertices as f64, "the box is fine enough for the test");
+    map[own] = 1.0 - (few / own_vertices as f64) as f32;
+    let (centroid, nearest) = observe_map(&map);
+    close(&nearest, &want, "nearest ignores a region below the share");
+    assert!(centroid.iter().zip(&want).all(|(c, w)| (*c as f64) > *w), "centroid moves towards the capsule: {centroid:?}");
+}
+
 #[test]
 fn a_stomach_drawn_per_episode_is_the_family_shape_of_the_episode_seed() {
     use sim_core::env::{per_episode_stomach, ObsSet};

@@ -36,7 +36,7 @@ pub struct PolicyNodeConfig {
     pub action_mode: String,
     /// `realtime` or `lockstep` (lock-step waits for the magnet pose of the same step).
     pub mode: ClockMode,
-    /// Observation set for the scripted baselines (`paper`, `extended` or `relative`; a checkpoint carries its own).
+    /// Observation set for the scripted baselines (`paper`, `extended`, `relative` or `frontier`; a checkpoint carries its own).
     pub obs_set: String,
     /// Control steps per episode, as the sim's `steps` (the extended observation's time fraction is
     /// the episode time over this length).
@@ -159,7 +159,7 @@ pub fn observer(obs_set: &str, steps: u64, world: &WorldConfig) -> Result<(Obser
     let set: ObsSet = obs_set.parse()?;
     let episode_s = steps as f64 * CONTROL_DT;
     let frame = match set {
-        ObsSet::Relative => Some(StomachFrame::of_mesh(&*stomach_mesh(world)?)),
+        ObsSet::Relative | ObsSet::Frontier => Some(StomachFrame::of_mesh(&*stomach_mesh(world)?)),
         ObsSet::Paper | ObsSet::Extended => None,
     };
     let f: ObserveFn = Box::new(move |i: &StepInputs| {
@@ -244,7 +244,7 @@ mod tests {
 
     #[test]
     fn observation_equals_the_environments() {
-        for (name, set) in [("paper", ObsSet::Paper), ("extended", ObsSet::Extended), ("relative", ObsSet::Relative)] {
+        for (name, set) in [("paper", ObsSet::Paper), ("extended", ObsSet::Extended), ("relative", ObsSet::Relative), ("frontier", ObsSet::Frontier)] {
             assert_observation_equals_the_environments(name, set, 1500);
         }
     }
