@@ -58,7 +58,7 @@ pub struct TrainArgs {
     /// Override the config's max_steps (e.g. to extend a finished run with --resume).
     #[arg(long)]
     pub max_steps: Option<u64>,
-    /// Observation set for the capsule task: paper, extended or relative (sim_core::env::ObsSet).
+    /// Observation set for the capsule task: paper, extended, relative or frontier (sim_core::env::ObsSet).
     #[arg(long, default_value = "paper")]
     pub observation: String,
     #[command(flatten)]
@@ -134,7 +134,7 @@ pub struct SweepArgs {
     /// Config (default configs/{algo}.yaml, or configs/pendulum_{algo}.yaml for --env pendulum).
     #[arg(long)]
     pub config: Option<PathBuf>,
-    /// Observation set for the capsule task: paper, extended or relative (sim_core::env::ObsSet).
+    /// Observation set for the capsule task: paper, extended, relative or frontier (sim_core::env::ObsSet).
     #[arg(long, default_value = "paper")]
     pub observation: String,
     #[command(flatten)]

@@ -191,7 +191,7 @@ pub struct EvalArgs {
     /// Write episode 1's per-step trace to this CSV.
     #[arg(long)]
     trace: Option<PathBuf>,
-    /// Observation set for scripted policies (a checkpoint says its own): paper, extended or relative.
+    /// Observation set for scripted policies (a checkpoint says its own): paper, extended, relative or frontier.
     #[arg(long, default_value = "paper")]
     observation: String,
     /// How a checkpoint acts: `mean` (deterministic) or `sample[:SEED]` (ML-Agents' default inference: a

@@ -22,7 +22,7 @@ pub struct CheckpointMeta {
     pub algo: String,
     /// Environment kind trained on ("capsule", "pendulum").
     pub env_kind: String,
-    /// Observation set name ("paper", "extended"; "pendulum" for Pendulum).
+    /// Observation set name (`sim_core::env::ObsSet::name`: "paper", "extended", "relative", "frontier"; "pendulum" for Pendulum).
     pub obs_set: String,
     /// Observation length.
     pub obs_dim: usize,

@@ -131,7 +131,7 @@ impl LoadedPolicy {
         &self.meta.env_kind
     }
 
-    /// Observation set it was trained on ("paper", "extended", or "pendulum").
+    /// Observation set it was trained on (an `ObsSet` name, or "pendulum").
     pub fn obs_set(&self) -> &str {
         &self.meta.obs_set
     }

@@ -1,5 +1,5 @@
 //! `policy_node`: closes the loop. Subscribes `/capsule/odom`, `/magnet/pose`, `/coverage` and
-//! `/episode` (and `/coverage/regions` for the `extended` and `relative` observations), builds the observation
+//! `/episode` (and `/coverage/regions` for the `extended`, `relative` and `frontier` observations), builds the observation
 //! exactly as the in-process environment does, and publishes one
 //! `/magnet/cmd_vel` per control step from a checkpoint (`magscan_policy::load_policy`) or a
 //! scripted baseline (`random`, `lawnmower`). [`run`] is the node behind a [`PolicyIo`]; [`dds`] is
@@ -150,10 +150,10 @@ fn stomach_mesh(world: &WorldConfig) -> Result<std::sync::Arc<sim_core::mesh::Tr
 }
 
 /// The environment's observation function for `obs_set` in episodes of `steps` control steps on the stomach
-/// of `world`, and whether it needs the coverage and the region map (`extended`, `relative`):
+/// of `world`, and whether it needs the coverage and the region map (`extended`, `relative`, `frontier`):
 /// `sim_core::env::observe` on the state from the subscriptions, with the body-frame velocity taken as
 /// transmitted (bit-identical to the environment's `body_velocity`), the episode time from `/episode`'s
-/// start, the coverage from `/coverage`'s counts, the map from `/coverage/regions`, and for `relative` the
+/// start, the coverage from `/coverage`'s counts, the map from `/coverage/regions`, and for `relative` and `frontier` the
 /// stomach's extent and wall distances from the node's own copy of the stomach mesh.
 pub fn observer(obs_set: &str, steps: u64, world: &WorldConfig) -> Result<(ObserveFn, bool), PolicyNodeError> {
     let set: ObsSet = obs_set.parse()?;

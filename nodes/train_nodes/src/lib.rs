@@ -36,7 +36,7 @@ pub struct TaskConfig {
     pub config: String,
     /// Overrides the config's `max_steps` when positive (`magscan train --max-steps`).
     pub max_steps: u64,
-    /// Capsule observation set (`paper` or `extended`).
+    /// Capsule observation set (an `ObsSet` name: `paper`, `extended`, `relative` or `frontier`).
     pub observation: String,
     /// The capsule world (as in configs/world.yaml; `-p world.stomach:=builtin:3`, ...).
     pub world: WorldConfig,
