@@ -138,9 +138,18 @@ fn shipped_configs_parse_with_table_one_values() {
     let sac = magscan_policy::config::load_config(&root.join("sac.yaml")).unwrap();
     let Trainer::Sac(h) = &sac.trainer else { panic!("sac.yaml is SAC") };
     assert_eq!((h.batch_size, h.buffer_size, h.learning_rate, h.tau), (512, 512_000, 5e-4, 0.005));
-    for f in ["pendulum_sac.yaml", "pendulum_ppo.yaml", "capsule_ppo_500k.yaml", "capsule_sac_300k.yaml", "capsule_ppo_1500k.yaml", "capsule_ppo_3m.yaml", "capsule_sac_500k.yaml", "capsule_ppo_gamma995_3m.yaml", "capsule_ppo_shapes_1500k.yaml", "capsule_ppo_shapes_gamma995_3m.yaml", "capsule_sac_paper_obs_600k.yaml", "capsule_sac_extended_3m.yaml", "pendulum_sac_concurrent.yaml", "capsule_sac_paper_obs_fast.yaml", "pendulum_ppo_fused.yaml", "capsule_ppo_gamma995_3m_fast.yaml", "capsule_sac_extended_gamma998_3m.yaml", "capsule_sac_paper_obs_fused.yaml", "pendulum_sac_fused.yaml", "capsule_sac_extended_3m_fused.yaml", "capsule_sac_extended_relative_3m.yaml", "capsule_ppo_relative_family_relative_reward.yaml"] {
-        magscan_policy::config::load_config(&root.join(f)).unwrap();
+    // Every trainer config in configs/ (the world configs, world*.yaml, are another shape), so a new one is
+    // checked without being listed here.
+    let mut trainer_configs = 0;
+    for entry in std::fs::read_dir(&root).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if name.ends_with(".yaml") && !name.starts_with("world") {
+            magscan_policy::config::load_config(&path).unwrap_or_else(|e| panic!("{name}: {e}"));
+            trainer_configs += 1;
+        }
     }
+    assert!(trainer_configs >= 25, "{trainer_configs} trainer configs in {}", root.display());
 }
 
 fn small_sac() -> (magscan_policy::config::Behavior, Sac) {
