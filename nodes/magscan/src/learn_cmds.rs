@@ -156,6 +156,53 @@ pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
+/// `magscan imitate`.
+#[derive(Args, Debug)]
+pub struct ImitateArgs {
+    /// A PPO config: its network_settings shape the student, its env_settings give the stomachs (in turn,
+    /// one per episode), the reward and the seed.
+    #[arg(long)]
+    pub config: PathBuf,
+    /// Output directory (policy.safetensors after every round, progress.csv, config.yaml, command.txt,
+    /// world.yaml); refused when it already holds a run.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Rounds: the planner drives the first, the student the others.
+    #[arg(long, default_value_t = 6)]
+    pub rounds: usize,
+    /// Episodes recorded per round.
+    #[arg(long, default_value_t = 12)]
+    pub episodes_per_round: usize,
+    /// Observation set of the student: paper, extended, relative or frontier (sim_core::env::ObsSet).
+    #[arg(long, default_value = "relative")]
+    pub observation: String,
+    #[command(flatten)]
+    world: WorldArgs,
+}
+
+/// Runs `magscan imitate`.
+pub fn imitate(a: ImitateArgs) -> anyhow::Result<()> {
+    let EnvSpec::Capsule(env) = env_spec(LearnEnv::Capsule, &a.world, &a.observation)? else { unreachable!("a capsule spec") };
+    let behavior = magscan_policy::config::load_config(&a.config)?;
+    if behavior.trainer.name() != "ppo" {
+        bail!("{}: imitation writes a PPO policy, so it takes a PPO config (this one is {})", a.config.display(), behavior.trainer.name());
+    }
+    if a.out.join("progress.csv").exists() {
+        bail!("{} already holds a run; choose another --out", a.out.display());
+    }
+    let text = std::fs::read_to_string(&a.config).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", a.config.display()))?;
+    commands::write_provenance(&a.out, false, &text, &command_line())?;
+    commands::write_world(&a.out, false, &env.world)?;
+    let opts = magscan_policy::imitation::ImitationOptions { rounds: a.rounds, episodes_per_round: a.episodes_per_round, out: a.out.clone() };
+    let start = std::time::Instant::now();
+    let rounds = magscan_policy::imitation::imitate(&env, &behavior, &opts)?;
+    let pairs = rounds.last().map_or(0, |r| r.pairs);
+    let line = format!("{} rounds, {pairs} pairs in {:.1} s; policy {}", rounds.len(), start.elapsed().as_secs_f64(), magscan_policy::imitation::policy_path(&a.out).display());
+    std::fs::write(a.out.join("training.txt"), format!("{line}\n"))?;
+    eprintln!("{line}");
+    Ok(())
+}
+
 /// Runs `magscan sweep`.
 pub fn sweep(a: SweepArgs) -> anyhow::Result<()> {
     let algo = match a.algo {

@@ -25,6 +25,9 @@ enum Command {
     Eval(world_cmds::EvalArgs),
     /// Train PPO or SAC on the capsule task or Pendulum (progress bar, CSV + PNG, checkpoints).
     Train(learn_cmds::TrainArgs),
+    /// Imitate the privileged planner (DAgger): a PPO-shaped policy from the planner's actions on the
+    /// states the policy itself reaches.
+    Imitate(learn_cmds::ImitateArgs),
     /// The learning-rate study: one run per rate, overlay PNGs, PPO-vs-SAC comparison.
     Sweep(learn_cmds::SweepArgs),
     /// Learning curves of several runs, by environment steps and by wall time (PNGs).
@@ -51,6 +54,7 @@ fn main() {
         Command::Field(a) => world_cmds::field(a),
         Command::Eval(a) => world_cmds::eval(a),
         Command::Train(a) => learn_cmds::train(a),
+        Command::Imitate(a) => learn_cmds::imitate(a),
         Command::Curves(a) => learn_cmds::curves(a),
         Command::Sweep(a) => learn_cmds::sweep(a),
         Command::Compare(a) => bag_cmds::compare(a),

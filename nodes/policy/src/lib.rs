@@ -13,6 +13,7 @@ pub mod distributed;
 pub mod factory;
 pub mod fused;
 pub mod fused_sac;
+pub mod imitation;
 pub mod networks;
 pub mod pendulum;
 pub mod plots;

@@ -672,3 +672,38 @@ fn a_capsule_run_writes_the_world_it_trained_in_and_it_reads_back() {
     magscan_policy::commands::write_world(dir.path(), true, &world).unwrap();
     assert!(dir.path().join("world.resumed.yaml").exists() && dir.path().join("world.yaml").exists());
 }
+
+/// DAgger with the planner as the teacher (`magscan imitate`): round 0 is the planner's own episode, the
+/// policy file loads as a PPO policy on the run's observation set and acts within [-1, 1], and the same
+/// run gives the same bytes (the planner's parallel candidates are deterministic).
+#[test]
+fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
+    use magscan_policy::imitation::{imitate, policy_path, ImitationOptions};
+    use sim_core::env::{EnvConfig, ObsSet};
+    let text = "behaviors:\n  capsule:\n    trainer_type: ppo\n    network_settings: {hidden_units: 16, num_layers: 2, normalize: true, activation: swish}\nenv_settings:\n  num_envs: 2\n  seed: 3\n  stomachs: [builtin, \"family:*\"]\n";
+    let behavior = parse_config(text, "test").unwrap();
+    let env = EnvConfig { observation: ObsSet::Relative, max_steps: 20, ..EnvConfig::default() };
+    let run = |name: &str| {
+        let out = std::env::temp_dir().join(format!("magscan_imitation_{}_{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let rounds = imitate(&env, &behavior, &ImitationOptions { rounds: 2, episodes_per_round: 2, out: out.clone() }).unwrap();
+        let bytes = std::fs::read(policy_path(&out)).unwrap();
+        (out, rounds, bytes)
+    };
+    let (out, rounds, bytes) = run("a");
+    assert_eq!(rounds.len(), 2);
+    assert_eq!((rounds[0].driver, rounds[1].driver), ("planner", "student"));
+    assert_eq!((rounds[0].pairs, rounds[1].pairs), (40, 80), "one pair per control step");
+    assert!(rounds[0].coverage_60 > 0.0 && rounds.iter().all(|r| r.mse.is_finite()));
+    let csv = std::fs::read_to_string(out.join("progress.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 3, "{csv}");
+    let mut policy = load_policy(policy_path(&out)).unwrap();
+    assert_eq!((policy.obs_set(), policy.algo()), ("relative", "ppo"));
+    let mut capsule = sim_core::env::CapsuleEnv::new(env.clone()).unwrap();
+    let obs = sim_core::env::Environment::reset(&mut capsule, 9);
+    let action = policy.act(&obs);
+    assert!(action.len() == 2 && action.iter().all(|a| (-1.0..=1.0).contains(a)), "{action:?}");
+    assert_eq!(run("b").2, bytes, "the same run gives the same policy bytes");
+    let refused = imitate(&env, &behavior, &ImitationOptions { rounds: 0, episodes_per_round: 2, out: out.clone() }).unwrap_err().to_string();
+    assert!(refused.contains("--rounds") && !refused.contains('\n'), "{refused}");
+}
