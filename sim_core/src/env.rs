@@ -373,7 +373,7 @@ pub struct ObsInputs<'a> {
     pub episode_s: f64,
     /// Coverage, percent.
     pub coverage_pct: f64,
-    /// Seen fraction per coarse region (len [`COARSE_MAP_CELLS`]); used by `Extended` and `Relative`.
+    /// Seen fraction per coarse region (len [`COARSE_MAP_CELLS`]); used by `Extended`, `Relative` and `Frontier`.
     pub coarse_map: &'a [f32],
     /// The stomach's extent and surface; used by `Relative` and `Frontier` only.
     pub stomach: Option<&'a StomachFrame>,
