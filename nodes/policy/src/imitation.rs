@@ -75,7 +75,7 @@ pub struct RoundStats {
     pub ended_early: usize,
     /// Mean squared error of the student on all pairs after the round's fit.
     pub mse: f64,
-    /// Wall time of the round's episodes and of its fit, s.
+    /// Wall time of the round's episodes, s.
     pub rollout_s: f64,
     /// Wall time of the fit, s.
     pub fit_s: f64,
