@@ -187,6 +187,9 @@ pub fn imitate(a: ImitateArgs) -> anyhow::Result<()> {
     if behavior.trainer.name() != "ppo" {
         bail!("{}: imitation writes a PPO policy, so it takes a PPO config (this one is {})", a.config.display(), behavior.trainer.name());
     }
+    if a.rounds == 0 || a.episodes_per_round == 0 {
+        bail!("--rounds and --episodes-per-round must be positive");
+    }
     if a.out.join("progress.csv").exists() {
         bail!("{} already holds a run; choose another --out", a.out.display());
     }
