@@ -398,11 +398,12 @@ impl std::fmt::Debug for StomachFrame {
 }
 
 impl StomachFrame {
-    /// The frame of `mesh`, whose surface (BVH) is `surface` (the coverage geometry built from it).
-    pub fn new(mesh: &crate::mesh::TriMesh, surface: std::sync::Arc<crate::coverage::CoverageGeometry>) -> StomachFrame {
+    /// The frame of `mesh`, whose surface (BVH) is `surface` (the coverage geometry built from it) and whose
+    /// vertices' coarse regions are `vertex_regions` ([`coarse_regions`]).
+    pub fn new(mesh: &crate::mesh::TriMesh, surface: std::sync::Arc<crate::coverage::CoverageGeometry>, vertex_regions: &[u8]) -> StomachFrame {
         let (lo, hi) = mesh.bounds();
         let mut regions = [(0u32, Vec3::zeros()); COARSE_MAP_CELLS];
-        for (v, r) in mesh.vertices.iter().zip(coarse_regions(mesh)) {
+        for (v, &r) in mesh.vertices.iter().zip(vertex_regions) {
             regions[r as usize].0 += 1;
             regions[r as usize].1 += v;
         }
@@ -436,7 +437,7 @@ impl StomachFrame {
 
     /// The frame of `mesh`, building its BVH (for a node, which has no world).
     pub fn of_mesh(mesh: &crate::mesh::TriMesh) -> StomachFrame {
-        StomachFrame::new(mesh, crate::coverage::CoverageGeometry::new(mesh, RANGE_MAX_M))
+        StomachFrame::new(mesh, crate::coverage::CoverageGeometry::new(mesh, RANGE_MAX_M), &coarse_regions(mesh))
     }
 
     /// The relative observation's readings for a capsule in `state`: position in the extent, half-extent,
@@ -718,7 +719,7 @@ impl CapsuleEnv {
         let regions = coarse_regions(world.mesh());
         let actuator = Actuator::new(config.world.actuator.clone(), world.magnet_position());
         let region_counts = RegionCounts::new(&regions, world.coverage().seen());
-        let frame = StomachFrame::new(world.mesh(), world.surface().clone());
+        let frame = StomachFrame::new(world.mesh(), world.surface().clone(), &regions);
         let episode = Episode::new(world, config.reward.clone(), config.max_steps);
         CapsuleEnv { config, episode, actuator, regions, region_counts, frame, stomach_per_episode: None }
     }

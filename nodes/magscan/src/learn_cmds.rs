@@ -187,16 +187,14 @@ pub fn imitate(a: ImitateArgs) -> anyhow::Result<()> {
     if behavior.trainer.name() != "ppo" {
         bail!("{}: imitation writes a PPO policy, so it takes a PPO config (this one is {})", a.config.display(), behavior.trainer.name());
     }
-    if a.rounds == 0 || a.episodes_per_round == 0 {
-        bail!("--rounds and --episodes-per-round must be positive");
-    }
+    let opts = magscan_policy::imitation::ImitationOptions { rounds: a.rounds, episodes_per_round: a.episodes_per_round, out: a.out.clone() };
+    opts.check()?;
     if a.out.join("progress.csv").exists() {
         bail!("{} already holds a run; choose another --out", a.out.display());
     }
     let text = std::fs::read_to_string(&a.config).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", a.config.display()))?;
     commands::write_provenance(&a.out, false, &text, &command_line())?;
     commands::write_world(&a.out, false, &env.world)?;
-    let opts = magscan_policy::imitation::ImitationOptions { rounds: a.rounds, episodes_per_round: a.episodes_per_round, out: a.out.clone() };
     let start = std::time::Instant::now();
     let rounds = magscan_policy::imitation::imitate(&env, &behavior, &opts)?;
     let pairs = rounds.last().map_or(0, |r| r.pairs);

@@ -21,7 +21,7 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use sim_core::env::{CapsuleEnv, EnvConfig, Environment};
+use sim_core::env::{EnvConfig, Environment};
 use sim_core::planner::{Planner, PlannerConfig};
 
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
@@ -54,6 +54,16 @@ pub struct ImitationOptions {
     pub episodes_per_round: usize,
     /// Output directory (policy.safetensors after every round, progress.csv, training.txt).
     pub out: PathBuf,
+}
+
+impl ImitationOptions {
+    /// Refuses zero rounds or zero episodes per round (a one-line error naming the options).
+    pub fn check(&self) -> crate::Result<()> {
+        if self.rounds == 0 || self.episodes_per_round == 0 {
+            fail!(Config, "--rounds and --episodes-per-round must be positive");
+        }
+        Ok(())
+    }
 }
 
 /// One round's figures (a row of `progress.csv`).
@@ -131,25 +141,10 @@ impl Student {
     }
 }
 
-/// The stomach of episode `g` (the config's `env_settings.stomachs` in turn, or the world's).
-fn episode_config(env: &EnvConfig, behavior: &Behavior, g: usize) -> EnvConfig {
-    let mut c = env.clone();
-    if let Some(reward) = &behavior.env_settings.reward {
-        c.reward = reward.clone();
-    }
-    let stomachs = &behavior.env_settings.stomachs;
-    if !stomachs.is_empty() {
-        c.world.stomach = stomachs[g % stomachs.len()].clone();
-    }
-    c
-}
-
 /// Runs DAgger with the planner as the teacher (module docs); writes `out/policy.safetensors` after every
 /// round and returns every round's figures.
 pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) -> crate::Result<Vec<RoundStats>> {
-    if opts.rounds == 0 || opts.episodes_per_round == 0 {
-        fail!(Config, "--rounds and --episodes-per-round must be positive");
-    }
+    opts.check()?;
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::file("cannot create", &opts.out, e))?;
     let obs_dim = env.observation.dim();
     let act_dim = 2;
@@ -174,7 +169,8 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
         let (mut at, mut ended_early) = ([0.0f64; 3], 0);
         for e in 0..opts.episodes_per_round {
             let g = round * opts.episodes_per_round + e;
-            let mut world = CapsuleEnv::new(episode_config(env, behavior, g))?;
+            // Episode g gets the stomach and reward environment g of a training run gets.
+            let mut world = crate::commands::capsule_envs_range(env, &behavior.env_settings, g..g + 1)?.remove(0);
             let mut obs = world.reset(SEED_BASE + g as u64);
             planner.reset();
             let mut coverage_at = [None; 3];
