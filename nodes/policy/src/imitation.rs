@@ -22,6 +22,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 use sim_core::env::{EnvConfig, Environment};
+use sim_core::episode::ReportCoverage;
 use sim_core::planner::{Planner, PlannerConfig};
 
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
@@ -173,24 +174,20 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
             let mut world = crate::commands::capsule_envs_range(env, &behavior.env_settings, g..g + 1)?.remove(0);
             let mut obs = world.reset(SEED_BASE + g as u64);
             planner.reset();
-            let mut coverage_at = [None; 3];
+            let mut coverage_at = ReportCoverage::default();
             loop {
                 let teacher = planner.act(&world);
                 let action = if round == 0 { teacher.clone() } else { student.act(&obs) };
                 round_obs.push(obs);
                 all_targets.extend(teacher.iter().map(|a| a.clamp(-1.0, 1.0)));
                 let step = world.step(&action);
-                for (k, t) in [60.0, 120.0, 150.0].iter().enumerate() {
-                    if coverage_at[k].is_none() && step.info.time_s >= t - 1e-9 {
-                        coverage_at[k] = Some(step.info.coverage_pct);
-                    }
-                }
+                coverage_at.record(step.info.time_s, step.info.coverage_pct);
                 obs = step.obs;
                 if step.terminated || step.truncated {
                     ended_early += step.terminated as usize;
                     // An episode that ended early keeps its last coverage for the later report times.
-                    for (k, c) in coverage_at.iter().enumerate() {
-                        at[k] += c.unwrap_or(step.info.coverage_pct);
+                    for (sum, c) in at.iter_mut().zip(coverage_at.finished(step.info.coverage_pct)) {
+                        *sum += c;
                     }
                     break;
                 }
