@@ -232,8 +232,10 @@ fn asynchronous_sac_over_dds_streams_transitions_to_the_learner() {
     let out = dir.path().join("run");
     let mut l = spawn(env!("CARGO_BIN_EXE_learner_node"), magscan_ros::test_domains::TRAIN_ASYNC_SAC, &task(&[format!("out:={}", out.display()), "workers:=2".into(), "publish_every:=5".into()]), &dir.path().join("l.log"));
     assert!(finish(&mut l, Duration::from_secs(120), "learner"), "{}", log_of(&dir.path().join("l.log")));
+    // 60 s, not 20: the timeout only ends a hung worker (its clean exit is still asserted), and a worker took
+    // longer than 20 s to see the learner's end in a clean-clone CI run beside a policy re-evaluation.
     for w in &mut ws {
-        assert!(finish(w, Duration::from_secs(20), "worker"));
+        assert!(finish(w, Duration::from_secs(60), "worker"));
     }
     let log = log_of(&dir.path().join("l.log"));
     assert_eq!(log.matches("joined").count(), 2, "{log}");
