@@ -602,6 +602,13 @@ pub struct RewardConfig {
     /// last patches of the stomach pay as much as the first (the paper's reward makes 95 → 98 % worth 3 % of an
     /// episode's return). The same as the paper's at C = 0.
     pub gain_relative_to_unseen: bool,
+    /// Extension (default 0, off): potential-based shaping towards the frontier (Ng, Harada & Russell 1999,
+    /// "Policy invariance under reward transformations"). Each step also pays this much times the decrease of
+    /// the capsule's distance to the nearest region still unseen (the frontier observation's
+    /// [`layout::NEAREST_UNSEEN`], in half-extents, so the same in every stomach size); the potential is 0 once
+    /// no region has [`FRONTIER_MIN_UNSEEN_SHARE`] unseen. It tells a policy which way is new wall before the
+    /// coverage reward does, e.g. the poles of a long stomach. Computed by [`CapsuleEnv`] (in process) only.
+    pub frontier_shaping: f64,
 }
 
 /// The share of the stomach below which [`RewardConfig::gain_relative_to_unseen`] stops growing, percentage points.
@@ -634,6 +641,7 @@ impl Default for RewardConfig {
             capsule_bounds_margin_m: 0.002,
             magnet_bounds_m: 0.15,
             gain_relative_to_unseen: false,
+            frontier_shaping: 0.0,
         }
     }
 }
@@ -673,6 +681,8 @@ pub struct CapsuleEnv {
     frame: StomachFrame,
     /// `Some(prefix)` when the stomach is drawn anew each episode ([`per_episode_stomach`]).
     stomach_per_episode: Option<String>,
+    /// The frontier shaping's potential of the current state ([`RewardConfig::frontier_shaping`]).
+    last_potential: f64,
 }
 
 /// The spec before the `*` when `spec` draws a new stomach every episode: `family:*` or `family:FORM:*`
@@ -721,7 +731,9 @@ impl CapsuleEnv {
         let region_counts = RegionCounts::new(&regions, world.coverage().seen());
         let frame = StomachFrame::new(world.mesh(), world.surface().clone(), &regions);
         let episode = Episode::new(world, config.reward.clone(), config.max_steps);
-        CapsuleEnv { config, episode, actuator, regions, region_counts, frame, stomach_per_episode: None }
+        let mut env = CapsuleEnv { config, episode, actuator, regions, region_counts, frame, stomach_per_episode: None, last_potential: 0.0 };
+        env.last_potential = env.frontier_potential();
+        env
     }
 
     /// The stomach spec of the running episode (`family:S` when drawn per episode, else the config's).
@@ -762,6 +774,17 @@ impl CapsuleEnv {
         )
     }
 
+    /// The frontier shaping's potential: minus the distance, in half-extents, from the capsule to the nearest
+    /// region still unseen (0 when there is none, or when the shaping is off).
+    pub fn frontier_potential(&self) -> f64 {
+        if self.config.reward.frontier_shaping == 0.0 {
+            return 0.0;
+        }
+        let p = self.episode.world().capsule_state().position;
+        let nearest = self.frame.frontier(&p, &self.region_counts.fractions()).1;
+        -nearest.iter().map(|x| x * x).sum::<f64>().sqrt()
+    }
+
     /// [`action_to_velocity`] with this environment's actuator speed limit.
     pub fn action_to_velocity(&self, action: &[f32]) -> [f64; 2] {
         action_to_velocity(action, self.config.world.actuator.max_speed_mps)
@@ -791,6 +814,7 @@ impl Environment for CapsuleEnv {
         let world = self.episode.world();
         self.actuator = Actuator::new(self.config.world.actuator.clone(), world.magnet_position());
         self.region_counts = RegionCounts::new(&self.regions, world.coverage().seen());
+        self.last_potential = self.frontier_potential();
         self.observation()
     }
 
@@ -801,9 +825,13 @@ impl Environment for CapsuleEnv {
         let _ = self.actuator.advance(cmd, capsule_z, crate::world::CONTROL_DT);
         let out = self.episode.step_with_magnet(self.actuator.state.position);
         self.region_counts.add_seen(&self.regions, self.episode.world().coverage().newly_seen());
+        // Potential-based (γ = 1): the shaping of an episode sums to Φ(end) − Φ(start), bounded.
+        let potential = self.frontier_potential();
+        let shaping = self.config.reward.frontier_shaping * (potential - self.last_potential);
+        self.last_potential = potential;
         Step {
             obs: self.observation(),
-            reward: out.reward as f32,
+            reward: (out.reward + shaping) as f32,
             terminated: out.end.is_some_and(EndReason::is_out_of_bounds),
             truncated: out.end == Some(EndReason::TimeLimit),
             info: StepInfo { time_s: out.report.time_s, coverage_pct: out.report.coverage_pct, reason: out.end },

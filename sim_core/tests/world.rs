@@ -232,6 +232,44 @@ fn reward_follows_algorithm_2_and_bounds_end_the_episode() {
     panic!("driving the magnet along +x at full speed must leave the magnet bounds");
 }
 
+/// `frontier_shaping` adds k · (Φ(s') − Φ(s)) to every step's reward, Φ = −|nearest unseen region| in
+/// half-extents, read here from the frontier observation the policy sees; so an episode's shaping sums to
+/// Φ(end) − Φ(start), and with k = 0 the reward is the paper's, bit for bit.
+#[test]
+fn frontier_shaping_pays_the_decrease_of_the_distance_to_the_nearest_unseen_region() {
+    use sim_core::env::{layout, ObsSet, RewardConfig};
+    let k = 2.0;
+    let config = |shaping: f64| EnvConfig {
+        observation: ObsSet::Frontier,
+        reward: RewardConfig { frontier_shaping: shaping, ..RewardConfig::default() },
+        ..EnvConfig::default()
+    };
+    let (mut shaped, mut plain) = (CapsuleEnv::new(config(k)).unwrap(), CapsuleEnv::new(config(0.0)).unwrap());
+    let potential_of = |obs: &[f32]| -obs[layout::NEAREST_UNSEEN].iter().map(|&x| x as f64 * x as f64).sum::<f64>().sqrt();
+    let first = shaped.reset(3);
+    assert_eq!(first, plain.reset(3));
+    let (start, mut previous) = (potential_of(&first), potential_of(&first));
+    assert!(start < 0.0 && (shaped.frontier_potential() - start).abs() < 1e-6, "Φ(start) = {start}");
+    assert_eq!(plain.frontier_potential(), 0.0, "no shaping, no potential");
+    let (mut total, mut moved) = (0.0, 0.0);
+    for t in 0..300 {
+        let action = [(t as f32 * 0.05).cos(), (t as f32 * 0.031).sin()];
+        let (a, b) = (shaped.step(&action), plain.step(&action));
+        assert_eq!(a.obs, b.obs, "the shaping changes the reward only");
+        let potential = potential_of(&a.obs);
+        let shaping = a.reward as f64 - b.reward as f64;
+        assert!((shaping - k * (potential - previous)).abs() < 1e-5, "step {t}: {shaping} against {}", k * (potential - previous));
+        total += shaping;
+        moved += shaping.abs();
+        previous = potential;
+        if a.terminated || a.truncated {
+            break;
+        }
+    }
+    assert!(moved > 0.1, "the capsule moved relative to the frontier: {moved}");
+    assert!((total - k * (previous - start)).abs() < 1e-3, "the shaping sums to k · (Φ(end) − Φ(start))");
+}
+
 #[test]
 fn nan_actions_keep_the_world_finite() {
     let mut env = CapsuleEnv::new(EnvConfig::default()).unwrap();
