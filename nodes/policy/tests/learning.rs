@@ -124,6 +124,11 @@ fn config_errors_name_the_bad_key() {
 
     let algo = "behaviors:\n  b:\n    trainer_type: dqn\n";
     assert!(parse_config(algo, "x.yaml").unwrap_err().to_string().contains("dqn"));
+
+    // A reward value that is not a number would train on NaN rewards without a word.
+    let nan_reward = "behaviors:\n  b:\n    trainer_type: ppo\nenv_settings:\n  reward: {frontier_shaping: .nan}\n";
+    let e = parse_config(nan_reward, "x.yaml").unwrap_err().to_string();
+    assert!(e.contains("env_settings.reward.frontier_shaping") && !e.contains('\n'), "{e}");
 }
 
 #[test]
@@ -489,22 +494,30 @@ fn killed_and_resumed_equals_uninterrupted(algo: &str) {
 
     let split = dir.path().join("split");
     let ckpt = split.join(trainer::CHECKPOINT_FILE);
-    let mut child = std::process::Command::new(std::env::current_exe().unwrap())
-        .args(["--exact", "child_training_run", "--ignored", "--nocapture", "--test-threads", "1"])
-        .env(CHILD_RUN_VAR, format!("{algo}:{}", split.display()))
-        .stdout(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
-    let t0 = std::time::Instant::now();
-    while !ckpt.exists() {
-        assert!(t0.elapsed() < std::time::Duration::from_secs(120), "the child never wrote a checkpoint");
-        assert!(child.try_wait().unwrap().is_none(), "the child ended before its first checkpoint");
-        std::thread::sleep(std::time::Duration::from_millis(2));
-    }
-    std::thread::sleep(std::time::Duration::from_millis(u64::from(std::process::id() % 7) * 30));
-    child.kill().unwrap(); // SIGKILL
-    child.wait().unwrap();
-    assert!(!split.join(trainer::POLICY_FILE).exists(), "the child finished before it was killed; the test proves nothing");
+    // Kills the child `delay_ms` after its first checkpoint; whether it was still running then.
+    let kill_after = |delay_ms: u64| -> bool {
+        let _ = std::fs::remove_dir_all(&split);
+        let mut child = std::process::Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "child_training_run", "--ignored", "--nocapture", "--test-threads", "1"])
+            .env(CHILD_RUN_VAR, format!("{algo}:{}", split.display()))
+            .stdout(std::process::Stdio::null())
+            .spawn()
+            .unwrap();
+        let t0 = std::time::Instant::now();
+        while !ckpt.exists() {
+            assert!(t0.elapsed() < std::time::Duration::from_secs(120), "the child never wrote a checkpoint");
+            assert!(child.try_wait().unwrap().is_none(), "the child ended before its first checkpoint");
+            std::thread::sleep(std::time::Duration::from_millis(2));
+        }
+        std::thread::sleep(std::time::Duration::from_millis(delay_ms));
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+        !split.join(trainer::POLICY_FILE).exists()
+    };
+    // A random moment after the first checkpoint; on a machine fast enough to finish the run within it
+    // (the fused PPO learner on an AVX-512 Zen 5 did, stop 29), again right after the checkpoint.
+    let killed = kill_after(u64::from(std::process::id() % 7) * 30) || kill_after(0);
+    assert!(killed, "the child finished before it was killed; the test proves nothing");
     let at = Checkpoint::load(&ckpt).unwrap();
     assert!(at.has_train_state() && at.meta.step > 0 && at.meta.step < whole_summary.steps, "killed at step {}", at.meta.step);
     // Control: the same checkpoint without its training state (the pre-exact-resume behaviour) gives
