@@ -615,6 +615,22 @@ pub struct RewardConfig {
 pub const MIN_UNSEEN_PCT: f64 = 1.0;
 
 impl RewardConfig {
+    /// The first value that is not a finite number, by its key (a NaN reward would train silently on NaN).
+    pub fn first_non_finite(&self) -> Option<(&'static str, f64)> {
+        [
+            ("gain_scale", self.gain_scale),
+            ("gain_threshold_pct", self.gain_threshold_pct),
+            ("idle_penalty", self.idle_penalty),
+            ("out_of_bounds_penalty", self.out_of_bounds_penalty),
+            ("max_capsule_speed_mps", self.max_capsule_speed_mps),
+            ("capsule_bounds_margin_m", self.capsule_bounds_margin_m),
+            ("magnet_bounds_m", self.magnet_bounds_m),
+            ("frontier_shaping", self.frontier_shaping),
+        ]
+        .into_iter()
+        .find(|(_, v)| !v.is_finite())
+    }
+
     /// The reward of a step that saw `gain_pct` new percentage points with `coverage_before_pct` seen before
     /// it (Algorithm 2, or its relative form), before the bounds are checked.
     pub fn coverage_reward(&self, gain_pct: f64, coverage_before_pct: f64) -> f64 {

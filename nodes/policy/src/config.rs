@@ -284,20 +284,8 @@ pub fn parse_config(text: &str, origin: &str) -> crate::Result<Behavior> {
     if raw.env_settings.num_envs == 0 || raw.env_settings.num_threads == 0 {
         fail!(Config, "{origin}: env_settings.num_envs and num_threads must be positive");
     }
-    if let Some(r) = &raw.env_settings.reward {
-        let values = [
-            ("gain_scale", r.gain_scale),
-            ("gain_threshold_pct", r.gain_threshold_pct),
-            ("idle_penalty", r.idle_penalty),
-            ("out_of_bounds_penalty", r.out_of_bounds_penalty),
-            ("max_capsule_speed_mps", r.max_capsule_speed_mps),
-            ("capsule_bounds_margin_m", r.capsule_bounds_margin_m),
-            ("magnet_bounds_m", r.magnet_bounds_m),
-            ("frontier_shaping", r.frontier_shaping),
-        ];
-        if let Some((key, value)) = values.iter().find(|(_, v)| !v.is_finite()) {
-            fail!(Config, "{origin}: env_settings.reward.{key} must be a finite number, not {value}");
-        }
+    if let Some((key, value)) = raw.env_settings.reward.as_ref().and_then(RewardConfig::first_non_finite) {
+        fail!(Config, "{origin}: env_settings.reward.{key} must be a finite number, not {value}");
     }
     if raw.env_settings.stomachs.len() > raw.env_settings.num_envs {
         fail!(Config, 
