@@ -4,15 +4,16 @@
 # columns, curves, checkpoints, policy). Synchronous PPO gives the policy `magscan train` gives.
 #
 #   launch_scripts/train_distributed.sh [--env capsule|pendulum] --config C --out DIR --workers N
-#        [--observation paper|extended] [--max-steps N] [--stomach S] [--resume CKPT]
-#        [--worker-timeout S] [--publish-every K]
+#        [--observation paper|extended|relative|frontier] [--max-steps N] [--stomach S] [--resume CKPT]
+#        [--init-from POLICY] [--worker-timeout S] [--publish-every K]
 #
+# --init-from starts a new run from a policy's networks (fine-tuning, as `magscan train --init-from`).
 # Workers' logs are in runs/launch/<time>/rollout_K.err. DDS stays on loopback unless
 # ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET is set; several hosts: see README "Training across machines".
 source "$(dirname "${BASH_SOURCE[0]}")/common.sh"
 
-ENV=capsule; CONFIG=""; OUT=""; WORKERS=2; OBS=paper; MAX_STEPS=0; STOMACH=""; RESUME=""; TIMEOUT=""; EVERY=""
-usage() { sed -n 2,11p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
+ENV=capsule; CONFIG=""; OUT=""; WORKERS=2; OBS=paper; MAX_STEPS=0; STOMACH=""; RESUME=""; INIT=""; TIMEOUT=""; EVERY=""
+usage() { sed -n 2,12p "$0" | sed 's/^# \{0,1\}//' >&2; exit 2; }
 while [ $# -gt 0 ]; do
     case "$1" in
         --env) ENV="${2:?--env needs a value}"; shift 2 ;;
@@ -23,6 +24,7 @@ while [ $# -gt 0 ]; do
         --max-steps) MAX_STEPS="${2:?--max-steps needs a value}"; shift 2 ;;
         --stomach) STOMACH="${2:?--stomach needs a value}"; shift 2 ;;
         --resume) RESUME="${2:?--resume needs a value}"; shift 2 ;;
+        --init-from) INIT="${2:?--init-from needs a value}"; shift 2 ;;
         --worker-timeout) TIMEOUT="${2:?--worker-timeout needs a value}"; shift 2 ;;
         --publish-every) EVERY="${2:?--publish-every needs a value}"; shift 2 ;;
         -h|--help) usage ;;
@@ -39,6 +41,7 @@ TASK=(-p "task.env:=$ENV" -p "task.config:=$CONFIG" -p "task.observation:=$OBS" 
 [ -n "$STOMACH" ] && TASK+=(-p "task.world.stomach:=$STOMACH")
 LEARNER=(-p "out:=$OUT" -p "workers:=$WORKERS")
 [ -n "$RESUME" ] && LEARNER+=(-p "resume:=$RESUME")
+[ -n "$INIT" ] && LEARNER+=(-p "init_from:=$INIT")
 [ -n "$TIMEOUT" ] && LEARNER+=(-p "worker_timeout_s:=$TIMEOUT")
 [ -n "$EVERY" ] && LEARNER+=(-p "publish_every:=$EVERY")
 

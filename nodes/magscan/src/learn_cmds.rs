@@ -55,6 +55,11 @@ pub struct TrainArgs {
     /// Continue from this checkpoint (a run's checkpoint.safetensors continues exactly).
     #[arg(long)]
     pub resume: Option<PathBuf>,
+    /// Start a new run from this policy's networks and observation normalisation (fine-tuning, e.g. the
+    /// shipped generalist on your own stomachs): step 0, a fresh optimizer, the config's seeds and
+    /// schedules. The policy must have the config's algorithm, network_settings and observation set.
+    #[arg(long, conflicts_with = "resume")]
+    pub init_from: Option<PathBuf>,
     /// Override the config's max_steps (e.g. to extend a finished run with --resume).
     #[arg(long)]
     pub max_steps: Option<u64>,
@@ -151,7 +156,7 @@ fn command_line() -> String {
 pub fn train(a: TrainArgs) -> anyhow::Result<()> {
     let spec = env_spec(a.env, &a.world, &a.observation)?;
     magscan_policy::set_compute_threads(a.compute.compute_threads)?;
-    let s = commands::train_command(&spec, &a.config, &a.out, a.resume.as_deref(), a.max_steps, &command_line())?;
+    let s = commands::train_command(&spec, &a.config, &a.out, a.resume.as_deref(), a.init_from.as_deref(), a.max_steps, &command_line())?;
     eprintln!("{} (in {})", s.line(), a.out.display());
     Ok(())
 }

@@ -15,7 +15,7 @@ fn main() -> anyhow::Result<()> {
                 "capsule-extended" => EnvSpec::Capsule(EnvConfig { observation: ObsSet::Extended, ..EnvConfig::default() }),
                 other => anyhow::bail!("unknown env {other}"),
             };
-            let s = train_command(&spec, Path::new(&args[2]), Path::new(&args[3]), args.get(4).map(Path::new), None, &args.join(" "))?;
+            let s = train_command(&spec, Path::new(&args[2]), Path::new(&args[3]), args.get(4).map(Path::new), None, None, &args.join(" "))?;
             println!("{s:?}");
             if args[1] == "pendulum" {
                 let e = eval_pendulum(&s.policy_path, 10, 1000)?;

@@ -74,6 +74,7 @@ pub fn train_env(
     behavior: &Behavior,
     out: &Path,
     resume: Option<&Path>,
+    init_from: Option<&Path>,
     progress: bool,
     provenance: Option<(&str, &str)>,
 ) -> crate::Result<TrainSummary> {
@@ -89,6 +90,7 @@ pub fn train_env(
     let opts = TrainOptions {
         out_dir: out.to_path_buf(),
         resume: resume.map(Path::to_path_buf),
+        init_from: init_from.map(Path::to_path_buf),
         env_kind: env.kind().name().into(),
         obs_set: env.obs_set(),
         progress,
@@ -164,12 +166,15 @@ pub fn capsule_envs_range(config: &EnvConfig, settings: &crate::config::EnvSetti
         .collect()
 }
 
-/// `magscan train`: reads the config (with `max_steps` overridden if given) and trains.
+/// `magscan train`: reads the config (with `max_steps` overridden if given) and trains, continuing
+/// `resume` or starting from the networks of `init_from` ([`trainer::initial_weights`]) if given.
+#[allow(clippy::too_many_arguments)]
 pub fn train_command(
     env: &EnvSpec,
     config: &Path,
     out: &Path,
     resume: Option<&Path>,
+    init_from: Option<&Path>,
     max_steps: Option<u64>,
     command_line: &str,
 ) -> crate::Result<TrainSummary> {
@@ -181,7 +186,7 @@ pub fn train_command(
         behavior.max_steps = n;
     }
     let text = std::fs::read_to_string(config).map_err(|e| Error::file("cannot read config", &config, e))?;
-    train_env(env, &behavior, out, resume, true, Some((&text, command_line)))
+    train_env(env, &behavior, out, resume, init_from, true, Some((&text, command_line)))
 }
 
 /// Pendulum evaluation result (`magscan eval --env pendulum --json`).
@@ -244,7 +249,7 @@ pub fn sweep_command(
         let run = out.join(format!("{algo}_lr{lr:e}"));
         let cfg = serde_json::to_string_pretty(&with_learning_rate(&b, lr))?;
         let started = Instant::now();
-        let s = train_env(env, &with_learning_rate(&b, lr), &run, None, true, Some((&cfg, command_line)))?;
+        let s = train_env(env, &with_learning_rate(&b, lr), &run, None, None, true, Some((&cfg, command_line)))?;
         eprintln!("{algo} lr {lr:e}: {} steps in {:.0} s ({:.0} steps/s)", s.steps, started.elapsed().as_secs_f64(), s.steps_per_s);
         results.push((lr, s));
     }

@@ -501,8 +501,8 @@ fn end_learner(io: &mut impl LearnerIo, progress: Progress, algo: &dyn Algorithm
 fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, obs_dim: usize, act_dim: usize, io: &mut impl LearnerIo) -> crate::Result<TrainSummary> {
     let Trainer::Ppo(h) = &behavior.trainer else { unreachable!("called for PPO") };
     let n_total = behavior.env_settings.num_envs;
-    let Opened { mut progress, resumed, base_seed, episode_counts } = Progress::open(behavior, opts, obs_dim, act_dim, n_total, &EXTRA_COLUMNS)?;
-    let mut ppo = match &resumed {
+    let Opened { mut progress, resumed, initial, base_seed, episode_counts } = Progress::open(behavior, opts, obs_dim, act_dim, n_total, &EXTRA_COLUMNS)?;
+    let mut ppo = match resumed.as_ref().or(initial.as_ref()) {
         Some(ck) => Ppo::from_checkpoint(ck, behavior, h, n_total, behavior.env_settings.seed)?,
         None => Ppo::new(behavior, h, obs_dim, act_dim, n_total, behavior.env_settings.seed),
     };
@@ -659,8 +659,8 @@ fn ppo_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, ob
 fn sac_learner(behavior: &Behavior, opts: &TrainOptions, lo: &LearnerOptions, obs_dim: usize, act_dim: usize, io: &mut impl LearnerIo) -> crate::Result<TrainSummary> {
     let Trainer::Sac(h) = &behavior.trainer else { unreachable!("called for SAC") };
     let n_total = behavior.env_settings.num_envs;
-    let Opened { mut progress, resumed, base_seed, episode_counts } = Progress::open(behavior, opts, obs_dim, act_dim, n_total, &EXTRA_COLUMNS)?;
-    let mut sac = match &resumed {
+    let Opened { mut progress, resumed, initial, base_seed, episode_counts } = Progress::open(behavior, opts, obs_dim, act_dim, n_total, &EXTRA_COLUMNS)?;
+    let mut sac = match resumed.as_ref().or(initial.as_ref()) {
         Some(ck) => Sac::from_checkpoint(ck, behavior, h, behavior.env_settings.seed)?,
         None => Sac::new(behavior, h, obs_dim, act_dim, behavior.env_settings.seed),
     };

@@ -57,6 +57,10 @@ pub struct TrainOptions {
     pub out_dir: PathBuf,
     /// Checkpoint to continue from.
     pub resume: Option<PathBuf>,
+    /// A policy (or checkpoint) whose networks and observation normalisation a new run starts from:
+    /// fine-tuning. Everything else is fresh (step 0, the optimizer, the config's seeds and schedules);
+    /// see [`initial_weights`].
+    pub init_from: Option<PathBuf>,
     /// Environment kind written into checkpoints ("capsule", "pendulum").
     pub env_kind: String,
     /// Observation set name written into checkpoints.
@@ -187,6 +191,40 @@ fn fmt(v: Option<f64>) -> String {
     v.map(|x| format!("{x}")).unwrap_or_default()
 }
 
+/// The networks and observation normalisation of `opts.init_from`, without any training state, so that
+/// [`build_algorithm`] starts a new run from them with a fresh optimizer (`None` without `init_from`).
+/// Refused, with a one-line error naming the file, when the run also resumes, or when the file was
+/// trained with another algorithm, on another environment or observation set, or with other
+/// `network_settings` than the config's (the config must describe the networks it trains).
+pub fn initial_weights(behavior: &Behavior, opts: &TrainOptions, obs_dim: usize, act_dim: usize) -> crate::Result<Option<Checkpoint>> {
+    let Some(path) = &opts.init_from else { return Ok(None) };
+    if opts.resume.is_some() {
+        fail!(Config, "--init-from starts a new run from a policy and --resume continues a run: pass one of them");
+    }
+    let ck = Checkpoint::load(path)?;
+    let (m, name) = (&ck.meta, path.display());
+    if m.algo != behavior.trainer.name() {
+        fail!(Checkpoint, "{name} was trained with {}, the config asks for {}", m.algo, behavior.trainer.name());
+    }
+    if m.env_kind != opts.env_kind || m.obs_set != opts.obs_set || m.obs_dim != obs_dim || m.action_dim != act_dim {
+        fail!(
+            Checkpoint,
+            "{name}: trained on {} with the `{}` observation set ({} values, {} actions), this run is {} with `{}` ({obs_dim}, {act_dim})",
+            m.env_kind,
+            m.obs_set,
+            m.obs_dim,
+            m.action_dim,
+            opts.env_kind,
+            opts.obs_set
+        );
+    }
+    let (theirs, ours) = (&m.behavior.network_settings, &behavior.network_settings);
+    if theirs != ours {
+        fail!(Config, "{name}: its network_settings ({theirs:?}) differ from the config's ({ours:?})");
+    }
+    Ok(Some(ck.policy_only()))
+}
+
 /// Builds the learner for a behaviour, fresh or from a checkpoint.
 pub fn build_algorithm(
     behavior: &Behavior,
@@ -252,6 +290,8 @@ pub struct Opened {
     pub progress: Progress,
     /// The checkpoint resumed from.
     pub resumed: Option<Checkpoint>,
+    /// The networks a new run starts from (`opts.init_from`, [`initial_weights`]).
+    pub initial: Option<Checkpoint>,
     /// Episode seeds' base (restored on exact resume).
     pub base_seed: u64,
     /// Finished episodes per environment at the checkpoint (exact resume).
@@ -272,6 +312,7 @@ impl Progress {
             Some(p) => Some(Checkpoint::load(p)?),
             None => None,
         };
+        let initial = initial_weights(behavior, opts, obs_dim, act_dim)?;
         let es = &behavior.env_settings;
         let start_step = resumed.as_ref().map(|c| c.meta.step).unwrap_or(0);
         let saved: Option<LoopState> = match &resumed {
@@ -343,7 +384,7 @@ impl Progress {
             progress.next_ckpt = st.next_ckpt;
             episode_counts = Some(st.episode_counts.clone());
         }
-        Ok(Opened { progress, resumed, base_seed, episode_counts })
+        Ok(Opened { progress, resumed, initial, base_seed, episode_counts })
     }
 
     /// The actions environment `i` took in its current episode (exact resume replays them).
@@ -523,9 +564,9 @@ fn train_on_this_thread<E: Environment + 'static>(envs: Vec<E>, behavior: &Behav
     }
     let n_envs = behavior.env_settings.num_envs;
     let (obs_dim, act_dim) = (envs[0].obs_dim(), envs[0].action_dim());
-    let Opened { mut progress, resumed, base_seed, episode_counts } = Progress::open(behavior, opts, obs_dim, act_dim, n_envs, &[])?;
+    let Opened { mut progress, resumed, initial, base_seed, episode_counts } = Progress::open(behavior, opts, obs_dim, act_dim, n_envs, &[])?;
     let mut venv = VecEnv::new(envs, base_seed, behavior.env_settings.num_threads);
-    let mut algo = build_algorithm(behavior, obs_dim, act_dim, n_envs, resumed.as_ref())?;
+    let mut algo = build_algorithm(behavior, obs_dim, act_dim, n_envs, resumed.as_ref().or(initial.as_ref()))?;
     let mut obs = match episode_counts {
         Some(counts) => {
             venv.set_episode_counts(counts).map_err(|e| Error::TrainingState(format!("training state: {e}")))?;

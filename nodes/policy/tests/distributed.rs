@@ -83,6 +83,7 @@ fn options(out: &Path, kind: &str) -> TrainOptions {
     TrainOptions {
         out_dir: out.to_path_buf(),
         resume: None,
+        init_from: None,
         env_kind: kind.into(),
         obs_set: if capsule { "extended".into() } else { "pendulum".into() },
         progress: false,

@@ -304,7 +304,7 @@ fn smoke_run(seed: u64, out: &Path) -> (f64, f64) {
     let fresh = Sac::new(&b, h, 3, 1, seed);
     let mut untrained = magscan_policy::LoadedPolicy::from_checkpoint(&fresh.checkpoint(meta(&b))).unwrap();
     let before = trainer::evaluate(&mut Pendulum::new(), &mut untrained, 5, 500).iter().sum::<f64>() / 5.0;
-    let opts = TrainOptions { out_dir: out.to_path_buf(), resume: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
+    let opts = TrainOptions { out_dir: out.to_path_buf(), resume: None, init_from: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
     let summary = trainer::train(vec![Pendulum::new()], &b, &opts).unwrap();
     assert_eq!(summary.steps, SMOKE_STEPS);
     let mut trained = load_policy(&summary.policy_path).unwrap();
@@ -336,7 +336,7 @@ fn smoke_training_on_pendulum_improves_the_mean_return_over_seeds() {
     // A second run into the same directory is refused rather than overwriting it.
     let (mut b, _) = small_sac();
     b.max_steps = SMOKE_STEPS;
-    let opts = TrainOptions { out_dir: out, resume: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
+    let opts = TrainOptions { out_dir: out, resume: None, init_from: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
     assert!(trainer::train(vec![Pendulum::new()], &b, &opts).unwrap_err().to_string().contains("already holds a run"));
 }
 
@@ -469,10 +469,10 @@ fn train_pendulum(algo: &str, out: &Path, resume: Option<PathBuf>) -> trainer::T
     if algo == "ppo_capsule" {
         let config = sim_core::env::EnvConfig { max_steps: 400, observation: sim_core::env::ObsSet::Extended, ..Default::default() };
         let envs = magscan_policy::commands::capsule_envs(&config, &b.env_settings).unwrap();
-        let opts = TrainOptions { out_dir: out.to_path_buf(), resume, env_kind: "capsule".into(), obs_set: "extended".into(), progress: false, track_coverage: true };
+        let opts = TrainOptions { out_dir: out.to_path_buf(), resume, init_from: None, env_kind: "capsule".into(), obs_set: "extended".into(), progress: false, track_coverage: true };
         return trainer::train(envs, &b, &opts).unwrap();
     }
-    let opts = TrainOptions { out_dir: out.to_path_buf(), resume, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
+    let opts = TrainOptions { out_dir: out.to_path_buf(), resume, init_from: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
     trainer::train(vec![Pendulum::new(); b.env_settings.num_envs], &b, &opts).unwrap()
 }
 
@@ -719,4 +719,77 @@ fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
     assert_eq!(run("b").2, bytes, "the same run gives the same policy bytes");
     let refused = imitate(&env, &behavior, &ImitationOptions { rounds: 0, episodes_per_round: 2, out: out.clone() }).unwrap_err().to_string();
     assert!(refused.contains("--rounds") && !refused.contains('\n'), "{refused}");
+}
+
+/// The actor's and critic's tensors of a policy file, by name.
+fn network_tensors(policy: &Path) -> Vec<(String, Vec<f32>)> {
+    let ck = Checkpoint::load(policy).unwrap();
+    ck.tensors.iter().filter(|(k, _)| k.starts_with("actor") || k.starts_with("critic")).map(|(k, (_, v))| (k.clone(), v.clone())).collect()
+}
+
+fn squared_distance(a: &[(String, Vec<f32>)], b: &[(String, Vec<f32>)]) -> f64 {
+    a.iter().zip(b).flat_map(|((ka, va), (kb, vb))| {
+        assert_eq!(ka, kb);
+        va.iter().zip(vb).map(|(x, y)| (f64::from(*x) - f64::from(*y)).powi(2))
+    }).sum()
+}
+
+/// `magscan train --init-from POLICY`: a new run (step 0, its own CSV) that starts from the policy's
+/// networks and trains them further; refused with a one-line error beside `--resume`, or for a policy
+/// of another task or network shape.
+#[test]
+fn init_from_starts_a_new_run_from_the_policys_networks() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = resume_config("ppo");
+    b.max_steps = 2048;
+    let opts = |out: &str, init: Option<PathBuf>| TrainOptions {
+        out_dir: dir.path().join(out),
+        resume: None,
+        init_from: init,
+        env_kind: "pendulum".into(),
+        obs_set: "pendulum".into(),
+        progress: false,
+        track_coverage: false,
+    };
+    let envs = || vec![Pendulum::new(); 2];
+    let source = trainer::train(envs(), &b, &opts("source", None)).unwrap().policy_path;
+    let start = network_tensors(&source);
+
+    // Fewer steps than one rollout (256 per environment): no update, so the networks are the policy's.
+    let mut idle = b.clone();
+    idle.max_steps = 100;
+    let s = trainer::train(envs(), &idle, &opts("idle", Some(source.clone()))).unwrap();
+    assert_eq!(s.steps, 100, "a new run counts its steps from 0");
+    assert_eq!(network_tensors(&s.policy_path), start);
+    let fresh = trainer::train(envs(), &idle, &opts("idle_fresh", None)).unwrap();
+    assert_ne!(network_tensors(&fresh.policy_path), start, "the fresh networks are the seed's, not the policy's");
+
+    // Another seed's run, four updates long: fine-tuned, its networks have moved from the policy's but
+    // stay far nearer them than the networks that seed trains from its own initialisation.
+    let mut short = b.clone();
+    short.env_settings.seed = 9;
+    let tuned = network_tensors(&trainer::train(envs(), &short, &opts("tuned", Some(source.clone()))).unwrap().policy_path);
+    let scratch = network_tensors(&trainer::train(envs(), &short, &opts("scratch", None)).unwrap().policy_path);
+    let (moved, apart) = (squared_distance(&tuned, &start), squared_distance(&scratch, &start));
+    assert!(moved > 0.0 && moved < apart / 10.0, "fine-tuned moved {moved:.3e}, trained from scratch {apart:.3e}");
+    let csv = std::fs::read_to_string(dir.path().join("tuned/progress.csv")).unwrap();
+    let first_row_step: u64 = csv.lines().nth(1).and_then(|row| row.split(',').next()).and_then(|v| v.parse().ok()).unwrap();
+    assert!(first_row_step <= 2048, "the CSV is the new run's, from step 0: {csv}");
+
+    // Refusals, each naming the problem.
+    let mut both = opts("both", Some(source.clone()));
+    both.resume = Some(source.clone());
+    let e = trainer::train(envs(), &b, &both).unwrap_err().to_string();
+    assert!(e.contains("--init-from") && e.contains("--resume") && !e.contains('\n'), "{e}");
+    let mut other_task = opts("other_task", Some(source.clone()));
+    other_task.obs_set = "extended".into();
+    let e = trainer::train(envs(), &b, &other_task).unwrap_err().to_string();
+    assert!(e.contains("observation set") && e.contains("policy.safetensors"), "{e}");
+    let mut wider = b.clone();
+    wider.network_settings.hidden_units = 64;
+    let e = trainer::train(envs(), &wider, &opts("wider", Some(source.clone()))).unwrap_err().to_string();
+    assert!(e.contains("network_settings") && !e.contains('\n'), "{e}");
+    let sac = small_sac().0;
+    let e = trainer::train(vec![Pendulum::new(); sac.env_settings.num_envs], &sac, &opts("sac", Some(source))).unwrap_err().to_string();
+    assert!(e.contains("trained with ppo") && e.contains("sac"), "{e}");
 }

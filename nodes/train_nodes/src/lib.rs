@@ -104,6 +104,9 @@ pub struct LearnerNodeConfig {
     pub out: String,
     /// Checkpoint to resume from (`DIR/checkpoint.safetensors`); empty for a new run.
     pub resume: String,
+    /// A policy whose networks a new run starts from (fine-tuning, as `magscan train --init-from`);
+    /// empty for fresh networks.
+    pub init_from: String,
     /// Workers to wait for in the first round.
     pub workers: usize,
     /// How long the first round waits for all of them, s.
@@ -120,6 +123,7 @@ impl Default for LearnerNodeConfig {
             task: TaskConfig::default(),
             out: String::new(),
             resume: String::new(),
+            init_from: String::new(),
             workers: 1,
             start_timeout_s: 60.0,
             worker_timeout_s: 30.0,
@@ -170,6 +174,7 @@ pub fn run_learner(c: &LearnerNodeConfig, command_line: &str, io: &mut (impl Lea
     }
     let out = PathBuf::from(&c.out);
     let resume = (!c.resume.is_empty()).then(|| PathBuf::from(&c.resume));
+    let init_from = (!c.init_from.is_empty()).then(|| PathBuf::from(&c.init_from));
     if resume.is_none() && out.join(magscan_policy::trainer::CSV_FILE).exists() {
         bail!("{} already holds a run; choose another out or pass -p resume:={}/checkpoint.safetensors", out.display(), out.display());
     }
@@ -185,6 +190,7 @@ pub fn run_learner(c: &LearnerNodeConfig, command_line: &str, io: &mut (impl Lea
     let opts = TrainOptions {
         out_dir: out,
         resume,
+        init_from,
         env_kind: spec.kind().name().into(),
         obs_set: spec.obs_set(),
         progress: true,

@@ -88,7 +88,7 @@ fn log_of(p: &Path) -> String {
 fn in_process(max_steps: u64, out: &Path) {
     let mut b = load_config(&repo().join(PENDULUM_PPO)).unwrap();
     b.max_steps = max_steps;
-    let opts = TrainOptions { out_dir: out.to_path_buf(), resume: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
+    let opts = TrainOptions { out_dir: out.to_path_buf(), resume: None, init_from: None, env_kind: "pendulum".into(), obs_set: "pendulum".into(), progress: false, track_coverage: false };
     trainer::train(vec![Pendulum::new(); b.env_settings.num_envs], &b, &opts).unwrap();
 }
 
