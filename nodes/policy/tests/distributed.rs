@@ -102,6 +102,18 @@ fn train_distributed<E: Environment + 'static>(
     dies: &[Option<u64>],
     worker_timeout: Duration,
 ) -> Vec<String> {
+    train_distributed_with(behavior, &options(out, kind), make_envs, workers, dies, worker_timeout)
+}
+
+/// [`train_distributed`] with the learner's options given.
+fn train_distributed_with<E: Environment + 'static>(
+    behavior: &Behavior,
+    opts: &TrainOptions,
+    make_envs: impl Fn(Share) -> Vec<E>,
+    workers: usize,
+    dies: &[Option<u64>],
+    worker_timeout: Duration,
+) -> Vec<String> {
     let bus = Arc::new(WeightsBus::default());
     let (tx, rx) = mpsc::channel();
     let n = behavior.env_settings.num_envs;
@@ -123,7 +135,7 @@ fn train_distributed<E: Environment + 'static>(
     let log = Arc::new(Mutex::new(Vec::new()));
     let mut io = ChannelLearner { bus, rx, log: log.clone() };
     let lo = LearnerOptions { workers, start_timeout: Duration::from_secs(30), worker_timeout, publish_every: 4 };
-    run_learner(behavior, &options(out, kind), &lo, od, ad, &mut io).unwrap();
+    run_learner(behavior, opts, &lo, od, ad, &mut io).unwrap();
     for h in handles {
         h.join().unwrap();
     }
@@ -170,6 +182,26 @@ fn synchronous_ppo_with_two_workers_equals_in_process_training_byte_for_byte() {
     let control = dir.path().join("control");
     train_distributed(&other, &control, "pendulum", |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
     assert!(std::fs::read(control.join(trainer::POLICY_FILE)).unwrap() != std::fs::read(whole.join(trainer::POLICY_FILE)).unwrap());
+}
+
+/// `learner_node -p init_from:=POLICY` fine-tunes as `magscan train --init-from` does: the same policy bytes.
+#[test]
+fn synchronous_ppo_from_a_policy_equals_in_process_fine_tuning_byte_for_byte() {
+    let dir = tempfile::tempdir().unwrap();
+    let b = pendulum_ppo(4_500);
+    let source = trainer::train(vec![Pendulum::new(); 4], &b, &options(&dir.path().join("source"), "pendulum")).unwrap().policy_path;
+    let mut tuning = b.clone();
+    tuning.env_settings.seed = 1;
+    let tuned = |out: &str| TrainOptions { init_from: Some(source.clone()), ..options(&dir.path().join(out), "pendulum") };
+    let whole = tuned("whole");
+    trainer::train(vec![Pendulum::new(); 4], &tuning, &whole).unwrap();
+    let split = tuned("split");
+    train_distributed_with(&tuning, &split, |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
+    assert_same_run(&whole.out_dir, &split.out_dir, "fine-tuned with 2 workers");
+    // Control: the same seed from its own initialisation gives another policy.
+    let fresh = dir.path().join("fresh");
+    trainer::train(vec![Pendulum::new(); 4], &tuning, &options(&fresh, "pendulum")).unwrap();
+    assert!(std::fs::read(fresh.join(trainer::POLICY_FILE)).unwrap() != std::fs::read(whole.out_dir.join(trainer::POLICY_FILE)).unwrap());
 }
 
 #[test]
