@@ -1,6 +1,6 @@
 //! One control step of the capsule environment (physics substeps + exact coverage on 24,822 vertices),
 //! with the lawnmower driving, on one core: in the default world and with each wall-contact routine
-//! (`physics.wall_contacts`).
+//! (`physics.wall_contacts`); and the world a `family:*` environment builds at each episode's start.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use sim_core::baselines::{lawnmower_for, Policy};
@@ -18,6 +18,16 @@ fn env_step(c: &mut Criterion) {
     }
     let mut world = sim_core::world::World::new(&Default::default()).unwrap();
     c.bench_function("world_reset", |b| b.iter(|| world.reset(3)));
+    // What a `family:*` environment pays at every episode's start: a new stomach and its world. Seeds
+    // cycle through 12 shapes of all three forms.
+    let mut seed = 0u64;
+    c.bench_function("family_world_build", |b| {
+        b.iter(|| {
+            seed = (seed + 1) % 12;
+            let config = sim_core::world::WorldConfig { stomach: format!("family:{seed}"), ..Default::default() };
+            sim_core::world::World::new(&config).unwrap()
+        })
+    });
 }
 
 fn bench_steps(c: &mut Criterion, name: &str, config: EnvConfig) {

@@ -119,6 +119,8 @@ pub struct World {
     time_s: f64,
     steps: u64,
     wall_recoveries: u64,
+    /// Where episodes start: the deepest start point and those within `start_jitter_m` of it, deepest
+    /// first ([`start_candidates`]).
     start_candidates: Arc<Vec<Vec3>>,
     /// A point known to be inside the stomach and its distance to the wall: every point nearer to it than
     /// that distance is inside too, which spares the ray-parity test in most substeps.
@@ -146,7 +148,7 @@ impl World {
         let camera = config.camera.model();
         let geometry = CoverageGeometry::new(&mesh, camera.range_m);
         let clearance = config.physics.capsule_length_m / 2.0 + 0.001;
-        let start_candidates = Arc::new(start_candidates(&mesh, &geometry, clearance));
+        let start_candidates = Arc::new(start_candidates(&mesh, &geometry, clearance, config.start_jitter_m));
         let inside = geometry.clone();
         if start_candidates.is_empty() {
             return Err(ConfigError::NoRoom { clearance_mm: clearance * 1e3 }.into());
@@ -175,9 +177,8 @@ impl World {
     /// magnet above it at the configured gap (or fixed height). Coverage restarts from what is seen there.
     pub fn reset(&mut self, seed: u64) {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-        let preferred = self.start_candidates[0];
-        let near: Vec<&Vec3> = self.start_candidates.iter().filter(|p| (*p - preferred).norm() <= self.config.start_jitter_m).collect();
-        let position = *near[rng.random_range(0..near.len())];
+        // The candidates are the deepest start point and those within `start_jitter_m` of it.
+        let position = self.start_candidates[rng.random_range(0..self.start_candidates.len())];
         let a = &self.config.actuator;
         let magnet_z = match a.height_mode {
             HeightMode::Gap => position.z + a.gap_m,
@@ -308,16 +309,159 @@ impl World {
 }
 
 
-/// Interior points with at least `clearance` to the wall, on a 4 mm grid, deepest first.
-fn start_candidates(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64) -> Vec<Vec3> {
-    let (lo, hi) = mesh.bounds();
-    let step = 0.004;
+/// Spacing of the lattice that start points are drawn from, m.
+const START_LATTICE_M: f64 = 0.004;
+
+/// The 4 mm lattice of start points over a mesh's bounding box: point `[i, j, k]` is
+/// `lo + [i, j, k] · START_LATTICE_M` for `0 ≤ i ≤ n[0]`, ... .
+struct StartLattice {
+    lo: Vec3,
+    n: [usize; 3],
+}
+
+impl StartLattice {
+    fn of(mesh: &TriMesh) -> StartLattice {
+        let (lo, hi) = mesh.bounds();
+        let n = ((hi - lo) / START_LATTICE_M).map(|c| c.ceil() as usize);
+        StartLattice { lo, n: [n.x, n.y, n.z] }
+    }
+
+    fn point(&self, [i, j, k]: [usize; 3]) -> Vec3 {
+        self.lo + Vec3::new(i as f64, j as f64, k as f64) * START_LATTICE_M
+    }
+}
+
+/// A start point's order: deepest first, ties broken by position, so the order is deterministic.
+fn deeper_first(a: &(f64, Vec3), b: &(f64, Vec3)) -> std::cmp::Ordering {
+    b.0.total_cmp(&a.0).then(a.1.x.total_cmp(&b.1.x)).then(a.1.y.total_cmp(&b.1.y)).then(a.1.z.total_cmp(&b.1.z))
+}
+
+/// The points [`World::reset`] draws its start from: the lattice points inside the stomach with at least
+/// `clearance` to the wall that lie within `jitter` of the deepest of them, deepest first (that one first).
+/// Empty when no point has the clearance.
+///
+/// The deepest point is found by best-first branch and bound over boxes of the lattice instead of testing
+/// every point (a 200 ml-1 l stomach has 10,000-30,000; testing all of them was a third of the time of a
+/// `family:*` episode): the distance to the wall is 1-Lipschitz, so no point of a box is deeper than its
+/// centre's distance plus the centre's reach to the box's corners; a box whose bound is below the deepest
+/// point found is never opened, and a box that the wall does not cross is wholly inside or outside, as its
+/// centre is. Every point that can be the deepest, and every point within `jitter` of it, is then tested
+/// as each point once was, so the result equals the exhaustive search's
+/// (`start_points_equal_the_exhaustive_search`).
+fn start_candidates(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64, jitter: f64) -> Vec<Vec3> {
+    use std::cmp::Ordering;
+    use std::collections::BinaryHeap;
+    // f32 distance queries at this scale are good to well under a micrometre; the bounds keep 1 µm.
+    const SLACK_M: f64 = 1e-6;
+    let lattice = StartLattice::of(mesh);
+    /// A box of lattice indices (inclusive) and an upper bound on the wall distance of its points.
+    struct Cell {
+        bound: f64,
+        lo: [usize; 3],
+        hi: [usize; 3],
+    }
+    impl PartialEq for Cell {
+        fn eq(&self, other: &Self) -> bool {
+            self.bound.total_cmp(&other.bound) == Ordering::Equal
+        }
+    }
+    impl Eq for Cell {}
+    impl PartialOrd for Cell {
+        fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+            Some(self.cmp(other))
+        }
+    }
+    impl Ord for Cell {
+        fn cmp(&self, other: &Self) -> Ordering {
+            self.bound.total_cmp(&other.bound).then_with(|| other.lo.cmp(&self.lo))
+        }
+    }
+    // A point of the lattice as the exhaustive search tested it: inside, and its distance to the wall.
+    let test = |index: [usize; 3]| -> Option<(f64, Vec3)> {
+        let p = lattice.point(index);
+        if !inside.contains(&p) {
+            return None;
+        }
+        let d = inside.distance_to_wall(&p);
+        (d >= clearance).then_some((d, p))
+    };
+    // A box's centre, its distance to the wall, and the centre's reach to the box's farthest corner.
+    let measure = |lo: [usize; 3], hi: [usize; 3]| {
+        let centre = [0, 1, 2].map(|a| (lo[a] + hi[a]) / 2);
+        let p = lattice.point(centre);
+        let reach = Vec3::from_fn(|a, _| (centre[a] - lo[a]).max(hi[a] - centre[a]) as f64 * START_LATTICE_M).norm();
+        (p, inside.distance_to_wall(&p), reach)
+    };
+    let cell = |lo: [usize; 3], hi: [usize; 3]| {
+        let (_, d, reach) = measure(lo, hi);
+        Cell { bound: d + reach + SLACK_M, lo, hi }
+    };
+    let mut heap = BinaryHeap::from([cell([0; 3], lattice.n)]);
+    let mut deepest: Option<(f64, Vec3)> = None;
+    while let Some(Cell { bound, lo, hi }) = heap.pop() {
+        if deepest.is_some_and(|(d, _)| bound < d) {
+            break; // Every box left is bounded below the deepest point found.
+        }
+        let count: usize = (0..3).map(|a| hi[a] - lo[a] + 1).product();
+        if count <= 8 {
+            for i in lo[0]..=hi[0] {
+                for j in lo[1]..=hi[1] {
+                    for k in lo[2]..=hi[2] {
+                        if let Some(found) = test([i, j, k]) {
+                            if deepest.is_none_or(|best| deeper_first(&found, &best) == Ordering::Less) {
+                                deepest = Some(found);
+                            }
+                        }
+                    }
+                }
+            }
+            continue;
+        }
+        let (centre, d, reach) = measure(lo, hi);
+        if d > reach + SLACK_M && !inside.contains(&centre) {
+            continue; // The wall does not cross the box and its centre is outside: so is all of it.
+        }
+        // Split along the longest side.
+        let axis = (0..3).max_by_key(|&a| (hi[a] - lo[a], 3 - a)).expect("three axes");
+        let mid = (lo[axis] + hi[axis]) / 2;
+        let (mut hi_a, mut lo_b) = (hi, lo);
+        hi_a[axis] = mid;
+        lo_b[axis] = mid + 1;
+        heap.push(cell(lo, hi_a));
+        heap.push(cell(lo_b, hi));
+    }
+    let Some((_, preferred)) = deepest else { return Vec::new() };
+    // Every lattice point within `jitter` of the deepest, tested as before.
+    let range = |a: usize| {
+        let first = ((preferred[a] - jitter - lattice.lo[a]) / START_LATTICE_M).floor().max(0.0) as usize;
+        let last = (((preferred[a] + jitter - lattice.lo[a]) / START_LATTICE_M).ceil().max(0.0) as usize).min(lattice.n[a]);
+        first..=last
+    };
+    let mut near = Vec::new();
+    for i in range(0) {
+        for j in range(1) {
+            for k in range(2) {
+                if (lattice.point([i, j, k]) - preferred).norm() <= jitter {
+                    near.extend(test([i, j, k]));
+                }
+            }
+        }
+    }
+    near.sort_by(deeper_first);
+    debug_assert_eq!(near.first().map(|n| n.1), Some(preferred));
+    near.into_iter().map(|(_, p)| p).collect()
+}
+
+/// The exhaustive search [`start_candidates`] replaced: every lattice point inside with at least
+/// `clearance` to the wall, deepest first.
+#[cfg(test)]
+fn all_start_points(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64) -> Vec<Vec3> {
+    let lattice = StartLattice::of(mesh);
     let mut out: Vec<(f64, Vec3)> = Vec::new();
-    let n = ((hi - lo) / step).map(|c| c.ceil() as usize);
-    for i in 0..=n.x {
-        for j in 0..=n.y {
-            for k in 0..=n.z {
-                let p = lo + Vec3::new(i as f64, j as f64, k as f64) * step;
+    for i in 0..=lattice.n[0] {
+        for j in 0..=lattice.n[1] {
+            for k in 0..=lattice.n[2] {
+                let p = lattice.point([i, j, k]);
                 if !inside.contains(&p) {
                     continue;
                 }
@@ -328,14 +472,37 @@ fn start_candidates(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64) -
             }
         }
     }
-    // Deepest first; ties broken by position so the order is deterministic.
-    out.sort_by(|a, b| b.0.total_cmp(&a.0).then(a.1.x.total_cmp(&b.1.x)).then(a.1.y.total_cmp(&b.1.y)).then(a.1.z.total_cmp(&b.1.z)));
+    out.sort_by(deeper_first);
     out.into_iter().map(|(_, p)| p).collect()
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// The branch and bound gives the start points the exhaustive search gave, in the same order, on
+    /// every kind of stomach (so every episode starts where it did), for several jitters.
+    #[test]
+    fn start_points_equal_the_exhaustive_search() {
+        let data = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/");
+        let mut stomachs: Vec<(String, f64)> = ["builtin", "builtin:1", "builtin:3", "builtin:77"].iter().map(|s| (s.to_string(), 1.0)).collect();
+        stomachs.extend((0..24).map(|seed| (format!("family:{seed}"), 1.0)));
+        stomachs.extend(["bean_300ml", "bean_900ml", "cascade_600ml"].iter().map(|m| (format!("{data}{m}.obj"), 0.001)));
+        for (stomach, scale) in stomachs {
+            let world = World::new(&WorldConfig { stomach: stomach.clone(), stomach_scale: scale, ..WorldConfig::default() }).unwrap();
+            let clearance = world.config.physics.capsule_length_m / 2.0 + 0.001;
+            let all = all_start_points(&world.mesh, &world.inside, clearance);
+            for jitter in [0.0, 0.004, 0.01, 0.03] {
+                let near: Vec<Vec3> = all.iter().copied().filter(|p| (p - all[0]).norm() <= jitter).collect();
+                assert_eq!(start_candidates(&world.mesh, &world.inside, clearance, jitter), near, "{stomach}, jitter {jitter} m");
+            }
+            assert_eq!(*world.start_candidates, all.iter().copied().filter(|p| (p - all[0]).norm() <= world.config.start_jitter_m).collect::<Vec<_>>());
+        }
+        // No room at all: no start point either way.
+        let world = World::new(&WorldConfig::default()).unwrap();
+        assert!(start_candidates(&world.mesh, &world.inside, 1.0, 0.01).is_empty());
+        assert!(all_start_points(&world.mesh, &world.inside, 1.0).is_empty());
+    }
 
     #[test]
     fn contains_is_not_fooled_by_a_ray_through_an_edge() {
