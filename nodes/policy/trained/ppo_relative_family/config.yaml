@@ -1,14 +1,13 @@
-# configs/capsule_ppo_relative_family_relative_reward_penalty12.yaml with seed 4 (not 1): more seeds of the
-# same config (runs of one config differ by several points between seeds; seeds 1 and 2 in stop 28). Trained in
-# the tall-stomach world:
+# configs/capsule_ppo_relative_family_rr_p12_32envs.yaml (seed 1) with seed 3: more seeds of the 32-environment
+# config, each chosen or not by the same rule (default stomach and unseen family shapes; never the held-out set).
 #   magscan train --env capsule --observation relative --world-config configs/world_tall_stomach.yaml \
-#     --config configs/capsule_ppo_relative_family_rr_p12_seed4.yaml --max-steps 2500000 --out R
+#     --config configs/capsule_ppo_relative_family_rr_p12_32envs_seed3.yaml --max-steps 2500000 --out R
 behaviors:
   capsule:
     trainer_type: ppo
     hyperparameters:
       batch_size: 512
-      buffer_size: 4096
+      buffer_size: 8192
       learning_rate: 1.0e-3
       learning_rate_schedule: linear
       beta: 5.0e-3
@@ -30,10 +29,10 @@ behaviors:
     summary_freq: 32768
     checkpoint_interval: 250000
 env_settings:
-  num_envs: 16
-  seed: 4
+  num_envs: 32
+  seed: 3
   num_threads: 2
   reward:
     out_of_bounds_penalty: -12.0
     gain_relative_to_unseen: true
-  stomachs: [builtin, builtin, builtin, builtin, "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*"]
+  stomachs: [builtin, builtin, builtin, builtin, builtin, builtin, builtin, builtin, "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*"]
