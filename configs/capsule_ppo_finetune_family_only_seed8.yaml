@@ -1,9 +1,10 @@
-# Seed 8 of configs/capsule_ppo_finetune_family_only.yaml (seed 7). Fine-tuning the shipped generalist (nodes/policy/trained/ppo_relative_family) on new family shapes only:
+# Seed 8 of configs/capsule_ppo_finetune_family_only.yaml (seed 7): fine-tuning the stop-29 generalist (`git show
+# 40b4a87:nodes/policy/trained/ppo_relative_family/policy.safetensors > stop29.safetensors`) on new family shapes only:
 # configs/capsule_ppo_family_only_rr_p12.yaml with a third of the learning rate and seed 8, started from the
 # generalist's networks and normaliser (`--init-from`):
 #   magscan train --env capsule --observation relative --world-config configs/world_tall_stomach.yaml \
 #     --config configs/capsule_ppo_finetune_family_only_seed8.yaml \
-#     --init-from nodes/policy/trained/ppo_relative_family/policy.safetensors --max-steps 1000000 --out R
+#     --init-from stop29.safetensors --max-steps 1000000 --out R
 behaviors:
   capsule:
     trainer_type: ppo

@@ -1,9 +1,10 @@
-# Fine-tuning the shipped generalist (nodes/policy/trained/ppo_relative_family) in its own mix (4 built-in + 12
+# Fine-tuning the stop-29 generalist (then in nodes/policy/trained/ppo_relative_family; since stop 30 in git history:
+# `git show 40b4a87:nodes/policy/trained/ppo_relative_family/policy.safetensors > stop29.safetensors`) in its own mix (4 built-in + 12
 # `family:*` environments): its config (configs/capsule_ppo_relative_family_rr_p12_seed4.yaml) with a third of
 # the learning rate and seed 7, started from its networks and normaliser (`--init-from`):
 #   magscan train --env capsule --observation relative --world-config configs/world_tall_stomach.yaml \
 #     --config configs/capsule_ppo_finetune_mix.yaml \
-#     --init-from nodes/policy/trained/ppo_relative_family/policy.safetensors --max-steps 1000000 --out R
+#     --init-from stop29.safetensors --max-steps 1000000 --out R
 behaviors:
   capsule:
     trainer_type: ppo

@@ -1,9 +1,10 @@
-# Fine-tuning the shipped generalist (nodes/policy/trained/ppo_relative_family) on mostly new family shapes:
+# Fine-tuning the stop-29 generalist (then in nodes/policy/trained/ppo_relative_family; since stop 30 in git history:
+# `git show 40b4a87:nodes/policy/trained/ppo_relative_family/policy.safetensors > stop29.safetensors`) on mostly new family shapes:
 # configs/capsule_ppo_finetune_mix.yaml with 2 built-in + 14 `family:*` environments (the generalist: 4 + 12;
 # configs/capsule_ppo_finetune_family_only.yaml: 0 + 16), started from its networks and normaliser:
 #   magscan train --env capsule --observation relative --world-config configs/world_tall_stomach.yaml \
 #     --config configs/capsule_ppo_finetune_mostly_family.yaml \
-#     --init-from nodes/policy/trained/ppo_relative_family/policy.safetensors --max-steps 1000000 --out R
+#     --init-from stop29.safetensors --max-steps 1000000 --out R
 behaviors:
   capsule:
     trainer_type: ppo
