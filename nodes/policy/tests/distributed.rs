@@ -95,19 +95,6 @@ fn options(out: &Path, kind: &str) -> TrainOptions {
 /// learner's log.
 fn train_distributed<E: Environment + 'static>(
     behavior: &Behavior,
-    out: &Path,
-    kind: &str,
-    make_envs: impl Fn(Share) -> Vec<E>,
-    workers: usize,
-    dies: &[Option<u64>],
-    worker_timeout: Duration,
-) -> Vec<String> {
-    train_distributed_with(behavior, &options(out, kind), make_envs, workers, dies, worker_timeout)
-}
-
-/// [`train_distributed`] with the learner's options given.
-fn train_distributed_with<E: Environment + 'static>(
-    behavior: &Behavior,
     opts: &TrainOptions,
     make_envs: impl Fn(Share) -> Vec<E>,
     workers: usize,
@@ -171,7 +158,7 @@ fn synchronous_ppo_with_two_workers_equals_in_process_training_byte_for_byte() {
     trainer::train(vec![Pendulum::new(); 4], &b, &options(&whole, "pendulum")).unwrap();
     for workers in [2, 3] {
         let split = dir.path().join(format!("split{workers}"));
-        train_distributed(&b, &split, "pendulum", |s| vec![Pendulum::new(); s.count], workers, &[], Duration::from_secs(30));
+        train_distributed(&b, &options(&split, "pendulum"), |s| vec![Pendulum::new(); s.count], workers, &[], Duration::from_secs(30));
         assert_same_run(&whole, &split, &format!("{workers} workers"));
         let header = std::fs::read_to_string(split.join(trainer::CSV_FILE)).unwrap().lines().next().unwrap().to_string();
         assert!(header.ends_with(&EXTRA_COLUMNS.join(",")), "{header}");
@@ -180,7 +167,7 @@ fn synchronous_ppo_with_two_workers_equals_in_process_training_byte_for_byte() {
     let mut other = b.clone();
     other.env_settings.seed = 1;
     let control = dir.path().join("control");
-    train_distributed(&other, &control, "pendulum", |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
+    train_distributed(&other, &options(&control, "pendulum"), |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
     assert!(std::fs::read(control.join(trainer::POLICY_FILE)).unwrap() != std::fs::read(whole.join(trainer::POLICY_FILE)).unwrap());
 }
 
@@ -196,7 +183,7 @@ fn synchronous_ppo_from_a_policy_equals_in_process_fine_tuning_byte_for_byte() {
     let whole = tuned("whole");
     trainer::train(vec![Pendulum::new(); 4], &tuning, &whole).unwrap();
     let split = tuned("split");
-    train_distributed_with(&tuning, &split, |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
+    train_distributed(&tuning, &split, |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
     assert_same_run(&whole.out_dir, &split.out_dir, "fine-tuned with 2 workers");
     // Control: the same seed from its own initialisation gives another policy.
     let fresh = dir.path().join("fresh");
@@ -213,7 +200,7 @@ fn synchronous_fused_ppo_with_two_workers_equals_in_process_training_byte_for_by
     let whole = dir.path().join("whole");
     trainer::train(vec![Pendulum::new(); 4], &b, &options(&whole, "pendulum")).unwrap();
     let split = dir.path().join("split");
-    train_distributed(&b, &split, "pendulum", |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
+    train_distributed(&b, &options(&split, "pendulum"), |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
     assert_same_run(&whole, &split, "fused, 2 workers");
     // Control: the burn learner on the same config gives another policy.
     let burn = dir.path().join("burn");
@@ -233,7 +220,7 @@ fn synchronous_ppo_on_the_capsule_task_equals_in_process_training() {
     trainer::train(magscan_policy::commands::capsule_envs(&config, &b.env_settings).unwrap(), &b, &options(&whole, "capsule")).unwrap();
     let split = dir.path().join("split");
     let envs = |s: Share| magscan_policy::commands::capsule_envs_range(&config, &b.env_settings, s.first..s.first + s.count).unwrap();
-    train_distributed(&b, &split, "capsule", envs, 2, &[], Duration::from_secs(30));
+    train_distributed(&b, &options(&split, "capsule"), envs, 2, &[], Duration::from_secs(30));
     assert_same_run(&whole, &split, "capsule");
 }
 
@@ -245,7 +232,7 @@ fn a_dead_ppo_worker_is_dropped_and_training_goes_on_with_the_rest() {
     let t0 = Instant::now();
     // The live worker must answer within the timeout even on a loaded machine: with 500 ms this test failed
     // once beside a clean-clone build on both cores. The dead one is dropped after the timeout either way.
-    let log = train_distributed(&b, &out, "pendulum", |s| vec![Pendulum::new(); s.count], 2, &[None, Some(2)], Duration::from_secs(3));
+    let log = train_distributed(&b, &options(&out, "pendulum"), |s| vec![Pendulum::new(); s.count], 2, &[None, Some(2)], Duration::from_secs(3));
     assert!(log.iter().any(|l| l.contains("dropped")), "{log:?}");
     assert!(out.join(trainer::POLICY_FILE).exists());
     let text = std::fs::read_to_string(out.join(trainer::CSV_FILE)).unwrap();
@@ -263,7 +250,7 @@ fn asynchronous_sac_learns_from_streamed_transitions() {
     let b = parse_config(text, "test").unwrap();
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("run");
-    let log = train_distributed(&b, &out, "pendulum", |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
+    let log = train_distributed(&b, &options(&out, "pendulum"), |s| vec![Pendulum::new(); s.count], 2, &[], Duration::from_secs(30));
     assert!(log.iter().filter(|l| l.contains("joined")).count() == 2, "{log:?}");
     let ck = magscan_policy::checkpoint::Checkpoint::load(&out.join(trainer::CHECKPOINT_FILE)).unwrap();
     assert!(ck.meta.step >= 3000);
