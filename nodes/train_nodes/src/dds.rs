@@ -20,6 +20,9 @@ use crate::{run_learner, run_rollout, LearnerNodeConfig, RolloutNodeConfig, LEAR
 
 /// How long a worker waits for the learner's subscription before publishing anyway.
 const MATCH_TIMEOUT: Duration = Duration::from_secs(30);
+/// How long a learner waits, before it exits, for every worker to acknowledge its last message (the end of
+/// training): a reliable writer repairs a lost sample only while it lives.
+pub const END_ACK_TIMEOUT: Duration = Duration::from_secs(10);
 
 /// A rollout worker's endpoints.
 pub struct WorkerDds {
@@ -183,7 +186,14 @@ pub fn run_learner_node(argv: Vec<String>, net: magscan_ros::NetworkConfig, stop
     let node = RosNode::new(LEARNER_NODE, &s.args, &s.net, NodeParameters::of(&s.config))?;
     let mut io = LearnerDds::new(node, stop)?;
     io.node.log(LogLevel::Info, &format!("learner: {} worker(s) expected, writing {}", s.config.workers, s.config.out));
-    let summary = run_learner(&s.config, &command_line, &mut io)?;
+    let result = run_learner(&s.config, &command_line, &mut io);
+    // Whatever ended the run, the workers were told (or the run never started): see that they heard it.
+    match io.weights.wait_for_acknowledgments(END_ACK_TIMEOUT) {
+        Ok(true) => {}
+        Ok(false) => io.node.log(LogLevel::Warn, &format!("not every worker acknowledged the end of training within {END_ACK_TIMEOUT:?}")),
+        Err(e) => io.node.log(LogLevel::Warn, &format!("cannot wait for the workers' acknowledgments: {e:?}")),
+    }
+    let summary = result?;
     io.node.log(LogLevel::Info, &format!("{} (in {})", summary.line(), s.config.out));
     Ok(summary)
 }

@@ -64,8 +64,9 @@ const LEARNER_EXIT: Duration = Duration::from_secs(180);
 /// How long a learner may go without writing progress before the test fails (a loaded machine is slow, not stuck).
 const NO_PROGRESS: Duration = Duration::from_secs(120);
 
-/// Waits for `child` (at most `timeout`), killing it if it overruns; its exit success.
-fn finish(child: &mut Child, timeout: Duration, what: &str) -> bool {
+/// Waits for `child` (at most `timeout`), killing it if it overruns (the panic shows its log, `log`); its
+/// exit success.
+fn finish(child: &mut Child, timeout: Duration, what: &str, log: &Path) -> bool {
     let t0 = Instant::now();
     loop {
         if let Some(status) = child.try_wait().unwrap() {
@@ -74,7 +75,7 @@ fn finish(child: &mut Child, timeout: Duration, what: &str) -> bool {
         if t0.elapsed() > timeout {
             let _ = child.kill();
             let _ = child.wait();
-            panic!("{what} still ran after {timeout:?}");
+            panic!("{what} still ran after {timeout:?}; its log:\n{}", log_of(log));
         }
         std::thread::sleep(Duration::from_millis(20));
     }
@@ -110,9 +111,9 @@ fn ppo_with_two_worker_processes_equals_magscan_train_byte_for_byte() {
     let out = dir.path().join("split");
     let mut ws: Vec<Child> = (0..2).map(|k| worker(magscan_ros::test_domains::TRAIN_TWO_WORKERS, steps, k, 2, &dir.path().join(format!("w{k}.log")))).collect();
     let mut l = learner(magscan_ros::test_domains::TRAIN_TWO_WORKERS, steps, &out, &["workers:=2"], &dir.path().join("l.log"));
-    assert!(finish(&mut l, LEARNER_EXIT, "learner"), "{}", log_of(&dir.path().join("l.log")));
+    assert!(finish(&mut l, LEARNER_EXIT, "learner", &dir.path().join("l.log")), "{}", log_of(&dir.path().join("l.log")));
     for (k, w) in ws.iter_mut().enumerate() {
-        assert!(finish(w, WORKER_EXIT, "worker"), "the learner's last message ends the workers: {}", log_of(&dir.path().join(format!("w{k}.log"))));
+        assert!(finish(w, WORKER_EXIT, "worker", &dir.path().join(format!("w{k}.log"))), "the learner's last message ends the workers: {}", log_of(&dir.path().join(format!("w{k}.log"))));
     }
     assert!(same_policy(&dir.path().join("whole"), &out), "over DDS the policy differs from magscan train's");
     for f in ["command.txt", "config.yaml", CHECKPOINT_FILE, "training.txt", "curves/cumulative_reward.png"] {
@@ -136,8 +137,8 @@ fn a_killed_worker_is_dropped_and_the_learner_finishes_with_the_rest() {
     }
     w1.kill().unwrap();
     w1.wait().unwrap();
-    assert!(finish(&mut l, LEARNER_EXIT, "learner"), "{}", log_of(&dir.path().join("l.log")));
-    assert!(finish(&mut w0, WORKER_EXIT, "worker 0"));
+    assert!(finish(&mut l, LEARNER_EXIT, "learner", &dir.path().join("l.log")), "{}", log_of(&dir.path().join("l.log")));
+    assert!(finish(&mut w0, WORKER_EXIT, "worker 0", &dir.path().join("w0.log")));
     let log = log_of(&dir.path().join("l.log"));
     assert!(log.contains("dropped"), "the drop is logged: {log}");
     let last = last_row(&out);
@@ -158,9 +159,9 @@ fn a_worker_that_joins_late_starts_from_the_current_weights() {
         std::thread::sleep(Duration::from_millis(20));
     }
     let mut w1 = worker(magscan_ros::test_domains::TRAIN_LATE_WORKER, steps, 1, 2, &dir.path().join("w1.log"));
-    assert!(finish(&mut l, LEARNER_EXIT, "learner"), "{}", log_of(&dir.path().join("l.log")));
-    assert!(finish(&mut w0, WORKER_EXIT, "worker 0"));
-    assert!(finish(&mut w1, WORKER_EXIT, "worker 1"));
+    assert!(finish(&mut l, LEARNER_EXIT, "learner", &dir.path().join("l.log")), "{}", log_of(&dir.path().join("l.log")));
+    assert!(finish(&mut w0, WORKER_EXIT, "worker 0", &dir.path().join("w0.log")));
+    assert!(finish(&mut w1, WORKER_EXIT, "worker 1", &dir.path().join("w1.log")));
     let w1_log = log_of(&dir.path().join("w1.log"));
     let first: u64 = w1_log.rsplit("first policy version ").next().and_then(|s| s.trim().parse().ok()).unwrap_or_else(|| panic!("{w1_log}"));
     assert!(first >= 3, "the late worker's first policy is the learner's current one, not version 0: {first}");
@@ -187,9 +188,9 @@ fn a_killed_learner_resumed_picks_its_workers_up_and_ends_with_the_uninterrupted
     assert!(!out.join(POLICY_FILE).exists(), "the learner finished before it was killed; the test proves nothing");
     let ckpt = out.join(CHECKPOINT_FILE);
     let mut l = learner(magscan_ros::test_domains::TRAIN_RESUMED_LEARNER, steps, &out, &["workers:=2", &format!("resume:={}", ckpt.display())], &dir.path().join("l2.log"));
-    assert!(finish(&mut l, LEARNER_EXIT, "resumed learner"), "{}", log_of(&dir.path().join("l2.log")));
-    for w in &mut ws {
-        assert!(finish(w, WORKER_EXIT, "worker"));
+    assert!(finish(&mut l, LEARNER_EXIT, "resumed learner", &dir.path().join("l2.log")), "{}", log_of(&dir.path().join("l2.log")));
+    for (k, w) in ws.iter_mut().enumerate() {
+        assert!(finish(w, WORKER_EXIT, &format!("worker {k}"), &dir.path().join(format!("w{k}.log"))));
     }
     assert!(same_policy(&dir.path().join("whole"), &out), "the resumed distributed run differs from the uninterrupted one");
 }
@@ -240,9 +241,9 @@ fn asynchronous_sac_over_dds_streams_transitions_to_the_learner() {
         .collect();
     let out = dir.path().join("run");
     let mut l = spawn(env!("CARGO_BIN_EXE_learner_node"), magscan_ros::test_domains::TRAIN_ASYNC_SAC, &task(&[format!("out:={}", out.display()), "workers:=2".into(), "publish_every:=5".into()]), &dir.path().join("l.log"));
-    assert!(finish(&mut l, LEARNER_EXIT, "learner"), "{}", log_of(&dir.path().join("l.log")));
-    for w in &mut ws {
-        assert!(finish(w, WORKER_EXIT, "worker"));
+    assert!(finish(&mut l, LEARNER_EXIT, "learner", &dir.path().join("l.log")), "{}", log_of(&dir.path().join("l.log")));
+    for (k, w) in ws.iter_mut().enumerate() {
+        assert!(finish(w, WORKER_EXIT, &format!("worker {k}"), &dir.path().join(format!("w{k}.log"))));
     }
     let log = log_of(&dir.path().join("l.log"));
     assert_eq!(log.matches("joined").count(), 2, "{log}");

@@ -37,6 +37,13 @@ impl<M: Serialize> Publisher<M> {
       .map_err(Into::into)
   }
 
+  /// magscan patch (change 4, patches/README.md): waits until every matched reliable reader has
+  /// acknowledged every sample written so far, at most `max_wait`; whether they all did. A process that
+  /// publishes its last message and exits needs it: the writer repairs lost samples only while it lives.
+  pub fn wait_for_acknowledgments(&self, max_wait: std::time::Duration) -> WriteResult<bool, ()> {
+    self.datawriter.wait_for_acknowledgments(max_wait).map_err(Into::into)
+  }
+
   pub fn assert_liveliness(&self) -> WriteResult<(), ()> {
     self.datawriter.assert_liveliness().map_err(Into::into)
   }
