@@ -147,7 +147,7 @@ impl World {
         }
         let camera = config.camera.model();
         let geometry = CoverageGeometry::new(&mesh, camera.range_m);
-        let clearance = config.physics.capsule_length_m / 2.0 + 0.001;
+        let clearance = start_clearance(&config.physics);
         let start_candidates = Arc::new(start_candidates(&mesh, &geometry, clearance, config.start_jitter_m));
         let inside = geometry.clone();
         if start_candidates.is_empty() {
@@ -309,6 +309,11 @@ impl World {
 }
 
 
+/// The clearance a start point needs from the wall: half the capsule's length and 1 mm, m.
+fn start_clearance(physics: &PhysicsConfig) -> f64 {
+    physics.capsule_length_m / 2.0 + 0.001
+}
+
 /// Spacing of the lattice that start points are drawn from, m.
 const START_LATTICE_M: f64 = 0.004;
 
@@ -328,6 +333,17 @@ impl StartLattice {
 
     fn point(&self, [i, j, k]: [usize; 3]) -> Vec3 {
         self.lo + Vec3::new(i as f64, j as f64, k as f64) * START_LATTICE_M
+    }
+
+    /// Lattice point `index` as a start point: its distance to the wall and position when it is inside
+    /// with at least `clearance`, else `None`.
+    fn start_point(&self, index: [usize; 3], inside: &CoverageGeometry, clearance: f64) -> Option<(f64, Vec3)> {
+        let p = self.point(index);
+        if !inside.contains(&p) {
+            return None;
+        }
+        let d = inside.distance_to_wall(&p);
+        (d >= clearance).then_some((d, p))
     }
 }
 
@@ -354,11 +370,15 @@ fn start_candidates(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64, j
     // f32 distance queries at this scale are good to well under a micrometre; the bounds keep 1 µm.
     const SLACK_M: f64 = 1e-6;
     let lattice = StartLattice::of(mesh);
-    /// A box of lattice indices (inclusive) and an upper bound on the wall distance of its points.
+    /// A box of lattice indices (inclusive), its centre point, the centre's distance to the wall and its
+    /// reach to the box's farthest corner, and so an upper bound on the wall distance of the box's points.
     struct Cell {
         bound: f64,
         lo: [usize; 3],
         hi: [usize; 3],
+        centre: Vec3,
+        distance: f64,
+        reach: f64,
     }
     impl PartialEq for Cell {
         fn eq(&self, other: &Self) -> bool {
@@ -376,29 +396,17 @@ fn start_candidates(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64, j
             self.bound.total_cmp(&other.bound).then_with(|| other.lo.cmp(&self.lo))
         }
     }
-    // A point of the lattice as the exhaustive search tested it: inside, and its distance to the wall.
-    let test = |index: [usize; 3]| -> Option<(f64, Vec3)> {
-        let p = lattice.point(index);
-        if !inside.contains(&p) {
-            return None;
-        }
-        let d = inside.distance_to_wall(&p);
-        (d >= clearance).then_some((d, p))
-    };
-    // A box's centre, its distance to the wall, and the centre's reach to the box's farthest corner.
-    let measure = |lo: [usize; 3], hi: [usize; 3]| {
-        let centre = [0, 1, 2].map(|a| (lo[a] + hi[a]) / 2);
-        let p = lattice.point(centre);
-        let reach = Vec3::from_fn(|a, _| (centre[a] - lo[a]).max(hi[a] - centre[a]) as f64 * START_LATTICE_M).norm();
-        (p, inside.distance_to_wall(&p), reach)
-    };
+    let test = |index: [usize; 3]| lattice.start_point(index, inside, clearance);
     let cell = |lo: [usize; 3], hi: [usize; 3]| {
-        let (_, d, reach) = measure(lo, hi);
-        Cell { bound: d + reach + SLACK_M, lo, hi }
+        let middle = [0, 1, 2].map(|a| (lo[a] + hi[a]) / 2);
+        let centre = lattice.point(middle);
+        let reach = Vec3::from_fn(|a, _| (middle[a] - lo[a]).max(hi[a] - middle[a]) as f64 * START_LATTICE_M).norm();
+        let distance = inside.distance_to_wall(&centre);
+        Cell { bound: distance + reach + SLACK_M, lo, hi, centre, distance, reach }
     };
     let mut heap = BinaryHeap::from([cell([0; 3], lattice.n)]);
     let mut deepest: Option<(f64, Vec3)> = None;
-    while let Some(Cell { bound, lo, hi }) = heap.pop() {
+    while let Some(Cell { bound, lo, hi, centre, distance, reach }) = heap.pop() {
         if deepest.is_some_and(|(d, _)| bound < d) {
             break; // Every box left is bounded below the deepest point found.
         }
@@ -417,8 +425,7 @@ fn start_candidates(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64, j
             }
             continue;
         }
-        let (centre, d, reach) = measure(lo, hi);
-        if d > reach + SLACK_M && !inside.contains(&centre) {
+        if distance > reach + SLACK_M && !inside.contains(&centre) {
             continue; // The wall does not cross the box and its centre is outside: so is all of it.
         }
         // Split along the longest side.
@@ -461,14 +468,7 @@ fn all_start_points(mesh: &TriMesh, inside: &CoverageGeometry, clearance: f64) -
     for i in 0..=lattice.n[0] {
         for j in 0..=lattice.n[1] {
             for k in 0..=lattice.n[2] {
-                let p = lattice.point([i, j, k]);
-                if !inside.contains(&p) {
-                    continue;
-                }
-                let d = inside.distance_to_wall(&p);
-                if d >= clearance {
-                    out.push((d, p));
-                }
+                out.extend(lattice.start_point([i, j, k], inside, clearance));
             }
         }
     }
@@ -490,7 +490,7 @@ mod tests {
         stomachs.extend(["bean_300ml", "bean_900ml", "cascade_600ml"].iter().map(|m| (format!("{data}{m}.obj"), 0.001)));
         for (stomach, scale) in stomachs {
             let world = World::new(&WorldConfig { stomach: stomach.clone(), stomach_scale: scale, ..WorldConfig::default() }).unwrap();
-            let clearance = world.config.physics.capsule_length_m / 2.0 + 0.001;
+            let clearance = start_clearance(&world.config.physics);
             let all = all_start_points(&world.mesh, &world.inside, clearance);
             for jitter in [0.0, 0.004, 0.01, 0.03] {
                 let near: Vec<Vec3> = all.iter().copied().filter(|p| (p - all[0]).norm() <= jitter).collect();

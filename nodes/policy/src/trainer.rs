@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
-use crate::error::Error;
+use crate::error::{Context, Error};
 use indicatif::{ProgressBar, ProgressStyle};
 use sim_core::env::{Environment, VecEnv};
 use sim_core::episode::ReportCoverage;
@@ -193,8 +193,8 @@ fn fmt(v: Option<f64>) -> String {
 
 /// The networks and observation normalisation of `opts.init_from`, without any training state, so that
 /// [`build_algorithm`] starts a new run from them with a fresh optimizer (`None` without `init_from`).
-/// Refused, with a one-line error naming the file, when the run also resumes, or when the file was
-/// trained with another algorithm, on another environment or observation set, or with other
+/// Refused, with a one-line error naming the file, when the run also resumes, or when the file does not
+/// fit the run ([`fits_the_run`]), was trained on another environment or observation set, or with other
 /// `network_settings` than the config's (the config must describe the networks it trains).
 pub fn initial_weights(behavior: &Behavior, opts: &TrainOptions, obs_dim: usize, act_dim: usize) -> crate::Result<Option<Checkpoint>> {
     let Some(path) = &opts.init_from else { return Ok(None) };
@@ -203,26 +203,27 @@ pub fn initial_weights(behavior: &Behavior, opts: &TrainOptions, obs_dim: usize,
     }
     let ck = Checkpoint::load(path)?;
     let (m, name) = (&ck.meta, path.display());
-    if m.algo != behavior.trainer.name() {
-        fail!(Checkpoint, "{name} was trained with {}, the config asks for {}", m.algo, behavior.trainer.name());
-    }
-    if m.env_kind != opts.env_kind || m.obs_set != opts.obs_set || m.obs_dim != obs_dim || m.action_dim != act_dim {
-        fail!(
-            Checkpoint,
-            "{name}: trained on {} with the `{}` observation set ({} values, {} actions), this run is {} with `{}` ({obs_dim}, {act_dim})",
-            m.env_kind,
-            m.obs_set,
-            m.obs_dim,
-            m.action_dim,
-            opts.env_kind,
-            opts.obs_set
-        );
+    fits_the_run(&ck, behavior, obs_dim, act_dim).with_context(|| name.to_string())?;
+    if m.env_kind != opts.env_kind || m.obs_set != opts.obs_set {
+        fail!(Checkpoint, "{name}: trained on {} with the `{}` observation set, this run is {} with `{}`", m.env_kind, m.obs_set, opts.env_kind, opts.obs_set);
     }
     let (theirs, ours) = (&m.behavior.network_settings, &behavior.network_settings);
     if theirs != ours {
         fail!(Config, "{name}: its network_settings ({theirs:?}) differ from the config's ({ours:?})");
     }
     Ok(Some(ck.policy_only()))
+}
+
+/// Refuses a checkpoint of another algorithm, or with other observation or action lengths, than the run
+/// that would continue it or start from it.
+fn fits_the_run(ck: &Checkpoint, behavior: &Behavior, obs_dim: usize, act_dim: usize) -> crate::Result<()> {
+    if ck.meta.algo != behavior.trainer.name() {
+        fail!(Checkpoint, "checkpoint was trained with {}, the config asks for {}", ck.meta.algo, behavior.trainer.name());
+    }
+    if ck.meta.obs_dim != obs_dim || ck.meta.action_dim != act_dim {
+        fail!(Checkpoint, "checkpoint has {} observations and {} actions, the environment {obs_dim} and {act_dim}", ck.meta.obs_dim, ck.meta.action_dim);
+    }
+    Ok(())
 }
 
 /// Builds the learner for a behaviour, fresh or from a checkpoint.
@@ -235,16 +236,7 @@ pub fn build_algorithm(
 ) -> crate::Result<Box<dyn Algorithm>> {
     let seed = behavior.env_settings.seed;
     if let Some(ck) = resume {
-        if ck.meta.algo != behavior.trainer.name() {
-            fail!(Checkpoint, "checkpoint was trained with {}, the config asks for {}", ck.meta.algo, behavior.trainer.name());
-        }
-        if ck.meta.obs_dim != obs_dim || ck.meta.action_dim != act_dim {
-            fail!(Checkpoint, 
-                "checkpoint has {} observations and {} actions, the environment {obs_dim} and {act_dim}",
-                ck.meta.obs_dim,
-                ck.meta.action_dim
-            );
-        }
+        fits_the_run(ck, behavior, obs_dim, act_dim)?;
     }
     Ok(match (&behavior.trainer, resume) {
         (Trainer::Ppo(h), None) => Box::new(Ppo::new(behavior, h, obs_dim, act_dim, n_envs, seed)),
