@@ -81,12 +81,6 @@ pub fn train_env(
     if resume.is_none() && out.join(CSV_FILE).exists() {
         fail!(Run, "{} already holds a run; choose another --out or pass --resume", out.display());
     }
-    if let Some((config_text, command_line)) = provenance {
-        write_provenance(out, resume.is_some(), config_text, command_line)?;
-        if let EnvSpec::Capsule(c) = env {
-            write_world(out, resume.is_some(), &c.world)?;
-        }
-    }
     let opts = TrainOptions {
         out_dir: out.to_path_buf(),
         resume: resume.map(Path::to_path_buf),
@@ -97,13 +91,38 @@ pub fn train_env(
         track_coverage: env.kind() == EnvKind::Capsule,
     };
     let n = behavior.env_settings.num_envs;
+    // The environments are built and the checkpoints checked before the provenance is written, so a
+    // refused start leaves `out` (a run the user resumes, say) as it was.
+    let write = |(config_text, command_line): (&str, &str)| -> crate::Result<()> {
+        write_provenance(out, resume.is_some(), config_text, command_line)?;
+        if let EnvSpec::Capsule(c) = env {
+            write_world(out, resume.is_some(), &c.world)?;
+        }
+        Ok(())
+    };
     match env {
         EnvSpec::Pendulum if behavior.env_settings.reward.is_some() || !behavior.env_settings.stomachs.is_empty() => {
             fail!(Config, "env_settings.reward and env_settings.stomachs apply to the capsule task only, not to pendulum")
         }
-        EnvSpec::Pendulum => trainer::train(vec![Pendulum::new(); n], behavior, &opts),
-        EnvSpec::Capsule(c) => trainer::train(capsule_envs(c, &behavior.env_settings)?, behavior, &opts),
+        EnvSpec::Pendulum => start(vec![Pendulum::new(); n], behavior, &opts, provenance.map(|p| move || write(p))),
+        EnvSpec::Capsule(c) => start(capsule_envs(c, &behavior.env_settings)?, behavior, &opts, provenance.map(|p| move || write(p))),
     }
+}
+
+/// Checks that the run can start ([`trainer::check_start`]), then lets `write_provenance` write and trains.
+fn start<E: Environment + 'static>(
+    envs: Vec<E>,
+    behavior: &Behavior,
+    opts: &TrainOptions,
+    write_provenance: Option<impl FnOnce() -> crate::Result<()>>,
+) -> crate::Result<TrainSummary> {
+    if let Some(first) = envs.first() {
+        trainer::check_start(behavior, opts, first.obs_dim(), first.action_dim())?;
+    }
+    if let Some(write) = write_provenance {
+        write()?;
+    }
+    trainer::train(envs, behavior, opts)
 }
 
 /// The file beside a capsule run's policy that holds the world it trained in ([`write_world`]).

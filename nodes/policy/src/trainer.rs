@@ -214,6 +214,17 @@ pub fn initial_weights(behavior: &Behavior, opts: &TrainOptions, obs_dim: usize,
     Ok(Some(ck.policy_only()))
 }
 
+/// Checks, before anything is written, that a run can start from what `opts` names: the `--resume`
+/// checkpoint loads and fits the run, and `--init-from` passes [`initial_weights`]'s checks. `magscan
+/// train` calls it before it writes the run's provenance, so a refused start leaves `--out` as it was.
+pub fn check_start(behavior: &Behavior, opts: &TrainOptions, obs_dim: usize, act_dim: usize) -> crate::Result<()> {
+    if let Some(path) = &opts.resume {
+        let ck = Checkpoint::load(path)?;
+        fits_the_run(&ck, behavior, obs_dim, act_dim).with_context(|| path.display().to_string())?;
+    }
+    initial_weights(behavior, opts, obs_dim, act_dim).map(|_| ())
+}
+
 /// Refuses a checkpoint of another algorithm, or with other observation or action lengths, than the run
 /// that would continue it or start from it.
 fn fits_the_run(ck: &Checkpoint, behavior: &Behavior, obs_dim: usize, act_dim: usize) -> crate::Result<()> {

@@ -793,3 +793,41 @@ fn init_from_starts_a_new_run_from_the_policys_networks() {
     let e = trainer::train(vec![Pendulum::new(); sac.env_settings.num_envs], &sac, &opts("sac", Some(source))).unwrap_err().to_string();
     assert!(e.contains("trained with ppo") && e.contains("sac"), "{e}");
 }
+
+/// Every file under `dir` with its bytes, in path order.
+fn files_and_bytes(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
+    let mut files: Vec<_> = std::fs::read_dir(dir).unwrap().map(|e| e.unwrap().path()).filter(|p| p.is_file()).map(|p| {
+        let bytes = std::fs::read(&p).unwrap();
+        (p, bytes)
+    }).collect();
+    files.sort();
+    files
+}
+
+/// Regression: `magscan train` refused for its `--resume` or `--init-from` checkpoint wrote the config and
+/// the command line into `--out` before the refusal, so a resumed run's `command.txt` named a command that
+/// never ran and a refused new run left a directory behind.
+#[test]
+fn a_refused_start_leaves_the_run_directory_as_it_was() {
+    use magscan_policy::commands::{train_env, EnvSpec};
+    let dir = tempfile::tempdir().unwrap();
+    let mut b = resume_config("ppo");
+    b.max_steps = 100;
+    let run = dir.path().join("run");
+    let source = train_env(&EnvSpec::Pendulum, &b, &run, None, None, false, Some(("# the config", "magscan train ..."))).unwrap().policy_path;
+    let before = files_and_bytes(&run);
+    assert!(before.iter().any(|(p, _)| p.ends_with("command.txt")) && run.join("checkpoint.safetensors").is_file());
+
+    let sac = small_sac().0;
+    let checkpoint = run.join("checkpoint.safetensors");
+    let e = train_env(&EnvSpec::Pendulum, &sac, &run, Some(&checkpoint), None, false, Some(("# sac", "magscan train --resume ..."))).unwrap_err();
+    assert!(e.to_string().contains("trained with ppo"), "{e}");
+    assert_eq!(files_and_bytes(&run), before, "a refused --resume changed the run's files");
+
+    let mut wider = b.clone();
+    wider.network_settings.hidden_units = 64;
+    let fresh = dir.path().join("fresh");
+    let e = train_env(&EnvSpec::Pendulum, &wider, &fresh, None, Some(&source), false, Some(("# wider", "magscan train --init-from ..."))).unwrap_err();
+    assert!(e.to_string().contains("network_settings"), "{e}");
+    assert!(!fresh.exists(), "a refused --init-from left {} behind", fresh.display());
+}

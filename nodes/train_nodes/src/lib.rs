@@ -186,9 +186,9 @@ pub fn run_learner(c: &LearnerNodeConfig, command_line: &str, io: &mut (impl Lea
         }
     };
     let text = std::fs::read_to_string(&c.task.config).with_context(|| format!("cannot read config {}", c.task.config))?;
-    magscan_policy::commands::write_provenance(&out, resume.is_some(), &text, command_line)?;
+    let resumed = resume.is_some();
     let opts = TrainOptions {
-        out_dir: out,
+        out_dir: out.clone(),
         resume,
         init_from,
         env_kind: spec.kind().name().into(),
@@ -196,6 +196,9 @@ pub fn run_learner(c: &LearnerNodeConfig, command_line: &str, io: &mut (impl Lea
         progress: true,
         track_coverage: spec.kind() == EnvKind::Capsule,
     };
+    // Checked before the provenance is written, so a refused start leaves `out` as it was.
+    magscan_policy::trainer::check_start(&behavior, &opts, obs_dim, act_dim)?;
+    magscan_policy::commands::write_provenance(&out, resumed, &text, command_line)?;
     let lo = LearnerOptions {
         workers: c.workers,
         start_timeout: seconds("start_timeout_s", c.start_timeout_s)?,
