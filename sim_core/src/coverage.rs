@@ -104,6 +104,9 @@ impl CoverageGeometry {
     /// miscounts when it passes through an edge or a vertex (both triangles, or neither, report the
     /// crossing); that happened on the built-in stomach 11 mm from the wall
     /// (`contains_is_not_fooled_by_a_ray_through_an_edge`).
+    // 0.707_107 is one component of an arbitrary oblique direction, not 1/√2; changing it would move
+    // the rays and so the start points and every result that depends on them.
+    #[allow(clippy::approx_constant)]
     pub fn contains(&self, p: &Vec3) -> bool {
         let first = self.ray_parity(p, Vector::new(0.573_412, 0.577_713, 0.580_867));
         let second = self.ray_parity(p, Vector::new(-0.612_372, 0.353_553, 0.707_107));
