@@ -8,6 +8,11 @@ Each mesh is a UV sphere deformed analytically, closed (two poles), outward-faci
 * bean_900ml.obj: a kidney bean, 197 x 108 x 80 mm, about 900 ml (a water-distended stomach);
 * bean_300ml.obj: the same form scaled to about 300 ml;
 * cascade_600ml.obj: a cascade stomach (fundus folded back over the body), about 600 ml.
+
+and, for choosing among trained policies (never for the held-out figures), four more of the same two forms
+with other proportions and volumes (configs/stomachs_validation.txt):
+* validation_bean_500ml.obj, validation_bean_700ml.obj, validation_cascade_400ml.obj,
+  validation_cascade_800ml.obj.
 """
 import math
 import os
@@ -105,6 +110,15 @@ def main():
     ct = orient_outward(c, ct)
     c = scaled_to(c, ct, 600.0)
     write_obj("cascade_600ml.obj", c, ct, f"cascade stomach, {volume(c, ct) / 1000:.0f} ml")
+    # The validation meshes: other boxes (so other proportions) before scaling to the volume.
+    for form, box, ml in [(bean, (100.0, 175.0, 70.0), 500.0), (bean, (125.0, 185.0, 95.0), 700.0),
+                          (cascade, (85.0, 140.0, 70.0), 400.0), (cascade, (105.0, 170.0, 85.0), 800.0)]:
+        m, mt = uv_surface(form)
+        m = fit_box(m, box)
+        mt = orient_outward(m, mt)
+        m = scaled_to(m, mt, ml)
+        name = f"validation_{form.__name__}_{ml:.0f}ml.obj"
+        write_obj(name, m, mt, f"{form.__name__} stomach, box {box[0]:.0f} x {box[1]:.0f} x {box[2]:.0f} mm scaled to {volume(m, mt) / 1000:.0f} ml (validation)")
 
 
 if __name__ == "__main__":
