@@ -643,3 +643,31 @@ fn a_stomach_drawn_per_episode_is_the_family_shape_of_the_episode_seed() {
     assert_ne!(first, other);
     assert_eq!(run(&mut drawn, 7), first, "drawing seed 7 again gives the same episode");
 }
+
+/// Every stomach set the project ships (`configs/stomachs_*.txt`: the held-out, validation and unseen family
+/// sets) loads, and each of its stomachs builds a world whose episode starts inside the stomach; the
+/// validation set shares no stomach with the held-out set.
+#[test]
+fn every_shipped_stomach_set_builds_and_validation_is_not_held_out() {
+    use sim_core::stomach::StomachSet;
+    let configs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../configs");
+    let mut sets = std::collections::BTreeMap::new();
+    for entry in std::fs::read_dir(&configs).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if name.starts_with("stomachs_") && name.ends_with(".txt") {
+            let set = StomachSet::load(&path).unwrap_or_else(|e| panic!("{e}"));
+            for s in &set.entries {
+                let world = WorldConfig { stomach: s.source.to_string(), stomach_scale: s.scale, ..WorldConfig::default() };
+                let mut w = World::new(&world).unwrap_or_else(|e| panic!("{name}: `{}`: {e}", s.label));
+                w.reset(1);
+                assert!(w.contains(&w.capsule_state().position), "{name}: `{}` starts outside its stomach", s.label);
+            }
+            sets.insert(name, set);
+        }
+    }
+    assert!(sets.len() >= 3, "{:?}", sets.keys());
+    let sources = |n: &str| sets[n].entries.iter().map(|e| e.source.to_string()).collect::<std::collections::BTreeSet<_>>();
+    let (validation, held_out) = (sources("stomachs_validation.txt"), sources("stomachs_heldout.txt"));
+    assert!(validation.is_disjoint(&held_out), "{:?}", validation.intersection(&held_out).collect::<Vec<_>>());
+}
