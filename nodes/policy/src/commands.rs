@@ -104,22 +104,23 @@ pub fn train_env(
         EnvSpec::Pendulum if behavior.env_settings.reward.is_some() || !behavior.env_settings.stomachs.is_empty() => {
             fail!(Config, "env_settings.reward and env_settings.stomachs apply to the capsule task only, not to pendulum")
         }
-        EnvSpec::Pendulum => start(vec![Pendulum::new(); n], behavior, &opts, provenance.map(|p| move || write(p))),
-        EnvSpec::Capsule(c) => start(capsule_envs(c, &behavior.env_settings)?, behavior, &opts, provenance.map(|p| move || write(p))),
+        EnvSpec::Pendulum => start_run(vec![Pendulum::new(); n], behavior, &opts, provenance.map(|p| move || write(p))),
+        EnvSpec::Capsule(c) => start_run(capsule_envs(c, &behavior.env_settings)?, behavior, &opts, provenance.map(|p| move || write(p))),
     }
 }
 
-/// Checks that the run can start ([`trainer::check_start`]), then lets `write_provenance` write and trains.
-fn start<E: Environment + 'static>(
+/// Checks that the run can start ([`trainer::check_start`]), then writes its record (`write_record`:
+/// the provenance) and trains.
+fn start_run<E: Environment + 'static>(
     envs: Vec<E>,
     behavior: &Behavior,
     opts: &TrainOptions,
-    write_provenance: Option<impl FnOnce() -> crate::Result<()>>,
+    write_record: Option<impl FnOnce() -> crate::Result<()>>,
 ) -> crate::Result<TrainSummary> {
     if let Some(first) = envs.first() {
         trainer::check_start(behavior, opts, first.obs_dim(), first.action_dim())?;
     }
-    if let Some(write) = write_provenance {
+    if let Some(write) = write_record {
         write()?;
     }
     trainer::train(envs, behavior, opts)
