@@ -71,25 +71,84 @@ impl std::fmt::Display for ActionMode {
     }
 }
 
-/// A checkpoint's actor, ready to act.
+/// A checkpoint's actor, ready to act; or an ensemble of several checkpoints' actors (see
+/// [`load_policy`]), acting on the average of their distributions.
 #[derive(Clone, Debug)]
 pub struct LoadedPolicy {
+    /// The (first) member's metadata: every member shares its algorithm, task and observation set.
     meta: CheckpointMeta,
-    norm: RunningNorm,
-    actor: Vec<PlainLinear>,
-    activation: Activation,
-    /// PPO's state-independent log σ (empty for SAC, whose actor outputs it).
-    ppo_log_std: Vec<f32>,
+    members: Vec<Actor>,
     mode: ActionMode,
     /// `Some` in `ActionMode::Sample`.
     rng: Option<ChaCha8Rng>,
 }
 
-/// Loads a checkpoint written by `magscan train`; errors are one line naming the file and problem.
+/// One checkpoint's actor network with its observation normaliser.
+#[derive(Clone, Debug)]
+struct Actor {
+    norm: RunningNorm,
+    layers: Vec<PlainLinear>,
+    activation: Activation,
+    /// PPO's state-independent log σ (empty for SAC, whose actor outputs it).
+    ppo_log_std: Vec<f32>,
+}
+
+impl Actor {
+    /// The Gaussian's mean and log σ before squashing (SAC's log σ clamped as in training).
+    fn distribution(&self, meta: &CheckpointMeta, obs: &[f32]) -> (Vec<f32>, Vec<f32>) {
+        let x = self.norm.apply(obs);
+        let out = plain_mlp_forward(&self.layers, self.activation, &x);
+        let n = meta.action_dim;
+        if meta.algo == "sac" {
+            let log_std = out[n..2 * n].iter().map(|v| v.clamp(crate::sac::LOG_STD_MIN as f32, crate::sac::LOG_STD_MAX as f32)).collect();
+            (out[..n].to_vec(), log_std)
+        } else {
+            (out[..n].to_vec(), self.ppo_log_std.clone())
+        }
+    }
+}
+
+/// The file extension of an ensemble: a text file naming one checkpoint per line.
+pub const ENSEMBLE_EXTENSION: &str = "ensemble";
+
+/// Loads a checkpoint written by `magscan train`, or an ensemble: a `.ensemble` text file naming one
+/// checkpoint per line (relative to the file; `#` starts a comment), all of one algorithm, task and
+/// observation set. An ensemble acts on its members' average Gaussian (mean of the means, mean of
+/// the σ), squashed as one policy's. Errors are one line naming the file and problem.
 pub fn load_policy(path: impl AsRef<Path>) -> crate::Result<LoadedPolicy> {
     let path = path.as_ref();
+    if path.extension().is_some_and(|e| e == ENSEMBLE_EXTENSION) {
+        return load_ensemble(path).map_err(|e| e.context(format!("ensemble {}", path.display())));
+    }
     let ck = Checkpoint::load(path)?;
     LoadedPolicy::from_checkpoint(&ck).map_err(|e| e.context(format!("checkpoint {}", path.display())))
+}
+
+fn load_ensemble(path: &Path) -> crate::Result<LoadedPolicy> {
+    let text = std::fs::read_to_string(path).map_err(|e| crate::error::Error::Checkpoint(format!("cannot read it: {e}")))?;
+    let dir = path.parent().unwrap_or(Path::new(""));
+    let mut ensemble: Option<LoadedPolicy> = None;
+    for (i, line) in text.lines().enumerate() {
+        let member = line.split('#').next().unwrap_or("").trim();
+        if member.is_empty() {
+            continue;
+        }
+        if Path::new(member).extension().is_some_and(|e| e == ENSEMBLE_EXTENSION) {
+            fail!(Checkpoint, "line {}: {member} is an ensemble; members are checkpoints", i + 1);
+        }
+        let p = load_policy(dir.join(member)).map_err(|e| e.context(format!("line {}", i + 1)))?;
+        match &mut ensemble {
+            None => ensemble = Some(p),
+            Some(first) => {
+                let (a, b) = (&first.meta, &p.meta);
+                if (&a.algo, &a.env_kind, &a.obs_set, a.obs_dim, a.action_dim) != (&b.algo, &b.env_kind, &b.obs_set, b.obs_dim, b.action_dim) {
+                    fail!(Checkpoint, "line {}: {member} is {} on {} with observation `{}`, the first member {} on {} with `{}`", i + 1, b.algo, b.env_kind, b.obs_set, a.algo, a.env_kind, a.obs_set);
+                }
+                first.members.extend(p.members);
+            }
+        }
+    }
+    ensemble.ok_or_else(|| crate::error::Error::Checkpoint("names no checkpoint".into()))
 }
 
 impl LoadedPolicy {
@@ -101,9 +160,15 @@ impl LoadedPolicy {
             "sac" => 2 * m.action_dim,
             other => fail!(Checkpoint, "unknown algorithm `{other}`"),
         };
-        let actor = ck.get_layers("actor", m.obs_dim, outputs)?;
+        let layers = ck.get_layers("actor", m.obs_dim, outputs)?;
         let ppo_log_std = if m.algo == "ppo" { ck.get("actor.log_std", &[m.action_dim])? } else { Vec::new() };
-        Ok(LoadedPolicy { meta: m.clone(), norm: ck.norm.clone(), actor, activation: ck.activation(), ppo_log_std, mode: ActionMode::Mean, rng: None })
+        let actor = Actor { norm: ck.norm.clone(), layers, activation: ck.activation(), ppo_log_std };
+        Ok(LoadedPolicy { meta: m.clone(), members: vec![actor], mode: ActionMode::Mean, rng: None })
+    }
+
+    /// How many checkpoints act together (1 for a checkpoint).
+    pub fn members(&self) -> usize {
+        self.members.len()
     }
 
     /// The same policy acting in `mode` (a `Sample` mode restarts its random stream from the seed).
@@ -186,17 +251,23 @@ impl LoadedPolicy {
         self.squash(u)
     }
 
-    /// The Gaussian's mean and log σ before squashing (SAC's log σ clamped as in training).
+    /// The Gaussian's mean and log σ before squashing (SAC's log σ clamped as in training); an
+    /// ensemble's: the mean of its members' means, and the log of the mean of their σ.
     pub fn distribution(&self, obs: &[f32]) -> (Vec<f32>, Vec<f32>) {
-        let x = self.norm.apply(obs);
-        let out = plain_mlp_forward(&self.actor, self.activation, &x);
-        let n = self.meta.action_dim;
-        if self.meta.algo == "sac" {
-            let log_std = out[n..2 * n].iter().map(|v| v.clamp(crate::sac::LOG_STD_MIN as f32, crate::sac::LOG_STD_MAX as f32)).collect();
-            (out[..n].to_vec(), log_std)
-        } else {
-            (out[..n].to_vec(), self.ppo_log_std.clone())
+        if let [one] = self.members.as_slice() {
+            return one.distribution(&self.meta, obs);
         }
+        let n = self.meta.action_dim;
+        let (mut mean, mut std) = (vec![0.0f32; n], vec![0.0f32; n]);
+        for m in &self.members {
+            let (mu, log_std) = m.distribution(&self.meta, obs);
+            for i in 0..n {
+                mean[i] += mu[i];
+                std[i] += log_std[i].exp();
+            }
+        }
+        let k = self.members.len() as f32;
+        (mean.into_iter().map(|v| v / k).collect(), std.into_iter().map(|v| (v / k).ln()).collect())
     }
 
     fn squash(&self, u: Vec<f32>) -> Vec<f32> {
@@ -223,9 +294,13 @@ impl Policy for LoadedPolicy {
     }
 
     fn name(&self) -> String {
+        let algo = match self.members.len() {
+            1 => self.meta.algo.clone(),
+            k => format!("{}-ensemble{k}", self.meta.algo),
+        };
         match self.mode {
-            ActionMode::Mean => self.meta.algo.clone(),
-            ActionMode::Sample(_) => format!("{}-sample", self.meta.algo),
+            ActionMode::Mean => algo,
+            ActionMode::Sample(_) => format!("{algo}-sample"),
         }
     }
 }

@@ -73,11 +73,23 @@ fn finish(child: &mut Child, timeout: Duration, what: &str, log: &Path) -> bool 
             return status.success();
         }
         if t0.elapsed() > timeout {
+            let stacks = thread_stacks(child.id());
             let _ = child.kill();
             let _ = child.wait();
-            panic!("{what} still ran after {timeout:?}; its log:\n{}", log_of(log));
+            // Every test writes its learner's log beside the workers' as l.log: what the learner said of them.
+            let learner = log.with_file_name("l.log");
+            let learner = if learner != log { format!("\nthe learner's log:\n{}", log_of(&learner)) } else { String::new() };
+            panic!("{what} still ran after {timeout:?}; its log:\n{}\nits threads:\n{stacks}{learner}", log_of(log));
         }
         std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// Every thread's backtrace of process `pid` (gdb, where installed): where a hung child waits.
+fn thread_stacks(pid: u32) -> String {
+    match Command::new("gdb").args(["-p", &pid.to_string(), "-batch", "-ex", "thread apply all bt 25"]).output() {
+        Ok(o) => String::from_utf8_lossy(&o.stdout).lines().filter(|l| l.starts_with('#') || l.starts_with("Thread")).collect::<Vec<_>>().join("\n"),
+        Err(e) => format!("(no gdb: {e})"),
     }
 }
 
