@@ -355,6 +355,37 @@ pub fn drain<M: DeserializeOwned + 'static>(sub: &Subscription<M>) -> Vec<M> {
 mod tests {
     use super::*;
 
+    /// CI (stops 30 and 31): a rollout worker ran on after its SAC learner had exited, though the learner had
+    /// seen every worker acknowledge its last message. RustDDS hid every sample not yet taken from a Writer
+    /// once that Writer was gone; the worker had received the end of training but took it too late. Fixed in
+    /// the rustdds patch (patches/README.md).
+    #[test]
+    fn regression_a_sample_received_before_its_writer_left_can_still_be_taken() {
+        use magscan_msgs::{topics::POLICY_WEIGHTS, PolicyWeights};
+        let net = NetworkConfig::loopback(crate::test_domains::ROS_NODE_WRITER_LEFT);
+        let node = |name: &str| RosNode::new(name, &RosArgs::parse(["--ros-args"]).unwrap(), &net, vec![]).unwrap();
+        let (mut reading, mut writing) = (node("left_reader"), node("left_writer"));
+        let sub = reading.subscription_on(&POLICY_WEIGHTS).unwrap();
+        let publisher = writing.publisher_on(&POLICY_WEIGHTS).unwrap();
+        let until = |what: &str, done: &mut dyn FnMut() -> bool| {
+            let t0 = std::time::Instant::now();
+            while !done() {
+                assert!(t0.elapsed() < Duration::from_secs(30), "{what} within 30 s");
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        };
+        until("the reader matched", &mut || publisher.get_subscription_count(writing.inner()) > 0);
+        publisher.publish(PolicyWeights { version: 7, step: 42, checkpoint: Vec::new() }).unwrap();
+        assert_eq!(publisher.wait_for_acknowledgments(Duration::from_secs(10)).ok(), Some(true), "the reader has the sample");
+        drop(publisher);
+        until("the reader saw the writer leave", &mut || sub.get_publisher_count(reading.inner()) == 0);
+        // The graph count and the reader's own writer list are updated by the same discovery pass, not at the
+        // same instant.
+        std::thread::sleep(Duration::from_millis(500));
+        let taken = drain(&sub);
+        assert_eq!(taken.iter().map(|w| (w.version, w.step)).collect::<Vec<_>>(), [(7, 42)], "the sample received before the writer left");
+    }
+
     #[test]
     fn regression_param_set_is_refused_with_a_reason_not_accepted_and_ignored() {
         let args = RosArgs::parse(["--ros-args", "-r", "__node:=param_probe"]).unwrap();

@@ -67,6 +67,8 @@ registry! {
         // nodes/common (magscan_ros) unit tests.
         /// node.rs: `regression_param_set_is_refused_with_a_reason_not_accepted_and_ignored`.
         ROS_NODE_PARAM_PROBE = 72;
+        /// node.rs: `regression_a_sample_received_before_its_writer_left_can_still_be_taken`.
+        ROS_NODE_WRITER_LEFT = 73;
 
         // tests/tests/closed_loop.rs (magscan_e2e).
         /// `lockstep_over_dds_reproduces_the_in_process_rollout_bit_for_bit`.

@@ -161,10 +161,11 @@ pub struct EvalArgs {
     /// capsule or pendulum.
     #[arg(long, default_value = "capsule")]
     env: String,
-    /// A checkpoint (.safetensors), `random`, `lawnmower`, `constant:AX,AY` or `planner` (the
+    /// A checkpoint (.safetensors), an ensemble (.ensemble: a text file naming checkpoints, one per
+    /// line, acting on their average Gaussian), `random`, `lawnmower`, `constant:AX,AY` or `planner` (the
     /// privileged model-based planner, `sim_core::planner`: it sees the true world; the coverage ceiling).
-    /// A checkpoint with a world.yaml beside it (the world it trained in) is evaluated in that world
-    /// unless --world-config names another.
+    /// A checkpoint or ensemble with a world.yaml beside it (the world it trained in) is evaluated in that
+    /// world unless --world-config names another.
     #[arg(long)]
     policy: String,
     /// Planner: waypoints per ring around the magnet (the candidates are the rings, "stay" and the frontier).

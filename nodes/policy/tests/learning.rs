@@ -831,3 +831,58 @@ fn a_refused_start_leaves_the_run_directory_as_it_was() {
     assert!(e.to_string().contains("network_settings"), "{e}");
     assert!(!fresh.exists(), "a refused --init-from left {} behind", fresh.display());
 }
+
+/// `FILE.ensemble`: its members' average Gaussian; one member acts exactly as its checkpoint; bad files are
+/// one-line errors naming the file, the line and the problem.
+#[test]
+fn an_ensemble_acts_on_its_members_average_gaussian() {
+    let dir = tempfile::tempdir().unwrap();
+    let (_, _, a) = saved_small_sac(dir.path());
+    // A second member: the first with its output layer's biases moved (mean and log σ both change).
+    let mut ck = Checkpoint::load(&a).unwrap();
+    let last = (0..).take_while(|i| ck.tensors.contains_key(&format!("actor.layers.{i}.bias"))).last().unwrap();
+    let name = format!("actor.layers.{last}.bias");
+    let (shape, bias) = ck.tensors[&name].clone();
+    ck.put(&name, shape, bias.iter().enumerate().map(|(i, v)| v + 0.3 + 0.1 * i as f32).collect());
+    ck.save(&dir.path().join("b.safetensors")).unwrap();
+    let write = |file: &str, text: &str| {
+        let p = dir.path().join(file);
+        std::fs::write(&p, text).unwrap();
+        p
+    };
+    let obs = [0.3f32, -0.7, 1.5];
+
+    let pair = load_policy(write("pair.ensemble", "# two members\np.safetensors\n\nb.safetensors  # moved biases\n")).unwrap();
+    let (pa, pb) = (load_policy(&a).unwrap(), load_policy(dir.path().join("b.safetensors")).unwrap());
+    let ((ma, la), (mb, lb)) = (pa.distribution(&obs), pb.distribution(&obs));
+    let (m, l) = pair.distribution(&obs);
+    for i in 0..m.len() {
+        assert!((m[i] - (ma[i] + mb[i]) / 2.0).abs() < 1e-6, "mean {i}: {m:?} from {ma:?} and {mb:?}");
+        assert!((l[i].exp() - (la[i].exp() + lb[i].exp()) / 2.0).abs() < 1e-5, "σ {i}: {l:?} from {la:?} and {lb:?}");
+        assert!(ma[i] != mb[i], "the members differ");
+    }
+    assert_eq!(pair.action(&obs), m.iter().map(|v| v.tanh()).collect::<Vec<_>>(), "SAC squashes the average mean");
+    assert_eq!((pair.members(), pair.name().as_str()), (2, "sac-ensemble2"));
+
+    // An ensemble of one is its checkpoint, bit for bit, in both modes.
+    let one = load_policy(write("one.ensemble", "p.safetensors\n")).unwrap();
+    assert_eq!((one.members(), one.name()), (1, pa.name()));
+    assert_eq!(one.distribution(&obs), pa.distribution(&obs));
+    let (mut x, mut y) = (one.with_mode(ActionMode::Sample(3)), pa.clone().with_mode(ActionMode::Sample(3)));
+    x.reset(11);
+    y.reset(11);
+    assert!((0..50).all(|_| x.act(&obs) == y.act(&obs)));
+
+    let capsule = Path::new(env!("CARGO_MANIFEST_DIR")).join("trained/ppo/policy.safetensors");
+    for (file, text, expect) in [
+        ("empty.ensemble", "# nothing\n\n", vec!["empty.ensemble", "names no checkpoint"]),
+        ("missing.ensemble", "p.safetensors\nnope.safetensors\n", vec!["missing.ensemble", "line 2", "nope.safetensors"]),
+        ("mixed.ensemble", &format!("p.safetensors\n{}\n", capsule.display()), vec!["mixed.ensemble", "line 2", "ppo on capsule", "sac on pendulum"]),
+        ("nested.ensemble", "p.safetensors\none.ensemble\n", vec!["nested.ensemble", "line 2", "members are checkpoints"]),
+    ] {
+        let e = load_policy(write(file, text)).unwrap_err().to_string();
+        assert!(expect.iter().all(|w| e.contains(w)) && !e.contains('\n'), "{file}: {e}");
+    }
+    let e = load_policy(dir.path().join("absent.ensemble")).unwrap_err().to_string();
+    assert!(e.contains("absent.ensemble") && e.contains("cannot read") && !e.contains('\n'), "{e}");
+}
