@@ -140,7 +140,9 @@ fn a_killed_worker_is_dropped_and_the_learner_finishes_with_the_rest() {
     let out = dir.path().join("run");
     let mut w0 = worker(magscan_ros::test_domains::TRAIN_KILLED_WORKER, steps, 0, 2, &dir.path().join("w0.log"));
     let mut w1 = worker(magscan_ros::test_domains::TRAIN_KILLED_WORKER, steps, 1, 2, &dir.path().join("w1.log"));
-    let mut l = learner(magscan_ros::test_domains::TRAIN_KILLED_WORKER, steps, &out, &["workers:=2", "worker_timeout_s:=2.0"], &dir.path().join("l.log"));
+    // 5 s, not 2: with three CPU hogs beside this binary's six tests, a live worker's round took longer than 2 s
+    // and it was dropped too (it joins again, but the count below is exact).
+    let mut l = learner(magscan_ros::test_domains::TRAIN_KILLED_WORKER, steps, &out, &["workers:=2", "worker_timeout_s:=5.0"], &dir.path().join("l.log"));
     // Kill worker 1 once the run has made two updates.
     let t0 = Instant::now();
     while std::fs::read_to_string(out.join(CSV_FILE)).map(|t| t.lines().count()).unwrap_or(0) < 3 {
@@ -154,7 +156,7 @@ fn a_killed_worker_is_dropped_and_the_learner_finishes_with_the_rest() {
     let log = log_of(&dir.path().join("l.log"));
     assert!(log.contains("dropped"), "the drop is logged: {log}");
     let last = last_row(&out);
-    assert_eq!(&last[last.len() - 2..], ["1", "1"], "one worker left, one dropped (CSV columns workers, workers_dropped)");
+    assert_eq!(&last[last.len() - 2..], ["1", "1"], "one worker left, one dropped (CSV columns workers, workers_dropped): {log}");
     assert!(out.join(POLICY_FILE).exists());
 }
 
