@@ -156,7 +156,7 @@ pub fn policy(spec: &str) -> Box<dyn Policy> {
     policy_with_mode(spec, "mean")
 }
 
-/// A boxed policy in `action_mode` (`mean`, `sample:SEED`), as policy_node builds it.
+/// A boxed policy in `action_mode` (`mean`, `sample:SEED`, `sample:SEED:SCALE`), as policy_node builds it.
 pub fn policy_with_mode(spec: &str, action_mode: &str) -> Box<dyn Policy> {
     policy_node::make_policy(spec, "paper", action_mode, &WorldConfig::default()).expect("policy").0
 }

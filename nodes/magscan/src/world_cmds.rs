@@ -196,7 +196,8 @@ pub struct EvalArgs {
     #[arg(long, default_value = "paper")]
     observation: String,
     /// How a checkpoint acts: `mean` (deterministic) or `sample[:SEED]` (ML-Agents' default inference: a
-    /// sample from the policy, reseeded each episode from SEED and the episode's seed).
+    /// sample from the policy, reseeded each episode from SEED and the episode's seed), or
+    /// `sample:SEED:SCALE` (the same with the noise's σ times SCALE).
     #[arg(long, default_value = "mean")]
     action_mode: magscan_policy::ActionMode,
     /// Evaluate on every stomach of this set file (one per line: `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a mesh path,

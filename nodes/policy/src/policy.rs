@@ -20,13 +20,32 @@ use crate::config::Activation;
 use crate::networks::{plain_mlp_forward, PlainLinear, RunningNorm};
 
 /// How a loaded policy turns its action distribution into an action.
-#[derive(Clone, Copy, Debug, PartialEq, Eq, Default)]
+#[derive(Clone, Copy, Debug, PartialEq, Default)]
 pub enum ActionMode {
     /// The distribution's mean (PPO clip(mean, ±1), SAC tanh(mean)): deterministic.
     #[default]
     Mean,
     /// A sample (PPO clip(mean + σ·z, ±1), SAC tanh(mean + σ·z)) from a ChaCha8 stream seeded with this value.
     Sample(u64),
+    /// A sample with the noise scaled (`sample:SEED:SCALE`: mean + SCALE · σ · z, the same stream as
+    /// `sample:SEED`); SCALE is finite, positive and not 1 (which is `Sample`).
+    ScaledSample {
+        /// The stream's seed.
+        seed: u64,
+        /// The factor on σ.
+        scale: f32,
+    },
+}
+
+impl ActionMode {
+    /// `(seed, noise scale)` of a sampling mode; `None` for `Mean`.
+    pub fn sampling(self) -> Option<(u64, f32)> {
+        match self {
+            ActionMode::Mean => None,
+            ActionMode::Sample(seed) => Some((seed, 1.0)),
+            ActionMode::ScaledSample { seed, scale } => Some((seed, scale)),
+        }
+    }
 }
 
 /// An action mode that does not parse.
@@ -40,21 +59,39 @@ pub enum ActionModeError {
         /// The seed text.
         seed: String,
     },
-    /// Not `mean`, `sample` or `sample:SEED`.
-    #[error("unknown action mode `{0}`, expected `mean`, `sample` or `sample:SEED`")]
+    /// `sample:SEED:SCALE` with a scale that is not a finite positive number.
+    #[error("action mode `{mode}`: noise scale `{scale}` is not a finite positive number")]
+    Scale {
+        /// The whole mode.
+        mode: String,
+        /// The scale text.
+        scale: String,
+    },
+    /// Not `mean`, `sample`, `sample:SEED` or `sample:SEED:SCALE`.
+    #[error("unknown action mode `{0}`, expected `mean`, `sample`, `sample:SEED` or `sample:SEED:SCALE`")]
     Unknown(String),
 }
 
 impl std::str::FromStr for ActionMode {
     type Err = ActionModeError;
 
-    /// `mean`, or `sample` (seed 0), or `sample:SEED`.
+    /// `mean`, or `sample` (seed 0), or `sample:SEED`, or `sample:SEED:SCALE`.
     fn from_str(s: &str) -> Result<Self, ActionModeError> {
         match s.split_once(':') {
             None if s == "mean" => Ok(ActionMode::Mean),
             None if s == "sample" => Ok(ActionMode::Sample(0)),
-            Some(("sample", seed)) => {
-                seed.parse().map(ActionMode::Sample).map_err(|_| ActionModeError::Seed { mode: s.to_string(), seed: seed.to_string() })
+            Some(("sample", rest)) => {
+                let (seed_text, scale_text) = match rest.split_once(':') {
+                    Some((seed, scale)) => (seed, Some(scale)),
+                    None => (rest, None),
+                };
+                let seed = seed_text.parse().map_err(|_| ActionModeError::Seed { mode: s.to_string(), seed: seed_text.to_string() })?;
+                let Some(scale_text) = scale_text else { return Ok(ActionMode::Sample(seed)) };
+                match scale_text.parse::<f32>() {
+                    Ok(scale) if scale == 1.0 => Ok(ActionMode::Sample(seed)),
+                    Ok(scale) if scale.is_finite() && scale > 0.0 => Ok(ActionMode::ScaledSample { seed, scale }),
+                    _ => Err(ActionModeError::Scale { mode: s.to_string(), scale: scale_text.to_string() }),
+                }
             }
             _ => Err(ActionModeError::Unknown(s.to_string())),
         }
@@ -62,11 +99,12 @@ impl std::str::FromStr for ActionMode {
 }
 
 impl std::fmt::Display for ActionMode {
-    /// The form [`ActionMode::from_str`](std::str::FromStr) reads: `mean` or `sample:SEED`.
+    /// The form [`ActionMode::from_str`](std::str::FromStr) reads: `mean`, `sample:SEED` or `sample:SEED:SCALE`.
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         match self {
             ActionMode::Mean => f.write_str("mean"),
             ActionMode::Sample(seed) => write!(f, "sample:{seed}"),
+            ActionMode::ScaledSample { seed, scale } => write!(f, "sample:{seed}:{scale}"),
         }
     }
 }
@@ -180,10 +218,7 @@ impl LoadedPolicy {
     /// Switches to `mode` (a `Sample` mode restarts its random stream from the seed).
     pub fn set_mode(&mut self, mode: ActionMode) {
         self.mode = mode;
-        self.rng = match mode {
-            ActionMode::Mean => None,
-            ActionMode::Sample(seed) => Some(ChaCha8Rng::seed_from_u64(seed)),
-        };
+        self.rng = mode.sampling().map(|(seed, _)| ChaCha8Rng::seed_from_u64(seed));
     }
 
     /// How it acts.
@@ -239,13 +274,16 @@ impl LoadedPolicy {
         self.squash(mean)
     }
 
-    /// The action in the policy's mode: `action` in `Mean`, one sample in `Sample`.
+    /// The action in the policy's mode: `action` in `Mean`, one sample in `Sample` (its noise scaled in
+    /// `ScaledSample`).
     pub fn next_action(&mut self, obs: &[f32]) -> Vec<f32> {
         let (mut u, log_std) = self.distribution(obs);
+        let scale = self.mode.sampling().map_or(1.0, |(_, scale)| scale);
         if let Some(rng) = &mut self.rng {
             for (u, ls) in u.iter_mut().zip(&log_std) {
                 let z: f32 = StandardNormal.sample(rng);
-                *u += ls.exp() * z;
+                // × 1.0 is exact, so `sample:SEED` acts bit for bit as before the scale existed.
+                *u += scale * ls.exp() * z;
             }
         }
         self.squash(u)
@@ -283,7 +321,7 @@ impl Policy for LoadedPolicy {
     /// In `Sample` mode, restarts the noise from (mode seed, episode seed), so an episode's actions do not
     /// depend on which episodes ran before it.
     fn reset(&mut self, episode_seed: u64) {
-        if let ActionMode::Sample(seed) = self.mode {
+        if let Some((seed, _)) = self.mode.sampling() {
             // Odd multiplier (golden ratio) spreads nearby episode seeds; distinct from the env's stream.
             self.rng = Some(ChaCha8Rng::seed_from_u64(seed ^ episode_seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)));
         }
@@ -301,6 +339,7 @@ impl Policy for LoadedPolicy {
         match self.mode {
             ActionMode::Mean => algo,
             ActionMode::Sample(_) => format!("{algo}-sample"),
+            ActionMode::ScaledSample { scale, .. } => format!("{algo}-sample-x{scale}"),
         }
     }
 }

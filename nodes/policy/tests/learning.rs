@@ -396,6 +396,38 @@ fn sampled_actions_follow_the_policy_distribution_and_replay_per_episode() {
     assert_ne!(first, other);
 }
 
+/// `sample:SEED:SCALE` draws the same noise as `sample:SEED`, times SCALE; a scale of 1 is `sample:SEED`.
+#[test]
+fn a_scaled_sample_moves_the_same_noise_scale_times_as_far_from_the_mean() {
+    assert_eq!("sample:4:2.5".parse::<ActionMode>(), Ok(ActionMode::ScaledSample { seed: 4, scale: 2.5 }));
+    assert_eq!("sample:4:1".parse::<ActionMode>(), Ok(ActionMode::Sample(4)));
+    assert_eq!(ActionMode::ScaledSample { seed: 4, scale: 0.5 }.to_string().parse::<ActionMode>(), Ok(ActionMode::ScaledSample { seed: 4, scale: 0.5 }));
+    for bad in ["sample:4:0", "sample:4:-1", "sample:4:nan", "sample:4:inf", "sample:4:x", "sample:x:2"] {
+        let e = bad.parse::<ActionMode>().unwrap_err().to_string();
+        assert!(e.contains(bad) && !e.contains('\n'), "{e}");
+    }
+
+    let dir = tempfile::tempdir().unwrap();
+    let (_, _, path) = saved_small_sac(dir.path());
+    let obs = [0.3f32, -0.7, 1.5];
+    let mut plain = load_policy(&path).unwrap().with_mode(ActionMode::Sample(3));
+    let mut scaled = load_policy(&path).unwrap().with_mode(ActionMode::ScaledSample { seed: 3, scale: 0.5 });
+    let (mean, _) = plain.distribution(&obs);
+    plain.reset(11);
+    scaled.reset(11);
+    for _ in 0..200 {
+        let (a, b) = (plain.act(&obs), scaled.act(&obs));
+        for i in 0..a.len() {
+            // SAC acts tanh(u): compare the deviations of u from the mean.
+            let (da, db) = (f64::from(a[i]).clamp(-1.0 + 1e-7, 1.0 - 1e-7).atanh() - f64::from(mean[i]), f64::from(b[i]).atanh() - f64::from(mean[i]));
+            if a[i].abs() < 0.999 {
+                assert!((db - 0.5 * da).abs() < 1e-3 * (1.0 + da.abs()), "deviation {db} is not half of {da}");
+            }
+        }
+    }
+    assert_eq!(scaled.name(), "sac-sample-x0.5");
+}
+
 #[test]
 fn sac_target_entropy_defaults_to_minus_the_action_dimension_and_is_checked() {
     let with = parse_config("behaviors:\n  b:\n    trainer_type: sac\n    hyperparameters: {target_entropy: 1.0}\n", "x.yaml").unwrap();

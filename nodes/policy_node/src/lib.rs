@@ -32,7 +32,8 @@ pub struct PolicyNodeConfig {
     pub policy: String,
     /// How a checkpoint acts: `mean` (deterministic), `sample` or `sample:SEED` (a seeded sample
     /// from the policy's distribution, reseeded every episode from SEED and the episode's seed on
-    /// /episode, as `magscan eval --action-mode` does). Scripted policies take `mean` only.
+    /// /episode, as `magscan eval --action-mode` does), or `sample:SEED:SCALE` (its σ times SCALE).
+    /// Scripted policies take `mean` only.
     pub action_mode: String,
     /// `realtime` or `lockstep` (lock-step waits for the magnet pose of the same step).
     pub mode: ClockMode,
@@ -117,7 +118,7 @@ pub enum PolicyNodeError {
     Stomach(sim_core::mesh::MeshError),
 }
 
-/// The policy named by `spec` acting in `action_mode` (`mean`, `sample`, `sample:SEED`), and the
+/// The policy named by `spec` acting in `action_mode` (`mean`, `sample`, `sample:SEED`, `sample:SEED:SCALE`), and the
 /// name of its observation set (a checkpoint's own; `obs_set` for the scripted ones): the project's one
 /// factory (`magscan_policy::PolicySpec`) on the stomach of `world` (the lawnmower sweeps its footprint).
 pub fn make_policy(spec: &str, obs_set: &str, action_mode: &str, world: &WorldConfig) -> Result<(Box<dyn Policy>, String), PolicyNodeError> {
