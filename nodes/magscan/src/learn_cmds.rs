@@ -187,7 +187,8 @@ pub struct ImitateArgs {
 
 /// Runs `magscan imitate`.
 pub fn imitate(a: ImitateArgs) -> anyhow::Result<()> {
-    let EnvSpec::Capsule(env) = env_spec(LearnEnv::Capsule, &a.world, &a.observation)? else { unreachable!("a capsule spec") };
+    let spec = env_spec(LearnEnv::Capsule, &a.world, &a.observation)?;
+    let EnvSpec::Capsule(env) = &spec else { unreachable!("a capsule spec") };
     let behavior = magscan_policy::config::load_config(&a.config)?;
     if behavior.trainer.name() != "ppo" {
         bail!("{}: imitation writes a PPO policy, so it takes a PPO config (this one is {})", a.config.display(), behavior.trainer.name());
@@ -198,10 +199,9 @@ pub fn imitate(a: ImitateArgs) -> anyhow::Result<()> {
         bail!("{} already holds a run; choose another --out", a.out.display());
     }
     let text = std::fs::read_to_string(&a.config).map_err(|e| anyhow::anyhow!("cannot read {}: {e}", a.config.display()))?;
-    commands::write_provenance(&a.out, false, &text, &command_line())?;
-    commands::write_world(&a.out, false, &env.world)?;
+    commands::write_run_record(&a.out, false, &text, &command_line(), &spec)?;
     let start = std::time::Instant::now();
-    let rounds = magscan_policy::imitation::imitate(&env, &behavior, &opts)?;
+    let rounds = magscan_policy::imitation::imitate(env, &behavior, &opts)?;
     let pairs = rounds.last().map_or(0, |r| r.pairs);
     let line = format!("{} rounds, {pairs} pairs in {:.1} s; policy {}", rounds.len(), start.elapsed().as_secs_f64(), magscan_policy::imitation::policy_path(&a.out).display());
     std::fs::write(a.out.join("training.txt"), format!("{line}\n"))?;

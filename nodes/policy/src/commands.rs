@@ -93,13 +93,7 @@ pub fn train_env(
     let n = behavior.env_settings.num_envs;
     // The environments are built and the checkpoints checked before the provenance is written, so a
     // refused start leaves `out` (a run the user resumes, say) as it was.
-    let write = |(config_text, command_line): (&str, &str)| -> crate::Result<()> {
-        write_provenance(out, resume.is_some(), config_text, command_line)?;
-        if let EnvSpec::Capsule(c) = env {
-            write_world(out, resume.is_some(), &c.world)?;
-        }
-        Ok(())
-    };
+    let write = |(config_text, command_line): (&str, &str)| write_run_record(out, resume.is_some(), config_text, command_line, env);
     match env {
         EnvSpec::Pendulum if behavior.env_settings.reward.is_some() || !behavior.env_settings.stomachs.is_empty() => {
             fail!(Config, "env_settings.reward and env_settings.stomachs apply to the capsule task only, not to pendulum")
@@ -124,6 +118,16 @@ fn start_run<E: Environment + 'static>(
         write()?;
     }
     trainer::train(envs, behavior, opts)
+}
+
+/// Writes what a run leaves beside its results before it starts, for `magscan train` and learner_node alike:
+/// the provenance ([`write_provenance`]) and, for the capsule task, the world it trains in ([`write_world`]).
+pub fn write_run_record(out: &Path, resumed: bool, config_text: &str, command_line: &str, env: &EnvSpec) -> crate::Result<()> {
+    write_provenance(out, resumed, config_text, command_line)?;
+    if let EnvSpec::Capsule(c) = env {
+        write_world(out, resumed, &c.world)?;
+    }
+    Ok(())
 }
 
 /// The file beside a capsule run's policy that holds the world it trained in ([`write_world`]).

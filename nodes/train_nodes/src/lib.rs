@@ -198,7 +198,9 @@ pub fn run_learner(c: &LearnerNodeConfig, command_line: &str, io: &mut (impl Lea
     };
     // Checked before the provenance is written, so a refused start leaves `out` as it was.
     magscan_policy::trainer::check_start(&behavior, &opts, obs_dim, act_dim)?;
-    magscan_policy::commands::write_provenance(&out, resumed, &text, command_line)?;
+    // As `magscan train`: the world beside the policy too, so `magscan eval` of it evaluates in the world it
+    // trained in (before, a learner_node run had no world.yaml, and eval silently used the default world).
+    magscan_policy::commands::write_run_record(&out, resumed, &text, command_line, &spec)?;
     let lo = LearnerOptions {
         workers: c.workers,
         start_timeout: seconds("start_timeout_s", c.start_timeout_s)?,
@@ -206,4 +208,41 @@ pub fn run_learner(c: &LearnerNodeConfig, command_line: &str, io: &mut (impl Lea
         publish_every: c.publish_every.max(1),
     };
     Ok(distributed::run_learner(&behavior, &opts, &lo, obs_dim, act_dim, io)?)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use magscan_msgs::{PolicyWeights, RolloutBatch};
+    use magscan_policy::distributed::Recv;
+
+    /// A learner's transport that is stopped at once (the learner saves and ends).
+    struct StoppedAtOnce;
+
+    impl LearnerIo for StoppedAtOnce {
+        fn batch(&mut self, _timeout: Duration) -> Recv<RolloutBatch> {
+            Recv::Stopped
+        }
+        fn publish(&mut self, _weights: &PolicyWeights) -> magscan_policy::Result<()> {
+            Ok(())
+        }
+        fn log(&mut self, _line: &str) {}
+    }
+
+    /// learner_node wrote no world.yaml, so `magscan eval` of its policy evaluated it in the default world, not
+    /// the one it trained in.
+    #[test]
+    fn regression_a_capsule_learner_writes_the_world_it_trains_in_beside_its_run() {
+        let dir = tempfile::tempdir().unwrap();
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR")).join("../..");
+        let mut c = LearnerNodeConfig::default();
+        c.task.config = repo.join("configs/capsule_ppo_500k.yaml").display().to_string();
+        c.task.world.stomach = "builtin:3".into();
+        c.task.world.stomach_scale = 1.1;
+        c.out = dir.path().join("run").display().to_string();
+        run_learner(&c, "learner_node --ros-args -p task.world.stomach:=builtin:3", &mut StoppedAtOnce).unwrap();
+        let beside = magscan_policy::commands::world_beside(&dir.path().join("run").join(magscan_policy::trainer::POLICY_FILE)).expect("world.yaml beside the policy");
+        let world: WorldConfig = serde_norway::from_str(&std::fs::read_to_string(beside).unwrap()).unwrap();
+        assert_eq!(world, c.task.world);
+    }
 }
