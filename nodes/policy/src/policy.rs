@@ -117,7 +117,7 @@ pub struct LoadedPolicy {
     meta: CheckpointMeta,
     members: Vec<Actor>,
     mode: ActionMode,
-    /// `Some` in `ActionMode::Sample`.
+    /// `Some` in a sampling mode (`Sample`, `ScaledSample`).
     rng: Option<ChaCha8Rng>,
 }
 
