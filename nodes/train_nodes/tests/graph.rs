@@ -85,9 +85,10 @@ fn finish(child: &mut Child, timeout: Duration, what: &str, log: &Path) -> bool 
     }
 }
 
-/// Every thread's backtrace of process `pid` (gdb, where installed): where a hung child waits.
+/// Every thread's backtrace of process `pid` (gdb, where installed): where a hung child waits. At most 60 s,
+/// so a gdb that cannot attach never hangs the test.
 fn thread_stacks(pid: u32) -> String {
-    match Command::new("gdb").args(["-p", &pid.to_string(), "-batch", "-ex", "thread apply all bt 25"]).output() {
+    match Command::new("timeout").args(["60", "gdb", "-p", &pid.to_string(), "-batch", "-ex", "thread apply all bt 25"]).stdin(Stdio::null()).output() {
         Ok(o) => String::from_utf8_lossy(&o.stdout).lines().filter(|l| l.starts_with('#') || l.starts_with("Thread")).collect::<Vec<_>>().join("\n"),
         Err(e) => format!("(no gdb: {e})"),
     }
