@@ -226,6 +226,7 @@ impl<E: Environment> VecEnv<E> {
 use crate::actuator::Actuator;
 use crate::episode::Episode;
 use crate::physics::CapsuleState;
+use crate::waypoint::WaypointDriver;
 use crate::world::{World, WorldConfig, WorldError};
 use crate::Vec3;
 use serde::{Deserialize, Serialize};
@@ -674,11 +675,16 @@ pub struct EnvConfig {
     pub observation: ObsSet,
     /// Control steps per episode (1500 = 150 s).
     pub max_steps: u64,
+    /// Extension (default 0, off: the paper's magnet-velocity actions): the action is a waypoint for the
+    /// magnet in units of the stomach's extent, driven to by [`crate::waypoint::WaypointDriver`], and one
+    /// environment step is this many control steps (the last step of an episode may be shorter). Needs an
+    /// observation with the stomach's frame (relative or frontier).
+    pub waypoint_hold_steps: u64,
 }
 
 impl Default for EnvConfig {
     fn default() -> Self {
-        EnvConfig { world: WorldConfig::default(), reward: RewardConfig::default(), observation: ObsSet::Paper, max_steps: 1500 }
+        EnvConfig { world: WorldConfig::default(), reward: RewardConfig::default(), observation: ObsSet::Paper, max_steps: 1500, waypoint_hold_steps: 0 }
     }
 }
 
@@ -699,6 +705,8 @@ pub struct CapsuleEnv {
     stomach_per_episode: Option<String>,
     /// The frontier shaping's potential of the current state ([`RewardConfig::frontier_shaping`]).
     last_potential: f64,
+    /// `Some` with waypoint actions ([`EnvConfig::waypoint_hold_steps`]).
+    driver: Option<WaypointDriver>,
 }
 
 /// The spec before the `*` when `spec` draws a new stomach every episode: `family:*` or `family:FORM:*`
@@ -717,6 +725,9 @@ impl CapsuleEnv {
     /// A stomach drawn per episode (`family:*`, [`per_episode_stomach`]) starts as that of seed 0; every
     /// `reset(seed)` then builds the world anew on the stomach of `seed`.
     pub fn new(config: EnvConfig) -> Result<CapsuleEnv, WorldError> {
+        if config.waypoint_hold_steps > 0 && !config.observation.uses_stomach_frame() {
+            return Err(WorldError::WaypointObservation(config.observation.name()));
+        }
         let prefix = per_episode_stomach(&config.world.stomach).map(str::to_string);
         let world = match &prefix {
             Some(prefix) => World::new(&with_episode_stomach(&config.world, prefix, 0))?,
@@ -747,7 +758,9 @@ impl CapsuleEnv {
         let region_counts = RegionCounts::new(&regions, world.coverage().seen());
         let frame = StomachFrame::new(world.mesh(), world.surface().clone(), &regions);
         let episode = Episode::new(world, config.reward.clone(), config.max_steps);
-        let mut env = CapsuleEnv { config, episode, actuator, regions, region_counts, frame, stomach_per_episode: None, last_potential: 0.0 };
+        let driver = (config.waypoint_hold_steps > 0)
+            .then(|| WaypointDriver::new(config.waypoint_hold_steps, config.world.actuator.max_speed_mps, config.reward.magnet_bounds_m));
+        let mut env = CapsuleEnv { config, episode, actuator, regions, region_counts, frame, stomach_per_episode: None, last_potential: 0.0, driver };
         env.last_potential = env.frontier_potential();
         env
     }
@@ -831,10 +844,37 @@ impl Environment for CapsuleEnv {
         self.actuator = Actuator::new(self.config.world.actuator.clone(), world.magnet_position());
         self.region_counts = RegionCounts::new(&self.regions, world.coverage().seen());
         self.last_potential = self.frontier_potential();
+        if let Some(driver) = &mut self.driver {
+            driver.reset();
+        }
         self.observation()
     }
 
     fn step(&mut self, action: &[f32]) -> Step {
+        let Some(mut driver) = self.driver.take() else {
+            return self.control_step(action);
+        };
+        // One decision, then control steps until the next one is due or the episode ends; the rewards add
+        // up (undiscounted within the step).
+        let mut obs = self.observation();
+        driver.decide(action, &obs);
+        let mut reward = 0.0;
+        let step = loop {
+            let step = self.control_step(&driver.velocity_action(&obs));
+            reward += step.reward;
+            if step.terminated || step.truncated || driver.wants_decision() {
+                break step;
+            }
+            obs = step.obs;
+        };
+        self.driver = Some(driver);
+        Step { reward, ..step }
+    }
+}
+
+impl CapsuleEnv {
+    /// One control step on the magnet-velocity action `action`.
+    fn control_step(&mut self, action: &[f32]) -> Step {
         let cmd = self.action_to_velocity(action);
         let capsule_z = self.episode.world().capsule_state().position.z;
         // The actuator only errs on non-finite commands, which action_to_velocity has already zeroed.

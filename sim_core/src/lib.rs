@@ -20,6 +20,7 @@ pub mod physics;
 pub mod planner;
 pub mod rollout;
 pub mod stomach;
+pub mod waypoint;
 pub mod world;
 
 pub use nalgebra::{UnitQuaternion, Vector3};

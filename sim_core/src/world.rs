@@ -84,6 +84,9 @@ pub enum WorldError {
     /// The stomach spec does not parse.
     #[error(transparent)]
     Stomach(#[from] crate::error::ParseError),
+    /// Waypoint actions without the stomach's frame in the observation (the set's name).
+    #[error("waypoint actions (waypoint_hold_steps > 0) need the relative or frontier observation, not `{0}`")]
+    WaypointObservation(&'static str),
 }
 
 impl From<crate::mesh::MeshError> for WorldError {

@@ -177,6 +177,7 @@ pub fn capsule_envs_range(config: &EnvConfig, settings: &crate::config::EnvSetti
     if let Some(reward) = &settings.reward {
         c.reward = reward.clone();
     }
+    c.waypoint_hold_steps = settings.waypoint_hold_steps;
     if settings.stomachs.is_empty() {
         return Ok(CapsuleEnv::many(c, range.len())?);
     }

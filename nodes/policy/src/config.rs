@@ -153,11 +153,22 @@ pub struct EnvSettings {
     /// Training on several shapes is for a policy that must cope with stomachs it has not seen.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub stomachs: Vec<String>,
+    /// Capsule waypoint actions (extension; 0 = the paper's magnet-velocity actions): each action is a
+    /// waypoint for the magnet in units of the stomach's extent, held for this many control steps
+    /// (`sim_core::env::EnvConfig::waypoint_hold_steps`, `sim_core::waypoint`). `max_steps`, `time_horizon`
+    /// and the discount then count decisions, not control steps. A policy trained so acts so wherever it
+    /// is loaded (`magscan eval`, policy_node).
+    #[serde(skip_serializing_if = "is_zero")]
+    pub waypoint_hold_steps: u64,
+}
+
+fn is_zero(v: &u64) -> bool {
+    *v == 0
 }
 
 impl Default for EnvSettings {
     fn default() -> Self {
-        EnvSettings { num_envs: 1, seed: 0, num_threads: 1, reward: None, stomachs: Vec::new() }
+        EnvSettings { num_envs: 1, seed: 0, num_threads: 1, reward: None, stomachs: Vec::new(), waypoint_hold_steps: 0 }
     }
 }
 

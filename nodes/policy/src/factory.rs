@@ -6,6 +6,7 @@ use crate::error::{Context, Error};
 use sim_core::baselines::{lawnmower_for_stomach, ConstantPolicy, Policy, RandomPolicy};
 use sim_core::env::ObsSet;
 use sim_core::mesh::TriMesh;
+use sim_core::waypoint::WaypointDriver;
 
 /// A policy named on a command line or in a parameter.
 #[derive(Clone)]
@@ -61,8 +62,48 @@ impl PolicySpec {
             PolicySpec::Constant(c) => Box::new(c.clone()),
             PolicySpec::Checkpoint(p) => {
                 p.check_dims(observation.dim(), 2).context("checkpoint")?;
-                Box::new(p.as_ref().clone().with_mode(mode))
+                let policy = p.as_ref().clone().with_mode(mode);
+                match p.meta().behavior.env_settings.waypoint_hold_steps {
+                    0 => Box::new(policy),
+                    hold => Box::new(WaypointPolicy::new(policy, hold, max_speed_mps)),
+                }
             }
         })
+    }
+}
+
+/// A policy trained on waypoint actions (`env_settings.waypoint_hold_steps`), acting every control step:
+/// asked for a waypoint every `hold_steps` control steps, with [`WaypointDriver`] steering the magnet in
+/// between, exactly as the training environment stepped it.
+pub struct WaypointPolicy {
+    policy: LoadedPolicy,
+    driver: WaypointDriver,
+}
+
+impl WaypointPolicy {
+    /// `policy` deciding every `hold_steps` control steps, for an actuator of top speed `max_speed_mps`,
+    /// with the magnet bound it was trained with.
+    pub fn new(policy: LoadedPolicy, hold_steps: u64, max_speed_mps: f64) -> WaypointPolicy {
+        let bound = policy.meta().behavior.env_settings.reward.clone().unwrap_or_default().magnet_bounds_m;
+        WaypointPolicy { policy, driver: WaypointDriver::new(hold_steps, max_speed_mps, bound) }
+    }
+}
+
+impl Policy for WaypointPolicy {
+    fn reset(&mut self, seed: u64) {
+        self.policy.reset(seed);
+        self.driver.reset();
+    }
+
+    fn act(&mut self, obs: &[f32]) -> Vec<f32> {
+        if self.driver.wants_decision() {
+            let waypoint = self.policy.act(obs);
+            self.driver.decide(&waypoint, obs);
+        }
+        self.driver.velocity_action(obs).to_vec()
+    }
+
+    fn name(&self) -> String {
+        format!("{}-waypoint{}", self.policy.name(), self.driver.hold_steps())
     }
 }

@@ -182,6 +182,10 @@ fn load_ensemble(path: &Path) -> crate::Result<LoadedPolicy> {
                 if (&a.algo, &a.env_kind, &a.obs_set, a.obs_dim, a.action_dim) != (&b.algo, &b.env_kind, &b.obs_set, b.obs_dim, b.action_dim) {
                     fail!(Checkpoint, "line {}: {member} is {} on {} with observation `{}`, the first member {} on {} with `{}`", i + 1, b.algo, b.env_kind, b.obs_set, a.algo, a.env_kind, a.obs_set);
                 }
+                let hold = |m: &CheckpointMeta| m.behavior.env_settings.waypoint_hold_steps;
+                if hold(a) != hold(b) {
+                    fail!(Checkpoint, "line {}: {member} acts with waypoint_hold_steps {}, the first member with {}", i + 1, hold(b), hold(a));
+                }
                 first.members.extend(p.members);
             }
         }
