@@ -918,3 +918,68 @@ fn an_ensemble_acts_on_its_members_average_gaussian() {
     let e = load_policy(dir.path().join("absent.ensemble")).unwrap_err().to_string();
     assert!(e.contains("absent.ensemble") && e.contains("cannot read") && !e.contains('\n'), "{e}");
 }
+
+/// Waypoint actions (`env_settings.waypoint_hold_steps`): a policy trained on them, loaded by the one
+/// factory and asked every control step (as `magscan eval` and policy_node ask), drives the velocity
+/// environment through exactly the states its training environment stepped through, decision by decision;
+/// and a set without the stomach's frame is refused with one line.
+#[test]
+fn a_waypoint_policy_acts_per_control_step_exactly_as_its_training_environment_stepped() {
+    use magscan_policy::factory::PolicySpec;
+    use sim_core::env::{CapsuleEnv, EnvConfig, Environment, ObsSet};
+    let dir = tempfile::tempdir().unwrap();
+    let text = "behaviors:\n  capsule:\n    trainer_type: ppo\n    network_settings: {hidden_units: 16, num_layers: 2, normalize: true, activation: swish}\n    max_steps: 40\nenv_settings:\n  num_envs: 1\n  seed: 5\n  waypoint_hold_steps: 5\n";
+    let behavior = parse_config(text, "test").unwrap();
+    let env = EnvConfig { observation: ObsSet::Relative, max_steps: 60, ..EnvConfig::default() };
+    let envs = magscan_policy::commands::capsule_envs(&env, &behavior.env_settings).unwrap();
+    let opts = TrainOptions {
+        out_dir: dir.path().join("run"),
+        resume: None,
+        init_from: None,
+        env_kind: "capsule".into(),
+        obs_set: "relative".into(),
+        progress: false,
+        track_coverage: false,
+    };
+    let policy_file = trainer::train(envs, &behavior, &opts).unwrap().policy_path;
+    let mode = ActionMode::Sample(3);
+
+    // As trained: one environment step per decision.
+    let mut decisions = magscan_policy::commands::capsule_envs(&env, &behavior.env_settings).unwrap().remove(0);
+    let mut actor = load_policy(&policy_file).unwrap().with_mode(mode);
+    actor.reset(11);
+    let mut obs = decisions.reset(11);
+    let mut trained = Vec::new();
+    loop {
+        let step = decisions.step(&actor.act(&obs));
+        trained.push((decisions.world().magnet_position(), decisions.world().capsule_state().position, step.info.coverage_pct));
+        obs = step.obs;
+        if step.truncated || step.terminated {
+            break;
+        }
+    }
+    assert_eq!(trained.len(), 12, "60 control steps are 12 decisions of 5");
+
+    // As acted: the velocity environment, asked every control step.
+    let spec = PolicySpec::parse(policy_file.to_str().unwrap(), mode).unwrap();
+    let mut control = CapsuleEnv::new(env.clone()).unwrap();
+    let mut policy = spec.build(ObsSet::Relative, mode, control.world().mesh(), control.config().world.actuator.max_speed_mps).unwrap();
+    assert!(policy.name().ends_with("-waypoint5"), "{}", policy.name());
+    policy.reset(11);
+    let mut obs = control.reset(11);
+    let mut acted = Vec::new();
+    for t in 1..=60 {
+        let step = control.step(&policy.act(&obs));
+        if t % 5 == 0 {
+            acted.push((control.world().magnet_position(), control.world().capsule_state().position, step.info.coverage_pct));
+        }
+        obs = step.obs;
+    }
+    assert_eq!(acted, trained, "the same states, bit for bit");
+    let moved = (trained[11].0 - trained[0].0).norm();
+    assert!(moved > 0.005, "the magnet drove to its waypoints: {moved} m");
+
+    let paper = EnvConfig { waypoint_hold_steps: 5, ..EnvConfig::default() };
+    let e = format!("{:#}", CapsuleEnv::new(paper).err().expect("the paper observation has no stomach frame"));
+    assert!(e.contains("waypoint") && e.contains("paper") && !e.contains('\n'), "{e}");
+}
