@@ -1,0 +1,42 @@
+# The shipped generalist's config (configs/capsule_ppo_relative_family_rr_p12_32envs.yaml, seed 3) with
+# waypoint actions (issue 9): every 5 control steps (0.5 s) the policy names a magnet waypoint in units of
+# the stomach's extent, and sim_core::waypoint drives the magnet there at full speed. Steps, horizons and the
+# discount count decisions: 500k decisions = 2.5M control steps, as the velocity runs; gamma 0.98 per 0.5 s
+# looks as far ahead as 0.996 per 0.1 s; buffer 4096 = 128 decisions per environment per update.
+#   magscan train --env capsule --observation relative --world-config configs/world_tall_stomach.yaml \
+#     --config configs/capsule_ppo_relative_family_waypoint5_seed3.yaml --out R
+behaviors:
+  capsule:
+    trainer_type: ppo
+    hyperparameters:
+      batch_size: 256
+      buffer_size: 4096
+      learning_rate: 1.0e-3
+      learning_rate_schedule: linear
+      beta: 5.0e-3
+      epsilon: 0.2
+      lambd: 0.95
+      num_epoch: 5
+      fused_learner: true
+    network_settings:
+      hidden_units: 128
+      num_layers: 2
+      normalize: true
+      activation: swish
+    reward_signals:
+      extrinsic:
+        gamma: 0.98
+        strength: 1.0
+    max_steps: 500000
+    time_horizon: 512
+    summary_freq: 8192
+    checkpoint_interval: 50000
+env_settings:
+  num_envs: 32
+  seed: 3
+  num_threads: 2
+  waypoint_hold_steps: 5
+  reward:
+    out_of_bounds_penalty: -12.0
+    gain_relative_to_unseen: true
+  stomachs: [builtin, builtin, builtin, builtin, builtin, builtin, builtin, builtin, "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*"]
