@@ -146,6 +146,11 @@ impl Student {
 /// round and returns every round's figures.
 pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) -> crate::Result<Vec<RoundStats>> {
     opts.check()?;
+    if behavior.env_settings.waypoint_hold_steps > 0 {
+        // The planner teaches magnet-velocity actions, one per control step; a waypoint environment would read
+        // them as waypoints.
+        fail!(Config, "magscan imitate learns magnet-velocity actions; env_settings.waypoint_hold_steps is for magscan train");
+    }
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::file("cannot create", &opts.out, e))?;
     let obs_dim = env.observation.dim();
     let act_dim = 2;

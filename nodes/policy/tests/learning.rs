@@ -751,6 +751,10 @@ fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
     assert_eq!(run("b").2, bytes, "the same run gives the same policy bytes");
     let refused = imitate(&env, &behavior, &ImitationOptions { rounds: 0, episodes_per_round: 2, out: out.clone() }).unwrap_err().to_string();
     assert!(refused.contains("--rounds") && !refused.contains('\n'), "{refused}");
+    let mut waypoints = behavior.clone();
+    waypoints.env_settings.waypoint_hold_steps = 5;
+    let refused = imitate(&env, &waypoints, &ImitationOptions { rounds: 1, episodes_per_round: 1, out: out.clone() }).unwrap_err().to_string();
+    assert!(refused.contains("waypoint_hold_steps") && !refused.contains('\n'), "{refused}");
 }
 
 /// The actor's and critic's tensors of a policy file, by name.
