@@ -682,6 +682,16 @@ pub struct EnvConfig {
     pub waypoint_hold_steps: u64,
 }
 
+impl EnvConfig {
+    /// Checks the settings the world does not: waypoint actions need the stomach's frame in the observation.
+    pub fn check(&self) -> Result<(), WorldError> {
+        if self.waypoint_hold_steps > 0 && !self.observation.uses_stomach_frame() {
+            return Err(WorldError::WaypointObservation(self.observation.name()));
+        }
+        Ok(())
+    }
+}
+
 impl Default for EnvConfig {
     fn default() -> Self {
         EnvConfig { world: WorldConfig::default(), reward: RewardConfig::default(), observation: ObsSet::Paper, max_steps: 1500, waypoint_hold_steps: 0 }
@@ -707,6 +717,8 @@ pub struct CapsuleEnv {
     last_potential: f64,
     /// `Some` with waypoint actions ([`EnvConfig::waypoint_hold_steps`]).
     driver: Option<WaypointDriver>,
+    /// With waypoint actions, the observation the last reset or step returned: the next decision's.
+    decision_obs: Vec<f32>,
 }
 
 /// The spec before the `*` when `spec` draws a new stomach every episode: `family:*` or `family:FORM:*`
@@ -725,9 +737,7 @@ impl CapsuleEnv {
     /// A stomach drawn per episode (`family:*`, [`per_episode_stomach`]) starts as that of seed 0; every
     /// `reset(seed)` then builds the world anew on the stomach of `seed`.
     pub fn new(config: EnvConfig) -> Result<CapsuleEnv, WorldError> {
-        if config.waypoint_hold_steps > 0 && !config.observation.uses_stomach_frame() {
-            return Err(WorldError::WaypointObservation(config.observation.name()));
-        }
+        config.check()?;
         let prefix = per_episode_stomach(&config.world.stomach).map(str::to_string);
         let world = match &prefix {
             Some(prefix) => World::new(&with_episode_stomach(&config.world, prefix, 0))?,
@@ -740,6 +750,7 @@ impl CapsuleEnv {
 
     /// Builds `n` environments sharing one mesh (for batching; a stomach drawn per episode is not shared).
     pub fn many(config: EnvConfig, n: usize) -> Result<Vec<CapsuleEnv>, WorldError> {
+        config.check()?;
         if per_episode_stomach(&config.world.stomach).is_some() {
             return (0..n).map(|_| Self::new(config.clone())).collect();
         }
@@ -760,8 +771,11 @@ impl CapsuleEnv {
         let episode = Episode::new(world, config.reward.clone(), config.max_steps);
         let driver = (config.waypoint_hold_steps > 0)
             .then(|| WaypointDriver::new(config.waypoint_hold_steps, config.world.actuator.max_speed_mps, config.reward.magnet_bounds_m));
-        let mut env = CapsuleEnv { config, episode, actuator, regions, region_counts, frame, stomach_per_episode: None, last_potential: 0.0, driver };
+        let mut env = CapsuleEnv { config, episode, actuator, regions, region_counts, frame, stomach_per_episode: None, last_potential: 0.0, driver, decision_obs: Vec::new() };
         env.last_potential = env.frontier_potential();
+        if env.driver.is_some() {
+            env.decision_obs = env.observation();
+        }
         env
     }
 
@@ -844,10 +858,12 @@ impl Environment for CapsuleEnv {
         self.actuator = Actuator::new(self.config.world.actuator.clone(), world.magnet_position());
         self.region_counts = RegionCounts::new(&self.regions, world.coverage().seen());
         self.last_potential = self.frontier_potential();
+        let obs = self.observation();
         if let Some(driver) = &mut self.driver {
             driver.reset();
+            self.decision_obs.clone_from(&obs);
         }
-        self.observation()
+        obs
     }
 
     fn step(&mut self, action: &[f32]) -> Step {
@@ -856,7 +872,7 @@ impl Environment for CapsuleEnv {
         };
         // One decision, then control steps until the next one is due or the episode ends; the rewards add
         // up (undiscounted within the step).
-        let mut obs = self.observation();
+        let mut obs = std::mem::take(&mut self.decision_obs);
         driver.decide(action, &obs);
         let mut reward = 0.0;
         let step = loop {
@@ -868,6 +884,7 @@ impl Environment for CapsuleEnv {
             obs = step.obs;
         };
         self.driver = Some(driver);
+        self.decision_obs.clone_from(&step.obs);
         Step { reward, ..step }
     }
 }

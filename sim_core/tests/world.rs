@@ -671,3 +671,20 @@ fn every_shipped_stomach_set_builds_and_validation_is_not_held_out() {
     let (validation, held_out) = (sources("stomachs_validation.txt"), sources("stomachs_heldout.txt"));
     assert!(validation.is_disjoint(&held_out), "{:?}", validation.intersection(&held_out).collect::<Vec<_>>());
 }
+
+/// `CapsuleEnv::many` (what a training run without `env_settings.stomachs` builds) skipped `CapsuleEnv::new`'s
+/// check, so waypoint actions on the paper observation panicked at the first step instead of being refused.
+#[test]
+fn regression_waypoint_actions_without_the_stomach_frame_are_refused_by_many_as_by_new() {
+    let config = EnvConfig { waypoint_hold_steps: 5, max_steps: 20, ..EnvConfig::default() };
+    for e in [CapsuleEnv::new(config.clone()).err(), CapsuleEnv::many(config, 2).err()] {
+        let e = e.expect("refused").to_string();
+        assert!(e.contains("waypoint") && e.contains("`paper`") && !e.contains('\n'), "{e}");
+    }
+    // With the stomach frame, the environments step whole decisions from their first observation on.
+    let relative = EnvConfig { waypoint_hold_steps: 5, max_steps: 20, observation: sim_core::env::ObsSet::Relative, ..EnvConfig::default() };
+    let mut env = CapsuleEnv::many(relative, 2).unwrap().remove(1);
+    let steps = (0..4).map(|_| env.step(&[1.0, 0.0])).collect::<Vec<_>>();
+    assert!(steps[3].truncated && steps.iter().take(3).all(|s| !s.truncated), "20 control steps are 4 decisions of 5");
+    assert!((steps[3].info.time_s - 2.0).abs() < 1e-9, "{}", steps[3].info.time_s);
+}
