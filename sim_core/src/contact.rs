@@ -13,7 +13,9 @@
 //! In reach means: the exact distance between the triangle and the capsule is below rapier's prediction
 //! distance (the margin parry is given; fast motion is CCD's business, as in plain rapier). The
 //! candidates are kept while the capsule stays inside their box, and each candidate's distance is
-//! measured again only when the capsule's travel since could have brought it into reach.
+//! measured again only when the capsule's travel since could have brought it into reach. That test, and
+//! the cheap bounds that settle most candidates after it, run on eight candidates at once ([`LaneGroup`]);
+//! only the few they leave open are measured one by one.
 //!
 //! The manifolds keep the BVH's order: rapier runs one solver iteration per substep, so the order of the
 //! contact constraints matters, and sorting them by triangle id moved the lawnmower's coverage at 60 s by
@@ -33,6 +35,7 @@
 //! bit-equal; docs/RESULTS.md ("Speed") states how far the results differ.
 
 use rapier3d::parry::bounding_volume::Aabb;
+use wide::f32x8;
 use rapier3d::parry::math::{Pose, Real, Vector};
 use rapier3d::parry::bounding_volume::BoundingVolume;
 use rapier3d::parry::query::details::{NormalConstraints, TypedWorkspaceData, WorkspaceData};
@@ -43,16 +46,21 @@ use rapier3d::parry::query::{
 };
 use rapier3d::parry::query::details::NormalConstraintsPair;
 use rapier3d::parry::query::TrackedContact;
-use rapier3d::parry::shape::{Capsule, PackedFeatureId, PolygonalFeature, PolygonalFeatureMap, Shape, Triangle, TriMesh};
+use rapier3d::parry::shape::{
+    Capsule, PackedFeatureId, PolygonalFeature, PolygonalFeatureMap, Shape, Triangle, TriMesh, TrianglePseudoNormals,
+};
 
 /// Slack added to the contact margin before a pair is skipped: covers f32 rounding in the distance below
 /// (coordinates ≤ 1 m, so rounding stays near 1e-7 m) with room to spare.
 const SKIP_SLACK_M: Real = 1e-5;
 
 /// How far (m) the box whose BVH candidates are kept extends beyond the capsule's reach: the candidates
-/// are looked up again when the capsule has moved about this far. Measured (lawnmower, env-steps/s):
-/// 1 mm beat 0.2, 0.5, 2 and 4 mm (fewer look-ups against more candidates to test).
-const CANDIDATE_BOX_MARGIN_M: Real = 0.001;
+/// are looked up again when the capsule has moved about this far. Measured (lawnmower): 1 mm beat 0.2,
+/// 0.5, 2 and 4 mm (env-steps/s) while each candidate was tested on its own; with the candidates tested
+/// eight at a time ([`LaneGroup`]) 2 mm beats 1 and 4 mm (criterion, issue 11). The size changes only how
+/// often the look-up runs: the BVH gives any two triangles in one order, so the triangles in reach, and
+/// their order, are the same.
+const CANDIDATE_BOX_MARGIN_M: Real = 0.002;
 
 /// The dispatcher's per-pair state: the kept BVH candidates and the triangles in reach.
 #[derive(Clone, Default)]
@@ -61,12 +69,19 @@ struct WallWorkspace {
     candidate_box: Option<Aabb>,
     /// The triangles whose bounding boxes meet `candidate_box`, in the BVH's order.
     candidates: Vec<Candidate>,
+    /// The same candidates' cheap-test data and last bounds, [`LANES`] to a group.
+    lanes: Vec<LaneGroup>,
     /// Every triangle of the mesh as a fresh candidate, indexed by id: built on the first look-up, so a
     /// look-up copies what it would otherwise recompute (a normal's square root per triangle). A pair's
     /// mesh never changes: a world inserts its one wall collider once.
     all_triangles: Option<std::sync::Arc<Vec<Candidate>>>,
-    /// The candidates within reach this substep (id and closest points, mesh frame), in the same order.
-    near: Vec<(u32, Closest)>,
+    /// Every triangle's normal constraints (parry's pseudo-normals), indexed by id, built with
+    /// `all_triangles`: parry normalises four vectors each time it is asked (1.6 % of a control step, issue
+    /// 11), for the same mesh every substep.
+    all_normals: Option<std::sync::Arc<Vec<Option<TrianglePseudoNormals>>>>,
+    /// The candidates within reach this substep (id, and the closest points in the mesh frame when the
+    /// manifolds are built from them), in the same order.
+    near: Vec<(u32, Option<Closest>)>,
     /// The capsule axis's end points at the previous substep (mesh frame).
     last_axis: Option<(Vector, Vector)>,
     /// An upper bound on how far any point of the axis has moved since the candidates were looked up, m:
@@ -311,10 +326,6 @@ struct Candidate {
     reach: Real,
     /// Unit normal (zero for a degenerate triangle).
     normal: Vector,
-    /// A lower bound on the triangle's distance to the capsule axis when it was last measured, and the
-    /// axis's travel then: the distance now is at least `distance - (travel now - travel_at)`.
-    distance: Real,
-    travel_at: Real,
 }
 
 impl Candidate {
@@ -322,55 +333,133 @@ impl Candidate {
         let centre = (triangle.a + triangle.b + triangle.c) / 3.0;
         let reach = (triangle.a - centre).length().max((triangle.b - centre).length()).max((triangle.c - centre).length());
         let normal = (triangle.b - triangle.a).cross(triangle.c - triangle.a).normalize_or_zero();
-        Candidate { id, triangle, centre, reach, normal, distance: 0.0, travel_at: Real::NEG_INFINITY }
+        Candidate { id, triangle, centre, reach, normal }
     }
 
     /// A lower bound on the distance between the segment `[a, b]` (the capsule's axis, in the mesh
-    /// frame) and the triangle, exact when it is not above `margin` (then with the closest points): two
-    /// cheap bounds, then the exact distance when they do not settle it.
-    fn distance_bound(&self, a: Vector, b: Vector, margin: Real) -> (Real, Option<Closest>) {
+    /// frame) and the triangle, from two cheap tests; [`CandidateLanes::cheap_bound`] computes it for eight.
+    #[cfg(test)]
+    fn cheap_bound(&self, a: Vector, b: Vector) -> Real {
         // Both ends on one side of the triangle's plane: at least the nearer end's height above it.
         let (da, db) = ((a - self.centre).dot(self.normal), (b - self.centre).dot(self.normal));
         let above_plane = if self.normal != Vector::ZERO && da * db > 0.0 { da.abs().min(db.abs()) } else { 0.0 };
         // The triangle lies within `reach` of its centroid.
-        let bound = above_plane.max(point_segment_distance(self.centre, a, b) - self.reach);
-        if bound > margin {
-            return (bound, None);
-        }
-        let closest = segment_triangle_closest(a, b, &self.triangle);
-        (closest.distance, Some(closest))
+        above_plane.max(point_segment_distance(self.centre, a, b) - self.reach)
     }
 
-    /// The closest points of the axis `[a, b]`, which has travelled `travel` so far, and the triangle when
-    /// they are within `margin`, else `None`; measures again only when the last bound, less the travel
-    /// since, no longer settles it.
-    /// `exact`: the closest points are wanted; otherwise a triangle with a vertex within `margin` of the axis
-    /// is in reach without them (any of its points bounds the distance from above), and its `Closest` holds
-    /// that vertex and its distance.
-    fn within(&mut self, a: Vector, b: Vector, margin: Real, travel: Real, exact: bool) -> Option<Closest> {
-        if self.distance - (travel - self.travel_at) > margin {
-            return None;
+    /// Whether the triangle is within `margin` of the axis `[a, b]` once the cheap bounds have not ruled it
+    /// out, and the new lower bound on their distance: `Some` when it is, with the closest points when
+    /// `exact` asks for them. Without `exact` only the answer is wanted (the manifold is then parry's own),
+    /// so a vertex within `margin` of the axis settles it, and the distance test stops at the first
+    /// feature in reach.
+    fn measure(&self, a: Vector, b: Vector, margin: Real, exact: bool) -> (Option<Option<Closest>>, Real) {
+        if exact {
+            let closest = segment_triangle_closest(a, b, &self.triangle);
+            return ((closest.distance <= margin).then_some(Some(closest)), closest.distance);
         }
-        if !exact {
-            let t = &self.triangle;
-            for vertex in [t.a, t.b, t.c] {
-                let on_segment = point_segment_closest(vertex, a, b);
-                let distance = (vertex - on_segment).length();
-                if distance <= margin {
-                    // In reach now, so measured again next substep (0 is a lower bound).
-                    (self.distance, self.travel_at) = (0.0, travel);
-                    return Some(Closest { distance, on_segment, on_triangle: vertex });
-                }
-            }
+        let t = &self.triangle;
+        let vertex_in_reach = [t.a, t.b, t.c].into_iter().any(|v| (v - point_segment_closest(v, a, b)).length() <= margin);
+        match (!vertex_in_reach).then(|| segment_triangle_distance_beyond(a, b, t, margin)).flatten() {
+            Some(distance) => (None, distance),
+            // In reach now, so measured again next substep (0 is a lower bound).
+            None => (Some(None), 0.0),
         }
-        let (distance, closest) = self.distance_bound(a, b, margin);
-        self.distance = distance;
-        self.travel_at = travel;
-        closest.filter(|c| c.distance <= margin)
     }
 }
 
+/// Lanes per group of [`CandidateLanes`].
+const LANES: usize = 8;
+
+/// [`LANES`] candidates' cheap-test data and the lower bound each was last given, in the candidates'
+/// order: the tests that settle most candidates each substep (the last bound less the travel since; then
+/// the cheap bounds, [`Candidate::cheap_bound`]) run on eight at once with the same arithmetic as one at a
+/// time (issue 11). The last group is padded with lanes whose bound never expires.
+#[derive(Clone, Copy)]
+struct LaneGroup {
+    centre: [f32x8; 3],
+    normal: [f32x8; 3],
+    reach: f32x8,
+    /// A lower bound on the triangle's distance to the capsule axis when it was last measured, and the
+    /// axis's travel then: the distance now is at least `distance - (travel now - travel_at)`.
+    distance: f32x8,
+    travel_at: f32x8,
+}
+
+impl LaneGroup {
+    /// The lanes of up to [`LANES`] candidates, none measured yet.
+    fn new(candidates: &[Candidate]) -> LaneGroup {
+        let lane = |f: fn(&Candidate) -> Real, pad: Real| f32x8::new(std::array::from_fn(|j| candidates.get(j).map_or(pad, f)));
+        LaneGroup {
+            centre: [lane(|c| c.centre.x, 0.0), lane(|c| c.centre.y, 0.0), lane(|c| c.centre.z, 0.0)],
+            normal: [lane(|c| c.normal.x, 0.0), lane(|c| c.normal.y, 0.0), lane(|c| c.normal.z, 0.0)],
+            reach: lane(|c| c.reach, 0.0),
+            // A candidate is measured at its first substep (its bound is −∞ then); padding never is.
+            distance: lane(|_| 0.0, Real::INFINITY),
+            travel_at: lane(|_| Real::NEG_INFINITY, 0.0),
+        }
+    }
+
+    /// For the axis `[a, b]` after `travel`: records the cheap bound of every lane whose last bound has
+    /// expired and returns the lanes the cheap bound does not rule out either (a bit per lane), whose
+    /// bounds the caller sets.
+    fn settle(&mut self, a: Vector, b: Vector, margin: Real, travel: Real) -> u32 {
+        let (margin, travel_now) = (f32x8::splat(margin), f32x8::splat(travel));
+        let settled = (self.distance - (travel_now - self.travel_at)).simd_gt(margin);
+        let bound = self.cheap_bound(a, b);
+        let ruled_out = bound.simd_gt(margin);
+        self.distance = (ruled_out & !settled).select(bound, self.distance);
+        self.travel_at = settled.select(self.travel_at, travel_now);
+        (!(settled | ruled_out)).to_bitmask()
+    }
+
+    /// [`Candidate::cheap_bound`] of the lanes, operation for operation.
+    fn cheap_bound(&self, a: Vector, b: Vector) -> f32x8 {
+        let dot = |u: [f32x8; 3], v: [f32x8; 3]| u[0] * v[0] + u[1] * v[1] + u[2] * v[2];
+        let splat = |p: Vector| [f32x8::splat(p.x), f32x8::splat(p.y), f32x8::splat(p.z)];
+        let minus = |u: [f32x8; 3], v: [f32x8; 3]| [u[0] - v[0], u[1] - v[1], u[2] - v[2]];
+        let (da, db) = (dot(minus(splat(a), self.centre), self.normal), dot(minus(splat(b), self.centre), self.normal));
+        // A zero normal gives da = db = 0, so the scalar test's `normal != 0` changes nothing here.
+        let above_plane = (da * db).simd_gt(f32x8::ZERO).select(da.abs().min(db.abs()), f32x8::ZERO);
+        // point_segment_distance(centre, a, b), with the segment's terms shared by the lanes.
+        let ab = b - a;
+        let len2 = ab.length_squared();
+        let (a, ab) = (splat(a), splat(ab));
+        let t = if len2 > 0.0 { (dot(minus(self.centre, a), ab) / f32x8::splat(len2)).max(f32x8::ZERO).min(f32x8::ONE) } else { f32x8::ZERO };
+        let off = minus(self.centre, [a[0] + ab[0] * t, a[1] + ab[1] * t, a[2] + ab[2] * t]);
+        above_plane.max(dot(off, off).sqrt() - self.reach)
+    }
+}
+
+/// The distance between the segment `[a, b]` and the (solid) triangle when it is above `margin`, else
+/// `None`: [`segment_triangle_closest`]'s distance to the bit (the same features, measured the same way,
+/// and the square root of their least squared length is the least of their lengths), without its points,
+/// with one square root instead of one per feature, and stopping at the first feature clearly in reach.
+fn segment_triangle_distance_beyond(a: Vector, b: Vector, tri: &Triangle, margin: Real) -> Option<Real> {
+    let n = (tri.b - tri.a).cross(tri.c - tri.a);
+    let (da, db) = ((a - tri.a).dot(n), (b - tri.a).dot(n));
+    if da * db <= 0.0 && da != db {
+        let p = a + (b - a) * (da / (da - db));
+        if [(tri.a, tri.b), (tri.b, tri.c), (tri.c, tri.a)].iter().all(|(p0, p1)| (*p1 - *p0).cross(p - *p0).dot(n) >= 0.0) {
+            return None;
+        }
+    }
+    // Below this squared length a feature is within `margin` whatever the rounding of its square root.
+    let surely_within = margin * margin * (1.0 - 1e-5);
+    let mut least = Real::INFINITY;
+    let features = [a, b].into_iter().map(|p| (p, point_triangle_closest(p, tri)));
+    let edges = [(tri.a, tri.b), (tri.b, tri.c), (tri.c, tri.a)].into_iter().map(|(p, q)| segment_segment_closest(a, b, p, q));
+    for (on_segment, on_triangle) in features.chain(edges) {
+        least = least.min((on_segment - on_triangle).length_squared());
+        if least <= surely_within {
+            return None;
+        }
+    }
+    let distance = least.sqrt();
+    (distance > margin).then_some(distance)
+}
+
 /// Distance from `p` to the segment `[a, b]`.
+#[cfg(test)]
 fn point_segment_distance(p: Vector, a: Vector, b: Vector) -> Real {
     (p - point_segment_closest(p, a, b)).length()
 }
@@ -387,7 +476,8 @@ fn point_segment_closest(p: Vector, a: Vector, b: Vector) -> Vector {
 #[cfg(test)]
 fn is_beyond_contact(tri: &Triangle, capsule: &Capsule, pos: &Pose, prediction: Real) -> bool {
     let (a, b) = (pos * capsule.segment.a, pos * capsule.segment.b);
-    Candidate::new(0, *tri).within(a, b, prediction + capsule.radius + SKIP_SLACK_M, 0.0, true).is_none()
+    let (candidate, margin) = (Candidate::new(0, *tri), prediction + capsule.radius + SKIP_SLACK_M);
+    candidate.cheap_bound(a, b) > margin || candidate.measure(a, b, margin, true).0.is_none()
 }
 
 impl QueryDispatcher for WallContactDispatcher {
@@ -464,6 +554,8 @@ impl WallContactDispatcher {
             });
             let ids = mesh.bvh().intersect_aabb(&candidate_box).filter(|&id| id < mesh.num_triangles() as u32);
             ws.candidates.extend(ids.map(|id| all[id as usize]));
+            ws.lanes.clear();
+            ws.lanes.extend(ws.candidates.chunks(LANES).map(LaneGroup::new));
             ws.candidate_box = Some(candidate_box);
             ws.travel = 0.0;
         }
@@ -472,40 +564,61 @@ impl WallContactDispatcher {
             ws.travel += (a - last_a).length().max((b - last_b).length());
         }
         let margin = prediction + capsule.radius + SKIP_SLACK_M;
-        let WallWorkspace { candidates, near, travel, .. } = ws;
+        let all_normals = ws.all_normals.get_or_insert_with(|| {
+            std::sync::Arc::new((0..mesh.num_triangles() as u32).map(|id| mesh.triangle_normal_constraints(id)).collect())
+        });
+        let all_normals = std::sync::Arc::clone(all_normals);
+        let WallWorkspace { candidates, lanes, near, travel, .. } = ws;
         near.clear();
-        let exact = self.closest_points;
-        near.extend(candidates.iter_mut().filter_map(|c| c.within(a, b, margin, *travel, exact).map(|closest| (c.id, closest))));
+        for (g, group) in lanes.iter_mut().enumerate() {
+            let mut open = group.settle(a, b, margin, *travel);
+            while open != 0 {
+                let j = open.trailing_zeros() as usize;
+                open &= open - 1;
+                let candidate = &candidates[g * LANES + j];
+                let (in_reach, distance) = candidate.measure(a, b, margin, self.closest_points);
+                group.distance.as_mut_array()[j] = distance;
+                near.extend(in_reach.map(|closest| (candidate.id, closest)));
+            }
+        }
 
         let triangle_of = |m: &ContactManifold<ManifoldData, ContactData>| if flipped { m.subshape2 } else { m.subshape1 };
-        let mut old = std::mem::take(manifolds);
         let inverse = pos.inverse();
-        for &(id, closest) in near.iter() {
-            let mut manifold = match old.iter().position(|m| triangle_of(m) == id) {
-                Some(i) => old.swap_remove(i),
-                None if flipped => ContactManifold::with_data(0, id, ManifoldData::default()),
-                None => ContactManifold::with_data(id, 0, ManifoldData::default()),
-            };
-            let triangle = mesh.triangle(id);
-            let normals = mesh.triangle_normal_constraints(id);
-            let normals = normals.as_ref().map(|n| n as &dyn NormalConstraints);
-            if self.closest_points {
-                if flipped {
-                    closest_points_manifold(&inverse, &capsule.segment, capsule.radius, None, &triangle, 0.0, normals, closest, true, prediction, &mut manifold);
-                } else {
-                    closest_points_manifold(pos, &triangle, 0.0, normals, &capsule.segment, capsule.radius, None, closest, false, prediction, &mut manifold);
+        // The manifolds are put in `near`'s order in place: the first `k` are done, and a triangle still in
+        // reach takes its manifold from among the rest. Mostly the order is last substep's, so nothing moves
+        // (a manifold is 160 bytes; moving each twice was 1.6 % of a control step, issue 11).
+        for (k, &(id, closest)) in near.iter().enumerate() {
+            match manifolds[k..].iter().position(|m| triangle_of(m) == id) {
+                Some(0) => {}
+                Some(j) => manifolds.swap(k, k + j),
+                None => {
+                    let fresh = if flipped { ContactManifold::with_data(0, id, ManifoldData::default()) } else { ContactManifold::with_data(id, 0, ManifoldData::default()) };
+                    manifolds.push(fresh);
+                    let last = manifolds.len() - 1;
+                    manifolds.swap(k, last);
                 }
-                manifolds.push(manifold);
+            }
+            let manifold = &mut manifolds[k];
+            let triangle = mesh.triangle(id);
+            let normals = all_normals[id as usize].as_ref().map(|n| n as &dyn NormalConstraints);
+            if let Some(closest) = closest {
+                // Only with `closest_points` does the reach test hand its closest points over.
+                if flipped {
+                    closest_points_manifold(&inverse, &capsule.segment, capsule.radius, None, &triangle, 0.0, normals, closest, true, prediction, manifold);
+                } else {
+                    closest_points_manifold(pos, &triangle, 0.0, normals, &capsule.segment, capsule.radius, None, closest, false, prediction, manifold);
+                }
                 continue;
             }
             // Unsupported cannot happen: parry handles every convex pair, and a capsule-triangle one is convex.
             let _ = if flipped {
-                DefaultQueryDispatcher.contact_manifold_convex_convex(&inverse, capsule, &triangle, None, normals, prediction, &mut manifold)
+                DefaultQueryDispatcher.contact_manifold_convex_convex(&inverse, capsule, &triangle, None, normals, prediction, manifold)
             } else {
-                DefaultQueryDispatcher.contact_manifold_convex_convex(pos, &triangle, capsule, normals, None, prediction, &mut manifold)
+                DefaultQueryDispatcher.contact_manifold_convex_convex(pos, &triangle, capsule, normals, None, prediction, manifold)
             };
-            manifolds.push(manifold);
         }
+        // The triangles no longer in reach.
+        manifolds.truncate(near.len());
     }
 }
 
@@ -615,6 +728,64 @@ mod tests {
         }
         assert!(skipped > checked / 4 && skipped < checked, "the sweep should cover both cases: {skipped}/{checked}");
     }
+    /// Capsule axes (7.5 mm long) and millimetre triangles around the origin, seeded: near, far, parallel,
+    /// crossing, and some degenerate triangles.
+    fn random_axes_and_triangles(n: usize) -> Vec<(Vector, Vector, Triangle)> {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut point = |scale: f32| v(rng.random_range(-scale..scale), rng.random_range(-scale..scale), rng.random_range(-scale..scale));
+        (0..n)
+            .map(|i| {
+                let a = point(0.012);
+                let b = a + point(1.0).normalize_or_zero() * 0.0075;
+                let t0 = point(0.002);
+                let tri = if i % 50 == 0 { Triangle::new(t0, t0, t0 + v(0.001, 0.0, 0.0)) } else { Triangle::new(t0, t0 + point(0.0015), t0 + point(0.0015)) };
+                (a, b, tri)
+            })
+            .collect()
+    }
+
+    #[test]
+    fn lane_bounds_equal_the_scalar_cheap_bound_bit_for_bit() {
+        // Eight candidates to a group, with the same operations in the same order, so the bounds the lanes
+        // keep (and the candidates they skip) are those of testing one candidate at a time.
+        let cases = random_axes_and_triangles(4000);
+        for chunk in cases.chunks(LANES) {
+            let (a, b, _) = chunk[0];
+            let candidates: Vec<Candidate> = chunk.iter().enumerate().map(|(i, &(_, _, tri))| Candidate::new(i as u32, tri)).collect();
+            let group = LaneGroup::new(&candidates);
+            let lanes = group.cheap_bound(a, b).to_array();
+            for (c, lane) in candidates.iter().zip(lanes) {
+                let scalar = c.cheap_bound(a, b);
+                assert!(scalar == lane, "lane {lane} against scalar {scalar} for {:?}", c.triangle);
+            }
+        }
+    }
+
+    #[test]
+    fn in_reach_without_closest_points_is_the_exact_answer() {
+        // The reach test for parry's manifolds (a vertex shortcut, squared lengths, the first feature in
+        // reach) answers as the exact closest points do, and its bound is their distance to the bit.
+        let margin = 0.0055 + 2e-5 + SKIP_SLACK_M;
+        let (mut near, mut far) = (0, 0);
+        // Meshes are checked for degenerate triangles (`mesh::TriMesh::validated`); the exact routine's
+        // answer for one is NaN.
+        for (a, b, tri) in random_axes_and_triangles(20_000).into_iter().filter(|(_, _, t)| t.area() > 1e-9) {
+            let candidate = Candidate::new(0, tri);
+            let exact = segment_triangle_closest(a, b, &tri).distance;
+            let (in_reach, bound) = candidate.measure(a, b, margin, false);
+            assert_eq!(in_reach.is_some(), exact <= margin, "exact {exact} against margin {margin} for {tri:?}");
+            if in_reach.is_some() {
+                near += 1;
+                assert_eq!(bound, 0.0);
+            } else {
+                far += 1;
+                assert_eq!(bound, exact);
+            }
+        }
+        assert!(near > 2000 && far > 2000, "the cases should cover both answers: {near} near, {far} far");
+    }
+
     /// The closest points of `[a, b]` and `tri` by brute force over a grid (f64): the distance, to ~1 µm.
     fn brute_force_distance(a: Vector, b: Vector, tri: &Triangle) -> f64 {
         let (a, b) = (a.as_dvec3(), b.as_dvec3());

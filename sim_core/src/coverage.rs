@@ -153,11 +153,12 @@ impl CoverageGeometry {
         let dir = d / len;
         let ray = Ray::new(Vector::new(c.x as f32, c.y as f32, c.z as f32), Vector::new(dir.x as f32, dir.y as f32, dir.z as f32));
         let touching = &self.adjacency[self.adjacency_start[v as usize] as usize..self.adjacency_start[v as usize + 1] as usize];
+        // Any hit blocks the view, not only the nearest: a hit reported at −∞ stops the best-first search.
         let hit = self.mesh.bvh().cast_ray(&ray, len as f32, |tri, best| {
             if touching.contains(&tri) {
                 return None;
             }
-            self.mesh.triangle(tri).cast_local_ray(&ray, best, false)
+            self.mesh.triangle(tri).cast_local_ray(&ray, best, false).map(|_| f32::NEG_INFINITY)
         });
         hit.is_none()
     }

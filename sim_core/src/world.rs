@@ -219,13 +219,19 @@ impl World {
         let inside = self.inside.clone();
         let ball = std::cell::Cell::new(self.interior_ball);
         let contains = |p: &Vec3| {
-            if ball.get().is_some_and(|(centre, radius)| (p - centre).norm() < radius) {
+            let last = ball.get();
+            if last.is_some_and(|(centre, radius)| (p - centre).norm() < radius) {
                 return true;
             }
-            let is_inside = inside.contains(p);
+            // Less a micrometre for the f32 point projection's rounding: no wall point is this near `p`.
+            let clearance = inside.distance_to_wall(p) - 1e-6;
+            // Two overlapping balls free of wall points lie on one side of it, so a ball around `p` that
+            // meets the last interior ball is inside too; the ray parity is asked only when they do not
+            // meet (it costs three rays across the whole stomach; issue 11).
+            let meets_last = last.is_some_and(|(centre, radius)| clearance > 0.0 && (p - centre).norm() < radius + clearance);
+            let is_inside = meets_last || inside.contains(p);
             if is_inside {
-                // Less a micrometre for the f32 point projection's rounding.
-                ball.set(Some((*p, inside.distance_to_wall(p) - 1e-6)));
+                ball.set(Some((*p, clearance)));
             }
             is_inside
         };
@@ -302,7 +308,9 @@ impl World {
 
     /// Whether a point is inside the stomach.
     pub fn contains(&self, p: &Vec3) -> bool {
-        self.inside.contains(p)
+        // The capsule's centre, which the episode's bounds ask about each step, is in the ball the last
+        // substep left (it was tested there), so this is nearly always settled without a ray.
+        self.interior_ball.is_some_and(|(centre, radius)| (p - centre).norm() < radius) || self.inside.contains(p)
     }
 
     /// The physics engine (for inspection).
