@@ -6,6 +6,7 @@
 pub mod args;
 pub mod clock;
 pub mod convert;
+pub mod hop_trace;
 pub mod net;
 pub mod node;
 pub mod live_params;

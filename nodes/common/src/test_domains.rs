@@ -73,6 +73,8 @@ registry! {
         // tests/tests/closed_loop.rs (magscan_e2e).
         /// `lockstep_over_dds_reproduces_the_in_process_rollout_bit_for_bit`.
         E2E_LOCKSTEP_BIT_FOR_BIT = 61;
+        /// tests/tests/hop_trace.rs: `every_step_of_a_lockstep_loop_has_its_five_legs`.
+        E2E_HOP_TRACE = 68;
         /// `the_sim_ends_the_episode_on_the_environments_bounds_and_says_why_on_episode`.
         E2E_BOUNDS_END = 62;
         /// `lockstep_with_a_sampling_checkpoint_equals_the_in_process_sampled_rollout`.

@@ -34,6 +34,8 @@ struct Subscriptions {
     odom: Subscription<Odometry>,
     clock: Subscription<Clock>,
     initial: Subscription<PoseStamped>,
+    /// When the last command was taken (`magscan_ros::hop_trace`; only while it records).
+    cmd_taken: std::cell::Cell<Option<std::time::Instant>>,
 }
 
 impl DdsIo {
@@ -50,7 +52,7 @@ impl DdsIo {
         waiter.register(&mut odom)?;
         waiter.register(&mut clock)?;
         waiter.register(&mut initial)?;
-        let subs = Subscriptions { cmd, odom, clock, initial };
+        let subs = Subscriptions { cmd, odom, clock, initial, cmd_taken: std::cell::Cell::new(None) };
         Ok(DdsIo { node, subs, pose, tf, inbox: Inbox::new(waiter, stop), frame: frame.to_string() })
     }
 }
@@ -73,6 +75,9 @@ impl Subscriptions {
             });
         }
         for t in drain(&self.cmd) {
+            if magscan_ros::hop_trace::recording() && self.cmd_taken.get().is_none() {
+                self.cmd_taken.set(Some(std::time::Instant::now()));
+            }
             pending.push_back(Input::Cmd([t.linear.x, t.linear.y]));
         }
     }
@@ -87,6 +92,10 @@ impl ActuatorIo for DdsIo {
     fn emit(&mut self, output: &Output) {
         match output {
             Output::Pose { step, position } => {
+                if let Some(taken) = self.subs.cmd_taken.take() {
+                    magscan_ros::hop_trace::mark_at(magscan_ros::hop_trace::Mark::ActuatorIn, *step, taken);
+                }
+                magscan_ros::hop_trace::mark(magscan_ros::hop_trace::Mark::ActuatorOut, *step);
                 let msg = convert::pose_stamped(*step, &self.frame, position, &UnitQuaternion::identity());
                 if let Err(e) = self.pose.publish(msg) {
                     self.node.log(LogLevel::Error, &format!("cannot publish /magnet/pose: {e:?}"));

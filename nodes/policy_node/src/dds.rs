@@ -111,6 +111,7 @@ impl Subscriptions {
             pending.push_back(Input::MagnetPose { step: convert::time_step(&p.header.stamp), position: convert::from_point(&p.pose.position) });
         }
         for o in drain(&self.odom) {
+            magscan_ros::hop_trace::mark(magscan_ros::hop_trace::Mark::PolicyIn, convert::time_step(&o.header.stamp));
             pending.push_back(Input::Odom(capsule_obs(&o)));
         }
     }
@@ -145,7 +146,8 @@ impl PolicyIo for DdsIo {
     }
 
     fn publish(&mut self, cmd: &Command) {
-        let (_, [x, y]) = *cmd;
+        let (step, [x, y]) = *cmd;
+        magscan_ros::hop_trace::mark(magscan_ros::hop_trace::Mark::PolicyOut, step);
         let twist = Twist { linear: Vector3 { x, y, z: 0.0 }, angular: Vector3::default() };
         if let Err(e) = self.cmd.publish(twist) {
             self.node.log(LogLevel::Error, &format!("cannot publish /magnet/cmd_vel: {e:?}"));

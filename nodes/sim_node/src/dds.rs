@@ -86,7 +86,10 @@ impl SimIo for DdsIo {
             Published::Clock(c) => {
                 let _ = self.clock.publish(c); // best effort
             }
-            Published::Odom(o) => report(&self.node, topics::ODOM.name(), self.odom.publish(o).map_err(|e| format!("{e:?}"))),
+            Published::Odom(o) => {
+                magscan_ros::hop_trace::mark(magscan_ros::hop_trace::Mark::SimOut, convert::time_step(&o.header.stamp));
+                report(&self.node, topics::ODOM.name(), self.odom.publish(o).map_err(|e| format!("{e:?}")))
+            }
             Published::CameraPose(p) => report(&self.node, topics::CAMERA_POSE.name(), self.camera.publish(p).map_err(|e| format!("{e:?}"))),
             Published::Coverage(c) => report(&self.node, topics::COVERAGE.name(), self.coverage.publish(c).map_err(|e| format!("{e:?}"))),
             Published::CoverageMap(c) => {
@@ -109,6 +112,11 @@ impl SimIo for DdsIo {
         if got.is_empty() {
             self.waiter.wait(timeout);
             got = drain(&self.pose).iter().map(|p| (convert::time_step(&p.header.stamp), convert::from_point(&p.pose.position))).collect();
+        }
+        if magscan_ros::hop_trace::recording() {
+            for (step, _) in &got {
+                magscan_ros::hop_trace::mark(magscan_ros::hop_trace::Mark::SimIn, *step);
+            }
         }
         got
     }

@@ -1,7 +1,8 @@
 //! `cargo run --release -p magscan_e2e --bin magscan_dds_bench [POLICY] [--runs N] [--latency-steps N]
 //! [--only lockstep|latency|orders]` — the node suite's figures, over DDS on
 //! loopback (each node its own participant, in threads of this process):
-//! 1. lock-step closed-loop episode (1500 steps, sim + actuator + policy): wall time, median of 3;
+//! 1. lock-step closed-loop episode (1500 steps, sim + actuator + policy): wall time, median of 3, and each
+//!    step leg by leg (`magscan_ros::hop_trace`: the three DDS hops, the policy, the actuator);
 //! 2. command-to-pose latency in real-time mode (probe = policy): median and p99;
 //! 3. time to the first command for each of the 6 start orders of sim, actuator, policy.
 
@@ -11,7 +12,7 @@ use std::time::{Duration, Instant};
 use magscan_e2e::{sim_summaries, Graph, NodeKind};
 use magscan_msgs::geometry_msgs::{Twist, Vector3};
 use magscan_msgs::topics;
-use magscan_ros::{convert, drain, RosArgs, RosNode, Waiter};
+use magscan_ros::{convert, drain, hop_trace, RosArgs, RosNode, Waiter};
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(|a, b| a.total_cmp(b));
@@ -23,15 +24,19 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
     v[((v.len() as f64 - 1.0) * p).round() as usize]
 }
 
-fn lockstep_episode(domain: u16, policy: &str) -> (f64, f64, f64, sim_node::LoopSplit) {
+/// One lock-step episode: loop wall time, with startup, final coverage, the sim's split and the
+/// legs of each step (`magscan_ros::hop_trace`).
+fn lockstep_episode(domain: u16, policy: &str) -> (f64, f64, f64, sim_node::LoopSplit, [Vec<f64>; 5]) {
     let t0 = Instant::now();
+    hop_trace::start();
     let mut g = Graph::new(domain);
     g.start(NodeKind::Actuator, &["mode:=lockstep".into()]);
     g.start(NodeKind::Policy, &["mode:=lockstep".into(), format!("policy:={policy}")]);
     g.start(NodeKind::Sim, &["mode:=lockstep".into(), "steps:=1500".into()]);
     let r = g.finish(Duration::from_secs(300));
+    let legs = hop_trace::leg_durations(&hop_trace::stop());
     let s = sim_summaries(&r);
-    (s[0].loop_wall_s, t0.elapsed().as_secs_f64(), *s[0].coverage_trace.last().unwrap(), s[0].loop_split)
+    (s[0].loop_wall_s, t0.elapsed().as_secs_f64(), *s[0].coverage_trace.last().unwrap(), s[0].loop_split, legs)
 }
 
 fn realtime_latency(domain: u16, steps: u64) -> Vec<f64> {
@@ -149,7 +154,7 @@ fn main() {
         let mut loops = Vec::new();
         let mut totals = Vec::new();
         for i in 0..o.runs {
-            let (l, t, c, split) = lockstep_episode(magscan_ros::test_domains::BENCH_LOCKSTEP.id(i % magscan_ros::test_domains::BENCH_LOCKSTEP.count), &o.policy);
+            let (l, t, c, split, mut legs) = lockstep_episode(magscan_ros::test_domains::BENCH_LOCKSTEP.id(i % magscan_ros::test_domains::BENCH_LOCKSTEP.count), &o.policy);
             println!("lock-step episode {i}: loop {l:.3} s, with startup {t:.3} s, final coverage {c:.2} %");
             // Per step: the sim's world step and publishing, then the wait for the pose, which holds
             // sim → policy (state), the policy's inference, policy → actuator (/magnet/cmd_vel), the
@@ -161,6 +166,18 @@ fn main() {
                 per_step(split.publish_s),
                 per_step(split.wait_s)
             );
+            // The wait's legs, from marks each node makes on one timeline (the nodes are threads here).
+            let parts: Vec<String> = hop_trace::LEGS
+                .iter()
+                .zip(legs.iter_mut())
+                .filter(|(_, v)| !v.is_empty())
+                .map(|((name, _, _), v)| {
+                    let n = v.len();
+                    let mean = v.iter().sum::<f64>() / n as f64;
+                    format!("{name} median {:.0} / mean {:.0} µs", 1e6 * median(v), 1e6 * mean)
+                })
+                .collect();
+            println!("  per step, leg by leg ({} steps): {}", legs[0].len(), parts.join("; "));
             loops.push(l);
             totals.push(t);
         }
