@@ -75,8 +75,8 @@ struct WallWorkspace {
     /// look-up copies what it would otherwise recompute (a normal's square root per triangle). A pair's
     /// mesh never changes: a world inserts its one wall collider once.
     all_triangles: Option<std::sync::Arc<Vec<Candidate>>>,
-    /// Every triangle's normal constraints (parry's pseudo-normals), indexed by id, built with
-    /// `all_triangles`: parry normalises four vectors each time it is asked (1.6 % of a control step, issue
+    /// Every triangle's normal constraints (parry's pseudo-normals), indexed by id, built at the first
+    /// substep: parry normalises four vectors each time it is asked (1.6 % of a control step, issue
     /// 11), for the same mesh every substep.
     all_normals: Option<std::sync::Arc<Vec<Option<TrianglePseudoNormals>>>>,
     /// The candidates within reach this substep (id, and the closest points in the mesh frame when the
@@ -337,7 +337,7 @@ impl Candidate {
     }
 
     /// A lower bound on the distance between the segment `[a, b]` (the capsule's axis, in the mesh
-    /// frame) and the triangle, from two cheap tests; [`CandidateLanes::cheap_bound`] computes it for eight.
+    /// frame) and the triangle, from two cheap tests; [`LaneGroup::cheap_bound`] computes it for eight.
     #[cfg(test)]
     fn cheap_bound(&self, a: Vector, b: Vector) -> Real {
         // Both ends on one side of the triangle's plane: at least the nearer end's height above it.
@@ -367,7 +367,7 @@ impl Candidate {
     }
 }
 
-/// Lanes per group of [`CandidateLanes`].
+/// Candidates per [`LaneGroup`].
 const LANES: usize = 8;
 
 /// [`LANES`] candidates' cheap-test data and the lower bound each was last given, in the candidates'
@@ -564,11 +564,10 @@ impl WallContactDispatcher {
             ws.travel += (a - last_a).length().max((b - last_b).length());
         }
         let margin = prediction + capsule.radius + SKIP_SLACK_M;
-        let all_normals = ws.all_normals.get_or_insert_with(|| {
+        let WallWorkspace { candidates, lanes, near, travel, all_normals, .. } = ws;
+        let all_normals = all_normals.get_or_insert_with(|| {
             std::sync::Arc::new((0..mesh.num_triangles() as u32).map(|id| mesh.triangle_normal_constraints(id)).collect())
         });
-        let all_normals = std::sync::Arc::clone(all_normals);
-        let WallWorkspace { candidates, lanes, near, travel, .. } = ws;
         near.clear();
         for (g, group) in lanes.iter_mut().enumerate() {
             let mut open = group.settle(a, b, margin, *travel);
@@ -728,6 +727,7 @@ mod tests {
         }
         assert!(skipped > checked / 4 && skipped < checked, "the sweep should cover both cases: {skipped}/{checked}");
     }
+
     /// Capsule axes (7.5 mm long) and millimetre triangles around the origin, seeded: near, far, parallel,
     /// crossing, and some degenerate triangles.
     fn random_axes_and_triangles(n: usize) -> Vec<(Vector, Vector, Triangle)> {

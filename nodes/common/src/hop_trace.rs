@@ -47,7 +47,9 @@ pub fn stop() -> Vec<(Mark, u64, Instant)> {
 
 /// Records `mark` for the message of `step` now, if recording.
 pub fn mark(mark: Mark, step: u64) {
-    mark_at(mark, step, Instant::now());
+    if recording() {
+        mark_at(mark, step, Instant::now());
+    }
 }
 
 /// Records `mark` for the message of `step` at `at`, if recording.
