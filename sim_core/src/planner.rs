@@ -159,6 +159,11 @@ impl Planner {
         self.given_up.clear();
     }
 
+    /// Whether the next [`Planner::act`] replans (the first of an episode, then every `replan_steps`).
+    pub fn replans_next(&self) -> bool {
+        self.hold == 0
+    }
+
     /// The action for the environment's current state (replanning when the last plan has been held
     /// `replan_steps` steps).
     pub fn act(&mut self, env: &CapsuleEnv) -> Vec<f32> {

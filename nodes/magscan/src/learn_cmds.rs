@@ -181,6 +181,10 @@ pub struct ImitateArgs {
     /// Observation set of the student: paper, extended, relative or frontier (sim_core::env::ObsSet).
     #[arg(long, default_value = "relative")]
     pub observation: String,
+    /// What the student learns: `mse` (the planner's action, written as a PPO policy) or `classes` (which of
+    /// 16 full-speed headings, by cross-entropy; a dagger_classes policy).
+    #[arg(long, default_value = "mse")]
+    pub student: String,
     #[command(flatten)]
     world: WorldArgs,
 }
@@ -193,7 +197,8 @@ pub fn imitate(a: ImitateArgs) -> anyhow::Result<()> {
     if behavior.trainer.name() != "ppo" {
         bail!("{}: imitation writes a PPO policy, so it takes a PPO config (this one is {})", a.config.display(), behavior.trainer.name());
     }
-    let opts = magscan_policy::imitation::ImitationOptions { rounds: a.rounds, episodes_per_round: a.episodes_per_round, out: a.out.clone() };
+    let head = a.student.parse()?;
+    let opts = magscan_policy::imitation::ImitationOptions { rounds: a.rounds, episodes_per_round: a.episodes_per_round, out: a.out.clone(), head };
     opts.check()?;
     if a.out.join("progress.csv").exists() {
         bail!("{} already holds a run; choose another --out", a.out.display());

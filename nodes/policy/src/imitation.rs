@@ -11,6 +11,18 @@
 //! mean squared error, and written as a PPO policy file that `magscan eval`, policy_node and
 //! `closed_loop.sh` load as they load any other.
 //!
+//! The student learns the planner's action in one of two ways ([`StudentHead`]): the action itself by mean
+//! squared error (stop 28; it averages the planner's choices between directions to near zero), or which of
+//! [`CLASS_DIRECTIONS`] full-speed headings the action is, by cross-entropy (stop 36): it acts on the most
+//! likely class, so it commits to one of the planner's choices instead of their mean. Like the planner, it
+//! decides only every `replan_steps` control steps and holds its heading in between (deciding every step,
+//! it dithered: stop 36's second run, docs/RESULTS.md), stopping at the edge of the planner's workspace
+//! ([`within_workspace`]). It is taught the planner's heading at the planner's replannings, not at the
+//! steps in between (teaching every moving step, five times the pairs, was worse: stop 36's sixth run) and
+//! not the planner's rests ([`STAY_BELOW`]). The
+//! classifier is written as a `dagger_classes` policy file, which carries its classes' actions and its hold
+//! ([`CLASS_ACTIONS_TENSOR`], [`HOLD_TENSOR`]) and loads wherever a PPO policy does.
+//!
 //! Every hyperparameter is at the top of this file or in [`ImitationOptions`]. The episodes run one after
 //! the other; the planner's candidates run in parallel inside each step.
 
@@ -21,7 +33,8 @@ use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-use sim_core::env::{EnvConfig, Environment};
+use sim_core::baselines::SWEEP_MARGIN_M;
+use sim_core::env::{layout, EnvConfig, Environment};
 use sim_core::episode::ReportCoverage;
 use sim_core::planner::{Planner, PlannerConfig};
 
@@ -45,6 +58,103 @@ pub const LOG_STD: f32 = -1.609_438; // ln 0.2
 /// Episode seeds are `SEED_BASE + round · episodes_per_round + episode`: below the evaluation seeds
 /// (1,000,000 and up), so no evaluated episode's stomach or start is imitated.
 pub const SEED_BASE: u64 = 0;
+/// Headings of the classifier student, evenly spaced from +x anticlockwise (16: 22.5° apart, finer than
+/// the planner's 8 directions, as its frontier and the footprint clamp give waypoints between them).
+pub const CLASS_DIRECTIONS: usize = 16;
+/// A planner action shorter than this (in units of the actuator's top speed) is no heading, and the
+/// classifier is not taught it: the planner drives to its waypoints at full speed and rests on them until it
+/// replans (`sim_core::baselines::action_towards`: slower only within one control step of travel), so its
+/// actions are near 1 or near 0. A student taught to rest rests for good, its observation barely changing
+/// while it does (stop 36's first run, with a "stay" class: at rest from 85 s on, docs/RESULTS.md).
+pub const STAY_BELOW: f32 = 0.5;
+/// The algorithm name of a classifier student's policy file.
+pub const CLASSES_ALGO: &str = "dagger_classes";
+/// The tensor of a classifier's policy file that holds its classes' actions (`[classes, action_dim]`; the
+/// actor's outputs are their logits).
+pub const CLASS_ACTIONS_TENSOR: &str = "actor.class_actions";
+/// The tensor of a classifier's policy file that holds how many control steps it holds each decision
+/// (the planner's `replan_steps`).
+pub const HOLD_TENSOR: &str = "actor.class_hold_steps";
+
+/// What the student learns from the planner's actions (module docs).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum StudentHead {
+    /// The action, by mean squared error; written as a PPO policy.
+    Regression,
+    /// The action's heading ([`class_of`]) by cross-entropy, acting on the most likely; written as a
+    /// [`CLASSES_ALGO`] policy.
+    Classes,
+}
+
+impl std::str::FromStr for StudentHead {
+    type Err = Error;
+    fn from_str(s: &str) -> Result<Self, Error> {
+        match s {
+            "mse" => Ok(StudentHead::Regression),
+            "classes" => Ok(StudentHead::Classes),
+            other => Err(Error::Config(format!("unknown student `{other}` (mse or classes)"))),
+        }
+    }
+}
+
+/// The classifier's classes, as actions ([-1, 1]², x then y): [`CLASS_DIRECTIONS`] unit headings at full
+/// speed.
+pub fn class_actions() -> Vec<[f32; 2]> {
+    (0..CLASS_DIRECTIONS)
+        .map(|k| {
+            let a = std::f64::consts::TAU * k as f64 / CLASS_DIRECTIONS as f64;
+            [a.cos() as f32, a.sin() as f32]
+        })
+        .collect()
+}
+
+/// Whether moving at `v` along axis `axis` (0: x, 1: y) takes the magnet farther out of the planner's
+/// workspace ([`heading_allowed`]).
+fn outward(obs: &[f32], axis: usize, v: f32) -> bool {
+    let edge = f64::from(obs[layout::EXTENT][axis]) + SWEEP_MARGIN_M;
+    let m = f64::from(obs[layout::MAGNET_IN_STOMACH][axis]);
+    // 1e-3: the headings across an axis have a rounding residue of ~1e-8 along it.
+    (m > edge && v > 1.0e-3) || (m < -edge && v < -1.0e-3)
+}
+
+/// Whether a heading (an action) moves the magnet no farther out of the planner's workspace, read from a
+/// stomach-frame observation (relative or frontier): false when the magnet is beyond the stomach's footprint
+/// grown by [`SWEEP_MARGIN_M`] on an axis and the heading points away from it. The planner's waypoints never
+/// leave that box ([`sim_core::planner`]), so the classifier is taught no motion out of it; left free, it
+/// drove the magnet on past its bound (stop 36's third run: most of its episodes that ended early ended on
+/// `magnet_bounds`). A real system knows the box from the scan, and the observation carries it.
+pub fn heading_allowed(obs: &[f32], heading: &[f32]) -> bool {
+    (0..2).all(|i| !outward(obs, i, heading[i]))
+}
+
+/// `action` with its components that take the magnet farther out of the planner's workspace set to 0
+/// ([`heading_allowed`]): a classifier holds its heading for several steps and stops at the box's edge, as the
+/// planner stops at its waypoints.
+pub fn within_workspace(obs: &[f32], action: &[f32]) -> Vec<f32> {
+    action.iter().enumerate().map(|(i, &v)| if i < 2 && outward(obs, i, v) { 0.0 } else { v }).collect()
+}
+
+/// The heading a classifier takes: the most likely of `class_actions` (`action_dim` values each) by
+/// `scores` (its logits or probabilities) among those [`heading_allowed`] for `obs` (all, if none is).
+pub fn best_allowed(scores: &[f32], class_actions: &[f32], obs: &[f32]) -> usize {
+    let n = class_actions.len() / scores.len();
+    let allowed: Vec<bool> = (0..scores.len()).map(|k| heading_allowed(obs, &class_actions[k * n..(k + 1) * n])).collect();
+    if !allowed.contains(&true) {
+        return argmax(scores);
+    }
+    let masked: Vec<f32> = scores.iter().zip(&allowed).map(|(&s, &a)| if a { s } else { f32::NEG_INFINITY }).collect();
+    argmax(&masked)
+}
+
+/// The class of a planner action: the nearest heading, or `None` when it is shorter than [`STAY_BELOW`].
+pub fn class_of(action: &[f32]) -> Option<usize> {
+    let (x, y) = (action[0], action[1]);
+    if x.hypot(y) < STAY_BELOW {
+        return None;
+    }
+    let turns = f64::from(y).atan2(f64::from(x)) / std::f64::consts::TAU;
+    Some(((turns * CLASS_DIRECTIONS as f64).round() as i64).rem_euclid(CLASS_DIRECTIONS as i64) as usize)
+}
 
 /// What one imitation run does.
 #[derive(Clone, Debug)]
@@ -55,6 +165,8 @@ pub struct ImitationOptions {
     pub episodes_per_round: usize,
     /// Output directory (policy.safetensors after every round, progress.csv, training.txt).
     pub out: PathBuf,
+    /// What the student learns.
+    pub head: StudentHead,
 }
 
 impl ImitationOptions {
@@ -84,8 +196,11 @@ pub struct RoundStats {
     pub coverage_150: f64,
     /// Episodes of the round that ended before the time limit.
     pub ended_early: usize,
-    /// Mean squared error of the student on all pairs after the round's fit.
-    pub mse: f64,
+    /// The student's loss on all pairs after the round's fit: mean squared error ([`StudentHead::Regression`])
+    /// or mean cross-entropy, nats ([`StudentHead::Classes`]).
+    pub loss: f64,
+    /// The classifier's share of pairs whose most likely class is the planner's (`None` for regression).
+    pub accuracy: Option<f64>,
     /// Wall time of the round's episodes, s.
     pub rollout_s: f64,
     /// Wall time of the fit, s.
@@ -97,49 +212,119 @@ struct Student {
     net: FusedMlp,
     norm: RunningNorm,
     adam: Adam,
+    head: StudentHead,
+}
+
+/// The planner's labels of every recorded pair, in the student's form.
+enum Targets {
+    /// The actions, `act_dim` values per pair.
+    Actions(Vec<f32>),
+    /// The actions' headings ([`class_of`]).
+    Classes(Vec<usize>),
+}
+
+impl Targets {
+    /// Records the label of `teacher` and says whether it did (a classifier skips actions that are no heading).
+    fn push(&mut self, teacher: &[f32]) -> bool {
+        match self {
+            Targets::Actions(t) => t.extend(teacher.iter().map(|a| a.clamp(-1.0, 1.0))),
+            Targets::Classes(c) => match class_of(teacher) {
+                Some(class) => c.push(class),
+                None => return false,
+            },
+        }
+        true
+    }
+}
+
+/// Index of the largest value (the first of equals).
+pub fn argmax(v: &[f32]) -> usize {
+    v.iter().enumerate().fold(0, |best, (i, &x)| if x > v[best] { i } else { best })
 }
 
 impl Student {
     fn act(&self, obs: &[f32]) -> Vec<f32> {
         let x = self.norm.apply(obs);
-        self.net.forward(&x, 1).into_iter().map(|a| a.clamp(-1.0, 1.0)).collect()
+        let y = self.net.forward(&x, 1);
+        match self.head {
+            StudentHead::Regression => y.into_iter().map(|a| a.clamp(-1.0, 1.0)).collect(),
+            StudentHead::Classes => {
+                let classes = class_actions();
+                classes[best_allowed(&y, &classes.concat(), obs)].to_vec()
+            }
+        }
     }
 
-    /// `epochs` passes of minibatch Adam on the squared error to `targets`; the mean squared error after.
-    fn fit(&mut self, obs: &[Vec<f32>], targets: &[f32], act_dim: usize, epochs: usize, rng: &mut ChaCha8Rng) -> f64 {
+    /// `epochs` passes of minibatch Adam on the loss to `targets`; the loss (and the classifier's accuracy)
+    /// on all pairs after.
+    fn fit(&mut self, obs: &[Vec<f32>], targets: &Targets, act_dim: usize, epochs: usize, rng: &mut ChaCha8Rng) -> (f64, Option<f64>) {
         let x: Vec<Vec<f32>> = obs.iter().map(|o| self.norm.apply(o)).collect();
         let obs_dim = x[0].len();
+        let outputs = match targets {
+            Targets::Actions(_) => act_dim,
+            Targets::Classes(_) => CLASS_DIRECTIONS,
+        };
         let mut order: Vec<usize> = (0..x.len()).collect();
         for _ in 0..epochs {
             order.shuffle(rng);
             for batch in order.chunks(BATCH_SIZE) {
                 let rows = batch.len();
                 let mut input = Vec::with_capacity(rows * obs_dim);
-                let mut target = Vec::with_capacity(rows * act_dim);
                 for &i in batch {
                     input.extend_from_slice(&x[i]);
-                    target.extend_from_slice(&targets[i * act_dim..(i + 1) * act_dim]);
                 }
                 let (y, tape) = self.net.forward_taped(input, rows);
-                let scale = 2.0 / (rows * act_dim) as f32;
-                let d_out: Vec<f32> = y.iter().zip(&target).map(|(y, t)| scale * (y - t)).collect();
+                let d_out: Vec<f32> = match targets {
+                    Targets::Actions(t) => {
+                        let scale = 2.0 / (rows * act_dim) as f32;
+                        let target = batch.iter().flat_map(|&i| t[i * act_dim..(i + 1) * act_dim].iter().copied());
+                        y.iter().zip(target).map(|(y, t)| scale * (y - t)).collect()
+                    }
+                    Targets::Classes(c) => {
+                        // d(mean cross-entropy)/d(logits) = (softmax − one-hot) / rows.
+                        let mut d = Vec::with_capacity(rows * outputs);
+                        for (k, &i) in batch.iter().enumerate() {
+                            let p = softmax(&y[k * outputs..(k + 1) * outputs]);
+                            d.extend(p.iter().enumerate().map(|(j, &p)| (p - f32::from(j == c[i])) / rows as f32));
+                        }
+                        d
+                    }
+                };
                 let mut grads = Vec::new();
                 self.net.backward(&tape, d_out, rows, &mut grads);
                 self.adam.step(self.net.params_mut(), &grads, LEARNING_RATE, ADAM_EPSILON);
             }
         }
-        let mut squared = 0.0f64;
+        let (mut loss, mut right) = (0.0f64, 0usize);
         for chunk in order.chunks(4096) {
             let input: Vec<f32> = chunk.iter().flat_map(|&i| x[i].iter().copied()).collect();
             let y = self.net.forward(&input, chunk.len());
             for (k, &i) in chunk.iter().enumerate() {
-                for a in 0..act_dim {
-                    squared += f64::from(y[k * act_dim + a] - targets[i * act_dim + a]).powi(2);
+                let row = &y[k * outputs..(k + 1) * outputs];
+                match targets {
+                    Targets::Actions(t) => {
+                        loss += row.iter().zip(&t[i * act_dim..(i + 1) * act_dim]).map(|(y, t)| f64::from(y - t).powi(2)).sum::<f64>();
+                    }
+                    Targets::Classes(c) => {
+                        loss -= f64::from(softmax(row)[c[i]]).max(f64::MIN_POSITIVE).ln();
+                        right += usize::from(argmax(row) == c[i]);
+                    }
                 }
             }
         }
-        squared / (x.len() * act_dim) as f64
+        match targets {
+            Targets::Actions(_) => (loss / (x.len() * act_dim) as f64, None),
+            Targets::Classes(_) => (loss / x.len() as f64, Some(right as f64 / x.len() as f64)),
+        }
     }
+}
+
+/// The softmax of `logits` (shifted by their largest, so it cannot overflow).
+pub fn softmax(logits: &[f32]) -> Vec<f32> {
+    let top = logits.iter().copied().fold(f32::NEG_INFINITY, f32::max);
+    let e: Vec<f32> = logits.iter().map(|&l| (l - top).exp()).collect();
+    let sum: f32 = e.iter().sum();
+    e.into_iter().map(|v| v / sum).collect()
 }
 
 /// Runs DAgger with the planner as the teacher (module docs); writes `out/policy.safetensors` after every
@@ -151,22 +336,34 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
         // them as waypoints.
         fail!(Config, "magscan imitate learns magnet-velocity actions; env_settings.waypoint_hold_steps is for magscan train");
     }
+    if opts.head == StudentHead::Classes && !env.observation.uses_stomach_frame() {
+        // The classifier keeps to the planner's workspace, which only a stomach-frame observation carries.
+        fail!(Config, "magscan imitate --student classes needs a stomach-frame observation (relative or frontier), not {}", env.observation.name());
+    }
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::file("cannot create", &opts.out, e))?;
     let obs_dim = env.observation.dim();
     let act_dim = 2;
     let ns = &behavior.network_settings;
     let seed = behavior.env_settings.seed;
     let device = networks::plain_device();
-    let init = networks::seeded_init(&device, seed, || Mlp::new(obs_dim, ns.hidden_units, ns.num_layers, act_dim, ns.activation, &device)).export();
+    let outputs = match opts.head {
+        StudentHead::Regression => act_dim,
+        StudentHead::Classes => CLASS_DIRECTIONS,
+    };
+    let init = networks::seeded_init(&device, seed, || Mlp::new(obs_dim, ns.hidden_units, ns.num_layers, outputs, ns.activation, &device)).export();
     let net = FusedMlp::from_plain(&init, ns.activation);
     let adam = Adam::for_sizes(net.params().map(Vec::len));
-    let mut student = Student { net, norm: RunningNorm::new(obs_dim, ns.normalize), adam };
+    let mut student = Student { net, norm: RunningNorm::new(obs_dim, ns.normalize), adam, head: opts.head };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (mut all_obs, mut all_targets): (Vec<Vec<f32>>, Vec<f32>) = (Vec::new(), Vec::new());
+    let mut all_obs: Vec<Vec<f32>> = Vec::new();
+    let mut all_targets = match opts.head {
+        StudentHead::Regression => Targets::Actions(Vec::new()),
+        StudentHead::Classes => Targets::Classes(Vec::new()),
+    };
     let mut planner = Planner::new(PlannerConfig::default()).map_err(|e| Error::Config(e.to_string()))?;
     let progress_path = opts.out.join("progress.csv");
     let mut progress = std::fs::File::create(&progress_path).map_err(|e| Error::file("cannot write", &progress_path, e))?;
-    writeln!(progress, "round,driver,pairs,coverage_60,coverage_120,coverage_150,ended_early,mse,rollout_s,fit_s").map_err(|e| Error::file("cannot write", &progress_path, e))?;
+    writeln!(progress, "round,driver,pairs,coverage_60,coverage_120,coverage_150,ended_early,loss,accuracy,rollout_s,fit_s").map_err(|e| Error::file("cannot write", &progress_path, e))?;
     let mut rounds = Vec::new();
     for round in 0..opts.rounds {
         let start = std::time::Instant::now();
@@ -179,12 +376,30 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
             let mut world = crate::commands::capsule_envs_range(env, &behavior.env_settings, g..g + 1)?.remove(0);
             let mut obs = world.reset(SEED_BASE + g as u64);
             planner.reset();
+            // The classifier's heading, held between the planner's replannings.
+            let mut held = vec![0.0f32; act_dim];
             let mut coverage_at = ReportCoverage::default();
             loop {
+                let replans = planner.replans_next();
                 let teacher = planner.act(&world);
-                let action = if round == 0 { teacher.clone() } else { student.act(&obs) };
-                round_obs.push(obs);
-                all_targets.extend(teacher.iter().map(|a| a.clamp(-1.0, 1.0)));
+                let action = match opts.head {
+                    _ if round == 0 => teacher.clone(),
+                    StudentHead::Regression => student.act(&obs),
+                    StudentHead::Classes => {
+                        if replans {
+                            held = student.act(&obs);
+                        }
+                        within_workspace(&obs, &held)
+                    }
+                };
+                // The classifier is taught at the planner's replannings only (module docs).
+                let taught = match opts.head {
+                    StudentHead::Regression => true,
+                    StudentHead::Classes => replans,
+                };
+                if taught && all_targets.push(&teacher) {
+                    round_obs.push(obs);
+                }
                 let step = world.step(&action);
                 coverage_at.record(step.info.time_s, step.info.coverage_pct);
                 obs = step.obs;
@@ -202,7 +417,7 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
         student.norm.update(&round_obs);
         all_obs.extend(round_obs);
         let fit_start = std::time::Instant::now();
-        let mse = student.fit(&all_obs, &all_targets, act_dim, EPOCHS_PER_ROUND, &mut rng);
+        let (loss, accuracy) = student.fit(&all_obs, &all_targets, act_dim, EPOCHS_PER_ROUND, &mut rng);
         let fit_s = fit_start.elapsed().as_secs_f64();
         let n = opts.episodes_per_round as f64;
         let stats = RoundStats {
@@ -213,13 +428,17 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
             coverage_120: at[1] / n,
             coverage_150: at[2] / n,
             ended_early,
-            mse,
+            loss,
+            accuracy,
             rollout_s,
             fit_s,
         };
         let mut ck = Checkpoint::new(
             CheckpointMeta {
-                algo: "ppo".into(),
+                algo: match opts.head {
+                    StudentHead::Regression => "ppo".into(),
+                    StudentHead::Classes => CLASSES_ALGO.into(),
+                },
                 env_kind: "capsule".into(),
                 obs_set: env.observation.name().into(),
                 obs_dim,
@@ -230,18 +449,42 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
             student.norm.clone(),
         );
         ck.put_layers("actor", &student.net.to_plain());
-        ck.put("actor.log_std", vec![act_dim], vec![LOG_STD; act_dim]);
+        match opts.head {
+            StudentHead::Regression => ck.put("actor.log_std", vec![act_dim], vec![LOG_STD; act_dim]),
+            StudentHead::Classes => {
+                ck.put(CLASS_ACTIONS_TENSOR, vec![outputs, act_dim], class_actions().concat());
+                ck.put(HOLD_TENSOR, vec![1], vec![planner.config().replan_steps as f32]);
+            }
+        }
         ck.save(&opts.out.join("policy.safetensors"))?;
         writeln!(
             progress,
-            "{},{},{},{:.4},{:.4},{:.4},{},{:.6},{:.1},{:.1}",
-            stats.round, stats.driver, stats.pairs, stats.coverage_60, stats.coverage_120, stats.coverage_150, stats.ended_early, stats.mse, stats.rollout_s, stats.fit_s
+            "{},{},{},{:.4},{:.4},{:.4},{},{:.6},{},{:.1},{:.1}",
+            stats.round,
+            stats.driver,
+            stats.pairs,
+            stats.coverage_60,
+            stats.coverage_120,
+            stats.coverage_150,
+            stats.ended_early,
+            stats.loss,
+            stats.accuracy.map_or(String::new(), |a| format!("{a:.4}")),
+            stats.rollout_s,
+            stats.fit_s
         )
         .and_then(|_| progress.flush())
         .map_err(|e| Error::file("cannot write", &progress_path, e))?;
         eprintln!(
-            "round {round} ({driver} drove): coverage {:.2} / {:.2} / {:.2} %, {} ended early; {} pairs, mse {:.4}; {:.0} s + fit {:.0} s",
-            stats.coverage_60, stats.coverage_120, stats.coverage_150, ended_early, stats.pairs, mse, rollout_s, fit_s
+            "round {round} ({driver} drove): coverage {:.2} / {:.2} / {:.2} %, {} ended early; {} pairs, loss {:.4}{}; {:.0} s + fit {:.0} s",
+            stats.coverage_60,
+            stats.coverage_120,
+            stats.coverage_150,
+            ended_early,
+            stats.pairs,
+            loss,
+            accuracy.map_or(String::new(), |a| format!(", accuracy {:.1} %", 100.0 * a)),
+            rollout_s,
+            fit_s
         );
         rounds.push(stats);
     }

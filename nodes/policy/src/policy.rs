@@ -10,7 +10,7 @@
 use std::path::Path;
 
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use sim_core::baselines::Policy;
@@ -119,6 +119,8 @@ pub struct LoadedPolicy {
     mode: ActionMode,
     /// `Some` in a sampling mode (`Sample`, `ScaledSample`).
     rng: Option<ChaCha8Rng>,
+    /// A classifier's held decision: its action and the steps it is still held.
+    held: Option<(Vec<f32>, usize)>,
 }
 
 /// One checkpoint's actor network with its observation normaliser.
@@ -129,9 +131,19 @@ struct Actor {
     activation: Activation,
     /// PPO's state-independent log σ (empty for SAC, whose actor outputs it).
     ppo_log_std: Vec<f32>,
+    /// A classifier's ([`crate::imitation::CLASSES_ALGO`]) classes as actions, `action_dim` values per class
+    /// (its outputs are their logits); empty for PPO and SAC.
+    class_actions: Vec<f32>,
+    /// Control steps a classifier holds each decision (0 for PPO and SAC).
+    class_hold_steps: usize,
 }
 
 impl Actor {
+    /// A classifier's class probabilities (softmax of its outputs).
+    fn class_probabilities(&self, obs: &[f32]) -> Vec<f32> {
+        crate::imitation::softmax(&plain_mlp_forward(&self.layers, self.activation, &self.norm.apply(obs)))
+    }
+
     /// The Gaussian's mean and log σ before squashing (SAC's log σ clamped as in training).
     fn distribution(&self, meta: &CheckpointMeta, obs: &[f32]) -> (Vec<f32>, Vec<f32>) {
         let x = self.norm.apply(obs);
@@ -186,6 +198,10 @@ fn load_ensemble(path: &Path) -> crate::Result<LoadedPolicy> {
                 if hold(a) != hold(b) {
                     fail!(Checkpoint, "line {}: {member} acts with waypoint_hold_steps {}, the first member with {}", i + 1, hold(b), hold(a));
                 }
+                let classes = |m: &Actor| (m.class_actions.clone(), m.class_hold_steps);
+                if classes(&p.members[0]) != classes(&first.members[0]) {
+                    fail!(Checkpoint, "line {}: {member}'s classes are not the first member's", i + 1);
+                }
                 first.members.extend(p.members);
             }
         }
@@ -197,15 +213,34 @@ impl LoadedPolicy {
     /// The actor of an in-memory checkpoint.
     pub fn from_checkpoint(ck: &Checkpoint) -> crate::Result<Self> {
         let m = &ck.meta;
+        let (mut class_actions, mut class_hold_steps) = (Vec::new(), 0);
         let outputs = match m.algo.as_str() {
             "ppo" => m.action_dim,
             "sac" => 2 * m.action_dim,
+            crate::imitation::CLASSES_ALGO => {
+                if !m.obs_set.parse::<sim_core::env::ObsSet>().is_ok_and(|o| o.uses_stomach_frame()) {
+                    fail!(Checkpoint, "a {} policy acts on a stomach-frame observation (relative or frontier), not `{}`", m.algo, m.obs_set);
+                }
+                let name = crate::imitation::CLASS_ACTIONS_TENSOR;
+                let classes = match ck.tensors.get(name) {
+                    Some((shape, _)) if shape.len() == 2 && shape[0] > 0 && shape[1] == m.action_dim => shape[0],
+                    Some((shape, _)) => fail!(Checkpoint, "tensor `{name}` has shape {shape:?}, expected [classes, {}]", m.action_dim),
+                    None => fail!(Checkpoint, "tensor `{name}` is missing"),
+                };
+                class_actions = ck.get(name, &[classes, m.action_dim])?;
+                let hold = ck.get(crate::imitation::HOLD_TENSOR, &[1])?[0];
+                if !(hold >= 1.0 && hold.fract() == 0.0) {
+                    fail!(Checkpoint, "tensor `{}` is {hold}, expected a whole number of control steps ≥ 1", crate::imitation::HOLD_TENSOR);
+                }
+                class_hold_steps = hold as usize;
+                classes
+            }
             other => fail!(Checkpoint, "unknown algorithm `{other}`"),
         };
         let layers = ck.get_layers("actor", m.obs_dim, outputs)?;
         let ppo_log_std = if m.algo == "ppo" { ck.get("actor.log_std", &[m.action_dim])? } else { Vec::new() };
-        let actor = Actor { norm: ck.norm.clone(), layers, activation: ck.activation(), ppo_log_std };
-        Ok(LoadedPolicy { meta: m.clone(), members: vec![actor], mode: ActionMode::Mean, rng: None })
+        let actor = Actor { norm: ck.norm.clone(), layers, activation: ck.activation(), ppo_log_std, class_actions, class_hold_steps };
+        Ok(LoadedPolicy { meta: m.clone(), members: vec![actor], mode: ActionMode::Mean, rng: None, held: None })
     }
 
     /// How many checkpoints act together (1 for a checkpoint).
@@ -222,6 +257,7 @@ impl LoadedPolicy {
     /// Switches to `mode` (a `Sample` mode restarts its random stream from the seed).
     pub fn set_mode(&mut self, mode: ActionMode) {
         self.mode = mode;
+        self.held = None;
         self.rng = mode.sampling().map(|(seed, _)| ChaCha8Rng::seed_from_u64(seed));
     }
 
@@ -240,7 +276,7 @@ impl LoadedPolicy {
         &self.meta.obs_set
     }
 
-    /// "ppo" or "sac".
+    /// "ppo", "sac" or [`crate::imitation::CLASSES_ALGO`].
     pub fn algo(&self) -> &str {
         &self.meta.algo
     }
@@ -272,15 +308,48 @@ impl LoadedPolicy {
         Ok(())
     }
 
-    /// The deterministic action: PPO clip(mean, ±1), SAC tanh(mean).
+    /// The deterministic action: PPO clip(mean, ±1), SAC tanh(mean), a classifier's most likely class (a
+    /// decision for this observation alone: [`LoadedPolicy::next_action`] holds a classifier's decisions).
     pub fn action(&self, obs: &[f32]) -> Vec<f32> {
         let (mean, _) = self.distribution(obs);
         self.squash(mean)
     }
 
+    /// A classifier's class probabilities (an ensemble's: the mean of its members'); `None` for PPO and SAC.
+    pub fn class_probabilities(&self, obs: &[f32]) -> Option<Vec<f32>> {
+        if self.meta.algo != crate::imitation::CLASSES_ALGO {
+            return None;
+        }
+        let mut p = self.members[0].class_probabilities(obs);
+        for m in &self.members[1..] {
+            p.iter_mut().zip(m.class_probabilities(obs)).for_each(|(a, b)| *a += b);
+        }
+        let k = self.members.len() as f32;
+        Some(p.into_iter().map(|v| v / k).collect())
+    }
+
+    /// The action of class `class`.
+    fn class_action(&self, class: usize) -> Vec<f32> {
+        let n = self.meta.action_dim;
+        self.members[0].class_actions[class * n..(class + 1) * n].to_vec()
+    }
+
     /// The action in the policy's mode: `action` in `Mean`, one sample in `Sample` (its noise scaled in
-    /// `ScaledSample`).
+    /// `ScaledSample`; a classifier samples a class, `ScaledSample`'s scale its temperature). A classifier
+    /// decides on every `class_hold_steps`-th call from the last reset and repeats its decision in between,
+    /// stopping at the edge of the planner's workspace ([`crate::imitation::within_workspace`]).
     pub fn next_action(&mut self, obs: &[f32]) -> Vec<f32> {
+        if let Some((action, left)) = &mut self.held {
+            if *left > 0 {
+                *left -= 1;
+                return crate::imitation::within_workspace(obs, action);
+            }
+        }
+        if let Some(p) = self.class_probabilities(obs) {
+            let action = self.decide(&p, obs);
+            self.held = Some((action.clone(), self.members[0].class_hold_steps - 1));
+            return crate::imitation::within_workspace(obs, &action);
+        }
         let (mut u, log_std) = self.distribution(obs);
         let scale = self.mode.sampling().map_or(1.0, |(_, scale)| scale);
         if let Some(rng) = &mut self.rng {
@@ -293,9 +362,42 @@ impl LoadedPolicy {
         self.squash(u)
     }
 
+    /// A classifier's decision from its class probabilities `p` among the headings allowed for `obs`
+    /// ([`crate::imitation::heading_allowed`]): the most likely, or in a sampling mode one drawn with
+    /// probability ∝ p^(1 / scale).
+    fn decide(&mut self, p: &[f32], obs: &[f32]) -> Vec<f32> {
+        let classes = &self.members[0].class_actions;
+        let best = crate::imitation::best_allowed(p, classes, obs);
+        let n = self.meta.action_dim;
+        let allowed = |k: usize| crate::imitation::heading_allowed(obs, &classes[k * n..(k + 1) * n]);
+        let temperature = self.mode.sampling().map_or(1.0, |(_, scale)| scale);
+        let Some(rng) = &mut self.rng else { return self.class_action(best) };
+        let mut weights: Vec<f32> = p.iter().enumerate().map(|(k, &q)| if allowed(k) { q.powf(1.0 / temperature) } else { 0.0 }).collect();
+        if weights.iter().all(|&w| w == 0.0) {
+            weights = p.to_vec();
+        }
+        let mut u = rng.random::<f32>() * weights.iter().sum::<f32>();
+        // Rounding can leave u at the sum: then the last class with weight.
+        let mut class = weights.iter().rposition(|&w| w > 0.0).unwrap_or(weights.len() - 1);
+        for (i, w) in weights.iter().enumerate() {
+            if u < *w {
+                class = i;
+                break;
+            }
+            u -= w;
+        }
+        self.class_action(class)
+    }
+
     /// The Gaussian's mean and log σ before squashing (SAC's log σ clamped as in training); an
     /// ensemble's: the mean of its members' means, and the log of the mean of their σ.
+    ///
+    /// A classifier's: its most likely allowed class's action, and log σ −∞ (its randomness is over classes).
     pub fn distribution(&self, obs: &[f32]) -> (Vec<f32>, Vec<f32>) {
+        if let Some(p) = self.class_probabilities(obs) {
+            let best = crate::imitation::best_allowed(&p, &self.members[0].class_actions, obs);
+            return (self.class_action(best), vec![f32::NEG_INFINITY; self.meta.action_dim]);
+        }
         if let [one] = self.members.as_slice() {
             return one.distribution(&self.meta, obs);
         }
@@ -325,6 +427,7 @@ impl Policy for LoadedPolicy {
     /// In `Sample` mode, restarts the noise from (mode seed, episode seed), so an episode's actions do not
     /// depend on which episodes ran before it.
     fn reset(&mut self, episode_seed: u64) {
+        self.held = None;
         if let Some((seed, _)) = self.mode.sampling() {
             // Odd multiplier (golden ratio) spreads nearby episode seeds; distinct from the env's stream.
             self.rng = Some(ChaCha8Rng::seed_from_u64(seed ^ episode_seed.wrapping_mul(0x9E37_79B9_7F4A_7C15)));

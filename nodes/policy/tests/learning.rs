@@ -723,7 +723,7 @@ fn a_capsule_run_writes_the_world_it_trained_in_and_it_reads_back() {
 /// run gives the same bytes (the planner's parallel candidates are deterministic).
 #[test]
 fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
-    use magscan_policy::imitation::{imitate, policy_path, ImitationOptions};
+    use magscan_policy::imitation::{imitate, policy_path, ImitationOptions, StudentHead};
     use sim_core::env::{EnvConfig, ObsSet};
     let text = "behaviors:\n  capsule:\n    trainer_type: ppo\n    network_settings: {hidden_units: 16, num_layers: 2, normalize: true, activation: swish}\nenv_settings:\n  num_envs: 2\n  seed: 3\n  stomachs: [builtin, \"family:*\"]\n";
     let behavior = parse_config(text, "test").unwrap();
@@ -731,7 +731,7 @@ fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
     let run = |name: &str| {
         let out = std::env::temp_dir().join(format!("magscan_imitation_{}_{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
-        let rounds = imitate(&env, &behavior, &ImitationOptions { rounds: 2, episodes_per_round: 2, out: out.clone() }).unwrap();
+        let rounds = imitate(&env, &behavior, &ImitationOptions { rounds: 2, episodes_per_round: 2, out: out.clone(), head: StudentHead::Regression }).unwrap();
         let bytes = std::fs::read(policy_path(&out)).unwrap();
         (out, rounds, bytes)
     };
@@ -739,7 +739,7 @@ fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
     assert_eq!(rounds.len(), 2);
     assert_eq!((rounds[0].driver, rounds[1].driver), ("planner", "student"));
     assert_eq!((rounds[0].pairs, rounds[1].pairs), (40, 80), "one pair per control step");
-    assert!(rounds[0].coverage_60 > 0.0 && rounds.iter().all(|r| r.mse.is_finite()));
+    assert!(rounds[0].coverage_60 > 0.0 && rounds.iter().all(|r| r.loss.is_finite()));
     let csv = std::fs::read_to_string(out.join("progress.csv")).unwrap();
     assert_eq!(csv.lines().count(), 3, "{csv}");
     let mut policy = load_policy(policy_path(&out)).unwrap();
@@ -749,12 +749,80 @@ fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
     let action = policy.act(&obs);
     assert!(action.len() == 2 && action.iter().all(|a| (-1.0..=1.0).contains(a)), "{action:?}");
     assert_eq!(run("b").2, bytes, "the same run gives the same policy bytes");
-    let refused = imitate(&env, &behavior, &ImitationOptions { rounds: 0, episodes_per_round: 2, out: out.clone() }).unwrap_err().to_string();
+    let refused = imitate(&env, &behavior, &ImitationOptions { rounds: 0, episodes_per_round: 2, out: out.clone(), head: StudentHead::Regression }).unwrap_err().to_string();
     assert!(refused.contains("--rounds") && !refused.contains('\n'), "{refused}");
     let mut waypoints = behavior.clone();
     waypoints.env_settings.waypoint_hold_steps = 5;
-    let refused = imitate(&env, &waypoints, &ImitationOptions { rounds: 1, episodes_per_round: 1, out: out.clone() }).unwrap_err().to_string();
+    let refused = imitate(&env, &waypoints, &ImitationOptions { rounds: 1, episodes_per_round: 1, out: out.clone(), head: StudentHead::Regression }).unwrap_err().to_string();
     assert!(refused.contains("waypoint_hold_steps") && !refused.contains('\n'), "{refused}");
+}
+
+/// The classifier student (`magscan imitate --student classes`): the planner's actions fall into 16 headings
+/// (its actions at rest into none), the policy file is a `dagger_classes` policy whose mean action is one of
+/// its classes, sampling draws classes, each decision is held for the planner's replanning interval, no action
+/// takes the magnet farther out of the planner's workspace, the same run gives the same bytes, and an unknown
+/// student or an observation without the stomach's frame is refused in one line.
+#[test]
+fn imitation_with_a_classifier_student_acts_on_one_of_its_classes() {
+    use magscan_policy::imitation::{class_actions, class_of, heading_allowed, imitate, policy_path, within_workspace, ImitationOptions, StudentHead, CLASSES_ALGO, CLASS_DIRECTIONS};
+    use sim_core::env::{EnvConfig, ObsSet};
+    let classes = class_actions();
+    assert_eq!(classes.len(), CLASS_DIRECTIONS);
+    assert_eq!((class_of(&[1.0, 0.0]), class_of(&[0.0, 1.0]), class_of(&[-1.0, -0.01]), class_of(&[0.0, -1.0])), (Some(0), Some(4), Some(8), Some(12)));
+    assert_eq!((class_of(&[0.3, 0.3]), class_of(&[0.0, 0.0])), (None, None), "an action at rest is no heading");
+    assert_eq!(class_of(&[0.99, -0.05]), Some(0), "headings wrap around");
+    let text = "behaviors:\n  capsule:\n    trainer_type: ppo\n    network_settings: {hidden_units: 16, num_layers: 2, normalize: true, activation: swish}\nenv_settings:\n  num_envs: 2\n  seed: 3\n  stomachs: [builtin, \"family:*\"]\n";
+    let behavior = parse_config(text, "test").unwrap();
+    let env = EnvConfig { observation: ObsSet::Frontier, max_steps: 20, ..EnvConfig::default() };
+    let run = |name: &str| {
+        let out = std::env::temp_dir().join(format!("magscan_imitation_classes_{}_{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        let rounds = imitate(&env, &behavior, &ImitationOptions { rounds: 2, episodes_per_round: 2, out: out.clone(), head: StudentHead::Classes }).unwrap();
+        (out.clone(), rounds, std::fs::read(policy_path(&out)).unwrap())
+    };
+    let (out, rounds, bytes) = run("a");
+    assert!(rounds[1].pairs <= 80, "at most one pair per control step");
+    assert!(rounds.iter().all(|r| r.loss.is_finite() && r.accuracy.is_some_and(|a| (0.0..=1.0).contains(&a))), "{rounds:?}");
+    let policy = load_policy(policy_path(&out)).unwrap();
+    assert_eq!((policy.obs_set(), policy.algo()), ("frontier", CLASSES_ALGO));
+    let mut capsule = sim_core::env::CapsuleEnv::new(env.clone()).unwrap();
+    let obs = sim_core::env::Environment::reset(&mut capsule, 9);
+    let p = policy.class_probabilities(&obs).unwrap();
+    assert!(p.len() == classes.len() && (p.iter().sum::<f32>() - 1.0).abs() < 1e-5, "{p:?}");
+    let best = p.iter().enumerate().fold(0, |b, (i, &q)| if q > p[b] { i } else { b });
+    let mut mean = policy.clone();
+    assert_eq!(mean.act(&obs), classes[best].to_vec(), "the mean action is the most likely class");
+    let mut sampled = policy.with_mode(ActionMode::Sample(4));
+    let later = sim_core::env::Environment::step(&mut capsule, &[1.0, 0.0]).obs;
+    for _ in 0..4 {
+        sampled.reset(7);
+        let first = sampled.act(&obs);
+        assert!(classes.iter().any(|c| c.as_slice() == first.as_slice()), "{first:?} is a class");
+        for _ in 1..sim_core::planner::DEFAULT_REPLAN_STEPS {
+            assert_eq!(sampled.act(&later), first, "a decision is held as long as the planner holds its plans");
+        }
+    }
+    // Beyond the workspace's +x edge (the footprint grown by the sweep margin), no action moves the magnet
+    // farther along +x, held or new (the headings across x have a rounding residue of ~1e-17 along it).
+    use sim_core::env::layout;
+    let mut outside = obs.clone();
+    outside[layout::MAGNET_IN_STOMACH.start] = outside[layout::EXTENT.start] + sim_core::baselines::SWEEP_MARGIN_M as f32 + 0.01;
+    assert!(!heading_allowed(&outside, &[1.0, 0.0]) && heading_allowed(&outside, &[-1.0, 0.0]) && heading_allowed(&outside, &[0.0, 1.0]));
+    assert_eq!(within_workspace(&outside, &[0.6, -0.8]), vec![0.0, -0.8]);
+    for seed in 0..8 {
+        sampled.reset(seed);
+        let a = sampled.act(&outside);
+        assert!(a[0] < 1.0e-6, "a new decision: {a:?}");
+        sampled.reset(seed);
+        sampled.act(&obs);
+        assert!(sampled.act(&outside)[0] < 1.0e-6, "a held decision");
+    }
+    assert_eq!(run("b").2, bytes, "the same run gives the same policy bytes");
+    let refused = "tree".parse::<StudentHead>().unwrap_err().to_string();
+    assert!(refused.contains("tree") && !refused.contains('\n'), "{refused}");
+    let extended = EnvConfig { observation: ObsSet::Extended, ..env.clone() };
+    let refused = imitate(&extended, &behavior, &ImitationOptions { rounds: 1, episodes_per_round: 1, out: out.clone(), head: StudentHead::Classes }).unwrap_err().to_string();
+    assert!(refused.contains("stomach-frame") && !refused.contains('\n'), "{refused}");
 }
 
 /// The actor's and critic's tensors of a policy file, by name.
