@@ -19,6 +19,7 @@ pub mod mesh;
 pub mod physics;
 pub mod planner;
 pub mod rollout;
+pub mod seeker;
 pub mod stomach;
 pub mod waypoint;
 pub mod world;

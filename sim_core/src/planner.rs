@@ -124,8 +124,7 @@ pub struct Planner {
     /// The committed waypoint (magnet x, y), m.
     waypoint: Option<[f64; 2]>,
     hold: usize,
-    /// Vertices the frontier no longer picks (given up), per mesh vertex; sized at the first replanning.
-    given_up: Vec<bool>,
+    frontier: Frontier,
     stats: PlannerStats,
 }
 
@@ -139,7 +138,7 @@ impl Planner {
     /// A planner with `config` (refused when a value is 0).
     pub fn new(config: PlannerConfig) -> Result<Planner, ConfigError> {
         config.check()?;
-        Ok(Planner { config, waypoint: None, hold: 0, given_up: Vec::new(), stats: PlannerStats::default() })
+        Ok(Planner { config, waypoint: None, hold: 0, frontier: Frontier::default(), stats: PlannerStats::default() })
     }
 
     /// The hyperparameters.
@@ -156,7 +155,7 @@ impl Planner {
     pub fn reset(&mut self) {
         self.waypoint = None;
         self.hold = 0;
-        self.given_up.clear();
+        self.frontier.reset();
     }
 
     /// Whether the next [`Planner::act`] replans (the first of an episode, then every `replan_steps`).
@@ -185,9 +184,6 @@ impl Planner {
     /// Rolls every candidate forward on a copy of `env` and returns the best waypoint.
     fn plan(&mut self, env: &CapsuleEnv) -> [f64; 2] {
         let world = env.world();
-        if self.given_up.len() != world.mesh().vertices.len() {
-            self.given_up = vec![false; world.mesh().vertices.len()];
-        }
         let magnet = world.magnet_position();
         let here = [magnet.x, magnet.y];
         let (lo, hi) = world.mesh().bounds();
@@ -202,7 +198,7 @@ impl Planner {
             }
         }
         waypoints.push(here);
-        if let Some(f) = self.frontier(env, false) {
+        if let Some(f) = self.frontier.target(world, false) {
             waypoints.push(f);
         }
         let before = world.coverage().percent();
@@ -232,7 +228,10 @@ impl Planner {
                 return w;
             }
         }
-        match self.frontier(env, true) {
+        let given_up_before = self.frontier.given_up_count();
+        let target = self.frontier.target(world, true);
+        self.stats.frontiers_given_up += self.frontier.given_up_count() - given_up_before;
+        match target {
             Some(f) => {
                 self.stats.frontier_replans += 1;
                 f
@@ -241,12 +240,41 @@ impl Planner {
             None => here,
         }
     }
+}
 
-    /// The frontier waypoint: above the unseen vertex nearest to the capsule that is not given up. With
-    /// `give_up` (no candidate gains anything), a frontier the magnet has reached is given up first.
-    fn frontier(&mut self, env: &CapsuleEnv, give_up: bool) -> Option<[f64; 2]> {
-        let world = env.world();
+/// The frontier: the unseen vertex nearest to the capsule, the magnet to be driven to above it, and the
+/// frontiers given up. It reads only the scan (the mesh), the coverage map, the capsule's position and
+/// the magnet's, which a real system has (the coverage map from the capsule's poses and the camera
+/// model), so the non-privileged [`crate::seeker::Seeker`] uses it as well as the planner.
+#[derive(Clone, Debug, Default)]
+pub struct Frontier {
+    /// Vertices the frontier no longer picks (given up), per mesh vertex; sized at the first use.
+    given_up: Vec<bool>,
+    /// Frontiers given up since the last reset.
+    given_up_count: u64,
+}
+
+impl Frontier {
+    /// Forgets the frontiers given up (a new episode).
+    pub fn reset(&mut self) {
+        self.given_up.clear();
+        self.given_up_count = 0;
+    }
+
+    /// Frontiers given up since the last reset.
+    pub fn given_up_count(&self) -> u64 {
+        self.given_up_count
+    }
+
+    /// The frontier waypoint (magnet x, y, m): above the unseen vertex nearest to the capsule that is not
+    /// given up; `None` when none is left. With `give_up` (nothing new in view), a frontier the magnet has
+    /// reached (within [`FRONTIER_REACHED_M`]) is given up first, with every unseen vertex within
+    /// [`FRONTIER_GIVE_UP_M`] of it.
+    pub fn target(&mut self, world: &crate::world::World, give_up: bool) -> Option<[f64; 2]> {
         let vertices = &world.mesh().vertices;
+        if self.given_up.len() != vertices.len() {
+            self.given_up = vec![false; vertices.len()];
+        }
         let seen = world.coverage().seen();
         let capsule = world.capsule_state().position;
         let magnet = world.magnet_position();
@@ -261,7 +289,7 @@ impl Planner {
                 return Some([v.x, v.y]);
             }
             // Reached and nothing new in view from here: give it up with its neighbours.
-            self.stats.frontiers_given_up += 1;
+            self.given_up_count += 1;
             for (i, u) in vertices.iter().enumerate() {
                 if !seen[i] && (u - v).norm() <= FRONTIER_GIVE_UP_M {
                     self.given_up[i] = true;
@@ -278,7 +306,7 @@ pub fn rollout_threads() -> usize {
 }
 
 /// The action driving `env`'s magnet to the waypoint `w` (stopping there).
-fn towards(env: &CapsuleEnv, w: [f64; 2]) -> [f32; 2] {
+pub fn towards(env: &CapsuleEnv, w: [f64; 2]) -> [f32; 2] {
     let m = env.world().magnet_position();
     let (dx, dy) = (w[0] - m.x, w[1] - m.y);
     let d = dx.hypot(dy);

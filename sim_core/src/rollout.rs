@@ -7,6 +7,7 @@ use crate::env::{CapsuleEnv, Environment};
 pub use crate::episode::REPORT_TIMES_S;
 use crate::episode::EndReason;
 use crate::planner::Planner;
+use crate::seeker::Seeker;
 use serde::Serialize;
 use std::collections::BTreeMap;
 
@@ -143,6 +144,13 @@ pub fn run_planned_episode(env: &mut CapsuleEnv, planner: &mut Planner, seed: u6
     let obs = env.reset(seed);
     planner.reset();
     run_from(env, obs, |env, _| planner.act(env), on_step)
+}
+
+/// Runs one episode of the [`Seeker`] (alone or as a policy's stall fallback) from `seed`.
+pub fn run_seeker_episode(env: &mut CapsuleEnv, seeker: &mut Seeker, seed: u64, on_step: impl FnMut(&TraceRow)) -> EpisodeResult {
+    let obs = env.reset(seed);
+    seeker.reset(seed);
+    run_from(env, obs, |env, obs| seeker.act(env, obs), on_step)
 }
 
 /// Steps `env` from observation `obs` with the actions of `act` (given the environment and the

@@ -6,7 +6,8 @@ use magscan_policy::PolicySpec;
 use sim_core::camera::CameraPreset;
 use sim_core::env::{CapsuleEnv, EnvConfig, ObsSet};
 use sim_core::planner::{Planner, PlannerConfig};
-use sim_core::rollout::{mean_coverage_at, run_episode, run_planned_episode, TRACE_HEADER};
+use sim_core::rollout::{mean_coverage_at, run_episode, run_planned_episode, run_seeker_episode, TRACE_HEADER};
+use sim_core::seeker::{Seeker, SeekerStats, StallConfig};
 use sim_core::world::WorldConfig;
 use sim_core::Vec3;
 use std::io::Write;
@@ -162,12 +163,28 @@ pub struct EvalArgs {
     #[arg(long, default_value = "capsule")]
     env: String,
     /// A checkpoint (.safetensors), an ensemble (.ensemble: a text file naming checkpoints, one per
-    /// line, acting on their average Gaussian), `random`, `lawnmower`, `constant:AX,AY` or `planner` (the
-    /// privileged model-based planner, `sim_core::planner`: it sees the true world; the coverage ceiling).
+    /// line, acting on their average Gaussian), `random`, `lawnmower`, `constant:AX,AY`, `frontier` (the
+    /// frontier seeker, `sim_core::seeker`: the magnet driven above the nearest unseen wall of the scan;
+    /// not privileged) or `planner` (the privileged model-based planner, `sim_core::planner`: it sees the
+    /// true world; the coverage ceiling).
     /// A checkpoint or ensemble with a world.yaml beside it (the world it trained in) is evaluated in that
     /// world unless --world-config names another.
     #[arg(long)]
     policy: String,
+    /// With a policy (a checkpoint, lawnmower, ...): the frontier seeker takes over whenever coverage grew less than
+    /// --stall-gain points in --stall-window s, until it has gained --resume-gain points
+    /// (`sim_core::seeker`).
+    #[arg(long)]
+    stall_fallback: bool,
+    /// Stall fallback: window over which coverage must grow, s (a whole number of control steps).
+    #[arg(long, default_value_t = sim_core::seeker::DEFAULT_WINDOW_STEPS as f64 * sim_core::world::CONTROL_DT)]
+    stall_window: f64,
+    /// Stall fallback: less coverage gain than this in the window (percentage points) is a stall.
+    #[arg(long, default_value_t = sim_core::seeker::DEFAULT_STALL_GAIN_PCT)]
+    stall_gain: f64,
+    /// Stall fallback: the policy acts again once the seeker has gained this much (percentage points).
+    #[arg(long, default_value_t = sim_core::seeker::DEFAULT_RESUME_GAIN_PCT)]
+    resume_gain: f64,
     /// Planner: waypoints per ring around the magnet (the candidates are the rings, "stay" and the frontier).
     #[arg(long, default_value_t = sim_core::planner::DEFAULT_DIRECTIONS)]
     planner_directions: usize,
@@ -213,22 +230,38 @@ pub struct EvalArgs {
 enum EvalPolicy {
     Spec(PolicySpec),
     Planner(PlannerConfig),
+    /// The frontier seeker, alone or as the stall fallback of a factory policy.
+    Seeker(Option<PolicySpec>, StallConfig),
 }
 
 impl EvalArgs {
     /// The planner's configuration from `--planner-*` (seconds to whole control steps).
     fn planner_config(&self) -> anyhow::Result<PlannerConfig> {
-        let steps = |s: f64, what: &str| -> anyhow::Result<usize> {
-            let n = s / sim_core::world::CONTROL_DT;
-            if !(n.is_finite() && n >= 0.5 && (n - n.round()).abs() < 1e-6) {
-                bail!("--planner-{what} must be a positive multiple of {} s, got {s}", sim_core::world::CONTROL_DT);
-            }
-            Ok(n.round() as usize)
+        let c = PlannerConfig {
+            directions: self.planner_directions,
+            rings: self.planner_rings,
+            horizon_steps: control_steps(self.planner_horizon, "planner-horizon")?,
+            replan_steps: control_steps(self.planner_replan, "planner-replan")?,
         };
-        let c = PlannerConfig { directions: self.planner_directions, rings: self.planner_rings, horizon_steps: steps(self.planner_horizon, "horizon")?, replan_steps: steps(self.planner_replan, "replan")? };
         c.check()?;
         Ok(c)
     }
+
+    /// The stall fallback's settings from `--stall-*` and `--resume-gain`.
+    fn stall_config(&self) -> anyhow::Result<StallConfig> {
+        let c = StallConfig { window_steps: control_steps(self.stall_window, "stall-window")?, stall_gain_pct: self.stall_gain, resume_gain_pct: self.resume_gain };
+        c.check()?;
+        Ok(c)
+    }
+}
+
+/// `s` seconds as whole control steps, or a one-line error naming `--flag`.
+fn control_steps(s: f64, flag: &str) -> anyhow::Result<usize> {
+    let n = s / sim_core::world::CONTROL_DT;
+    if !(n.is_finite() && n >= 0.5 && (n - n.round()).abs() < 1e-6) {
+        bail!("--{flag} must be a positive multiple of {} s, got {s}", sim_core::world::CONTROL_DT);
+    }
+    Ok(n.round() as usize)
 }
 
 /// The results of `--episodes` episodes on one world.
@@ -240,6 +273,8 @@ struct WorldEval {
     policy_name: String,
     /// The planner's cost, when it ran.
     planner: Option<sim_core::planner::PlannerStats>,
+    /// What the frontier seeker did, when it ran.
+    seeker: Option<SeekerStats>,
 }
 
 impl WorldEval {
@@ -276,7 +311,7 @@ fn eval_world(
     policy: &EvalPolicy,
     progress: &indicatif::ProgressBar,
 ) -> anyhow::Result<WorldEval> {
-    if sim_core::env::per_episode_stomach(&world.stomach).is_some() && matches!(policy, EvalPolicy::Spec(PolicySpec::Lawnmower)) {
+    if sim_core::env::per_episode_stomach(&world.stomach).is_some() && matches!(policy, EvalPolicy::Spec(PolicySpec::Lawnmower) | EvalPolicy::Seeker(Some(PolicySpec::Lawnmower), _)) {
         bail!("--stomach {}: a stomach drawn per episode leaves the lawnmower no fixed footprint to sweep; list fixed stomachs in a --stomach-set", world.stomach);
     }
     let config = EnvConfig { world, observation, ..EnvConfig::default() };
@@ -284,10 +319,14 @@ fn eval_world(
     enum Actor {
         Policy(Box<dyn sim_core::baselines::Policy>),
         Planner(Planner),
+        Seeker(Seeker),
     }
+    let build = |spec: &PolicySpec| spec.build(observation, a.action_mode, env.world().mesh(), env.config().world.actuator.max_speed_mps);
     let mut actor = match policy {
-        EvalPolicy::Spec(spec) => Actor::Policy(spec.build(observation, a.action_mode, env.world().mesh(), env.config().world.actuator.max_speed_mps)?),
+        EvalPolicy::Spec(spec) => Actor::Policy(build(spec)?),
         EvalPolicy::Planner(c) => Actor::Planner(Planner::new(*c)?),
+        EvalPolicy::Seeker(None, _) => Actor::Seeker(Seeker::alone()),
+        EvalPolicy::Seeker(Some(spec), stall) => Actor::Seeker(Seeker::fallback_for(build(spec)?, *stall)?),
     };
     let mut trace = match &a.trace {
         Some(path) => {
@@ -315,6 +354,7 @@ fn eval_world(
         let r = match &mut actor {
             Actor::Policy(p) => run_episode(&mut env, p.as_mut(), seed, on_step),
             Actor::Planner(p) => run_planned_episode(&mut env, p, seed, on_step),
+            Actor::Seeker(s) => run_seeker_episode(&mut env, s, seed, on_step),
         };
         if let Some(e) = write_err {
             bail!("cannot write the trace: {e}");
@@ -326,11 +366,12 @@ fn eval_world(
     if let Some(mut f) = trace {
         f.flush()?;
     }
-    let (policy_name, planner) = match &actor {
-        Actor::Policy(p) => (p.name(), None),
-        Actor::Planner(p) => ("planner".to_string(), Some(*p.stats())),
+    let (policy_name, planner, seeker) = match &actor {
+        Actor::Policy(p) => (p.name(), None, None),
+        Actor::Planner(p) => ("planner".to_string(), Some(*p.stats()), None),
+        Actor::Seeker(s) => (s.name(), None, Some(*s.stats())),
     };
-    Ok(WorldEval { episodes, steps, secs: start.elapsed().as_secs_f64(), camera: env.world().camera(), policy_name, planner })
+    Ok(WorldEval { episodes, steps, secs: start.elapsed().as_secs_f64(), camera: env.world().camera(), policy_name, planner, seeker })
 }
 
 /// Runs the evaluation and prints the design's JSON.
@@ -366,11 +407,23 @@ pub fn eval(mut a: EvalArgs) -> anyhow::Result<()> {
         if a.action_mode != magscan_policy::ActionMode::Mean {
             bail!("action mode `{}` applies to checkpoints, not to the planner", a.action_mode);
         }
+        if a.stall_fallback {
+            bail!("--stall-fallback wraps a policy (a checkpoint, lawnmower, ...), not the planner");
+        }
         (EvalPolicy::Planner(a.planner_config()?), a.observation.parse::<ObsSet>()?)
+    } else if a.policy == "frontier" {
+        if a.stall_fallback {
+            bail!("--stall-fallback wraps a policy (a checkpoint, lawnmower, ...); `frontier` is the seeker itself");
+        }
+        (EvalPolicy::Seeker(None, a.stall_config()?), a.observation.parse::<ObsSet>()?)
     } else {
         let spec = PolicySpec::parse(&a.policy, a.action_mode)?;
         let observation = spec.observation(&a.observation)?;
-        (EvalPolicy::Spec(spec), observation)
+        if a.stall_fallback {
+            (EvalPolicy::Seeker(Some(spec), a.stall_config()?), observation)
+        } else {
+            (EvalPolicy::Spec(spec), observation)
+        }
     };
     if let Some(set_path) = &a.stomach_set {
         return eval_stomach_set(&a, set_path, observation, &policy);
@@ -389,6 +442,9 @@ pub fn eval(mut a: EvalArgs) -> anyhow::Result<()> {
     if let EvalPolicy::Planner(c) = &policy {
         out["planner"] = planner_json(c, r.planner.iter());
     }
+    if let Some(j) = seeker_json(&policy, r.seeker.iter()) {
+        out["seeker"] = j;
+    }
     if a.json {
         println!("{out}");
     } else {
@@ -405,8 +461,47 @@ pub fn eval(mut a: EvalArgs) -> anyhow::Result<()> {
         if let EvalPolicy::Planner(c) = &policy {
             print_planner_cost(&planner_json(c, r.planner.iter()));
         }
+        if let Some(j) = seeker_json(&policy, r.seeker.iter()) {
+            print_seeker_share(&j);
+        }
     }
     Ok(())
+}
+
+/// What the frontier seeker did, summed over `stats` (one per world), with the stall settings when it
+/// was a fallback; `None` for other policies.
+fn seeker_json<'a>(policy: &EvalPolicy, stats: impl Iterator<Item = &'a SeekerStats>) -> Option<serde_json::Value> {
+    let EvalPolicy::Seeker(inner, stall) = policy else { return None };
+    let mut total = SeekerStats::default();
+    for s in stats {
+        total += s;
+    }
+    let mut j = serde_json::json!({
+        "privileged": false,
+        "control_steps": total.control_steps,
+        "seeker_steps": total.seeker_steps,
+        "seeker_share": if total.control_steps > 0 { total.seeker_steps as f64 / total.control_steps as f64 } else { 0.0 },
+        "takeovers": total.takeovers,
+        "frontiers_given_up": total.frontiers_given_up,
+    });
+    if inner.is_some() {
+        j["stall"] = serde_json::json!({
+            "window_s": stall.window_steps as f64 * sim_core::world::CONTROL_DT,
+            "stall_gain_pct": stall.stall_gain_pct,
+            "resume_gain_pct": stall.resume_gain_pct,
+        });
+    }
+    Some(j)
+}
+
+/// One line on how much the frontier seeker drove.
+fn print_seeker_share(j: &serde_json::Value) {
+    println!(
+        "frontier seeker: drove {:.1} % of the control steps, {} takeovers, {} frontiers given up",
+        100.0 * j["seeker_share"].as_f64().unwrap_or(0.0),
+        j["takeovers"],
+        j["frontiers_given_up"]
+    );
 }
 
 /// The planner's hyperparameters and cost per control step, summed over `stats` (one per world).
@@ -469,8 +564,9 @@ fn eval_stomach_set(
     let policy_name = rows[0].1.policy_name.clone();
     let planner = match policy {
         EvalPolicy::Planner(c) => Some(planner_json(c, rows.iter().filter_map(|(_, r)| r.planner.as_ref()))),
-        EvalPolicy::Spec(_) => None,
+        EvalPolicy::Spec(_) | EvalPolicy::Seeker(..) => None,
     };
+    let seeker = seeker_json(policy, rows.iter().filter_map(|(_, r)| r.seeker.as_ref()));
     if a.json {
         let mut out = serde_json::json!({
             "policy": policy_name,
@@ -483,6 +579,9 @@ fn eval_stomach_set(
         });
         if let Some(p) = planner {
             out["planner"] = p;
+        }
+        if let Some(j) = &seeker {
+            out["seeker"] = j.clone();
         }
         println!("{out}");
     } else {
@@ -499,6 +598,9 @@ fn eval_stomach_set(
         println!("{:.0} env-steps/s", steps as f64 / secs);
         if let Some(p) = &planner {
             print_planner_cost(p);
+        }
+        if let Some(j) = &seeker {
+            print_seeker_share(j);
         }
     }
     Ok(())
