@@ -789,6 +789,12 @@ impl CapsuleEnv {
         self.episode.world()
     }
 
+    /// Scales the EPM's moment by `factor` from the next step on: a model of this environment whose
+    /// magnet is miscalibrated ([`World::scale_epm_moment`]; the planner's model-error study).
+    pub fn scale_epm_moment(&mut self, factor: f64) {
+        self.episode.world_mut().scale_epm_moment(factor);
+    }
+
     /// The episode (bounds, report-time coverage).
     pub fn episode(&self) -> &Episode {
         &self.episode

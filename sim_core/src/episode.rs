@@ -219,6 +219,11 @@ impl Episode {
         &self.world
     }
 
+    /// The world, to change (a model's miscalibration: [`World::scale_epm_moment`]).
+    pub fn world_mut(&mut self) -> &mut World {
+        &mut self.world
+    }
+
     /// Control steps per episode.
     pub fn max_steps(&self) -> u64 {
         self.max_steps

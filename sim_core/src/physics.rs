@@ -320,6 +320,12 @@ impl CapsulePhysics {
         &self.config
     }
 
+    /// Scales the EPM's moment by `factor` from the next step on (a model of the world whose magnet is
+    /// miscalibrated: the planner's model-error study, [`crate::planner::PlannerConfig::model_epm_scale`]).
+    pub fn scale_epm_moment(&mut self, factor: f64) {
+        self.config.epm_moment_am2 = self.config.epm_moment_am2.map(|m| m * factor);
+    }
+
     /// The capsule magnet's moment in the world frame for orientation `q`.
     pub fn capsule_moment(&self, q: &UnitQuaternion<f64>) -> Vec3 {
         q * Vec3::new(0.0, 0.0, self.config.capsule_moment_am2)

@@ -62,21 +62,28 @@ pub struct PlannerConfig {
     pub horizon_steps: usize,
     /// Control steps between replannings ([`DEFAULT_REPLAN_STEPS`]).
     pub replan_steps: usize,
+    /// The EPM's moment in the copies the candidates are rolled on, relative to the true one (1: the
+    /// exact model, the ceiling). Other values measure what a planner with a miscalibrated model of the
+    /// magnet (as a real system's would be) loses.
+    pub model_epm_scale: f64,
 }
 
 impl Default for PlannerConfig {
     fn default() -> Self {
-        PlannerConfig { directions: DEFAULT_DIRECTIONS, rings: DEFAULT_RINGS, horizon_steps: DEFAULT_HORIZON_STEPS, replan_steps: DEFAULT_REPLAN_STEPS }
+        PlannerConfig { directions: DEFAULT_DIRECTIONS, rings: DEFAULT_RINGS, horizon_steps: DEFAULT_HORIZON_STEPS, replan_steps: DEFAULT_REPLAN_STEPS, model_epm_scale: 1.0 }
     }
 }
 
 impl PlannerConfig {
-    /// Checks every value is at least 1.
+    /// Checks every count is at least 1 and the model's EPM scale is finite and positive.
     pub fn check(&self) -> Result<(), ConfigError> {
         for (name, v) in [("directions", self.directions), ("rings", self.rings), ("horizon_steps", self.horizon_steps), ("replan_steps", self.replan_steps)] {
             if v == 0 {
                 return Err(ConfigError::ZeroCount { section: "planner", name });
             }
+        }
+        if !(self.model_epm_scale.is_finite() && self.model_epm_scale > 0.0) {
+            return Err(ConfigError::NotPositive { section: "planner", name: "model_epm_scale", value: self.model_epm_scale });
         }
         Ok(())
     }
@@ -202,11 +209,14 @@ impl Planner {
             waypoints.push(f);
         }
         let before = world.coverage().percent();
-        let horizon = self.config.horizon_steps;
+        let (horizon, model_epm_scale) = (self.config.horizon_steps, self.config.model_epm_scale);
         let outcomes: Vec<(Outcome, u64)> = waypoints
             .par_iter()
             .map(|&w| {
                 let mut sim = env.clone();
+                if model_epm_scale != 1.0 {
+                    sim.scale_epm_moment(model_epm_scale);
+                }
                 let mut steps = 0;
                 for _ in 0..horizon {
                     let step = sim.step(&towards(&sim, w));
@@ -324,7 +334,7 @@ mod tests {
     fn a_zero_setting_is_refused_and_the_cost_counts_every_candidate() {
         assert!(PlannerConfig { replan_steps: 0, ..PlannerConfig::default() }.check().is_err());
         assert_eq!(PlannerConfig { rings: 0, ..PlannerConfig::default() }.check().unwrap_err().to_string(), "planner rings must be at least 1");
-        let c = PlannerConfig { directions: 8, rings: 2, horizon_steps: 20, replan_steps: 5 };
+        let c = PlannerConfig { directions: 8, rings: 2, horizon_steps: 20, replan_steps: 5, model_epm_scale: 1.0 };
         assert_eq!(c.candidates_per_replan(), 18);
     }
 

@@ -212,6 +212,12 @@ impl World {
         self.step_with_push(next_magnet, Vec3::zeros())
     }
 
+    /// Scales the EPM's moment by `factor` from the next step on ([`CapsulePhysics::scale_epm_moment`]).
+    pub fn scale_epm_moment(&mut self, factor: f64) {
+        self.config.physics.epm_moment_am2 = self.config.physics.epm_moment_am2.map(|m| m * factor);
+        self.physics.scale_epm_moment(factor);
+    }
+
     /// Like [`World::step_with_magnet`] with an extra constant force on the capsule (N), for tests.
     pub fn step_with_push(&mut self, next_magnet: Vec3, push: Vec3) -> StepReport {
         let before = self.coverage.percent();

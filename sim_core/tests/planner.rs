@@ -107,7 +107,7 @@ fn the_planner_beats_random_and_at_least_matches_the_lawnmower_on_a_short_episod
 
 #[test]
 fn the_planner_is_deterministic() {
-    let cfg = PlannerConfig { directions: 6, rings: 1, horizon_steps: 10, replan_steps: 5 };
+    let cfg = PlannerConfig { directions: 6, rings: 1, horizon_steps: 10, replan_steps: 5, ..PlannerConfig::default() };
     let run = || {
         let mut e = env(120);
         let mut p = Planner::new(cfg).unwrap();
@@ -116,4 +116,37 @@ fn the_planner_is_deterministic() {
         (r, rows)
     };
     assert_eq!(run(), run());
+}
+
+#[test]
+fn a_planner_with_a_miscalibrated_magnet_model_steps_only_its_copies_differently() {
+    // The model's magnet: a copy scaled by 1.1 reads 1.1 times the moment and steps otherwise.
+    let mut e = env(1500);
+    e.reset(1_000_004);
+    let mut model = e.clone();
+    model.scale_epm_moment(1.1);
+    let m = |e: &CapsuleEnv| e.world().config().physics.epm_moment_am2;
+    assert_eq!(m(&model), m(&e).map(|x| x * 1.1));
+    let (mut a, mut b) = (e.clone(), model);
+    let mut differs = false;
+    for _ in 0..30 {
+        let sa = a.step(&[0.5, 0.0]);
+        let sb = b.step(&[0.5, 0.0]);
+        differs |= sa.obs != sb.obs;
+    }
+    assert!(differs, "a stronger model magnet moved the capsule the same way");
+    // The planner with such a model acts on the true environment, whose magnet stays as it was.
+    let cfg = PlannerConfig { directions: 6, rings: 1, horizon_steps: 10, replan_steps: 5, model_epm_scale: 1.1 };
+    let mut e = env(60);
+    let mut p = Planner::new(cfg).unwrap();
+    let mut rows = Vec::new();
+    let r = run_planned_episode(&mut e, &mut p, 1_000_004, |row| rows.push(row.magnet));
+    assert_eq!(r.steps, 60);
+    assert_eq!(m(&e), sim_core::physics::PhysicsConfig::default().epm_moment_am2);
+    let mut exact = Vec::new();
+    run_planned_episode(&mut env(60), &mut Planner::new(PlannerConfig { model_epm_scale: 1.0, ..cfg }).unwrap(), 1_000_004, |row| exact.push(row.magnet));
+    assert_ne!(rows, exact, "the model's error changed none of the planner's choices");
+    // A scale that is not a finite positive number is refused, naming the field.
+    let bad = Planner::new(PlannerConfig { model_epm_scale: 0.0, ..cfg }).err().unwrap();
+    assert!(bad.to_string().contains("model_epm_scale"), "{bad}");
 }

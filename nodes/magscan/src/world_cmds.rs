@@ -197,6 +197,10 @@ pub struct EvalArgs {
     /// Planner: time between replannings, s (a whole number of control steps).
     #[arg(long, default_value_t = sim_core::planner::DEFAULT_REPLAN_STEPS as f64 * sim_core::world::CONTROL_DT)]
     planner_replan: f64,
+    /// Planner: the EPM's moment in its model (the copies it rolls candidates on) relative to the true
+    /// one; 1 is the exact model (the ceiling), 1.1 a magnet believed 10 % stronger than it is.
+    #[arg(long, default_value_t = 1.0)]
+    planner_model_epm_scale: f64,
     /// Episodes to run.
     #[arg(long, default_value_t = 5)]
     episodes: usize,
@@ -242,6 +246,7 @@ impl EvalArgs {
             rings: self.planner_rings,
             horizon_steps: control_steps(self.planner_horizon, "planner-horizon")?,
             replan_steps: control_steps(self.planner_replan, "planner-replan")?,
+            model_epm_scale: self.planner_model_epm_scale,
         };
         c.check()?;
         Ok(c)
@@ -512,7 +517,7 @@ fn planner_json<'a>(c: &PlannerConfig, stats: impl Iterator<Item = &'a sim_core:
     }
     let (steps, world_steps, secs) = (total.control_steps, total.world_steps, total.planning_s);
     let per = |x: f64| if steps > 0 { x / steps as f64 } else { 0.0 };
-    serde_json::json!({
+    let mut j = serde_json::json!({
         "directions": c.directions,
         "rings": c.rings,
         "candidates_per_replan": c.candidates_per_replan(),
@@ -528,7 +533,12 @@ fn planner_json<'a>(c: &PlannerConfig, stats: impl Iterator<Item = &'a sim_core:
         "threads": sim_core::planner::rollout_threads(),
         "ms_per_control_step": per(secs * 1e3),
         "ms_per_world_step": if world_steps > 0 { secs * 1e3 / world_steps as f64 } else { 0.0 },
-    })
+    });
+    // Only when the model is not exact, so the ceiling's JSON reads as before.
+    if c.model_epm_scale != 1.0 {
+        j["model_epm_scale"] = c.model_epm_scale.into();
+    }
+    j
 }
 
 fn print_planner_cost(p: &serde_json::Value) {
