@@ -1,0 +1,48 @@
+//! `magscan eval --policy frontier` and `--stall-fallback` (the frontier seeker, `sim_core::seeker`), and
+//! the planner's `--planner-model-epm-scale`: their JSON says what they did; bad settings are one-line errors.
+
+use std::process::Command;
+
+fn magscan(args: &[&str]) -> std::process::Output {
+    Command::new(env!("CARGO_BIN_EXE_magscan")).args(args).output().expect("magscan runs")
+}
+
+fn json(out: &std::process::Output) -> serde_json::Value {
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
+}
+
+#[test]
+fn the_frontier_seeker_and_a_stall_fallback_report_their_share_of_the_driving() {
+    let alone = json(&magscan(&["eval", "--policy", "frontier", "--episodes", "1", "--seed", "3", "--json"]));
+    assert_eq!(alone["policy"], "frontier");
+    assert_eq!(alone["seeker"]["privileged"], false);
+    assert_eq!(alone["seeker"]["seeker_share"], 1.0);
+    assert!(alone["seeker"].get("stall").is_none(), "the seeker alone has no stall settings");
+    // The lawnmower with the fallback: its name, the settings given, and a share between none and all.
+    let args = ["eval", "--policy", "lawnmower", "--stall-fallback", "--stall-window", "2", "--episodes", "1", "--seed", "3", "--json"];
+    let fallback = json(&magscan(&args));
+    assert_eq!(fallback["policy"], "lawnmower+frontier");
+    assert_eq!(fallback["seeker"]["stall"]["window_s"], 2.0);
+    let share = fallback["seeker"]["seeker_share"].as_f64().unwrap();
+    assert!(share > 0.0 && share < 1.0, "share {share}");
+    // The same run twice gives the same figures.
+    assert_eq!(json(&magscan(&args))["episodes"], fallback["episodes"]);
+}
+
+#[test]
+fn bad_seeker_and_model_settings_are_one_line_errors() {
+    for (args, needle) in [
+        (vec!["--policy", "lawnmower", "--stall-fallback", "--stall-window", "0"], "--stall-window"),
+        (vec!["--policy", "lawnmower", "--stall-fallback", "--stall-gain=-1"], "stall_gain_pct"),
+        (vec!["--policy", "planner", "--stall-fallback"], "not the planner"),
+        (vec!["--policy", "frontier", "--stall-fallback"], "the seeker itself"),
+        (vec!["--policy", "planner", "--planner-model-epm-scale", "0"], "model_epm_scale"),
+    ] {
+        let mut all = vec!["eval", "--episodes", "1"];
+        all.extend(&args);
+        let out = magscan(&all);
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert!(!out.status.success() && err.contains(needle) && err.trim().lines().count() == 1, "{args:?}: {err}");
+    }
+}
