@@ -177,13 +177,13 @@ pub struct EvalArgs {
     #[arg(long)]
     stall_fallback: bool,
     /// Stall fallback: window over which coverage must grow, s (a whole number of control steps).
-    #[arg(long, default_value_t = sim_core::seeker::DEFAULT_WINDOW_STEPS as f64 * sim_core::world::CONTROL_DT)]
+    #[arg(long, requires = "stall_fallback", default_value_t = sim_core::seeker::DEFAULT_WINDOW_STEPS as f64 * sim_core::world::CONTROL_DT)]
     stall_window: f64,
     /// Stall fallback: less coverage gain than this in the window (percentage points) is a stall.
-    #[arg(long, default_value_t = sim_core::seeker::DEFAULT_STALL_GAIN_PCT)]
+    #[arg(long, requires = "stall_fallback", default_value_t = sim_core::seeker::DEFAULT_STALL_GAIN_PCT)]
     stall_gain: f64,
     /// Stall fallback: the policy acts again once the seeker has gained this much (percentage points).
-    #[arg(long, default_value_t = sim_core::seeker::DEFAULT_RESUME_GAIN_PCT)]
+    #[arg(long, requires = "stall_fallback", default_value_t = sim_core::seeker::DEFAULT_RESUME_GAIN_PCT)]
     resume_gain: f64,
     /// Planner: waypoints per ring around the magnet (the candidates are the rings, "stay" and the frontier).
     #[arg(long, default_value_t = sim_core::planner::DEFAULT_DIRECTIONS)]

@@ -45,4 +45,8 @@ fn bad_seeker_and_model_settings_are_one_line_errors() {
         let err = String::from_utf8_lossy(&out.stderr);
         assert!(!out.status.success() && err.contains(needle) && err.trim().lines().count() == 1, "{args:?}: {err}");
     }
+    // A stall setting without the fallback would do nothing: clap refuses it (its usage error).
+    let out = magscan(&["eval", "--episodes", "1", "--policy", "lawnmower", "--stall-window", "5"]);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(!out.status.success() && err.contains("--stall-fallback"), "{err}");
 }
