@@ -309,6 +309,104 @@ impl Frontier {
     }
 }
 
+/// Search on a learned policy (issue 9, stop 37; an experiment, `magscan eval --policy planner
+/// --planner-proposals P`): every `replan_steps` each of the `proposals` (the same policy with different
+/// sampling streams) is rolled `horizon_steps` forward on a copy of the environment, acting on the copy's
+/// observations, and the first `replan_steps` actions of the one that gained the most coverage without
+/// ending the episode are replayed on the environment (on an exact model they are what the copy did).
+/// Privileged as the planner is (it clones the true world); no frontier, no waypoints: only what the
+/// policy proposes.
+pub struct PolicySearch {
+    config: PlannerConfig,
+    proposals: Vec<Box<dyn crate::baselines::Policy>>,
+    planned: std::collections::VecDeque<Vec<f32>>,
+    stats: PlannerStats,
+}
+
+impl PolicySearch {
+    /// A search over `proposals` with `config`'s horizon, replanning interval and model (refused when a
+    /// value is 0 or there is no proposal).
+    pub fn new(config: PlannerConfig, proposals: Vec<Box<dyn crate::baselines::Policy>>) -> Result<PolicySearch, ConfigError> {
+        config.check()?;
+        if proposals.is_empty() {
+            return Err(ConfigError::ZeroCount { section: "planner", name: "proposals" });
+        }
+        Ok(PolicySearch { config, proposals, planned: Default::default(), stats: PlannerStats::default() })
+    }
+
+    /// Cost so far (kept across episodes; `frontier_*` stay 0).
+    pub fn stats(&self) -> &PlannerStats {
+        &self.stats
+    }
+
+    /// The hyperparameters.
+    pub fn config(&self) -> &PlannerConfig {
+        &self.config
+    }
+
+    /// Starts an episode: each proposal is reset with `seed` and its index.
+    pub fn reset(&mut self, seed: u64) {
+        self.planned.clear();
+        for (k, p) in self.proposals.iter_mut().enumerate() {
+            p.reset(seed.wrapping_mul(1_000_003).wrapping_add(k as u64));
+        }
+    }
+
+    /// The action for the environment's state.
+    pub fn act(&mut self, env: &CapsuleEnv) -> Vec<f32> {
+        if self.planned.is_empty() {
+            let start = std::time::Instant::now();
+            self.plan(env);
+            self.stats.planning_s += start.elapsed().as_secs_f64();
+            self.stats.replans += 1;
+        }
+        self.stats.control_steps += 1;
+        self.planned.pop_front().unwrap_or_else(|| vec![0.0; env.action_dim()])
+    }
+
+    fn plan(&mut self, env: &CapsuleEnv) {
+        let before = env.world().coverage().percent();
+        let obs0 = env.observation();
+        let c = self.config;
+        let outcomes: Vec<(Option<f64>, Vec<Vec<f32>>, u64)> = self
+            .proposals
+            .par_iter_mut()
+            .map(|policy| {
+                let mut sim = env.clone();
+                if c.model_epm_scale != 1.0 {
+                    sim.scale_epm_moment(c.model_epm_scale);
+                }
+                let mut obs = obs0.clone();
+                let mut first = Vec::with_capacity(c.replan_steps);
+                let mut steps = 0;
+                for _ in 0..c.horizon_steps {
+                    let a = policy.act(&obs);
+                    if first.len() < c.replan_steps {
+                        first.push(a.clone());
+                    }
+                    let step = sim.step(&a);
+                    steps += 1;
+                    if step.terminated {
+                        return (None, first, steps);
+                    }
+                    if step.truncated {
+                        break;
+                    }
+                    obs = step.obs;
+                }
+                (Some(sim.world().coverage().percent() - before), first, steps)
+            })
+            .collect();
+        self.stats.world_steps += outcomes.iter().map(|o| o.2).sum::<u64>();
+        // The largest gain among those that end on no bound (ties: the earlier proposal); none: stay.
+        let best = outcomes.into_iter().filter_map(|(g, first, _)| g.map(|g| (g, first))).reduce(|b, c| if c.0 > b.0 { c } else { b });
+        match best {
+            Some((_, first)) => self.planned.extend(first),
+            None => self.planned.extend(std::iter::repeat_n(vec![0.0; env.action_dim()], c.replan_steps)),
+        }
+    }
+}
+
 /// Threads the candidates are rolled forward on (rayon's pool: one per core unless
 /// `RAYON_NUM_THREADS` says otherwise).
 pub fn rollout_threads() -> usize {

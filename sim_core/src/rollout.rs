@@ -6,7 +6,7 @@ use crate::baselines::Policy;
 use crate::env::{CapsuleEnv, Environment};
 pub use crate::episode::REPORT_TIMES_S;
 use crate::episode::EndReason;
-use crate::planner::Planner;
+use crate::planner::{Planner, PolicySearch};
 use crate::seeker::Seeker;
 use serde::Serialize;
 use std::collections::BTreeMap;
@@ -151,6 +151,13 @@ pub fn run_seeker_episode(env: &mut CapsuleEnv, seeker: &mut Seeker, seed: u64, 
     let obs = env.reset(seed);
     seeker.reset(seed);
     run_from(env, obs, |env, obs| seeker.act(env, obs), on_step)
+}
+
+/// Runs one episode of the [`PolicySearch`] from `seed`.
+pub fn run_search_episode(env: &mut CapsuleEnv, search: &mut PolicySearch, seed: u64, on_step: impl FnMut(&TraceRow)) -> EpisodeResult {
+    let obs = env.reset(seed);
+    search.reset(seed);
+    run_from(env, obs, |env, _| search.act(env), on_step)
 }
 
 /// Steps `env` from observation `obs` with the actions of `act` (given the environment and the

@@ -150,3 +150,53 @@ fn a_planner_with_a_miscalibrated_magnet_model_steps_only_its_copies_differently
     let bad = Planner::new(PlannerConfig { model_epm_scale: 0.0, ..cfg }).err().unwrap();
     assert!(bad.to_string().contains("model_epm_scale"), "{bad}");
 }
+
+#[test]
+fn a_search_on_proposals_takes_the_first_actions_of_the_one_that_gains_most() {
+    use sim_core::baselines::ConstantPolicy;
+    use sim_core::planner::PolicySearch;
+    let cfg = PlannerConfig { horizon_steps: 10, replan_steps: 5, ..PlannerConfig::default() };
+    let actions = [[1.0f32, 0.0], [-1.0, 0.0], [0.0, 1.0]];
+    let proposals = || actions.iter().map(|a| Box::new(ConstantPolicy(a.to_vec())) as Box<dyn Policy>).collect::<Vec<_>>();
+    let mut e = env(1500);
+    e.reset(1_000_005);
+    for _ in 0..40 {
+        e.step(&[0.3, 0.2]);
+    }
+    // By hand: each proposal up to 10 steps on a copy (one that ends the episode on a bound is out); the
+    // largest coverage gain.
+    let before = e.world().coverage().percent();
+    let (mut gains, mut world_steps) = (Vec::new(), 0);
+    for a in &actions {
+        let mut copy = e.clone();
+        let mut gain = None;
+        for k in 0..10 {
+            world_steps += 1;
+            if copy.step(a).terminated {
+                break;
+            }
+            if k == 9 {
+                gain = Some(copy.world().coverage().percent() - before);
+            }
+        }
+        gains.push(gain);
+    }
+    let best = (0..actions.len()).filter(|&i| gains[i].is_some()).reduce(|b, c| if gains[c] > gains[b] { c } else { b }).unwrap();
+    let mut search = PolicySearch::new(cfg, proposals()).unwrap();
+    search.reset(0);
+    for k in 0..5 {
+        assert_eq!(search.act(&e), actions[best].to_vec(), "step {k} of the plan (gains {gains:?})");
+    }
+    assert_eq!(search.stats().replans, 1);
+    assert_eq!(search.stats().world_steps, world_steps);
+    // Deterministic over a whole short episode; no proposal is refused, naming what is missing.
+    let run = || {
+        let mut s = PolicySearch::new(cfg, proposals()).unwrap();
+        let mut rows = Vec::new();
+        let r = sim_core::rollout::run_search_episode(&mut env(60), &mut s, 1_000_006, |row| rows.push(row.csv()));
+        (r, rows)
+    };
+    assert_eq!(run(), run());
+    let none = PolicySearch::new(cfg, Vec::new()).err().unwrap();
+    assert!(none.to_string().contains("proposals"), "{none}");
+}

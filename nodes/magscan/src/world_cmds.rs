@@ -5,8 +5,8 @@ use clap::Args;
 use magscan_policy::PolicySpec;
 use sim_core::camera::CameraPreset;
 use sim_core::env::{CapsuleEnv, EnvConfig, ObsSet};
-use sim_core::planner::{Planner, PlannerConfig};
-use sim_core::rollout::{mean_coverage_at, run_episode, run_planned_episode, run_seeker_episode, TRACE_HEADER};
+use sim_core::planner::{Planner, PlannerConfig, PolicySearch};
+use sim_core::rollout::{mean_coverage_at, run_episode, run_planned_episode, run_search_episode, run_seeker_episode, TRACE_HEADER};
 use sim_core::seeker::{Seeker, SeekerStats, StallConfig};
 use sim_core::world::WorldConfig;
 use sim_core::Vec3;
@@ -201,6 +201,14 @@ pub struct EvalArgs {
     /// one; 1 is the exact model (the ceiling), 1.1 a magnet believed 10 % stronger than it is.
     #[arg(long, default_value_t = 1.0)]
     planner_model_epm_scale: f64,
+    /// Planner: search on this checkpoint instead of the waypoints (an experiment,
+    /// `sim_core::planner::PolicySearch`): --planner-proposal-count samples of the policy rolled forward,
+    /// the best one's first actions taken.
+    #[arg(long)]
+    planner_proposals: Option<String>,
+    /// Planner: proposals per replanning with --planner-proposals (the policy sampled with streams 0..K).
+    #[arg(long, default_value_t = 8, requires = "planner_proposals")]
+    planner_proposal_count: usize,
     /// Episodes to run.
     #[arg(long, default_value_t = 5)]
     episodes: usize,
@@ -236,6 +244,9 @@ enum EvalPolicy {
     Planner(PlannerConfig),
     /// The frontier seeker, alone or as the stall fallback of a factory policy.
     Seeker(Option<PolicySpec>, StallConfig),
+    /// Search on a policy's samples (`--planner-proposals`): the planner's horizon and model, the
+    /// policy, the number of samples, the policy's path.
+    Search(PlannerConfig, PolicySpec, usize, String),
 }
 
 impl EvalArgs {
@@ -325,6 +336,7 @@ fn eval_world(
         Policy(Box<dyn sim_core::baselines::Policy>),
         Planner(Planner),
         Seeker(Seeker),
+        Search(PolicySearch),
     }
     let build = |spec: &PolicySpec| spec.build(observation, a.action_mode, env.world().mesh(), env.config().world.actuator.max_speed_mps);
     let mut actor = match policy {
@@ -332,6 +344,11 @@ fn eval_world(
         EvalPolicy::Planner(c) => Actor::Planner(Planner::new(*c)?),
         EvalPolicy::Seeker(None, _) => Actor::Seeker(Seeker::alone()),
         EvalPolicy::Seeker(Some(spec), stall) => Actor::Seeker(Seeker::fallback_for(build(spec)?, *stall)?),
+        EvalPolicy::Search(c, spec, k, _) => {
+            let max_speed = env.config().world.actuator.max_speed_mps;
+            let proposals = (0..*k as u64).map(|i| spec.build(observation, magscan_policy::ActionMode::Sample(i), env.world().mesh(), max_speed)).collect::<Result<Vec<_>, _>>()?;
+            Actor::Search(PolicySearch::new(*c, proposals)?)
+        }
     };
     let mut trace = match &a.trace {
         Some(path) => {
@@ -360,6 +377,7 @@ fn eval_world(
             Actor::Policy(p) => run_episode(&mut env, p.as_mut(), seed, on_step),
             Actor::Planner(p) => run_planned_episode(&mut env, p, seed, on_step),
             Actor::Seeker(s) => run_seeker_episode(&mut env, s, seed, on_step),
+            Actor::Search(s) => run_search_episode(&mut env, s, seed, on_step),
         };
         if let Some(e) = write_err {
             bail!("cannot write the trace: {e}");
@@ -375,6 +393,7 @@ fn eval_world(
         Actor::Policy(p) => (p.name(), None, None),
         Actor::Planner(p) => ("planner".to_string(), Some(*p.stats()), None),
         Actor::Seeker(s) => (s.name(), None, Some(*s.stats())),
+        Actor::Search(s) => ("planner-search".to_string(), Some(*s.stats()), None),
     };
     Ok(WorldEval { episodes, steps, secs: start.elapsed().as_secs_f64(), camera: env.world().camera(), policy_name, planner, seeker })
 }
@@ -415,7 +434,14 @@ pub fn eval(mut a: EvalArgs) -> anyhow::Result<()> {
         if a.stall_fallback {
             bail!("--stall-fallback wraps a policy (a checkpoint, lawnmower, ...), not the planner");
         }
-        (EvalPolicy::Planner(a.planner_config()?), a.observation.parse::<ObsSet>()?)
+        match &a.planner_proposals {
+            Some(p) => {
+                let spec = PolicySpec::parse(p, magscan_policy::ActionMode::Sample(0))?;
+                let observation = spec.observation(&a.observation)?;
+                (EvalPolicy::Search(a.planner_config()?, spec, a.planner_proposal_count, p.clone()), observation)
+            }
+            None => (EvalPolicy::Planner(a.planner_config()?), a.observation.parse::<ObsSet>()?),
+        }
     } else if a.policy == "frontier" {
         if a.stall_fallback {
             bail!("--stall-fallback wraps a policy (a checkpoint, lawnmower, ...); `frontier` is the seeker itself");
@@ -444,8 +470,8 @@ pub fn eval(mut a: EvalArgs) -> anyhow::Result<()> {
         "env_steps_per_s": r.steps as f64 / r.secs,
         "camera": {"fov_deg": r.camera.fov_rad.to_degrees(), "range_m": r.camera.range_m},
     });
-    if let EvalPolicy::Planner(c) = &policy {
-        out["planner"] = planner_json(c, r.planner.iter());
+    if let Some(j) = planner_json_for(&policy, r.planner.iter()) {
+        out["planner"] = j;
     }
     if let Some(j) = seeker_json(&policy, r.seeker.iter()) {
         out["seeker"] = j;
@@ -463,8 +489,8 @@ pub fn eval(mut a: EvalArgs) -> anyhow::Result<()> {
             r.steps as f64 / r.secs
         );
         println!("ended early: {}", early_ends(&r.episodes));
-        if let EvalPolicy::Planner(c) = &policy {
-            print_planner_cost(&planner_json(c, r.planner.iter()));
+        if let Some(j) = planner_json_for(&policy, r.planner.iter()) {
+            print_planner_cost(&j);
         }
         if let Some(j) = seeker_json(&policy, r.seeker.iter()) {
             print_seeker_share(&j);
@@ -509,6 +535,24 @@ fn print_seeker_share(j: &serde_json::Value) {
     );
 }
 
+/// [`planner_json`] for the planner or a search on a policy's samples (its candidates are the
+/// samples; no waypoint rings); `None` for other policies.
+fn planner_json_for<'a>(policy: &EvalPolicy, stats: impl Iterator<Item = &'a sim_core::planner::PlannerStats>) -> Option<serde_json::Value> {
+    match policy {
+        EvalPolicy::Planner(c) => Some(planner_json(c, stats)),
+        EvalPolicy::Search(c, _, k, path) => {
+            let mut j = planner_json(c, stats);
+            let o = j.as_object_mut().expect("an object");
+            o.remove("directions");
+            o.remove("rings");
+            o.insert("candidates_per_replan".into(), (*k).into());
+            o.insert("proposals".into(), path.clone().into());
+            Some(j)
+        }
+        EvalPolicy::Spec(_) | EvalPolicy::Seeker(..) => None,
+    }
+}
+
 /// The planner's hyperparameters and cost per control step, summed over `stats` (one per world).
 fn planner_json<'a>(c: &PlannerConfig, stats: impl Iterator<Item = &'a sim_core::planner::PlannerStats>) -> serde_json::Value {
     let mut total = sim_core::planner::PlannerStats::default();
@@ -542,9 +586,13 @@ fn planner_json<'a>(c: &PlannerConfig, stats: impl Iterator<Item = &'a sim_core:
 }
 
 fn print_planner_cost(p: &serde_json::Value) {
+    let candidates = match p.get("proposals") {
+        Some(policy) => format!("{} samples of {policy}", p["candidates_per_replan"]),
+        None => format!("{} candidates: {} rings of {} waypoints, stay and the frontier", p["candidates_per_replan"], p["rings"], p["directions"]),
+    };
     println!(
-        "planner ({} candidates: {} rings of {} waypoints, stay and the frontier; horizon {} s, replanning every {} s; privileged: it sees the true world): {:.1} world steps and {:.2} ms of planning per control step on {} threads ({:.3} ms of wall time per world step)",
-        p["candidates_per_replan"], p["rings"], p["directions"], p["horizon_s"], p["replan_s"], p["world_steps_per_control_step"].as_f64().unwrap_or(0.0), p["ms_per_control_step"].as_f64().unwrap_or(0.0), p["threads"], p["ms_per_world_step"].as_f64().unwrap_or(0.0)
+        "planner ({candidates}; horizon {} s, replanning every {} s; privileged: it sees the true world): {:.1} world steps and {:.2} ms of planning per control step on {} threads ({:.3} ms of wall time per world step)",
+        p["horizon_s"], p["replan_s"], p["world_steps_per_control_step"].as_f64().unwrap_or(0.0), p["ms_per_control_step"].as_f64().unwrap_or(0.0), p["threads"], p["ms_per_world_step"].as_f64().unwrap_or(0.0)
     );
 }
 
@@ -572,10 +620,7 @@ fn eval_stomach_set(
         keys.iter().map(|k| (k.clone(), means.iter().map(|m| m[k]).sum::<f64>() / means.len() as f64)).collect();
     let (steps, secs) = rows.iter().fold((0u64, 0.0f64), |(n, t), (_, r)| (n + r.steps, t + r.secs));
     let policy_name = rows[0].1.policy_name.clone();
-    let planner = match policy {
-        EvalPolicy::Planner(c) => Some(planner_json(c, rows.iter().filter_map(|(_, r)| r.planner.as_ref()))),
-        EvalPolicy::Spec(_) | EvalPolicy::Seeker(..) => None,
-    };
+    let planner = planner_json_for(policy, rows.iter().filter_map(|(_, r)| r.planner.as_ref()));
     let seeker = seeker_json(policy, rows.iter().filter_map(|(_, r)| r.seeker.as_ref()));
     if a.json {
         let mut out = serde_json::json!({

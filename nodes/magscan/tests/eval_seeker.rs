@@ -1,7 +1,11 @@
 //! `magscan eval --policy frontier` and `--stall-fallback` (the frontier seeker, `sim_core::seeker`), and
-//! the planner's `--planner-model-epm-scale`: their JSON says what they did; bad settings are one-line errors.
+//! the planner's `--planner-model-epm-scale` and `--planner-proposals`: their JSON says what they did; bad
+//! settings are one-line errors.
 
 use std::process::Command;
+
+/// The shipped PPO policy (the paper's observation): proposals must be a checkpoint to sample.
+const PPO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../policy/trained/ppo/policy.safetensors");
 
 fn magscan(args: &[&str]) -> std::process::Output {
     Command::new(env!("CARGO_BIN_EXE_magscan")).args(args).output().expect("magscan runs")
@@ -38,6 +42,8 @@ fn bad_seeker_and_model_settings_are_one_line_errors() {
         (vec!["--policy", "planner", "--stall-fallback"], "not the planner"),
         (vec!["--policy", "frontier", "--stall-fallback"], "the seeker itself"),
         (vec!["--policy", "planner", "--planner-model-epm-scale", "0"], "model_epm_scale"),
+        (vec!["--policy", "planner", "--planner-proposals", PPO, "--planner-proposal-count", "0"], "proposals"),
+        (vec!["--policy", "planner", "--planner-proposals", "lawnmower"], "applies to checkpoints"),
     ] {
         let mut all = vec!["eval", "--episodes", "1"];
         all.extend(&args);
@@ -49,4 +55,15 @@ fn bad_seeker_and_model_settings_are_one_line_errors() {
     let out = magscan(&["eval", "--episodes", "1", "--policy", "lawnmower", "--stall-window", "5"]);
     let err = String::from_utf8_lossy(&out.stderr);
     assert!(!out.status.success() && err.contains("--stall-fallback"), "{err}");
+}
+
+#[test]
+fn a_search_on_proposals_reports_them_instead_of_the_waypoint_rings() {
+    let args = ["eval", "--policy", "planner", "--planner-proposals", PPO, "--planner-proposal-count", "2", "--episodes", "1", "--seed", "3", "--json"];
+    let out = json(&magscan(&args));
+    assert_eq!(out["policy"], "planner-search");
+    let p = &out["planner"];
+    assert_eq!((p["candidates_per_replan"].as_u64(), p["proposals"].as_str()), (Some(2), Some(PPO)));
+    assert!(p.get("rings").is_none() && p.get("directions").is_none(), "{p}");
+    assert_eq!(p["privileged"], true);
 }
