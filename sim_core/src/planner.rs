@@ -213,10 +213,7 @@ impl Planner {
         let outcomes: Vec<(Outcome, u64)> = waypoints
             .par_iter()
             .map(|&w| {
-                let mut sim = env.clone();
-                if model_epm_scale != 1.0 {
-                    sim.scale_epm_moment(model_epm_scale);
-                }
+                let mut sim = model_of(env, model_epm_scale);
                 let mut steps = 0;
                 for _ in 0..horizon {
                     let step = sim.step(&towards(&sim, w));
@@ -372,10 +369,7 @@ impl PolicySearch {
             .proposals
             .par_iter_mut()
             .map(|policy| {
-                let mut sim = env.clone();
-                if c.model_epm_scale != 1.0 {
-                    sim.scale_epm_moment(c.model_epm_scale);
-                }
+                let mut sim = model_of(env, c.model_epm_scale);
                 let mut obs = obs0.clone();
                 let mut first = Vec::with_capacity(c.replan_steps);
                 let mut steps = 0;
@@ -405,6 +399,16 @@ impl PolicySearch {
             None => self.planned.extend(std::iter::repeat_n(vec![0.0; env.action_dim()], c.replan_steps)),
         }
     }
+}
+
+/// The copy of `env` a candidate is rolled on: exact, or with the EPM's moment times `model_epm_scale`
+/// ([`PlannerConfig::model_epm_scale`]).
+fn model_of(env: &CapsuleEnv, model_epm_scale: f64) -> CapsuleEnv {
+    let mut sim = env.clone();
+    if model_epm_scale != 1.0 {
+        sim.scale_epm_moment(model_epm_scale);
+    }
+    sim
 }
 
 /// Threads the candidates are rolled forward on (rayon's pool: one per core unless

@@ -1,7 +1,6 @@
 # from the repository root
 M=target/release/magscan; G=nodes/policy/trained/ppo_relative_family/policy.safetensors; W=configs/world_tall_stomach.yaml
-$M eval --policy planner --planner-proposals $G --episodes 2 --seed 1000000 --stomach-set configs/stomachs_validation.txt --world-config $W --json > docs/runs/policy_search/search_validation.json 2>docs/runs/policy_search/search.err
-$M eval --policy planner --planner-proposals $G --episodes 2 --seed 1000000 --stomach-set configs/stomachs_heldout.txt --world-config $W --json > docs/runs/policy_search/search_heldout.json 2>>docs/runs/policy_search/search.err
-$M eval --policy planner --planner-proposals $G --planner-model-epm-scale 1.1 --episodes 2 --seed 1000000 --stomach-set configs/stomachs_heldout.txt --world-config $W --json > docs/runs/policy_search/search_heldout_epm1.1.json 2>>docs/runs/policy_search/search.err
-$M eval --policy planner --planner-proposals $G --episodes 20 --seed 1000000 --world-config $W --json > docs/runs/policy_search/search_default.json 2>>docs/runs/policy_search/search.err
-echo done >> docs/runs/policy_search/search.err
+$M eval --policy planner --planner-proposals $G --episodes 2 --seed 1000000 --stomach-set configs/stomachs_validation.txt --world-config $W --json > docs/runs/policy_search/eval_validation_tall.json
+$M eval --policy planner --planner-proposals $G --episodes 2 --seed 1000000 --stomach-set configs/stomachs_heldout.txt --world-config $W --json > docs/runs/policy_search/eval_heldout_tall.json
+$M eval --policy planner --planner-proposals $G --planner-model-epm-scale 1.1 --episodes 2 --seed 1000000 --stomach-set configs/stomachs_heldout.txt --world-config $W --json > docs/runs/policy_search/eval_heldout_tall_epm1.1.json
+$M eval --policy planner --planner-proposals $G --episodes 20 --seed 1000000 --world-config $W --json > docs/runs/policy_search/eval_seed1000000_tall.json
