@@ -4,3 +4,6 @@ $M eval --policy planner --planner-proposals $G --episodes 2 --seed 1000000 --st
 $M eval --policy planner --planner-proposals $G --episodes 2 --seed 1000000 --stomach-set configs/stomachs_heldout.txt --world-config $W --json > docs/runs/policy_search/eval_heldout_tall.json
 $M eval --policy planner --planner-proposals $G --planner-model-epm-scale 1.1 --episodes 2 --seed 1000000 --stomach-set configs/stomachs_heldout.txt --world-config $W --json > docs/runs/policy_search/eval_heldout_tall_epm1.1.json
 $M eval --policy planner --planner-proposals $G --episodes 20 --seed 1000000 --world-config $W --json > docs/runs/policy_search/eval_seed1000000_tall.json
+# 16 samples (chosen on validation: 92.26 against 91.07 % at 150 s with 8), then the held-out set once
+$M eval --policy planner --planner-proposals $G --planner-proposal-count 16 --episodes 2 --seed 1000000 --stomach-set configs/stomachs_validation.txt --world-config $W --json > docs/runs/policy_search/eval_validation_tall_16samples.json
+$M eval --policy planner --planner-proposals $G --planner-proposal-count 16 --episodes 2 --seed 1000000 --stomach-set configs/stomachs_heldout.txt --world-config $W --json > docs/runs/policy_search/eval_heldout_tall_16samples.json
