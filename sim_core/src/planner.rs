@@ -336,11 +336,6 @@ impl PolicySearch {
         &self.stats
     }
 
-    /// The hyperparameters.
-    pub fn config(&self) -> &PlannerConfig {
-        &self.config
-    }
-
     /// Starts an episode: each proposal is reset with `seed` and its index.
     pub fn reset(&mut self, seed: u64) {
         self.planned.clear();

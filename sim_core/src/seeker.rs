@@ -138,11 +138,6 @@ impl Seeker {
         &self.stats
     }
 
-    /// The stall settings.
-    pub fn stall(&self) -> &StallConfig {
-        &self.stall
-    }
-
     /// Starts an episode: the policy drives first, nothing is given up.
     pub fn reset(&mut self, seed: u64) {
         if let Some(p) = &mut self.policy {

@@ -2,19 +2,11 @@
 //! the planner's `--planner-model-epm-scale` and `--planner-proposals`: their JSON says what they did; bad
 //! settings are one-line errors.
 
-use std::process::Command;
+mod common;
+use common::{json, magscan};
 
 /// The shipped PPO policy (the paper's observation): proposals must be a checkpoint to sample.
 const PPO: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../policy/trained/ppo/policy.safetensors");
-
-fn magscan(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_magscan")).args(args).output().expect("magscan runs")
-}
-
-fn json(out: &std::process::Output) -> serde_json::Value {
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
 
 #[test]
 fn the_frontier_seeker_and_a_stall_fallback_report_their_share_of_the_driving() {

@@ -1,16 +1,8 @@
 //! `magscan eval --stomach-set`: one row per stomach plus the mean, each row equal to evaluating that
 //! stomach alone; bad set files are one-line errors.
 
-use std::process::Command;
-
-fn magscan(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_magscan")).args(args).output().expect("magscan runs")
-}
-
-fn json(out: &std::process::Output) -> serde_json::Value {
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    serde_json::from_slice(&out.stdout).expect("JSON on stdout")
-}
+mod common;
+use common::{json, magscan};
 
 #[test]
 fn a_stomach_set_gives_one_row_per_stomach_equal_to_single_evaluations_and_their_mean() {

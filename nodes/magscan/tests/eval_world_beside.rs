@@ -2,11 +2,8 @@
 //! trained in) evaluates in that world; `--world-config` overrides it.
 
 use std::path::Path;
-use std::process::Command;
-
-fn magscan(args: &[&str]) -> std::process::Output {
-    Command::new(env!("CARGO_BIN_EXE_magscan")).args(args).output().expect("magscan runs")
-}
+mod common;
+use common::magscan;
 
 fn coverage(out: &std::process::Output) -> serde_json::Value {
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -2,14 +2,13 @@
 //! paths, the seen state is read (bag) or recomputed (trace) exactly, and bad inputs are one-line errors.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Output;
+
+mod common;
+use common::magscan;
 
 use magscan_bag::render::{self, CAPSULE_RGB, MAGNET_RGB, SEEN_RGB, UNSEEN_RGB};
 use magscan_bag::{BagOptions, BagReader, BagWriter};
-
-fn magscan(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_magscan")).args(args).output().expect("magscan runs")
-}
 
 fn shipped_bag() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../../bags/drl_ppo_seed4242")
