@@ -185,6 +185,16 @@ pub struct ImitateArgs {
     /// 16 full-speed headings, by cross-entropy; a dagger_classes policy).
     #[arg(long, default_value = "mse")]
     pub student: String,
+    /// Who teaches: `planner` (DAgger on the privileged planner) or `search` (expert iteration: the search on
+    /// the student's own samples drives every round and its actions are the labels; needs --from).
+    #[arg(long, default_value = "planner")]
+    pub teacher: String,
+    /// The trained PPO policy expert iteration starts from (--teacher search).
+    #[arg(long)]
+    pub from: Option<PathBuf>,
+    /// Samples of the student the search rolls forward at each replanning (--teacher search).
+    #[arg(long, default_value_t = magscan_policy::imitation::SEARCH_PROPOSALS)]
+    pub proposal_count: usize,
     #[command(flatten)]
     world: WorldArgs,
 }
@@ -198,7 +208,15 @@ pub fn imitate(a: ImitateArgs) -> anyhow::Result<()> {
         bail!("{}: imitation writes a PPO policy, so it takes a PPO config (this one is {})", a.config.display(), behavior.trainer.name());
     }
     let head = a.student.parse()?;
-    let opts = magscan_policy::imitation::ImitationOptions { rounds: a.rounds, episodes_per_round: a.episodes_per_round, out: a.out.clone(), head };
+    use magscan_policy::imitation::Teacher;
+    let teacher = match (a.teacher.as_str(), &a.from) {
+        ("planner", None) => Teacher::Planner,
+        ("planner", Some(_)) => bail!("--from is the policy expert iteration starts from; it takes --teacher search"),
+        ("search", Some(from)) => Teacher::Search { from: from.clone(), proposals: a.proposal_count },
+        ("search", None) => bail!("--teacher search starts from a trained PPO policy: give it --from POLICY"),
+        (other, _) => bail!("unknown teacher `{other}` (planner or search)"),
+    };
+    let opts = magscan_policy::imitation::ImitationOptions { rounds: a.rounds, episodes_per_round: a.episodes_per_round, out: a.out.clone(), head, teacher };
     opts.check()?;
     if a.out.join("progress.csv").exists() {
         bail!("{} already holds a run; choose another --out", a.out.display());

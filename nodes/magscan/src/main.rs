@@ -26,7 +26,7 @@ enum Command {
     /// Train PPO or SAC on the capsule task or Pendulum (progress bar, CSV + PNG, checkpoints).
     Train(learn_cmds::TrainArgs),
     /// Imitate the privileged planner (DAgger): a PPO-shaped policy from the planner's actions on the
-    /// states the policy itself reaches.
+    /// states the policy itself reaches; or, with --teacher search, expert iteration on a trained policy.
     Imitate(learn_cmds::ImitateArgs),
     /// The learning-rate study: one run per rate, overlay PNGs, PPO-vs-SAC comparison.
     Sweep(learn_cmds::SweepArgs),

@@ -23,8 +23,18 @@
 //! classifier is written as a `dagger_classes` policy file, which carries its classes' actions and its hold
 //! ([`CLASS_ACTIONS_TENSOR`], [`HOLD_TENSOR`]) and loads wherever a PPO policy does.
 //!
+//! **Expert iteration** ([`Teacher::Search`]; Anthony, Tian and Barber, NeurIPS 2017; AlphaZero's policy
+//! target): the teacher is instead the search on the student's own samples ([`sim_core::planner::PolicySearch`],
+//! stop 37: 94.9 % on the held-out set where the learned generalist alone reaches 84.0 %). The student starts
+//! as a trained PPO policy (`--from`: its actor, log σ and observation normaliser, the normaliser then kept
+//! fixed); every round the search on the current student's samples drives, the action it takes at every
+//! control step is recorded, and the student's mean is fitted to all of them by mean squared error at a
+//! fine-tuning step size ([`SEARCH_LEARNING_RATE`], [`SEARCH_EPOCHS_PER_ROUND`]). What the search adds is its
+//! look-ahead's choice among the student's own samples, so the targets lie within what the student can
+//! already do (the planner's did not: stop 36). Written as a PPO policy with the starting policy's log σ.
+//!
 //! Every hyperparameter is at the top of this file or in [`ImitationOptions`]. The episodes run one after
-//! the other; the planner's candidates run in parallel inside each step.
+//! the other; the planner's candidates (the search's samples) run in parallel inside each step.
 
 use std::io::Write;
 use std::path::{Path, PathBuf};
@@ -36,13 +46,14 @@ use serde::Serialize;
 use sim_core::baselines::SWEEP_MARGIN_M;
 use sim_core::env::{layout, EnvConfig, Environment};
 use sim_core::episode::ReportCoverage;
-use sim_core::planner::{Planner, PlannerConfig};
+use sim_core::planner::{Planner, PlannerConfig, PolicySearch};
 
 use crate::checkpoint::{Checkpoint, CheckpointMeta};
 use crate::config::Behavior;
 use crate::error::Error;
 use crate::fused::{Adam, FusedMlp};
 use crate::networks::{self, Mlp, RunningNorm};
+use crate::policy::{ActionMode, LoadedPolicy};
 
 /// Passes over the whole recorded data after each round.
 pub const EPOCHS_PER_ROUND: usize = 30;
@@ -50,6 +61,14 @@ pub const EPOCHS_PER_ROUND: usize = 30;
 pub const BATCH_SIZE: usize = 512;
 /// Adam's step size (constant).
 pub const LEARNING_RATE: f64 = 1.0e-3;
+/// Passes over the whole recorded data after each round of expert iteration ([`Teacher::Search`]): few, as
+/// its targets are the student's own noisy samples, which many passes would fit noise and all.
+pub const SEARCH_EPOCHS_PER_ROUND: usize = 3;
+/// Adam's step size in expert iteration: a fine-tuning step, a tenth of [`LEARNING_RATE`], so a trained
+/// policy moves towards the search's choices without forgetting what it could do.
+pub const SEARCH_LEARNING_RATE: f64 = 1.0e-4;
+/// Samples of the student the search rolls forward at each replanning, by default (stop 37's search: 8).
+pub const SEARCH_PROPOSALS: usize = 8;
 /// Adam's ε (PyTorch's and burn's default).
 pub const ADAM_EPSILON: f32 = 1.0e-8;
 /// The log σ written beside the mean, so `--action-mode sample` has a distribution to sample: σ = 0.2, a
@@ -156,6 +175,21 @@ pub fn class_of(action: &[f32]) -> Option<usize> {
     Some(((turns * CLASS_DIRECTIONS as f64).round() as i64).rem_euclid(CLASS_DIRECTIONS as i64) as usize)
 }
 
+/// Who teaches the student (module docs).
+#[derive(Clone, Debug, PartialEq)]
+pub enum Teacher {
+    /// The privileged planner, DAgger: it drives round 0 and labels the student's states after.
+    Planner,
+    /// Expert iteration: the search on `proposals` samples of the current student drives every round, and
+    /// its actions are the labels; the student starts as the PPO policy file `from`.
+    Search {
+        /// The trained PPO policy the student starts from.
+        from: PathBuf,
+        /// Samples of the student rolled forward at each replanning.
+        proposals: usize,
+    },
+}
+
 /// What one imitation run does.
 #[derive(Clone, Debug)]
 pub struct ImitationOptions {
@@ -167,6 +201,8 @@ pub struct ImitationOptions {
     pub out: PathBuf,
     /// What the student learns.
     pub head: StudentHead,
+    /// Who teaches it.
+    pub teacher: Teacher,
 }
 
 impl ImitationOptions {
@@ -174,6 +210,14 @@ impl ImitationOptions {
     pub fn check(&self) -> crate::Result<()> {
         if self.rounds == 0 || self.episodes_per_round == 0 {
             fail!(Config, "--rounds and --episodes-per-round must be positive");
+        }
+        if let Teacher::Search { proposals, .. } = self.teacher {
+            if proposals == 0 {
+                fail!(Config, "--proposal-count must be positive");
+            }
+            if self.head != StudentHead::Regression {
+                fail!(Config, "--teacher search fine-tunes a PPO policy, so it takes --student mse");
+            }
         }
         Ok(())
     }
@@ -184,7 +228,7 @@ impl ImitationOptions {
 pub struct RoundStats {
     /// Round, from 0.
     pub round: usize,
-    /// Who drove: `planner` or `student`.
+    /// Who drove: `planner`, `student` or `search`.
     pub driver: &'static str,
     /// Recorded pairs so far.
     pub pairs: usize,
@@ -213,6 +257,8 @@ struct Student {
     norm: RunningNorm,
     adam: Adam,
     head: StudentHead,
+    /// Whether an action at a bound is fitted as "at or beyond it" ([`Student::residual`]; expert iteration).
+    censored_at_bounds: bool,
 }
 
 /// The planner's labels of every recorded pair, in the student's form.
@@ -243,6 +289,18 @@ pub fn argmax(v: &[f32]) -> usize {
 }
 
 impl Student {
+    /// The error of the mean `y` against the clamped action `t`. Censored at the bounds for a fine-tuned
+    /// student: a PPO policy acts on its mean plus noise clamped to [-1, 1], so an action at a bound says only
+    /// that the sample lay at or beyond it, and a mean beyond that bound on the same side is no error (fitted
+    /// plainly, every mean would be pulled inside the bounds, changing how often the policy acts at full speed).
+    fn residual(&self, y: f32, t: f32) -> f32 {
+        if self.censored_at_bounds && t.abs() >= 1.0 && y * t >= 1.0 && y.abs() >= 1.0 {
+            0.0
+        } else {
+            y - t
+        }
+    }
+
     fn act(&self, obs: &[f32]) -> Vec<f32> {
         let x = self.norm.apply(obs);
         let y = self.net.forward(&x, 1);
@@ -257,7 +315,7 @@ impl Student {
 
     /// `epochs` passes of minibatch Adam on the loss to `targets`; the loss (and the classifier's accuracy)
     /// on all pairs after.
-    fn fit(&mut self, obs: &[Vec<f32>], targets: &Targets, act_dim: usize, epochs: usize, rng: &mut ChaCha8Rng) -> (f64, Option<f64>) {
+    fn fit(&mut self, obs: &[Vec<f32>], targets: &Targets, act_dim: usize, (epochs, learning_rate): (usize, f64), rng: &mut ChaCha8Rng) -> (f64, Option<f64>) {
         let x: Vec<Vec<f32>> = obs.iter().map(|o| self.norm.apply(o)).collect();
         let obs_dim = x[0].len();
         let outputs = match targets {
@@ -278,7 +336,7 @@ impl Student {
                     Targets::Actions(t) => {
                         let scale = 2.0 / (rows * act_dim) as f32;
                         let target = batch.iter().flat_map(|&i| t[i * act_dim..(i + 1) * act_dim].iter().copied());
-                        y.iter().zip(target).map(|(y, t)| scale * (y - t)).collect()
+                        y.iter().zip(target).map(|(&y, t)| scale * self.residual(y, t)).collect()
                     }
                     Targets::Classes(c) => {
                         // d(mean cross-entropy)/d(logits) = (softmax − one-hot) / rows.
@@ -292,7 +350,7 @@ impl Student {
                 };
                 let mut grads = Vec::new();
                 self.net.backward(&tape, d_out, rows, &mut grads);
-                self.adam.step(self.net.params_mut(), &grads, LEARNING_RATE, ADAM_EPSILON);
+                self.adam.step(self.net.params_mut(), &grads, learning_rate, ADAM_EPSILON);
             }
         }
         let (mut loss, mut right) = (0.0f64, 0usize);
@@ -303,7 +361,7 @@ impl Student {
                 let row = &y[k * outputs..(k + 1) * outputs];
                 match targets {
                     Targets::Actions(t) => {
-                        loss += row.iter().zip(&t[i * act_dim..(i + 1) * act_dim]).map(|(y, t)| f64::from(y - t).powi(2)).sum::<f64>();
+                        loss += row.iter().zip(&t[i * act_dim..(i + 1) * act_dim]).map(|(&y, &t)| f64::from(self.residual(y, t)).powi(2)).sum::<f64>();
                     }
                     Targets::Classes(c) => {
                         loss -= f64::from(softmax(row)[c[i]]).max(f64::MIN_POSITIVE).ln();
@@ -350,10 +408,31 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
         StudentHead::Regression => act_dim,
         StudentHead::Classes => CLASS_DIRECTIONS,
     };
-    let init = networks::seeded_init(&device, seed, || Mlp::new(obs_dim, ns.hidden_units, ns.num_layers, outputs, ns.activation, &device)).export();
-    let net = FusedMlp::from_plain(&init, ns.activation);
+    // Expert iteration starts from a trained policy (its network's shape, log σ and normaliser); DAgger from
+    // a freshly initialised network of the config's shape.
+    let starting = match &opts.teacher {
+        Teacher::Planner => None,
+        Teacher::Search { from, .. } => Some(starting_policy(from, env)?),
+    };
+    let mut behavior = behavior.clone();
+    let (net, norm, log_std) = match starting {
+        Some(ck) => {
+            behavior.network_settings = ck.meta.behavior.network_settings.clone();
+            (FusedMlp::from_plain(&ck.get_layers("actor", obs_dim, act_dim)?, ck.activation()), ck.norm.clone(), ck.get("actor.log_std", &[act_dim])?)
+        }
+        None => {
+            let init = networks::seeded_init(&device, seed, || Mlp::new(obs_dim, ns.hidden_units, ns.num_layers, outputs, ns.activation, &device)).export();
+            (FusedMlp::from_plain(&init, ns.activation), RunningNorm::new(obs_dim, ns.normalize), vec![LOG_STD; act_dim])
+        }
+    };
+    let behavior = &behavior;
     let adam = Adam::for_sizes(net.params().map(Vec::len));
-    let mut student = Student { net, norm: RunningNorm::new(obs_dim, ns.normalize), adam, head: opts.head };
+    let censored_at_bounds = matches!(opts.teacher, Teacher::Search { .. });
+    let mut student = Student { net, norm, adam, head: opts.head, censored_at_bounds };
+    let fitting = match opts.teacher {
+        Teacher::Planner => (EPOCHS_PER_ROUND, LEARNING_RATE),
+        Teacher::Search { .. } => (SEARCH_EPOCHS_PER_ROUND, SEARCH_LEARNING_RATE),
+    };
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut all_obs: Vec<Vec<f32>> = Vec::new();
     let mut all_targets = match opts.head {
@@ -367,7 +446,20 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
     let mut rounds = Vec::new();
     for round in 0..opts.rounds {
         let start = std::time::Instant::now();
-        let driver = if round == 0 { "planner" } else { "student" };
+        // The search on the current student's samples (expert iteration).
+        let mut search = match &opts.teacher {
+            Teacher::Planner => None,
+            Teacher::Search { proposals, .. } => {
+                let current = LoadedPolicy::from_checkpoint(&student_checkpoint(&student, env, behavior, 0, &log_std))?;
+                let samples = (0..*proposals as u64).map(|k| Box::new(current.clone().with_mode(ActionMode::Sample(k))) as Box<dyn sim_core::baselines::Policy>).collect();
+                Some(PolicySearch::new(PlannerConfig::default(), samples).map_err(|e| Error::Config(e.to_string()))?)
+            }
+        };
+        let driver = match (&search, round) {
+            (Some(_), _) => "search",
+            (None, 0) => "planner",
+            (None, _) => "student",
+        };
         let mut round_obs = Vec::new();
         let (mut at, mut ended_early) = ([0.0f64; 3], 0);
         for e in 0..opts.episodes_per_round {
@@ -376,14 +468,20 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
             let mut world = crate::commands::capsule_envs_range(env, &behavior.env_settings, g..g + 1)?.remove(0);
             let mut obs = world.reset(SEED_BASE + g as u64);
             planner.reset();
+            if let Some(search) = &mut search {
+                search.reset(SEED_BASE + g as u64);
+            }
             // The classifier's heading, held between the planner's replannings.
             let mut held = vec![0.0f32; act_dim];
             let mut coverage_at = ReportCoverage::default();
             loop {
                 let replans = planner.replans_next();
-                let teacher = planner.act(&world);
+                let teacher = match &mut search {
+                    Some(search) => search.act(&world),
+                    None => planner.act(&world),
+                };
                 let action = match opts.head {
-                    _ if round == 0 => teacher.clone(),
+                    _ if round == 0 || search.is_some() => teacher.clone(),
                     StudentHead::Regression => student.act(&obs),
                     StudentHead::Classes => {
                         if replans {
@@ -414,10 +512,13 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
             }
         }
         let rollout_s = start.elapsed().as_secs_f64();
-        student.norm.update(&round_obs);
+        if search.is_none() {
+            // A fine-tuned student keeps the normaliser its network was trained with.
+            student.norm.update(&round_obs);
+        }
         all_obs.extend(round_obs);
         let fit_start = std::time::Instant::now();
-        let (loss, accuracy) = student.fit(&all_obs, &all_targets, act_dim, EPOCHS_PER_ROUND, &mut rng);
+        let (loss, accuracy) = student.fit(&all_obs, &all_targets, act_dim, fitting, &mut rng);
         let fit_s = fit_start.elapsed().as_secs_f64();
         let n = opts.episodes_per_round as f64;
         let stats = RoundStats {
@@ -433,29 +534,15 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
             rollout_s,
             fit_s,
         };
-        let mut ck = Checkpoint::new(
-            CheckpointMeta {
-                algo: match opts.head {
-                    StudentHead::Regression => "ppo".into(),
-                    StudentHead::Classes => CLASSES_ALGO.into(),
-                },
-                env_kind: "capsule".into(),
-                obs_set: env.observation.name().into(),
-                obs_dim,
-                action_dim: act_dim,
-                step: all_obs.len() as u64,
-                behavior: behavior.clone(),
-            },
-            student.norm.clone(),
-        );
-        ck.put_layers("actor", &student.net.to_plain());
-        match opts.head {
-            StudentHead::Regression => ck.put("actor.log_std", vec![act_dim], vec![LOG_STD; act_dim]),
+        let ck = match opts.head {
+            StudentHead::Regression => student_checkpoint(&student, env, behavior, all_obs.len(), &log_std),
             StudentHead::Classes => {
+                let mut ck = bare_checkpoint(&student, env, behavior, all_obs.len(), CLASSES_ALGO);
                 ck.put(CLASS_ACTIONS_TENSOR, vec![outputs, act_dim], class_actions().concat());
                 ck.put(HOLD_TENSOR, vec![1], vec![planner.config().replan_steps as f32]);
+                ck
             }
-        }
+        };
         ck.save(&opts.out.join("policy.safetensors"))?;
         writeln!(
             progress,
@@ -489,6 +576,48 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
         rounds.push(stats);
     }
     Ok(rounds)
+}
+
+/// The student's network and normaliser as a checkpoint of algorithm `algo` (no head-specific tensors).
+fn bare_checkpoint(student: &Student, env: &EnvConfig, behavior: &Behavior, step: usize, algo: &str) -> Checkpoint {
+    let mut ck = Checkpoint::new(
+        CheckpointMeta {
+            algo: algo.into(),
+            env_kind: "capsule".into(),
+            obs_set: env.observation.name().into(),
+            obs_dim: env.observation.dim(),
+            action_dim: 2,
+            step: step as u64,
+            behavior: behavior.clone(),
+        },
+        student.norm.clone(),
+    );
+    ck.put_layers("actor", &student.net.to_plain());
+    ck
+}
+
+/// A regression student as the PPO policy it is written as, with the log σ `log_std`.
+fn student_checkpoint(student: &Student, env: &EnvConfig, behavior: &Behavior, step: usize, log_std: &[f32]) -> Checkpoint {
+    let mut ck = bare_checkpoint(student, env, behavior, step, "ppo");
+    ck.put("actor.log_std", vec![log_std.len()], log_std.to_vec());
+    ck
+}
+
+/// The trained PPO policy expert iteration starts from: refused in one line unless it is a capsule PPO policy
+/// on the run's observation set acting on magnet velocities.
+fn starting_policy(path: &Path, env: &EnvConfig) -> crate::Result<Checkpoint> {
+    let ck = Checkpoint::load(path).map_err(|e| e.context(format!("--from {}", path.display())))?;
+    let m = &ck.meta;
+    if (m.algo.as_str(), m.env_kind.as_str()) != ("ppo", "capsule") {
+        fail!(Config, "--from {}: expert iteration starts from a capsule PPO policy, not {} on {}", path.display(), m.algo, m.env_kind);
+    }
+    if m.obs_set != env.observation.name() {
+        fail!(Config, "--from {}: the policy observes `{}`, the run `{}` (--observation)", path.display(), m.obs_set, env.observation.name());
+    }
+    if m.behavior.env_settings.waypoint_hold_steps > 0 {
+        fail!(Config, "--from {}: a waypoint policy; expert iteration learns magnet-velocity actions", path.display());
+    }
+    Ok(ck)
 }
 
 /// The policy file [`imitate`] writes in `out`.

@@ -723,7 +723,7 @@ fn a_capsule_run_writes_the_world_it_trained_in_and_it_reads_back() {
 /// run gives the same bytes (the planner's parallel candidates are deterministic).
 #[test]
 fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
-    use magscan_policy::imitation::{imitate, policy_path, ImitationOptions, StudentHead};
+    use magscan_policy::imitation::{imitate, policy_path, ImitationOptions, StudentHead, Teacher};
     use sim_core::env::{EnvConfig, ObsSet};
     let text = "behaviors:\n  capsule:\n    trainer_type: ppo\n    network_settings: {hidden_units: 16, num_layers: 2, normalize: true, activation: swish}\nenv_settings:\n  num_envs: 2\n  seed: 3\n  stomachs: [builtin, \"family:*\"]\n";
     let behavior = parse_config(text, "test").unwrap();
@@ -731,7 +731,7 @@ fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
     let run = |name: &str| {
         let out = std::env::temp_dir().join(format!("magscan_imitation_{}_{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
-        let rounds = imitate(&env, &behavior, &ImitationOptions { rounds: 2, episodes_per_round: 2, out: out.clone(), head: StudentHead::Regression }).unwrap();
+        let rounds = imitate(&env, &behavior, &ImitationOptions { rounds: 2, episodes_per_round: 2, out: out.clone(), head: StudentHead::Regression, teacher: Teacher::Planner }).unwrap();
         let bytes = std::fs::read(policy_path(&out)).unwrap();
         (out, rounds, bytes)
     };
@@ -749,11 +749,11 @@ fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
     let action = policy.act(&obs);
     assert!(action.len() == 2 && action.iter().all(|a| (-1.0..=1.0).contains(a)), "{action:?}");
     assert_eq!(run("b").2, bytes, "the same run gives the same policy bytes");
-    let refused = imitate(&env, &behavior, &ImitationOptions { rounds: 0, episodes_per_round: 2, out: out.clone(), head: StudentHead::Regression }).unwrap_err().to_string();
+    let refused = imitate(&env, &behavior, &ImitationOptions { rounds: 0, episodes_per_round: 2, out: out.clone(), head: StudentHead::Regression, teacher: Teacher::Planner }).unwrap_err().to_string();
     assert!(refused.contains("--rounds") && !refused.contains('\n'), "{refused}");
     let mut waypoints = behavior.clone();
     waypoints.env_settings.waypoint_hold_steps = 5;
-    let refused = imitate(&env, &waypoints, &ImitationOptions { rounds: 1, episodes_per_round: 1, out: out.clone(), head: StudentHead::Regression }).unwrap_err().to_string();
+    let refused = imitate(&env, &waypoints, &ImitationOptions { rounds: 1, episodes_per_round: 1, out: out.clone(), head: StudentHead::Regression, teacher: Teacher::Planner }).unwrap_err().to_string();
     assert!(refused.contains("waypoint_hold_steps") && !refused.contains('\n'), "{refused}");
 }
 
@@ -764,7 +764,7 @@ fn imitation_is_deterministic_and_writes_a_ppo_policy_on_its_observation_set() {
 /// student or an observation without the stomach's frame is refused in one line.
 #[test]
 fn imitation_with_a_classifier_student_acts_on_one_of_its_classes() {
-    use magscan_policy::imitation::{class_actions, class_of, heading_allowed, imitate, policy_path, within_workspace, ImitationOptions, StudentHead, CLASSES_ALGO, CLASS_DIRECTIONS};
+    use magscan_policy::imitation::{class_actions, class_of, heading_allowed, imitate, policy_path, within_workspace, ImitationOptions, StudentHead, Teacher, CLASSES_ALGO, CLASS_DIRECTIONS};
     use sim_core::env::{EnvConfig, ObsSet};
     let classes = class_actions();
     assert_eq!(classes.len(), CLASS_DIRECTIONS);
@@ -777,7 +777,7 @@ fn imitation_with_a_classifier_student_acts_on_one_of_its_classes() {
     let run = |name: &str| {
         let out = std::env::temp_dir().join(format!("magscan_imitation_classes_{}_{name}", std::process::id()));
         let _ = std::fs::remove_dir_all(&out);
-        let rounds = imitate(&env, &behavior, &ImitationOptions { rounds: 2, episodes_per_round: 2, out: out.clone(), head: StudentHead::Classes }).unwrap();
+        let rounds = imitate(&env, &behavior, &ImitationOptions { rounds: 2, episodes_per_round: 2, out: out.clone(), head: StudentHead::Classes, teacher: Teacher::Planner }).unwrap();
         (out.clone(), rounds, std::fs::read(policy_path(&out)).unwrap())
     };
     let (out, rounds, bytes) = run("a");
@@ -821,7 +821,7 @@ fn imitation_with_a_classifier_student_acts_on_one_of_its_classes() {
     let refused = "tree".parse::<StudentHead>().unwrap_err().to_string();
     assert!(refused.contains("tree") && !refused.contains('\n'), "{refused}");
     let extended = EnvConfig { observation: ObsSet::Extended, ..env.clone() };
-    let refused = imitate(&extended, &behavior, &ImitationOptions { rounds: 1, episodes_per_round: 1, out: out.clone(), head: StudentHead::Classes }).unwrap_err().to_string();
+    let refused = imitate(&extended, &behavior, &ImitationOptions { rounds: 1, episodes_per_round: 1, out: out.clone(), head: StudentHead::Classes, teacher: Teacher::Planner }).unwrap_err().to_string();
     assert!(refused.contains("stomach-frame") && !refused.contains('\n'), "{refused}");
 }
 
