@@ -218,6 +218,7 @@ pub fn imitate(a: ImitateArgs) -> anyhow::Result<()> {
     };
     let opts = magscan_policy::imitation::ImitationOptions { rounds: a.rounds, episodes_per_round: a.episodes_per_round, out: a.out.clone(), head, teacher };
     opts.check()?;
+    opts.starting_policy(env)?;
     if a.out.join("progress.csv").exists() {
         bail!("{} already holds a run; choose another --out", a.out.display());
     }

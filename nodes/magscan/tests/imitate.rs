@@ -20,6 +20,10 @@ fn bad_imitation_options_are_one_line_errors_that_write_nothing() {
     one_line_error(&magscan(&["imitate", "--config", "configs/ppo.yaml", "--rounds", "0", "--out", &out]), "--rounds");
     one_line_error(&magscan(&["imitate", "--config", "configs/sac.yaml", "--out", &out]), "PPO config");
     one_line_error(&magscan(&["imitate", "--config", "configs/ppo.yaml", "--observation", "sideways", "--out", &out]), "sideways");
+    one_line_error(&magscan(&["imitate", "--config", "configs/ppo.yaml", "--teacher", "search", "--out", &out]), "--from POLICY");
+    one_line_error(&magscan(&["imitate", "--config", "configs/ppo.yaml", "--from", "configs/ppo.yaml", "--out", &out]), "--teacher search");
+    one_line_error(&magscan(&["imitate", "--config", "configs/ppo.yaml", "--teacher", "oracle", "--out", &out]), "oracle");
+    one_line_error(&magscan(&["imitate", "--config", "configs/ppo.yaml", "--teacher", "search", "--from", "nodes/policy/trained/sac/policy.safetensors", "--out", &out]), "capsule PPO policy");
     assert!(!dir.exists(), "a refused run created {}", dir.display());
     std::fs::create_dir_all(&dir).unwrap();
     std::fs::write(dir.join("progress.csv"), "a run\n").unwrap();

@@ -223,6 +223,26 @@ impl ImitationOptions {
     }
 }
 
+impl ImitationOptions {
+    /// The trained PPO policy expert iteration starts from (`None` for DAgger): refused in one line unless it
+    /// is a capsule PPO policy on `env`'s observation set acting on magnet velocities.
+    pub fn starting_policy(&self, env: &EnvConfig) -> crate::Result<Option<Checkpoint>> {
+        let Teacher::Search { from: path, .. } = &self.teacher else { return Ok(None) };
+        let ck = Checkpoint::load(path).map_err(|e| e.context(format!("--from {}", path.display())))?;
+        let m = &ck.meta;
+        if (m.algo.as_str(), m.env_kind.as_str()) != ("ppo", "capsule") {
+            fail!(Config, "--from {}: expert iteration starts from a capsule PPO policy, not {} on {}", path.display(), m.algo, m.env_kind);
+        }
+        if m.obs_set != env.observation.name() {
+            fail!(Config, "--from {}: the policy observes `{}`, the run `{}` (--observation)", path.display(), m.obs_set, env.observation.name());
+        }
+        if m.behavior.env_settings.waypoint_hold_steps > 0 {
+            fail!(Config, "--from {}: a waypoint policy; expert iteration learns magnet-velocity actions", path.display());
+        }
+        Ok(Some(ck))
+    }
+}
+
 /// One round's figures (a row of `progress.csv`).
 #[derive(Clone, Debug, Serialize)]
 pub struct RoundStats {
@@ -398,6 +418,9 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
         // The classifier keeps to the planner's workspace, which only a stomach-frame observation carries.
         fail!(Config, "magscan imitate --student classes needs a stomach-frame observation (relative or frontier), not {}", env.observation.name());
     }
+    // Expert iteration starts from a trained policy (its network's shape, log σ and normaliser); DAgger from
+    // a freshly initialised network of the config's shape.
+    let starting = opts.starting_policy(env)?;
     std::fs::create_dir_all(&opts.out).map_err(|e| Error::file("cannot create", &opts.out, e))?;
     let obs_dim = env.observation.dim();
     let act_dim = 2;
@@ -407,12 +430,6 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
     let outputs = match opts.head {
         StudentHead::Regression => act_dim,
         StudentHead::Classes => CLASS_DIRECTIONS,
-    };
-    // Expert iteration starts from a trained policy (its network's shape, log σ and normaliser); DAgger from
-    // a freshly initialised network of the config's shape.
-    let starting = match &opts.teacher {
-        Teacher::Planner => None,
-        Teacher::Search { from, .. } => Some(starting_policy(from, env)?),
     };
     let mut behavior = behavior.clone();
     let (net, norm, log_std) = match starting {
@@ -603,24 +620,24 @@ fn student_checkpoint(student: &Student, env: &EnvConfig, behavior: &Behavior, s
     ck
 }
 
-/// The trained PPO policy expert iteration starts from: refused in one line unless it is a capsule PPO policy
-/// on the run's observation set acting on magnet velocities.
-fn starting_policy(path: &Path, env: &EnvConfig) -> crate::Result<Checkpoint> {
-    let ck = Checkpoint::load(path).map_err(|e| e.context(format!("--from {}", path.display())))?;
-    let m = &ck.meta;
-    if (m.algo.as_str(), m.env_kind.as_str()) != ("ppo", "capsule") {
-        fail!(Config, "--from {}: expert iteration starts from a capsule PPO policy, not {} on {}", path.display(), m.algo, m.env_kind);
-    }
-    if m.obs_set != env.observation.name() {
-        fail!(Config, "--from {}: the policy observes `{}`, the run `{}` (--observation)", path.display(), m.obs_set, env.observation.name());
-    }
-    if m.behavior.env_settings.waypoint_hold_steps > 0 {
-        fail!(Config, "--from {}: a waypoint policy; expert iteration learns magnet-velocity actions", path.display());
-    }
-    Ok(ck)
-}
-
 /// The policy file [`imitate`] writes in `out`.
 pub fn policy_path(out: &Path) -> PathBuf {
     out.join("policy.safetensors")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An action at a bound is "at or beyond it" for a fine-tuned student, and a plain target otherwise.
+    #[test]
+    fn a_mean_beyond_the_bound_its_clamped_target_is_on_is_no_error() {
+        let net = FusedMlp::from_plain(&networks::seeded_init(&networks::plain_device(), 1, || Mlp::new(2, 4, 1, 2, crate::config::Activation::Swish, &networks::plain_device())).export(), crate::config::Activation::Swish);
+        let adam = Adam::for_sizes(net.params().map(Vec::len));
+        let mut s = Student { net, norm: RunningNorm::new(2, false), adam, head: StudentHead::Regression, censored_at_bounds: true };
+        assert_eq!((s.residual(1.5, 1.0), s.residual(-2.0, -1.0)), (0.0, 0.0));
+        assert_eq!((s.residual(1.5, 0.5), s.residual(-1.5, 1.0), s.residual(0.5, 1.0)), (1.0, -2.5, -0.5));
+        s.censored_at_bounds = false;
+        assert_eq!(s.residual(1.5, 1.0), 0.5, "DAgger's regression fits plainly");
+    }
 }

@@ -825,6 +825,71 @@ fn imitation_with_a_classifier_student_acts_on_one_of_its_classes() {
     assert!(refused.contains("stomach-frame") && !refused.contains('\n'), "{refused}");
 }
 
+/// Expert iteration (`magscan imitate --teacher search --from POLICY`): the search on the student's own samples
+/// drives every round, and round 0's episodes are exactly the search on the starting policy's samples run
+/// directly; every control step is taught; the student keeps the starting policy's log σ and normaliser while
+/// its network moves; the same run gives the same bytes; a starting policy of another observation set, no
+/// samples or the classifier head are refused in one line.
+#[test]
+fn expert_iteration_fits_the_search_on_the_students_own_samples() {
+    use magscan_policy::imitation::{imitate, policy_path, ImitationOptions, StudentHead, Teacher};
+    use sim_core::env::{EnvConfig, ObsSet};
+    use sim_core::planner::{PlannerConfig, PolicySearch};
+    let text = "behaviors:\n  capsule:\n    trainer_type: ppo\n    network_settings: {hidden_units: 16, num_layers: 2, normalize: true, activation: swish}\nenv_settings:\n  num_envs: 2\n  seed: 3\n  stomachs: [builtin, \"family:*\"]\n";
+    let behavior = parse_config(text, "test").unwrap();
+    let env = EnvConfig { observation: ObsSet::Relative, max_steps: 20, ..EnvConfig::default() };
+    let dir = |name: &str| {
+        let out = std::env::temp_dir().join(format!("magscan_expert_iteration_{}_{name}", std::process::id()));
+        let _ = std::fs::remove_dir_all(&out);
+        out
+    };
+    // A PPO policy on the relative observation to start from (one round of DAgger on the planner).
+    let start_dir = dir("start");
+    imitate(&env, &behavior, &ImitationOptions { rounds: 1, episodes_per_round: 1, out: start_dir.clone(), head: StudentHead::Regression, teacher: Teacher::Planner }).unwrap();
+    let from = policy_path(&start_dir);
+    let search = |proposals| Teacher::Search { from: from.clone(), proposals };
+    let run = |name: &str| {
+        let out = dir(name);
+        let rounds = imitate(&env, &behavior, &ImitationOptions { rounds: 2, episodes_per_round: 2, out: out.clone(), head: StudentHead::Regression, teacher: search(3) }).unwrap();
+        let bytes = std::fs::read(policy_path(&out)).unwrap();
+        (out, rounds, bytes)
+    };
+    let (out, rounds, bytes) = run("a");
+    assert_eq!((rounds[0].driver, rounds[1].driver), ("search", "search"));
+    assert_eq!((rounds[0].pairs, rounds[1].pairs), (40, 80), "every control step is taught");
+    // Round 0 is the search on the starting policy's samples 0..3, episode g on training environment g from seed g.
+    let start = load_policy(&from).unwrap();
+    let mut direct = 0.0;
+    for g in 0..2 {
+        let mut world = magscan_policy::commands::capsule_envs_range(&env, &behavior.env_settings, g..g + 1).unwrap().remove(0);
+        let samples = (0..3).map(|k| Box::new(start.clone().with_mode(ActionMode::Sample(k))) as Box<dyn Policy>).collect();
+        let mut s = PolicySearch::new(PlannerConfig::default(), samples).unwrap();
+        direct += sim_core::rollout::run_search_episode(&mut world, &mut s, g as u64, |_| {}).final_coverage / 2.0;
+    }
+    assert!((rounds[0].coverage_150 - direct).abs() < 1e-9, "round 0 {} against the search run directly {direct}", rounds[0].coverage_150);
+    let (before, after) = (Checkpoint::load(&from).unwrap(), Checkpoint::load(&policy_path(&out)).unwrap());
+    assert_eq!(after.norm, before.norm, "the normaliser is the starting policy's");
+    assert_eq!(after.get("actor.log_std", &[2]).unwrap(), before.get("actor.log_std", &[2]).unwrap());
+    let moved = squared_distance(&network_tensors(&from), &network_tensors(&policy_path(&out)));
+    assert!(moved > 0.0, "the student was fitted");
+    assert_eq!(load_policy(policy_path(&out)).unwrap().algo(), "ppo");
+    assert_eq!(run("b").2, bytes, "the same run gives the same policy bytes");
+    let one_line = |opts: ImitationOptions, env: &EnvConfig, needle: &str| {
+        let refused = imitate(env, &behavior, &opts).unwrap_err().to_string();
+        assert!(refused.contains(needle) && !refused.contains('\n'), "{refused}");
+    };
+    let opts = |teacher, head| ImitationOptions { rounds: 1, episodes_per_round: 1, out: dir("refused"), head, teacher };
+    one_line(opts(search(0), StudentHead::Regression), &env, "--proposal-count");
+    one_line(opts(search(2), StudentHead::Classes), &env, "--student mse");
+    one_line(opts(search(2), StudentHead::Regression), &EnvConfig { observation: ObsSet::Extended, ..env.clone() }, "observes `relative`");
+    let missing = Teacher::Search { from: start_dir.join("none.safetensors"), proposals: 2 };
+    one_line(opts(missing, StudentHead::Regression), &env, "--from");
+    assert!(!std::env::temp_dir().join(format!("magscan_expert_iteration_{}_refused", std::process::id())).exists(), "a refused run writes nothing");
+    for name in ["start", "a", "b"] {
+        dir(name); // removes it
+    }
+}
+
 /// The actor's and critic's tensors of a policy file, by name.
 fn network_tensors(policy: &Path) -> Vec<(String, Vec<f32>)> {
     let ck = Checkpoint::load(policy).unwrap();
