@@ -277,8 +277,9 @@ struct Student {
     norm: RunningNorm,
     adam: Adam,
     head: StudentHead,
-    /// Whether an action at a bound is fitted as "at or beyond it" ([`Student::residual`]; expert iteration).
-    censored_at_bounds: bool,
+    /// A fine-tuned student's σ per action component (its policy's, fixed): an action at a bound is then
+    /// fitted as "at or beyond it" ([`Student::residual`]; expert iteration). `None`: plain squared error.
+    censored_sigma: Option<Vec<f32>>,
 }
 
 /// The planner's labels of every recorded pair, in the student's form.
@@ -309,15 +310,35 @@ pub fn argmax(v: &[f32]) -> usize {
 }
 
 impl Student {
-    /// The error of the mean `y` against the clamped action `t`. Censored at the bounds for a fine-tuned
-    /// student: a PPO policy acts on its mean plus noise clamped to [-1, 1], so an action at a bound says only
-    /// that the sample lay at or beyond it, and a mean beyond that bound on the same side is no error (fitted
-    /// plainly, every mean would be pulled inside the bounds, changing how often the policy acts at full speed).
-    fn residual(&self, y: f32, t: f32) -> f32 {
-        if self.censored_at_bounds && t.abs() >= 1.0 && y * t >= 1.0 && y.abs() >= 1.0 {
-            0.0
-        } else {
-            y - t
+    /// The error of the mean `y` of action component `dim` against the clamped action `t`, as a gradient:
+    /// `y − t`, the derivative of half the squared error. A fine-tuned student ([`Student::censored_sigma`])
+    /// acts on its mean plus Gaussian noise clamped to [-1, 1], so an action at a bound says only that the
+    /// sample lay at or beyond it: there the residual is σ² times the derivative of the censored (Tobit)
+    /// negative log-likelihood −ln Φ((±y − 1) / σ), so that the student's own samples, unselected, leave its
+    /// mean where it is. (Fitted plainly, every mean is pulled inside the bounds; with the censored targets
+    /// merely skipped, still inwards, as the targets inside pull and none pushes out: stop 38's first two
+    /// runs fitted so, docs/RESULTS.md.)
+    fn residual(&self, y: f32, t: f32, dim: usize) -> f32 {
+        match &self.censored_sigma {
+            Some(sigma) if t.abs() >= 1.0 => {
+                let (side, s) = (t.signum() as f64, f64::from(sigma[dim]));
+                let a = (side * f64::from(y) - 1.0) / s;
+                (-side * s * inverse_mills(a)) as f32
+            }
+            _ => y - t,
+        }
+    }
+
+    /// The loss term of `y` against `t` whose gradient [`Student::residual`] is, times 2: the squared error,
+    /// and for a censored target 2σ² times its negative log-likelihood.
+    fn loss_term(&self, y: f32, t: f32, dim: usize) -> f64 {
+        match &self.censored_sigma {
+            Some(sigma) if t.abs() >= 1.0 => {
+                let s = f64::from(sigma[dim]);
+                let a = (f64::from(t.signum()) * f64::from(y) - 1.0) / s;
+                -2.0 * s * s * standard_normal_cdf(a).max(f64::MIN_POSITIVE).ln()
+            }
+            _ => f64::from(y - t).powi(2),
         }
     }
 
@@ -356,7 +377,7 @@ impl Student {
                     Targets::Actions(t) => {
                         let scale = 2.0 / (rows * act_dim) as f32;
                         let target = batch.iter().flat_map(|&i| t[i * act_dim..(i + 1) * act_dim].iter().copied());
-                        y.iter().zip(target).map(|(&y, t)| scale * self.residual(y, t)).collect()
+                        y.iter().zip(target).enumerate().map(|(k, (&y, t))| scale * self.residual(y, t, k % act_dim)).collect()
                     }
                     Targets::Classes(c) => {
                         // d(mean cross-entropy)/d(logits) = (softmax − one-hot) / rows.
@@ -381,7 +402,7 @@ impl Student {
                 let row = &y[k * outputs..(k + 1) * outputs];
                 match targets {
                     Targets::Actions(t) => {
-                        loss += row.iter().zip(&t[i * act_dim..(i + 1) * act_dim]).map(|(&y, &t)| f64::from(self.residual(y, t)).powi(2)).sum::<f64>();
+                        loss += row.iter().zip(&t[i * act_dim..(i + 1) * act_dim]).enumerate().map(|(d, (&y, &t))| self.loss_term(y, t, d)).sum::<f64>();
                     }
                     Targets::Classes(c) => {
                         loss -= f64::from(softmax(row)[c[i]]).max(f64::MIN_POSITIVE).ln();
@@ -395,6 +416,21 @@ impl Student {
             Targets::Classes(_) => (loss / x.len() as f64, Some(right as f64 / x.len() as f64)),
         }
     }
+}
+
+/// Φ(a), the standard normal distribution function.
+fn standard_normal_cdf(a: f64) -> f64 {
+    0.5 * libm::erfc(-a / std::f64::consts::SQRT_2)
+}
+
+/// φ(a) / Φ(a), the inverse Mills ratio of the lower tail: −d ln Φ(a) / da; −a (its asymptote) where Φ
+/// underflows.
+fn inverse_mills(a: f64) -> f64 {
+    let cdf = standard_normal_cdf(a);
+    if cdf < 1.0e-300 {
+        return -a;
+    }
+    (-0.5 * a * a).exp() / (std::f64::consts::TAU.sqrt() * cdf)
 }
 
 /// The softmax of `logits` (shifted by their largest, so it cannot overflow).
@@ -444,8 +480,8 @@ pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) ->
     };
     let behavior = &behavior;
     let adam = Adam::for_sizes(net.params().map(Vec::len));
-    let censored_at_bounds = matches!(opts.teacher, Teacher::Search { .. });
-    let mut student = Student { net, norm, adam, head: opts.head, censored_at_bounds };
+    let censored_sigma = matches!(opts.teacher, Teacher::Search { .. }).then(|| log_std.iter().map(|l| l.exp()).collect());
+    let mut student = Student { net, norm, adam, head: opts.head, censored_sigma };
     let fitting = match opts.teacher {
         Teacher::Planner => (EPOCHS_PER_ROUND, LEARNING_RATE),
         Teacher::Search { .. } => (SEARCH_EPOCHS_PER_ROUND, SEARCH_LEARNING_RATE),
@@ -629,15 +665,35 @@ pub fn policy_path(out: &Path) -> PathBuf {
 mod tests {
     use super::*;
 
-    /// An action at a bound is "at or beyond it" for a fine-tuned student, and a plain target otherwise.
+    /// A target inside the bounds is fitted by its error; one at a bound by the censored likelihood: its
+    /// residual pushes the mean outwards, hard when the mean is inside and hardly when far beyond, and is the
+    /// derivative of its loss term (checked by finite difference); the student's own unselected samples
+    /// leave a mean near the bound where it is (the residuals average to 0).
     #[test]
-    fn a_mean_beyond_the_bound_its_clamped_target_is_on_is_no_error() {
-        let net = FusedMlp::from_plain(&networks::seeded_init(&networks::plain_device(), 1, || Mlp::new(2, 4, 1, 2, crate::config::Activation::Swish, &networks::plain_device())).export(), crate::config::Activation::Swish);
+    fn a_target_at_a_bound_is_fitted_as_at_or_beyond_it() {
+        let device = networks::plain_device();
+        let net = FusedMlp::from_plain(&networks::seeded_init(&device, 1, || Mlp::new(2, 4, 1, 2, crate::config::Activation::Swish, &device)).export(), crate::config::Activation::Swish);
         let adam = Adam::for_sizes(net.params().map(Vec::len));
-        let mut s = Student { net, norm: RunningNorm::new(2, false), adam, head: StudentHead::Regression, censored_at_bounds: true };
-        assert_eq!((s.residual(1.5, 1.0), s.residual(-2.0, -1.0)), (0.0, 0.0));
-        assert_eq!((s.residual(1.5, 0.5), s.residual(-1.5, 1.0), s.residual(0.5, 1.0)), (1.0, -2.5, -0.5));
-        s.censored_at_bounds = false;
-        assert_eq!(s.residual(1.5, 1.0), 0.5, "DAgger's regression fits plainly");
+        let sigma = 0.4f32;
+        let mut s = Student { net, norm: RunningNorm::new(2, false), adam, head: StudentHead::Regression, censored_sigma: Some(vec![sigma; 2]) };
+        assert_eq!((s.residual(0.75, 0.5, 0), s.residual(-0.25, 0.5, 1)), (0.25, -0.75));
+        // At y = 1 (a = 0): −σ φ(0) / Φ(0) = −σ · 0.398942 / 0.5.
+        assert!((s.residual(1.0, 1.0, 0) - (-sigma * 0.797_884_6)).abs() < 1e-6);
+        assert!((s.residual(-1.0, -1.0, 1) - sigma * 0.797_884_6).abs() < 1e-6, "mirrored at -1");
+        assert!(s.residual(0.0, 1.0, 0) < s.residual(1.0, 1.0, 0) && s.residual(3.0, 1.0, 0).abs() < 1e-6);
+        assert!(s.residual(-20.0, 1.0, 0).is_finite() && s.residual(-20.0, 1.0, 0) < -20.0, "far on the wrong side: its asymptote");
+        for (y, t) in [(0.9f32, 1.0f32), (1.3, 1.0), (-0.6, -1.0), (0.2, 0.5)] {
+            let h = 1e-3;
+            let numeric = (s.loss_term(y + h, t, 0) - s.loss_term(y - h, t, 0)) / (2.0 * f64::from(h)) / 2.0;
+            assert!((numeric - f64::from(s.residual(y, t, 0))).abs() < 1e-3, "y {y} t {t}: {numeric} against {}", s.residual(y, t, 0));
+        }
+        // Its own samples clamped: mean 0.9, σ 0.4 → the residuals' average is 0 (to sampling error).
+        use rand_distr::{Distribution, StandardNormal};
+        let mut rng = ChaCha8Rng::seed_from_u64(5);
+        let n = 200_000;
+        let mean: f64 = (0..n).map(|_| { let z: f32 = StandardNormal.sample(&mut rng); f64::from(s.residual(0.9, (0.9 + sigma * z).clamp(-1.0, 1.0), 0)) }).sum::<f64>() / f64::from(n);
+        assert!(mean.abs() < 3e-3, "{mean}");
+        s.censored_sigma = None;
+        assert_eq!(s.residual(1.5, 1.0, 0), 0.5, "DAgger's regression fits plainly");
     }
 }
