@@ -28,8 +28,8 @@
 //! stop 37: 94.9 % on the held-out set where the learned generalist alone reaches 84.0 %). The student starts
 //! as a trained PPO policy (`--from`: its actor, log σ and observation normaliser, the normaliser then kept
 //! fixed); every round the search on the current student's samples drives, the action it takes at every
-//! control step is recorded, and the student's mean is fitted to all of them by mean squared error at a
-//! fine-tuning step size ([`SEARCH_LEARNING_RATE`], [`SEARCH_EPOCHS_PER_ROUND`]). What the search adds is its
+//! control step is recorded, and the student's mean is fitted to all of them by mean squared error (censored
+//! at the action bounds: `Student::residual`) at a fine-tuning step size ([`SEARCH_LEARNING_RATE`], [`SEARCH_EPOCHS_PER_ROUND`]). What the search adds is its
 //! look-ahead's choice among the student's own samples, so the targets lie within what the student can
 //! already do (the planner's did not: stop 36). Written as a PPO policy with the starting policy's log σ.
 //!
@@ -260,7 +260,8 @@ pub struct RoundStats {
     pub coverage_150: f64,
     /// Episodes of the round that ended before the time limit.
     pub ended_early: usize,
-    /// The student's loss on all pairs after the round's fit: mean squared error ([`StudentHead::Regression`])
+    /// The student's loss on all pairs after the round's fit: mean squared error ([`StudentHead::Regression`];
+    /// in expert iteration, a target at a bound counts 2σ² times its censored negative log-likelihood instead)
     /// or mean cross-entropy, nats ([`StudentHead::Classes`]).
     pub loss: f64,
     /// The classifier's share of pairs whose most likely class is the planner's (`None` for regression).
@@ -441,8 +442,9 @@ pub fn softmax(logits: &[f32]) -> Vec<f32> {
     e.into_iter().map(|v| v / sum).collect()
 }
 
-/// Runs DAgger with the planner as the teacher (module docs); writes `out/policy.safetensors` after every
-/// round and returns every round's figures.
+/// Runs DAgger with the planner as the teacher, or expert iteration with the search on the student's samples
+/// ([`Teacher`], module docs); writes `out/policy.safetensors` after every round and returns every round's
+/// figures.
 pub fn imitate(env: &EnvConfig, behavior: &Behavior, opts: &ImitationOptions) -> crate::Result<Vec<RoundStats>> {
     opts.check()?;
     if behavior.env_settings.waypoint_hold_steps > 0 {
