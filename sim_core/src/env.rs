@@ -721,10 +721,11 @@ pub struct CapsuleEnv {
     decision_obs: Vec<f32>,
 }
 
-/// The spec before the `*` when `spec` draws a new stomach every episode: `family:*` or `family:FORM:*`
-/// (episode seed S gets the stomach `family:S` or `family:FORM:S`); `None` for a fixed stomach.
+/// The spec before the `*` when `spec` draws a new stomach every episode: `family:*`, `family:FORM:*` or
+/// `freeform:*` (episode seed S gets the stomach `family:S`, `family:FORM:S` or `freeform:S`); `None` for a
+/// fixed stomach.
 pub fn per_episode_stomach(spec: &str) -> Option<&str> {
-    spec.strip_suffix('*').filter(|prefix| prefix.starts_with("family:") && prefix.ends_with(':'))
+    spec.strip_suffix('*').filter(|prefix| (prefix.starts_with("family:") || *prefix == "freeform:") && prefix.ends_with(':'))
 }
 
 /// `config` with the stomach of episode `seed` when its stomach is drawn per episode.

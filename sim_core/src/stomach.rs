@@ -11,6 +11,11 @@
 //! the same sweep from J, bean or cascade centrelines (a cascade's fundus folded back, posteriorly), with
 //! larger seeded variations and local folds, scaled to a volume from an empty (250 ml) to a water-distended
 //! (1000 ml) stomach, and tilted as a patient may lie.
+//!
+//! `freeform:SEED` is a second, generic distribution ([`FreeformShape`]) that is not a swept tube: an
+//! ellipsoid of drawn proportions whose slices are tapered, waved, bumped, made out of round and shifted (a
+//! bent axis), with the upper part folded back about a drawn radius in some of them. It widens the shapes a
+//! policy trains on beyond one construction; no mesh of the held-out or validation sets is one of them.
 
 use crate::error::ParseError;
 use crate::mesh::{MeshError, TriMesh};
@@ -39,13 +44,15 @@ pub enum StomachSource {
         /// The seed of every other parameter.
         seed: u64,
     },
+    /// A stomach of the generic free-form distribution ([`FreeformShape`]).
+    Freeform(u64),
     /// A mesh file (OBJ, STL, PLY).
     File(PathBuf),
 }
 
 impl std::str::FromStr for StomachSource {
     type Err = ParseError;
-    /// Parses `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a file path.
+    /// Parses `builtin`, `builtin:SEED`, `family:[FORM:]SEED`, `freeform:SEED` or a file path.
     fn from_str(s: &str) -> Result<Self, ParseError> {
         if s == "builtin" {
             Ok(StomachSource::Builtin(None))
@@ -56,6 +63,8 @@ impl std::str::FromStr for StomachSource {
                 None => (None, rest),
             };
             Ok(StomachSource::Family { form, seed: seed.parse().map_err(|_| bad())? })
+        } else if let Some(seed) = s.strip_prefix("freeform:") {
+            seed.parse().map(StomachSource::Freeform).map_err(|_| ParseError::StomachSeed { seed: seed.to_string(), spec: s.to_string() })
         } else if let Some(seed) = s.strip_prefix("builtin:") {
             seed.parse().map(|v| StomachSource::Builtin(Some(v))).map_err(|_| ParseError::StomachSeed { seed: seed.to_string(), spec: s.to_string() })
         } else {
@@ -71,6 +80,7 @@ impl std::fmt::Display for StomachSource {
             StomachSource::Builtin(Some(s)) => write!(f, "builtin:{s}"),
             StomachSource::Family { form: None, seed } => write!(f, "family:{seed}"),
             StomachSource::Family { form: Some(form), seed } => write!(f, "family:{}:{seed}", form.as_str()),
+            StomachSource::Freeform(seed) => write!(f, "freeform:{seed}"),
             StomachSource::File(p) => write!(f, "{}", p.display()),
         }
     }
@@ -88,6 +98,7 @@ pub fn build_with_collision(source: &StomachSource, scale: f64) -> Result<(TriMe
     let (fine, coarse) = match source {
         StomachSource::Builtin(seed) => (procedural(*seed), procedural_collision(*seed)),
         StomachSource::Family { form, seed } => FamilyShape::from_seed(*form, *seed).meshes(),
+        StomachSource::Freeform(seed) => FreeformShape::from_seed(*seed).meshes(),
         StomachSource::File(path) => return Ok((TriMesh::load(path, scale)?, None)),
     };
     Ok((fine.scaled(scale), Some(coarse.scaled(scale))))
@@ -237,31 +248,36 @@ impl FamilyShape {
     /// The display mesh (the built-in's 24,822 vertices) and the coarse collision surface, in metres:
     /// scaled to `volume_ml`, tilted about the bounding box's centre, and centred at the origin.
     pub fn meshes(&self) -> (TriMesh, TriMesh) {
-        let fine = self.surface_mm(RINGS, SEGMENTS);
-        let coarse = self.surface_mm(FAMILY_COLLISION_RESOLUTION.0, FAMILY_COLLISION_RESOLUTION.1);
-        // mm³ -> ml is 1e-3; the uniform scale that gives the volume, then mm -> m.
-        let s = (self.volume_ml / (fine.signed_volume() * 1e-3)).cbrt() * 1e-3;
-        let (lo, hi) = fine.bounds();
-        let mid = (lo + hi) / 2.0;
         let rot = nalgebra::Rotation3::from_axis_angle(&Vec3::y_axis(), self.tilt_deg[1].to_radians())
             * nalgebra::Rotation3::from_axis_angle(&Vec3::x_axis(), self.tilt_deg[0].to_radians());
-        let place = |mut m: TriMesh| {
-            for v in &mut m.vertices {
-                *v = rot * ((*v - mid) * s);
-            }
-            m
-        };
-        let (fine, coarse) = (place(fine), place(coarse));
-        let (lo, hi) = fine.bounds();
-        let centre = (lo + hi) / 2.0;
-        let centred = |mut m: TriMesh| {
-            for v in &mut m.vertices {
-                *v -= centre;
-            }
-            m.validated().expect("a family stomach is closed and consistently oriented by construction")
-        };
-        (centred(fine), centred(coarse))
+        placed(self.surface_mm(RINGS, SEGMENTS), self.surface_mm(FAMILY_COLLISION_RESOLUTION.0, FAMILY_COLLISION_RESOLUTION.1), self.volume_ml, rot)
     }
+}
+
+/// The display and collision surfaces (mm) of one drawn stomach, in metres: scaled uniformly to
+/// `volume_ml` (measured on the display surface), rotated by `rot` about the box's centre, then centred
+/// at the origin; both with the same transform, so they describe the same stomach.
+fn placed(fine: TriMesh, coarse: TriMesh, volume_ml: f64, rot: nalgebra::Rotation3<f64>) -> (TriMesh, TriMesh) {
+    // mm³ -> ml is 1e-3; the uniform scale that gives the volume, then mm -> m.
+    let s = (volume_ml / (fine.signed_volume() * 1e-3)).cbrt() * 1e-3;
+    let (lo, hi) = fine.bounds();
+    let mid = (lo + hi) / 2.0;
+    let place = |mut m: TriMesh| {
+        for v in &mut m.vertices {
+            *v = rot * ((*v - mid) * s);
+        }
+        m
+    };
+    let (fine, coarse) = (place(fine), place(coarse));
+    let (lo, hi) = fine.bounds();
+    let centre = (lo + hi) / 2.0;
+    let centred = |mut m: TriMesh| {
+        for v in &mut m.vertices {
+            *v -= centre;
+        }
+        m.validated().expect("a drawn stomach is closed and consistently oriented by construction")
+    };
+    (centred(fine), centred(coarse))
 }
 
 /// Centreline control points (mm, before scaling), fundus to pylorus, and the half-width there (mm).
@@ -416,6 +432,12 @@ fn swept_surface_mm(control: &[([f64; 2], f64)], bumps: &[(f64, f64, f64)], max_
         }
     }
     vertices.push(pole(total));
+    closed_rings(vertices, rings, segments)
+}
+
+/// The closed surface of `vertices`: a pole, `rings` rings of `segments` vertices each, the other pole;
+/// triangles facing outwards when the rings turn anticlockwise seen from the first pole.
+fn closed_rings(vertices: Vec<Vec3>, rings: usize, segments: usize) -> TriMesh {
     let last = (vertices.len() - 1) as u32;
     let ring = |r: usize, s: usize| (1 + r * segments + s % segments) as u32;
     let mut triangles = Vec::with_capacity(2 * segments * rings);
@@ -432,6 +454,190 @@ fn swept_surface_mm(control: &[([f64; 2], f64)], bumps: &[(f64, f64, f64)], max_
         triangles.push([last, ring(rings - 1, s), ring(rings - 1, s + 1)]);
     }
     TriMesh { vertices, triangles }
+}
+
+/// Ranges of the free-form distribution (each drawn uniformly from the seed unless said otherwise). Chosen
+/// to span stomach-like proportions (Mahadevan, Surgery 2017: a J-shaped organ about 25 cm along its greater
+/// curvature, empty 250 ml to distended 1-1.5 l), not fitted to any mesh of the held-out or validation sets.
+pub mod freeform_ranges {
+    /// Half-length of the long axis, mm, before scaling to the volume (only proportions matter).
+    pub const HALF_LENGTH_MM: f64 = 80.0;
+    /// Left-right semi-axis as a fraction of the half-length.
+    pub const WIDTH_RATIO: (f64, f64) = (0.35, 0.75);
+    /// Front-back semi-axis as a fraction of the half-length (flatter than wide in most draws).
+    pub const THICKNESS_RATIO: (f64, f64) = (0.25, 0.55);
+    /// Taper: the slices' scale is exp(taper · t) along t in [-1, 1], ± (one end up to 1.6 times the other's
+    /// radius near the middle: a wide fundus and a narrow antrum, or the other way round).
+    pub const TAPER: f64 = 0.25;
+    /// Mid bulge (+) or waist (-): exp(bulge · (t² - 1/3)), ±.
+    pub const BULGE: f64 = 0.3;
+    /// A wave along the axis: amplitude (log scale) and half-waves over the length.
+    pub const WAVE_AMPLITUDE: (f64, f64) = (0.0, 0.12);
+    /// Half-waves of the wave over the length.
+    pub const WAVE_HALF_WAVES: (f64, f64) = (1.5, 4.0);
+    /// Local folds: Gaussian bumps of the slices' scale (count, ± amplitude fraction, width in t).
+    pub const FOLDS: usize = 6;
+    /// Fold amplitude, ± fraction.
+    pub const FOLD_AMPLITUDE: f64 = 0.15;
+    /// Fold width range in t (the axis is 2 long), at least ≈ 2 rings of the collision surface.
+    pub const FOLD_WIDTH: (f64, f64) = (0.08, 0.25);
+    /// Out of round: cos(m θ + ψ) terms of the slice's radius for m = 2 and 3, ± amplitude at each end of
+    /// the axis (linear between), so the slices stay star-shaped (radius ≥ 0.8 of the ellipse's).
+    pub const OUT_OF_ROUND: f64 = 0.05;
+    /// The axis bent left-right: x shifted by L · (bend (1 - t²) + s-bend t (1 - t²)), ± each; and front-back
+    /// by L · front_bend (1 - t²), ±. A shift of each slice within its own plane cannot fold the wall.
+    pub const BEND: f64 = 0.5;
+    /// S-bend, ± (see [`BEND`]).
+    pub const S_BEND: f64 = 0.3;
+    /// Front-back bend, ± (see [`BEND`]).
+    pub const FRONT_BEND: f64 = 0.15;
+    /// Probability that the upper part is folded back (a cascade-like stomach), towards the back or the front.
+    pub const FOLD_BACK_PROBABILITY: f64 = 0.4;
+    /// Where the fold back starts, t.
+    pub const FOLD_BACK_FROM: (f64, f64) = (-0.1, 0.5);
+    /// The fold's radius as a multiple of the largest |z| of the wall (more than 1, so the map never turns
+    /// the wall inside out), raised if needed so the fold turns by at most 0.9 π (the folded part then stays
+    /// above the plane where the fold starts, clear of the rest).
+    pub const FOLD_BACK_RADIUS: (f64, f64) = (1.1, 1.8);
+    /// Volume, ml, log-uniform, as the family's ([`super::family_ranges::VOLUME_ML`]).
+    pub const VOLUME_ML: (f64, f64) = super::family_ranges::VOLUME_ML;
+    /// Orientation about x, y and z, ± degrees (a patient's tilt, and the stomach's own lie in the abdomen).
+    pub const TILT_DEG: f64 = 20.0;
+}
+
+/// One stomach of the free-form distribution: every parameter, drawn from the seed by
+/// [`FreeformShape::from_seed`] within [`freeform_ranges`]. The long axis is y (t = -1 .. 1); slice t is an
+/// ellipse of semi-axes (width, thickness) · √(1 - t²) · scale(t) · (1 + out of round(θ, t)) about the
+/// bent axis.
+#[derive(Clone, Debug, PartialEq, serde::Serialize)]
+pub struct FreeformShape {
+    /// Left-right and front-back semi-axes, fractions of the half-length.
+    pub ratios: [f64; 2],
+    /// Taper and bulge of the slices' log scale.
+    pub taper_bulge: [f64; 2],
+    /// Wave: log amplitude, half-waves, phase (rad).
+    pub wave: [f64; 3],
+    /// Folds: (amplitude fraction, position t, width in t).
+    pub folds: Vec<(f64, f64, f64)>,
+    /// Out of round: for m = 2, 3, (amplitude at t = -1, amplitude at t = 1, phase in rad).
+    pub out_of_round: [[f64; 3]; 2],
+    /// Bend, S-bend, front-back bend (fractions of the half-length).
+    pub bends: [f64; 3],
+    /// Fold back: (from t, direction +1 towards the back / -1 the front, radius factor), if any.
+    pub fold_back: Option<(f64, f64, f64)>,
+    /// Volume of the result, ml.
+    pub volume_ml: f64,
+    /// Rotation about x, then y, then z, degrees.
+    pub tilt_deg: [f64; 3],
+}
+
+impl FreeformShape {
+    /// The shape of `freeform:SEED`.
+    pub fn from_seed(seed: u64) -> FreeformShape {
+        use freeform_ranges::*;
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let ratios = [rng.random_range(WIDTH_RATIO.0..WIDTH_RATIO.1), rng.random_range(THICKNESS_RATIO.0..THICKNESS_RATIO.1)];
+        let taper_bulge = [rng.random_range(-TAPER..TAPER), rng.random_range(-BULGE..BULGE)];
+        let wave = [rng.random_range(WAVE_AMPLITUDE.0..WAVE_AMPLITUDE.1), rng.random_range(WAVE_HALF_WAVES.0..WAVE_HALF_WAVES.1), rng.random_range(0.0..std::f64::consts::TAU)];
+        let folds = (0..FOLDS).map(|_| (rng.random_range(-FOLD_AMPLITUDE..FOLD_AMPLITUDE), rng.random_range(-0.9..0.9), rng.random_range(FOLD_WIDTH.0..FOLD_WIDTH.1))).collect();
+        let mut term = || [rng.random_range(-OUT_OF_ROUND..OUT_OF_ROUND), rng.random_range(-OUT_OF_ROUND..OUT_OF_ROUND), rng.random_range(0.0..std::f64::consts::TAU)];
+        let out_of_round = [term(), term()];
+        let bends = [rng.random_range(-BEND..BEND), rng.random_range(-S_BEND..S_BEND), rng.random_range(-FRONT_BEND..FRONT_BEND)];
+        let folded = rng.random_bool(FOLD_BACK_PROBABILITY);
+        let fold = (rng.random_range(FOLD_BACK_FROM.0..FOLD_BACK_FROM.1), if rng.random_bool(0.5) { 1.0 } else { -1.0 }, rng.random_range(FOLD_BACK_RADIUS.0..FOLD_BACK_RADIUS.1));
+        let fold_back = folded.then_some(fold);
+        let volume_ml = (rng.random_range(VOLUME_ML.0.ln()..VOLUME_ML.1.ln())).exp();
+        let tilt_deg = [rng.random_range(-TILT_DEG..TILT_DEG), rng.random_range(-TILT_DEG..TILT_DEG), rng.random_range(-TILT_DEG..TILT_DEG)];
+        FreeformShape { ratios, taper_bulge, wave, folds, out_of_round, bends, fold_back, volume_ml, tilt_deg }
+    }
+
+    /// The slices' scale at t (taper, bulge, wave and folds; 1 for a plain ellipsoid).
+    fn scale(&self, t: f64) -> f64 {
+        let [taper, bulge] = self.taper_bulge;
+        let [wave, half_waves, phase] = self.wave;
+        let log = taper * t + bulge * (t * t - 1.0 / 3.0) + wave * (half_waves * std::f64::consts::PI * t + phase).sin();
+        let folds: f64 = self.folds.iter().map(|&(a, at, w)| a * (-((t - at) / w).powi(2)).exp()).sum();
+        log.exp() * (1.0 + folds).max(0.2)
+    }
+
+    /// The axis at t (x, z), mm.
+    fn axis_mm(&self, t: f64) -> (f64, f64) {
+        let l = freeform_ranges::HALF_LENGTH_MM;
+        let [bend, s_bend, front] = self.bends;
+        let k = 1.0 - t * t;
+        (l * (bend * k + s_bend * t * k), l * front * k)
+    }
+
+    /// The surface in millimetres, `rings` × `segments` + 2 poles, before scaling and rotation.
+    fn surface_mm(&self, rings: usize, segments: usize) -> TriMesh {
+        let l = freeform_ranges::HALF_LENGTH_MM;
+        let t_at = |u: f64| -(u.cos());
+        let radius = |t: f64| (1.0 - t * t).max(0.0).sqrt() * self.scale(t) * l;
+        // Rings evenly spaced along the meridian (axis shift and the mean semi-axis), as the swept surface's.
+        let fine = 20000;
+        let mean_ratio = 0.5 * (self.ratios[0] + self.ratios[1]);
+        let point = |u: f64| {
+            let t = t_at(u);
+            let (x, z) = self.axis_mm(t);
+            (l * t, x, z, radius(t) * mean_ratio)
+        };
+        let mut meridian = vec![0.0; fine + 1];
+        let mut prev = point(0.0);
+        for k in 1..=fine {
+            let cur = point(std::f64::consts::PI * k as f64 / fine as f64);
+            meridian[k] = meridian[k - 1] + ((cur.0 - prev.0).powi(2) + (cur.1 - prev.1).powi(2) + (cur.2 - prev.2).powi(2) + (cur.3 - prev.3).powi(2)).sqrt();
+            prev = cur;
+        }
+        let mlen = meridian[fine];
+        let mut vertices = Vec::with_capacity(rings * segments + 2);
+        let slice = |t: f64, th: f64| {
+            let (x, z) = self.axis_mm(t);
+            let r = radius(t);
+            let round: f64 = self.out_of_round.iter().zip([2.0, 3.0]).map(|(&[a0, a1, ph], m)| (a0 * (1.0 - t) / 2.0 + a1 * (1.0 + t) / 2.0) * (m * th + ph).cos()).sum();
+            let (sn, cs) = th.sin_cos();
+            Vec3::new(x + self.ratios[0] * r * (1.0 + round) * cs, l * t, z + self.ratios[1] * r * (1.0 + round) * sn)
+        };
+        vertices.push(slice(-1.0, 0.0));
+        for ring in 0..rings {
+            let target = mlen * (ring + 1) as f64 / (rings + 1) as f64;
+            let k = meridian.partition_point(|&m| m < target).clamp(1, fine);
+            let f = (target - meridian[k - 1]) / (meridian[k] - meridian[k - 1]).max(1e-12);
+            let t = t_at(std::f64::consts::PI * ((k - 1) as f64 + f) / fine as f64);
+            for seg in 0..segments {
+                // Clockwise seen from the first pole (t = -1, looking along +y), as the swept surface's rings.
+                vertices.push(slice(t, -std::f64::consts::TAU * seg as f64 / segments as f64));
+            }
+        }
+        vertices.push(slice(1.0, 0.0));
+        if let Some((from, direction, factor)) = self.fold_back {
+            let y0 = l * from;
+            let z_extent = vertices.iter().map(|v| v.z.abs()).fold(0.0, f64::max);
+            let r = (factor * z_extent).max((l - y0) / (0.9 * std::f64::consts::PI));
+            for v in &mut vertices {
+                let t = v.y - y0;
+                if t > 0.0 {
+                    // Bend about an x-parallel axis at (y0, -direction · r), arc length kept on the plane z = 0:
+                    // direction · z + r > 0 everywhere, so the map keeps the wall's orientation.
+                    let phi = t / r;
+                    let (sn, cs) = phi.sin_cos();
+                    let rho = direction * v.z + r;
+                    v.y = y0 + rho * sn;
+                    v.z = direction * (rho * cs - r);
+                }
+            }
+        }
+        closed_rings(vertices, rings, segments)
+    }
+
+    /// The display mesh (24,822 vertices, as the built-in's) and the coarse collision surface, in metres:
+    /// scaled to `volume_ml`, rotated about the bounding box's centre, and centred at the origin.
+    pub fn meshes(&self) -> (TriMesh, TriMesh) {
+        let [ax, ay, az] = self.tilt_deg.map(f64::to_radians);
+        let rot = nalgebra::Rotation3::from_axis_angle(&Vec3::z_axis(), az)
+            * nalgebra::Rotation3::from_axis_angle(&Vec3::y_axis(), ay)
+            * nalgebra::Rotation3::from_axis_angle(&Vec3::x_axis(), ax);
+        placed(self.surface_mm(RINGS, SEGMENTS), self.surface_mm(FAMILY_COLLISION_RESOLUTION.0, FAMILY_COLLISION_RESOLUTION.1), self.volume_ml, rot)
+    }
 }
 
 #[cfg(test)]
@@ -518,6 +724,59 @@ mod tests {
     }
 
     #[test]
+    fn freeform_stomachs_are_closed_at_their_drawn_volume_and_vary_in_every_drawn_way() {
+        use freeform_ranges::*;
+        let (mut smallest, mut largest, mut folded, mut plain, mut most_tilted) = (f64::INFINITY, 0.0f64, 0, 0, 0.0f64);
+        for seed in 0..24 {
+            let shape = FreeformShape::from_seed(seed);
+            // Outward by construction (validated() would flip it, after the scale had been taken from it).
+            assert!(shape.surface_mm(RINGS, SEGMENTS).signed_volume() > 0.0, "seed {seed}");
+            let (fine, coarse) = shape.meshes();
+            assert_eq!(fine.vertices.len(), BUILTIN_VERTICES);
+            let ml = fine.signed_volume() * 1e6;
+            assert!((ml / shape.volume_ml - 1.0).abs() < 1e-9, "seed {seed}: {ml} ml against {}", shape.volume_ml);
+            assert!((coarse.signed_volume() * 1e6 / ml - 1.0).abs() < 0.03, "seed {seed}: coarse {} ml against {ml}", coarse.signed_volume() * 1e6);
+            let ((a, b), (c, d)) = (fine.bounds(), coarse.bounds());
+            assert!((a - c).norm() < 3e-3 && (b - d).norm() < 3e-3, "seed {seed}: boxes differ by {:?} and {:?} m", a - c, b - d);
+            assert!(((a + b) / 2.0).norm() < 1e-12, "centred");
+            smallest = smallest.min(shape.volume_ml);
+            largest = largest.max(shape.volume_ml);
+            if shape.fold_back.is_some() { folded += 1 } else { plain += 1 }
+            most_tilted = shape.tilt_deg.iter().fold(most_tilted, |m, t| m.max(t.abs()));
+            assert!(shape.tilt_deg.iter().all(|t| t.abs() <= TILT_DEG));
+        }
+        assert!(smallest < 400.0 && largest > 700.0, "{smallest}..{largest} ml");
+        assert!(folded >= 4 && plain >= 4, "{folded} folded, {plain} not");
+        assert!(most_tilted > 15.0);
+        assert_eq!(FreeformShape::from_seed(5), FreeformShape::from_seed(5));
+        assert_ne!(FreeformShape::from_seed(5), FreeformShape::from_seed(6));
+    }
+
+    /// The folded part stays above the plane where the fold starts (so it cannot run into the rest), and the
+    /// part below is left exactly as it was.
+    #[test]
+    fn a_freeform_fold_back_keeps_the_folded_part_above_its_start() {
+        let folded = (0..100).map(FreeformShape::from_seed).find(|s| s.fold_back.is_some_and(|(_, d, _)| d < 0.0)).unwrap();
+        let (from, _, _) = folded.fold_back.unwrap();
+        let straight = FreeformShape { fold_back: None, ..folded.clone() };
+        let (mf, ms) = (folded.surface_mm(RINGS, SEGMENTS), straight.surface_mm(RINGS, SEGMENTS));
+        let y0 = freeform_ranges::HALF_LENGTH_MM * from;
+        let mut moved = 0;
+        for (f, s) in mf.vertices.iter().zip(&ms.vertices) {
+            if s.y <= y0 {
+                assert_eq!(f, s);
+            } else {
+                assert!(f.y > y0 - 1e-9, "{f:?} from {s:?}");
+                moved += 1;
+            }
+        }
+        assert!(moved > 1000);
+        // The far pole is turned well away from the axis: towards the front (+z) for this direction.
+        assert!(mf.vertices.last().unwrap().z > 20.0, "{:?}", mf.vertices.last());
+        assert!(mf.validated().is_ok());
+    }
+
+    #[test]
     fn a_cascade_s_fundus_is_folded_back_and_a_j_s_is_not() {
         let j = FamilyShape::from_seed(Some(Form::J), 3);
         let cascade = FamilyShape { form: Form::Cascade, ..j.clone() };
@@ -541,7 +800,10 @@ mod tests {
             let e = bad.parse::<StomachSource>().unwrap_err().to_string();
             assert!(e.contains(bad) && e.contains("family:FORM:SEED"), "{e}");
         }
-        for spec in ["family:7", "family:bean:3", "builtin:4", "builtin"] {
+        assert_eq!("freeform:9".parse::<StomachSource>().unwrap(), StomachSource::Freeform(9));
+        let e = "freeform:x".parse::<StomachSource>().unwrap_err().to_string();
+        assert!(e.contains("'freeform:x'"), "{e}");
+        for spec in ["family:7", "family:bean:3", "builtin:4", "builtin", "freeform:12"] {
             assert_eq!(spec.parse::<StomachSource>().unwrap().to_string(), spec);
         }
         assert!(matches!("a.obj".parse::<StomachSource>().unwrap(), StomachSource::File(_)));

@@ -25,7 +25,7 @@ const _: () = assert!(CONTROL_DT_NS as f64 / 1e9 == CONTROL_DT, "CONTROL_DT_NS i
 #[derive(Clone, Debug, PartialEq, Serialize, Deserialize, schemars::JsonSchema)]
 #[serde(deny_unknown_fields, default)]
 pub struct WorldConfig {
-    /// `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a mesh file.
+    /// `builtin`, `builtin:SEED`, `family:[FORM:]SEED`, `freeform:SEED` or a mesh file.
     pub stomach: String,
     /// Scale applied to the stomach mesh (a file in millimetres needs 0.001).
     pub stomach_scale: f64,
@@ -504,6 +504,7 @@ mod tests {
         let data = concat!(env!("CARGO_MANIFEST_DIR"), "/../tests/data/");
         let mut stomachs: Vec<(String, f64)> = ["builtin", "builtin:1", "builtin:3", "builtin:77"].iter().map(|s| (s.to_string(), 1.0)).collect();
         stomachs.extend((0..24).map(|seed| (format!("family:{seed}"), 1.0)));
+        stomachs.extend((0..8).map(|seed| (format!("freeform:{seed}"), 1.0)));
         stomachs.extend(["bean_300ml", "bean_900ml", "cascade_600ml"].iter().map(|m| (format!("{data}{m}.obj"), 0.001)));
         for (stomach, scale) in stomachs {
             let world = World::new(&WorldConfig { stomach: stomach.clone(), stomach_scale: scale, ..WorldConfig::default() }).unwrap();

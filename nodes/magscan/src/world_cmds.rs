@@ -16,7 +16,7 @@ use std::path::PathBuf;
 /// Options every world-building command takes.
 #[derive(Args, Clone, Debug)]
 pub struct WorldArgs {
-    /// `builtin` (default), `builtin:SEED` (a seeded shape variation), `family:[FORM:]SEED` (the wider family: j, bean or cascade, 250-1000 ml, tilted), `family:*` or `family:FORM:*` (a new family shape each episode, that of the episode seed; training and checkpoint evaluation) or a mesh file (.obj, .stl, .ply).
+    /// `builtin` (default), `builtin:SEED` (a seeded shape variation), `family:[FORM:]SEED` (the wider family: j, bean or cascade, 250-1000 ml, tilted), `freeform:SEED` (a generic deformed ellipsoid, some folded back, 250-1000 ml), `family:*`, `family:FORM:*` or `freeform:*` (a new shape each episode, that of the episode seed; training and checkpoint evaluation) or a mesh file (.obj, .stl, .ply).
     #[arg(long)]
     pub stomach: Option<String>,
     /// Scale applied to a loaded mesh (0.001 for a mesh in millimetres); default 1.

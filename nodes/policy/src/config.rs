@@ -149,7 +149,7 @@ pub struct EnvSettings {
     /// Saved with the config in every checkpoint, so the run can be told apart from a paper-reward run.
     pub reward: Option<RewardConfig>,
     /// Capsule stomach of each environment, environment i getting `stomachs[i % len]` (extension;
-    /// empty = every environment uses the world's stomach): `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a mesh file.
+    /// empty = every environment uses the world's stomach): `builtin`, `builtin:SEED`, `family:[FORM:]SEED`, `freeform:SEED` or a mesh file.
     /// Training on several shapes is for a policy that must cope with stomachs it has not seen.
     #[serde(skip_serializing_if = "Vec::is_empty")]
     pub stomachs: Vec<String>,
