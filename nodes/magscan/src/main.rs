@@ -48,6 +48,14 @@ enum Command {
 }
 
 fn main() {
+    // A reader that closes early (`magscan facts | head -1`) ends the process quietly, as any Unix tool,
+    // instead of a panic in println!: Rust's runtime ignores SIGPIPE. magscan opens no TCP socket (DDS is
+    // UDP), so the default action ends it for nothing else.
+    #[cfg(unix)]
+    // SAFETY: setting a signal's disposition to its default before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Stomach(a) => world_cmds::stomach(a),
