@@ -813,7 +813,7 @@ mod tests {
 /// One stomach of a [`StomachSet`]: its source and the scale to apply.
 #[derive(Clone, Debug, PartialEq)]
 pub struct StomachSetEntry {
-    /// `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a mesh file (resolved against the set file's folder).
+    /// `builtin`, `builtin:SEED`, `family:[FORM:]SEED`, `freeform:SEED` or a mesh file (resolved against the set file's folder).
     pub source: StomachSource,
     /// Scale applied to the mesh (a file in millimetres needs 0.001).
     pub scale: f64,
@@ -823,7 +823,7 @@ pub struct StomachSetEntry {
 
 /// A list of stomachs to evaluate on (`magscan eval --stomach-set FILE`).
 ///
-/// The file has one stomach per line: `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a mesh path, optionally followed
+/// The file has one stomach per line: `builtin`, `builtin:SEED`, `family:[FORM:]SEED`, `freeform:SEED` or a mesh path, optionally followed
 /// by a scale (`meshes/bean.obj 0.001`). Relative paths are relative to the set file's folder; `#`
 /// starts a comment; blank lines are skipped.
 #[derive(Clone, Debug, PartialEq)]

@@ -229,7 +229,7 @@ pub struct EvalArgs {
     /// `sample:SEED:SCALE` (the same with the noise's σ times SCALE).
     #[arg(long, default_value = "mean")]
     action_mode: magscan_policy::ActionMode,
-    /// Evaluate on every stomach of this set file (one per line: `builtin`, `builtin:SEED`, `family:[FORM:]SEED` or a mesh path,
+    /// Evaluate on every stomach of this set file (one per line: `builtin`, `builtin:SEED`, `family:[FORM:]SEED`, `freeform:SEED` or a mesh path,
     /// optionally a scale; the same episode seeds on each): one row per stomach plus the mean.
     #[arg(long, conflicts_with_all = ["stomach", "stomach_scale", "trace"])]
     stomach_set: Option<PathBuf>,
