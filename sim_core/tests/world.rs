@@ -642,6 +642,13 @@ fn a_stomach_drawn_per_episode_is_the_family_shape_of_the_episode_seed() {
     assert_eq!(drawn.stomach(), "family:8");
     assert_ne!(first, other);
     assert_eq!(run(&mut drawn, 7), first, "drawing seed 7 again gives the same episode");
+    // The free-form distribution is drawn the same way.
+    assert_eq!(per_episode_stomach("freeform:*"), Some("freeform:"));
+    assert_eq!(per_episode_stomach("freeform:j:*"), None);
+    let mut free = CapsuleEnv::new(config("freeform:*")).unwrap();
+    let first = run(&mut free, 5);
+    assert_eq!(free.stomach(), "freeform:5");
+    assert_eq!(first, run(&mut CapsuleEnv::new(config("freeform:5")).unwrap(), 5), "seed 5 is the stomach freeform:5");
 }
 
 /// Every stomach set the project ships (`configs/stomachs_*.txt`: the held-out, validation and unseen family
