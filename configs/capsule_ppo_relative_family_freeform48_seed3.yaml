@@ -35,4 +35,4 @@ env_settings:
   reward:
     out_of_bounds_penalty: -12.0
     gain_relative_to_unseen: true
-  stomachs: [builtin, builtin, builtin, builtin, builtin, builtin, builtin, builtin, "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*"]
+  stomachs: [builtin, builtin, builtin, builtin, builtin, builtin, builtin, builtin, "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*"]
