@@ -456,9 +456,10 @@ fn closed_rings(vertices: Vec<Vec3>, rings: usize, segments: usize) -> TriMesh {
     TriMesh { vertices, triangles }
 }
 
-/// Ranges of the free-form distribution (each drawn uniformly from the seed unless said otherwise). Chosen
-/// to span stomach-like proportions (Mahadevan, Surgery 2017: a J-shaped organ about 25 cm along its greater
-/// curvature, empty 250 ml to distended 1-1.5 l), not fitted to any mesh of the held-out or validation sets.
+/// Ranges of the free-form distribution (each drawn uniformly from the seed unless said otherwise). Chosen by
+/// hand to span elongated to round shapes, longer than wide and mostly flatter front-to-back than wide, as the
+/// family's; the volume is issue 9's range (an empty to a water-distended stomach). Not fitted to any mesh of
+/// the held-out or validation sets.
 pub mod freeform_ranges {
     /// Half-length of the long axis, mm, before scaling to the volume (only proportions matter).
     pub const HALF_LENGTH_MM: f64 = 80.0;
