@@ -411,18 +411,14 @@ fn swept_surface_mm(control: &[([f64; 2], f64)], bumps: &[(f64, f64, f64)], max_
         meridian[k] = meridian[k - 1] + (ds * ds + dr * dr).sqrt();
         prev = cur;
     }
-    let mlen = meridian[fine];
     let mut vertices = Vec::with_capacity(rings * segments + 2);
     let pole = |s: f64| {
         let (c, _, _, _) = profile(s);
         Vec3::new(c[0], c[1], 0.0)
     };
     vertices.push(pole(0.0));
-    for ring in 0..rings {
-        let target = mlen * (ring + 1) as f64 / (rings + 1) as f64;
-        let k = meridian.partition_point(|&m| m < target).clamp(1, fine);
-        let f = (target - meridian[k - 1]) / (meridian[k] - meridian[k - 1]).max(1e-12);
-        let s = total * ((k - 1) as f64 + f) / fine as f64;
+    for sample in ring_samples(&meridian, rings) {
+        let s = total * sample / fine as f64;
         let (c, tan, w, h) = profile(s);
         let normal = [-tan[1], tan[0]]; // in-plane, left of the direction of travel
         for seg in 0..segments {
@@ -433,6 +429,20 @@ fn swept_surface_mm(control: &[([f64; 2], f64)], bumps: &[(f64, f64, f64)], max_
     }
     vertices.push(pole(total));
     closed_rings(vertices, rings, segments)
+}
+
+/// Where `rings` rings fall evenly along a meridian: for each, the fractional index into `meridian` (its
+/// cumulative length at each sample, from 0) at which the length is ring / (rings + 1) of the whole. The
+/// swept and the free-form surfaces both space their rings so.
+fn ring_samples(meridian: &[f64], rings: usize) -> impl Iterator<Item = f64> + '_ {
+    let fine = meridian.len() - 1;
+    let length = meridian[fine];
+    (0..rings).map(move |ring| {
+        let target = length * (ring + 1) as f64 / (rings + 1) as f64;
+        let k = meridian.partition_point(|&m| m < target).clamp(1, fine);
+        let f = (target - meridian[k - 1]) / (meridian[k] - meridian[k - 1]).max(1e-12);
+        (k - 1) as f64 + f
+    })
 }
 
 /// The closed surface of `vertices`: a pole, `rings` rings of `segments` vertices each, the other pole;
@@ -589,7 +599,6 @@ impl FreeformShape {
             meridian[k] = meridian[k - 1] + ((cur.0 - prev.0).powi(2) + (cur.1 - prev.1).powi(2) + (cur.2 - prev.2).powi(2) + (cur.3 - prev.3).powi(2)).sqrt();
             prev = cur;
         }
-        let mlen = meridian[fine];
         let mut vertices = Vec::with_capacity(rings * segments + 2);
         let slice = |t: f64, th: f64| {
             let (x, z) = self.axis_mm(t);
@@ -599,11 +608,8 @@ impl FreeformShape {
             Vec3::new(x + self.ratios[0] * r * (1.0 + round) * cs, l * t, z + self.ratios[1] * r * (1.0 + round) * sn)
         };
         vertices.push(slice(-1.0, 0.0));
-        for ring in 0..rings {
-            let target = mlen * (ring + 1) as f64 / (rings + 1) as f64;
-            let k = meridian.partition_point(|&m| m < target).clamp(1, fine);
-            let f = (target - meridian[k - 1]) / (meridian[k] - meridian[k - 1]).max(1e-12);
-            let t = t_at(std::f64::consts::PI * ((k - 1) as f64 + f) / fine as f64);
+        for sample in ring_samples(&meridian, rings) {
+            let t = t_at(std::f64::consts::PI * sample / fine as f64);
             for seg in 0..segments {
                 // Clockwise seen from the first pole (t = -1, looking along +y), as the swept surface's rings.
                 vertices.push(slice(t, -std::f64::consts::TAU * seg as f64 / segments as f64));

@@ -263,6 +263,20 @@ impl EvalArgs {
         Ok(c)
     }
 
+    /// The first `--planner-*` flag set to other than its default, if any: they apply to `--policy
+    /// planner` only, and another policy would silently ignore them.
+    fn planner_flag_given(&self) -> Option<&'static str> {
+        let given = [
+            ("planner-directions", self.planner_directions != sim_core::planner::DEFAULT_DIRECTIONS),
+            ("planner-rings", self.planner_rings != sim_core::planner::DEFAULT_RINGS),
+            ("planner-horizon", self.planner_horizon != sim_core::planner::DEFAULT_HORIZON_STEPS as f64 * sim_core::world::CONTROL_DT),
+            ("planner-replan", self.planner_replan != sim_core::planner::DEFAULT_REPLAN_STEPS as f64 * sim_core::world::CONTROL_DT),
+            ("planner-model-epm-scale", self.planner_model_epm_scale != 1.0),
+            ("planner-proposals", self.planner_proposals.is_some()),
+        ];
+        given.into_iter().find(|(_, g)| *g).map(|(flag, _)| flag)
+    }
+
     /// The stall fallback's settings from `--stall-*` and `--resume-gain`.
     fn stall_config(&self) -> anyhow::Result<StallConfig> {
         let c = StallConfig { window_steps: control_steps(self.stall_window, "stall-window")?, stall_gain_pct: self.stall_gain, resume_gain_pct: self.resume_gain };
@@ -427,6 +441,11 @@ pub fn eval(mut a: EvalArgs) -> anyhow::Result<()> {
     }
     // `--observation` must name a set even when a checkpoint's own is used (as before the factory).
     a.observation.parse::<ObsSet>()?;
+    if a.policy != "planner" {
+        if let Some(flag) = a.planner_flag_given() {
+            bail!("--{flag} applies to --policy planner, not to --policy {}", a.policy);
+        }
+    }
     let (policy, observation) = if a.policy == "planner" {
         if a.action_mode != magscan_policy::ActionMode::Mean {
             bail!("action mode `{}` applies to checkpoints, not to the planner", a.action_mode);

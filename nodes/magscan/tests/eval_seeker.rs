@@ -36,6 +36,11 @@ fn bad_seeker_and_model_settings_are_one_line_errors() {
         (vec!["--policy", "planner", "--planner-model-epm-scale", "0"], "model_epm_scale"),
         (vec!["--policy", "planner", "--planner-proposals", PPO, "--planner-proposal-count", "0"], "proposals"),
         (vec!["--policy", "planner", "--planner-proposals", "lawnmower"], "applies to checkpoints"),
+        // Regression (planner_flags_were_silently_ignored_by_other_policies): a planner setting with
+        // another policy did nothing and said nothing.
+        (vec!["--policy", "lawnmower", "--planner-horizon", "4"], "--planner-horizon applies to --policy planner"),
+        (vec!["--policy", "frontier", "--planner-model-epm-scale", "1.1"], "--planner-model-epm-scale applies"),
+        (vec!["--policy", PPO, "--planner-proposals", PPO], "--planner-proposals applies"),
     ] {
         let mut all = vec!["eval", "--episodes", "1"];
         all.extend(&args);
