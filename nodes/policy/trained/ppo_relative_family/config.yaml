@@ -1,13 +1,13 @@
-# configs/capsule_ppo_relative_family_rr_p12_32envs.yaml (seed 1) with seed 3: more seeds of the 32-environment
-# config, each chosen or not by the same rule (default stomach and unseen family shapes; never the held-out set).
+# The shipped generalist's 32 environments (8 built-in, 24 family:*) plus 16 free-form ones (stop 39, F7):
+# 48 environments, buffer 12,288 (256 steps per environment per update, as the generalist's), seed 3.
 #   magscan train --env capsule --observation relative --world-config configs/world_tall_stomach.yaml \
-#     --config configs/capsule_ppo_relative_family_rr_p12_32envs_seed3.yaml --max-steps 2500000 --out R
+#     --config configs/capsule_ppo_relative_family_freeform48_seed3.yaml --max-steps 2500000 --out R
 behaviors:
   capsule:
     trainer_type: ppo
     hyperparameters:
       batch_size: 512
-      buffer_size: 8192
+      buffer_size: 12288
       learning_rate: 1.0e-3
       learning_rate_schedule: linear
       beta: 5.0e-3
@@ -29,10 +29,10 @@ behaviors:
     summary_freq: 32768
     checkpoint_interval: 250000
 env_settings:
-  num_envs: 32
+  num_envs: 48
   seed: 3
   num_threads: 2
   reward:
     out_of_bounds_penalty: -12.0
     gain_relative_to_unseen: true
-  stomachs: [builtin, builtin, builtin, builtin, builtin, builtin, builtin, builtin, "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*", "family:*"]
+  stomachs: [builtin, builtin, builtin, builtin, builtin, builtin, builtin, builtin, "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*", "family:*", "freeform:*", "family:*", "freeform:*", "family:*"]
