@@ -8,3 +8,32 @@ fn regression_configs_world_yaml_exists_and_is_the_default_world() {
     let parsed: sim_core::world::WorldConfig = serde_norway::from_str(&text).expect("configs/world.yaml parses");
     assert_eq!(parsed, sim_core::world::WorldConfig::default());
 }
+
+/// Every world config the project ships (`configs/world*.yaml`) parses and builds a world, and the
+/// outside-the-body experiment's magnet is what its comment says: the default magnet's pull at its own gap
+/// (2 A·m² at 70 mm), at the longer gap (two dipoles: force ∝ moment / distance⁴), with the floor above the gap's
+/// reach into the tallest held-out mesh.
+#[test]
+fn every_shipped_world_config_builds_a_world() {
+    let configs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../configs");
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(&configs).unwrap() {
+        let path = entry.unwrap().path();
+        let name = path.file_name().unwrap().to_string_lossy().to_string();
+        if !(name.starts_with("world") && name.ends_with(".yaml")) {
+            continue;
+        }
+        let text = std::fs::read_to_string(&path).unwrap();
+        let config: sim_core::world::WorldConfig = serde_norway::from_str(&text).unwrap_or_else(|e| panic!("{name}: {e}"));
+        sim_core::world::World::new(&config).unwrap_or_else(|e| panic!("{name}: {e}"));
+        if name == "world_outside_body.yaml" {
+            let (gap, moment) = (config.actuator.gap_m, -config.physics.epm_moment_am2[2]);
+            let default_moment = -sim_core::world::WorldConfig::default().physics.epm_moment_am2[2];
+            let same_pull = default_moment * (gap / 0.07_f64).powi(4);
+            assert!((moment / same_pull - 1.0).abs() < 0.01, "{name}: {moment} A·m² at {gap} m, the default's pull needs {same_pull}");
+            assert!(config.actuator.workspace_min[2] >= 0.0444 + 0.030 - 1e-9, "{name}: floor {}", config.actuator.workspace_min[2]);
+        }
+        names.push(name);
+    }
+    assert!(names.len() >= 3, "{names:?}");
+}
