@@ -28,10 +28,14 @@ fn every_shipped_world_config_builds_a_world() {
         sim_core::world::World::new(&config).unwrap_or_else(|e| panic!("{name}: {e}"));
         if name == "world_outside_body.yaml" {
             let (gap, moment) = (config.actuator.gap_m, -config.physics.epm_moment_am2[2]);
-            let default_moment = -sim_core::world::WorldConfig::default().physics.epm_moment_am2[2];
-            let same_pull = default_moment * (gap / 0.07_f64).powi(4);
+            let default = sim_core::world::WorldConfig::default();
+            let same_pull = -default.physics.epm_moment_am2[2] * (gap / default.actuator.gap_m).powi(4);
             assert!((moment / same_pull - 1.0).abs() < 0.01, "{name}: {moment} A·m² at {gap} m, the default's pull needs {same_pull}");
-            assert!(config.actuator.workspace_min[2] >= 0.0444 + 0.030 - 1e-9, "{name}: floor {}", config.actuator.workspace_min[2]);
+            // The floor is 30 mm above the top of the tallest held-out mesh, cascade_600ml, as the world places it.
+            let tallest = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../../tests/data/cascade_600ml.obj").to_string_lossy().into_owned();
+            let world = sim_core::world::World::new(&sim_core::world::WorldConfig { stomach: tallest, stomach_scale: 0.001, ..config.clone() }).unwrap();
+            let top = world.mesh().vertices.iter().map(|v| v.z).fold(f64::MIN, f64::max);
+            assert!((config.actuator.workspace_min[2] - (top + 0.030)).abs() < 1e-3, "{name}: floor {} for a top at {top}", config.actuator.workspace_min[2]);
         }
         names.push(name);
     }
