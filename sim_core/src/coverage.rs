@@ -135,6 +135,36 @@ impl CoverageGeometry {
         self.mesh.distance_to_local_point(Vector::new(p.x as f32, p.y as f32, p.z as f32), false) as f64
     }
 
+    /// `p` (inside the stomach) moved until no wall point is nearer than `clearance`, m, by a climb of the
+    /// distance to the wall: each move is `step_m` along whichever of the 26 lattice directions (faces,
+    /// edges and corners of a cube) leads to the inside point farthest from the wall. Moving away from the
+    /// nearest wall point alone would cross the opposite wall of a crease thinner than `2 clearance`; the
+    /// climb instead leaves the crease along it, towards where it widens. `None` if `p` is not clear after
+    /// `max_moves` moves or no move gets farther from the wall.
+    pub fn clear_of_wall(&self, p: &Vec3, clearance: f64, step_m: f64, max_moves: usize) -> Option<Vec3> {
+        let directions: Vec<Vec3> = (-1..=1)
+            .flat_map(|x| (-1..=1).flat_map(move |y| (-1..=1).map(move |z| Vec3::new(x as f64, y as f64, z as f64))))
+            .filter_map(|d| d.try_normalize(0.0))
+            .collect();
+        let mut p = *p;
+        let mut distance = self.distance_to_wall(&p);
+        for _ in 0..max_moves {
+            if distance >= clearance {
+                return Some(p);
+            }
+            let mut candidates: Vec<(f64, Vec3)> = directions
+                .iter()
+                .map(|d| p + d * step_m)
+                .map(|q| (self.distance_to_wall(&q), q))
+                .filter(|(d, _)| *d > distance)
+                .collect();
+            candidates.sort_by(|a, b| b.0.total_cmp(&a.0));
+            let (d, q) = candidates.into_iter().find(|(_, q)| self.contains(q))?;
+            (p, distance) = (q, d);
+        }
+        (distance >= clearance).then_some(p)
+    }
+
     /// Distance from `p` along unit `dir` to the first wall it meets, m; `max_m` when there is none that near.
     pub fn ray_distance(&self, p: &Vec3, dir: &Vec3, max_m: f64) -> f64 {
         let ray = Ray::new(Vector::new(p.x as f32, p.y as f32, p.z as f32), Vector::new(dir.x as f32, dir.y as f32, dir.z as f32));

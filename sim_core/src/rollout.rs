@@ -129,6 +129,13 @@ pub struct EpisodeResult {
     pub reason: EndReason,
     /// Sum of rewards.
     pub total_reward: f64,
+    /// Physics substeps undone in the episode because the capsule's centre would have crossed the wall
+    /// ([`crate::world::World::wall_recoveries`]).
+    pub wall_recoveries: u64,
+    /// Control steps in which every substep was undone: the capsule did not move at all.
+    pub frozen_steps: u64,
+    /// Times the capsule was pushed out of the wall in the episode ([`crate::world::World::wall_pushes`]).
+    pub wall_pushes: u64,
 }
 
 /// Runs one episode of `policy` from `seed`; calls `on_step` with every step's trace row.
@@ -164,9 +171,16 @@ pub fn run_search_episode(env: &mut CapsuleEnv, search: &mut PolicySearch, seed:
 /// observation) until the episode ends.
 fn run_from(env: &mut CapsuleEnv, mut obs: Vec<f32>, mut act: impl FnMut(&CapsuleEnv, &[f32]) -> Vec<f32>, mut on_step: impl FnMut(&TraceRow)) -> EpisodeResult {
     let mut total_reward = 0.0;
+    let (recoveries_before, pushes_before) = (env.world().wall_recoveries(), env.world().wall_pushes());
+    let substeps = env.world().config().physics.substeps as u64;
+    let mut frozen_steps = 0;
     loop {
         let action = act(env, &obs);
+        let recoveries = env.world().wall_recoveries();
         let step = env.step(&action);
+        if env.world().wall_recoveries() - recoveries == substeps {
+            frozen_steps += 1;
+        }
         total_reward += step.reward as f64;
         let w = env.world();
         let state = w.capsule_state();
@@ -187,7 +201,8 @@ fn run_from(env: &mut CapsuleEnv, mut obs: Vec<f32>, mut act: impl FnMut(&Capsul
         if let Some(reason) = step.info.reason {
             let final_coverage = step.info.coverage_pct;
             let coverage_at = env.episode().report_coverage().finished_map(final_coverage);
-            return EpisodeResult { coverage_at, final_coverage, steps: w.steps(), reason, total_reward };
+            let (wall_recoveries, wall_pushes) = (w.wall_recoveries() - recoveries_before, w.wall_pushes() - pushes_before);
+            return EpisodeResult { coverage_at, final_coverage, steps: w.steps(), reason, total_reward, wall_recoveries, frozen_steps, wall_pushes };
         }
     }
 }

@@ -122,6 +122,8 @@ pub struct World {
     time_s: f64,
     steps: u64,
     wall_recoveries: u64,
+    /// Times [`World::push_out_of_wall`] moved the capsule since the world was built.
+    wall_pushes: u64,
     /// Where episodes start: the deepest start point and those within `start_jitter_m` of it, deepest
     /// first ([`start_candidates`]).
     start_candidates: Arc<Vec<Vec3>>,
@@ -169,6 +171,7 @@ impl World {
             time_s: 0.0,
             steps: 0,
             wall_recoveries: 0,
+            wall_pushes: 0,
             start_candidates,
             interior_ball: None,
         };
@@ -244,12 +247,33 @@ impl World {
         let undone = self.physics.step(&from, &next_magnet, &push, &contains);
         self.interior_ball = ball.get();
         self.wall_recoveries += undone as u64;
+        if undone > 0 {
+            self.push_out_of_wall();
+        }
         self.magnet = next_magnet;
         self.steps += 1;
         self.time_s = self.steps as f64 * CONTROL_DT;
         let newly_seen = self.observe();
         let coverage_pct = self.coverage.percent();
         StepReport { newly_seen, coverage_pct, gain_pct: coverage_pct - before, time_s: self.time_s }
+    }
+
+    /// After a substep was undone (the capsule's centre would have crossed the wall), moves a capsule that
+    /// overlaps the wall by more than [`WALL_PUSH_MARGIN_M`] to where its centre is a radius and that margin
+    /// clear of it, at rest ([`CoverageGeometry::clear_of_wall`]): the push the deformed tissue would give.
+    /// Without it, a capsule pulled into a crease narrower than itself (the thin rim of a stomach) ended
+    /// every later substep across the wall, and each was undone to the same pose: it stayed there, frozen,
+    /// for the rest of the episode (`a_capsule_wedged_into_the_rim_is_pushed_out_not_frozen`).
+    fn push_out_of_wall(&mut self) {
+        let state = self.physics.state();
+        let radius = self.config.physics.radius();
+        if self.inside.distance_to_wall(&state.position) >= radius {
+            return;
+        }
+        if let Some(position) = self.inside.clear_of_wall(&state.position, radius + WALL_PUSH_MARGIN_M, WALL_PUSH_STEP_M, WALL_PUSH_MAX_MOVES) {
+            self.physics.set_state(&CapsuleState { position, linvel: Vec3::zeros(), angvel: Vec3::zeros(), ..state });
+            self.wall_pushes += 1;
+        }
     }
 
     /// The coverage mesh's surface (BVH), which the camera sees.
@@ -297,6 +321,11 @@ impl World {
         self.wall_recoveries
     }
 
+    /// Times the capsule was pushed out of the wall since the world was built ([`World::push_out_of_wall`]).
+    pub fn wall_pushes(&self) -> u64 {
+        self.wall_pushes
+    }
+
     /// Control steps since reset.
     pub fn steps(&self) -> u64 {
         self.steps
@@ -333,6 +362,16 @@ fn start_clearance(physics: &PhysicsConfig) -> f64 {
 
 /// Spacing of the lattice that start points are drawn from, m.
 const START_LATTICE_M: f64 = 0.004;
+
+/// How far beyond its radius [`World::push_out_of_wall`] puts the capsule's centre from the wall, m: half a
+/// millimetre, so the pushed capsule starts just out of contact (chosen, not measured).
+pub const WALL_PUSH_MARGIN_M: f64 = 5e-4;
+
+/// The step of [`CoverageGeometry::clear_of_wall`]'s climb when it frees a wedged capsule, m.
+const WALL_PUSH_STEP_M: f64 = 5e-4;
+
+/// Moves that climb may take: 64 half-millimetre steps, 32 mm, longer than the capsule.
+const WALL_PUSH_MAX_MOVES: usize = 64;
 
 /// The 4 mm lattice of start points over a mesh's bounding box: point `[i, j, k]` is
 /// `lo + [i, j, k] · START_LATTICE_M` for `0 ≤ i ≤ n[0]`, ... .

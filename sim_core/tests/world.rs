@@ -156,6 +156,43 @@ fn capsule_never_tunnels_out_under_hard_pushes() {
     }
 }
 
+/// Stop 41: a capsule pulled into the thin rim of the stomach (a crease lower than the capsule is thick)
+/// ended every later substep with its centre across the wall; each was undone to the same pose, so it
+/// stayed there, frozen, for the rest of the episode (the shipped generalist's 27.9 % episode on builtin:1,
+/// frozen from 8.4 s to 150 s). Here a push down and sideways wedges it there; once the push stops it must
+/// move on, pushed out of the wall, and stay inside.
+#[test]
+fn a_capsule_wedged_into_the_rim_is_pushed_out_not_frozen() {
+    let mut w = World::new(&WorldConfig { stomach: "builtin:1".into(), ..WorldConfig::default() }).unwrap();
+    w.reset(0);
+    let m = w.magnet_position();
+    // 0.2 N (about 5 times the capsule's weight) along +x and down.
+    let push = Vec3::new(1.0, 0.0, -0.4).normalize() * 0.2;
+    for _ in 0..30 {
+        w.step_with_push(m, push);
+    }
+    assert!(w.wall_recoveries() > 0, "the push did not wedge the capsule: the test no longer reaches the bug");
+    let wedged = w.capsule_state().position;
+    let (recoveries, pushes) = (w.wall_recoveries(), w.wall_pushes());
+    let mut frozen_steps = 0;
+    for _ in 0..30 {
+        let before = w.capsule_state().position;
+        let substeps_undone = w.wall_recoveries();
+        w.step_with_magnet(m);
+        let p = w.capsule_state().position;
+        assert!(w.contains(&p), "capsule left the stomach at {p:?}");
+        if w.wall_recoveries() - substeps_undone == w.config().physics.substeps as u64 && p == before {
+            frozen_steps += 1;
+        }
+    }
+    let released = w.capsule_state().position;
+    assert!(frozen_steps < 3, "capsule frozen for {frozen_steps} of 30 steps after the push stopped");
+    assert!((released - wedged).norm() > 0.005, "capsule moved only {} m after the push stopped", (released - wedged).norm());
+    let radius = w.config().physics.radius();
+    assert!(w.surface().distance_to_wall(&released) > 0.9 * radius, "capsule still overlaps the wall: centre {} m from it", w.surface().distance_to_wall(&released));
+    assert!(w.wall_pushes() > pushes || w.wall_recoveries() == recoveries, "undone substeps without a push out");
+}
+
 fn trace(env: &mut CapsuleEnv, seed: u64) -> Vec<String> {
     let mut policy = lawnmower_for(env);
     let mut rows = Vec::new();

@@ -311,7 +311,7 @@ impl WorldEval {
     fn json_episodes(&self) -> Vec<serde_json::Value> {
         self.episodes
             .iter()
-            .map(|e| serde_json::json!({"coverage_at": e.coverage_at, "final_coverage": e.final_coverage, "steps": e.steps, "reason": e.reason}))
+            .map(|e| serde_json::json!({"coverage_at": e.coverage_at, "final_coverage": e.final_coverage, "steps": e.steps, "reason": e.reason, "wall_recoveries": e.wall_recoveries, "frozen_steps": e.frozen_steps, "wall_pushes": e.wall_pushes}))
             .collect()
     }
 }
