@@ -364,6 +364,48 @@ mod tests {
 
     const CAM: CameraModel = CameraModel { fov_rad: std::f64::consts::FRAC_PI_2, range_m: 0.025 };
 
+    /// A wedge: a prism whose cross-section in (x, z) narrows from `2 h` high at x = `l` to nothing at x = 0,
+    /// `2 w` long in y.
+    fn wedge(l: f64, h: f64, w: f64) -> TriMesh {
+        let vertices = vec![
+            Vec3::new(0.0, -w, 0.0),
+            Vec3::new(l, -w, h),
+            Vec3::new(l, -w, -h),
+            Vec3::new(0.0, w, 0.0),
+            Vec3::new(l, w, h),
+            Vec3::new(l, w, -h),
+        ];
+        let triangles = vec![[0, 2, 1], [3, 4, 5], [0, 1, 4], [0, 4, 3], [0, 3, 5], [0, 5, 2], [1, 2, 5], [1, 5, 4]];
+        TriMesh { vertices, triangles }.validated().unwrap()
+    }
+
+    #[test]
+    fn clear_of_wall_leaves_a_crease_along_it_towards_where_it_widens() {
+        let (l, h) = (0.06, 0.015);
+        let g = CoverageGeometry::new(&wedge(l, h, 0.03), CAM.range_m);
+        // 8 mm from the apex the wedge is 4 mm high: a point there is 1.9 mm from both walls.
+        let p = Vec3::new(0.008, 0.0, 0.0);
+        let half_angle = (h / l).atan();
+        assert!(g.contains(&p));
+        assert!((g.distance_to_wall(&p) - 0.008 * half_angle.sin()).abs() < 1e-6);
+        let clearance = 0.006;
+        let q = g.clear_of_wall(&p, clearance, 5e-4, 64).expect("the wedge widens to 30 mm");
+        assert!(g.contains(&q));
+        assert!(g.distance_to_wall(&q) >= clearance);
+        // Out along the crease, not through a wall: 6 mm clear of both walls is 6 mm / sin(half angle) from the apex.
+        assert!(q.x >= clearance / half_angle.sin() - 1e-6, "{q:?}");
+        assert!(q.z.abs() < 0.002 && q.y.abs() < 0.002, "{q:?}");
+        // Straight away from the nearest wall point (the floor's inward normal) by the missing clearance would
+        // cross the roof.
+        let straight_up = p + Vec3::new(half_angle.sin(), 0.0, half_angle.cos()) * (clearance - g.distance_to_wall(&p));
+        assert!(!g.contains(&straight_up));
+        // Not clear within the moves allowed: none.
+        assert_eq!(g.clear_of_wall(&p, clearance, 5e-4, 4), None);
+        // Already clear: left where it is.
+        let deep = Vec3::new(0.045, 0.0, 0.0);
+        assert_eq!(g.clear_of_wall(&deep, clearance, 5e-4, 64), Some(deep));
+    }
+
     #[test]
     fn vertex_in_cone_and_range_is_seen_and_one_outside_range_is_not() {
         // A 40 mm box; the camera at the centre looking +x sees the +x face corners? They are 20√3 ≈ 34.6 mm
