@@ -508,6 +508,10 @@ pub fn eval(mut a: EvalArgs) -> anyhow::Result<()> {
             r.steps as f64 / r.secs
         );
         println!("ended early: {}", early_ends(&r.episodes));
+        let pushed: Vec<u64> = r.episodes.iter().map(|e| e.wall_pushes).filter(|&n| n > 0).collect();
+        if !pushed.is_empty() {
+            println!("capsule pushed out of the wall (wedged into a crease) in {} of {} episodes; pushes: {}", pushed.len(), r.episodes.len(), pushed.iter().sum::<u64>());
+        }
         if let Some(j) = planner_json_for(&policy, r.planner.iter()) {
             print_planner_cost(&j);
         }
