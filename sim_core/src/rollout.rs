@@ -132,7 +132,8 @@ pub struct EpisodeResult {
     /// Physics substeps undone in the episode because the capsule's centre would have crossed the wall
     /// ([`crate::world::World::wall_recoveries`]).
     pub wall_recoveries: u64,
-    /// Control steps in which every substep was undone: the capsule did not move at all.
+    /// Control steps in which every substep was undone: the capsule moved only if it was then pushed out of
+    /// the wall (before stop 41 it did not move at all).
     pub frozen_steps: u64,
     /// Times the capsule was pushed out of the wall in the episode ([`crate::world::World::wall_pushes`]).
     pub wall_pushes: u64,

@@ -258,9 +258,9 @@ impl World {
         StepReport { newly_seen, coverage_pct, gain_pct: coverage_pct - before, time_s: self.time_s }
     }
 
-    /// After a substep was undone (the capsule's centre would have crossed the wall), moves a capsule that
-    /// overlaps the wall by more than [`WALL_PUSH_MARGIN_M`] to where its centre is a radius and that margin
-    /// clear of it, at rest ([`CoverageGeometry::clear_of_wall`]): the push the deformed tissue would give.
+    /// After a substep was undone (the capsule's centre would have crossed the wall), moves a capsule whose
+    /// centre is nearer the wall than its radius to where it is a radius and [`WALL_PUSH_MARGIN_M`] clear of
+    /// it, at rest ([`CoverageGeometry::clear_of_wall`]): the push the deformed tissue would give.
     /// Without it, a capsule pulled into a crease narrower than itself (the thin rim of a stomach) ended
     /// every later substep across the wall, and each was undone to the same pose: it stayed there, frozen,
     /// for the rest of the episode (`a_capsule_wedged_into_the_rim_is_pushed_out_not_frozen`).
