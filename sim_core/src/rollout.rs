@@ -132,8 +132,7 @@ pub struct EpisodeResult {
     /// Physics substeps undone in the episode because the capsule's centre would have crossed the wall
     /// ([`crate::world::World::wall_recoveries`]).
     pub wall_recoveries: u64,
-    /// Control steps in which every substep was undone: the capsule moved only if it was then pushed out of
-    /// the wall (before stop 41 it did not move at all).
+    /// Control steps in the episode in which every substep was undone ([`crate::world::World::frozen_steps`]).
     pub frozen_steps: u64,
     /// Times the capsule was pushed out of the wall in the episode ([`crate::world::World::wall_pushes`]).
     pub wall_pushes: u64,
@@ -172,16 +171,11 @@ pub fn run_search_episode(env: &mut CapsuleEnv, search: &mut PolicySearch, seed:
 /// observation) until the episode ends.
 fn run_from(env: &mut CapsuleEnv, mut obs: Vec<f32>, mut act: impl FnMut(&CapsuleEnv, &[f32]) -> Vec<f32>, mut on_step: impl FnMut(&TraceRow)) -> EpisodeResult {
     let mut total_reward = 0.0;
-    let (recoveries_before, pushes_before) = (env.world().wall_recoveries(), env.world().wall_pushes());
-    let substeps = env.world().config().physics.substeps as u64;
-    let mut frozen_steps = 0;
+    let w = env.world();
+    let (recoveries_before, frozen_before, pushes_before) = (w.wall_recoveries(), w.frozen_steps(), w.wall_pushes());
     loop {
         let action = act(env, &obs);
-        let recoveries = env.world().wall_recoveries();
         let step = env.step(&action);
-        if env.world().wall_recoveries() - recoveries == substeps {
-            frozen_steps += 1;
-        }
         total_reward += step.reward as f64;
         let w = env.world();
         let state = w.capsule_state();
@@ -203,6 +197,7 @@ fn run_from(env: &mut CapsuleEnv, mut obs: Vec<f32>, mut act: impl FnMut(&Capsul
             let final_coverage = step.info.coverage_pct;
             let coverage_at = env.episode().report_coverage().finished_map(final_coverage);
             let (wall_recoveries, wall_pushes) = (w.wall_recoveries() - recoveries_before, w.wall_pushes() - pushes_before);
+            let frozen_steps = w.frozen_steps() - frozen_before;
             return EpisodeResult { coverage_at, final_coverage, steps: w.steps(), reason, total_reward, wall_recoveries, frozen_steps, wall_pushes };
         }
     }

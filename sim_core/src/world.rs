@@ -124,6 +124,8 @@ pub struct World {
     wall_recoveries: u64,
     /// Times [`World::push_out_of_wall`] moved the capsule since the world was built.
     wall_pushes: u64,
+    /// Control steps since the world was built in which every substep was undone.
+    frozen_steps: u64,
     /// Where episodes start: the deepest start point and those within `start_jitter_m` of it, deepest
     /// first ([`start_candidates`]).
     start_candidates: Arc<Vec<Vec3>>,
@@ -172,6 +174,7 @@ impl World {
             steps: 0,
             wall_recoveries: 0,
             wall_pushes: 0,
+            frozen_steps: 0,
             start_candidates,
             interior_ball: None,
         };
@@ -247,6 +250,9 @@ impl World {
         let undone = self.physics.step(&from, &next_magnet, &push, &contains);
         self.interior_ball = ball.get();
         self.wall_recoveries += undone as u64;
+        if undone == self.config.physics.substeps {
+            self.frozen_steps += 1;
+        }
         if undone > 0 {
             self.push_out_of_wall();
         }
@@ -324,6 +330,12 @@ impl World {
     /// Times the capsule was pushed out of the wall since the world was built ([`World::push_out_of_wall`]).
     pub fn wall_pushes(&self) -> u64 {
         self.wall_pushes
+    }
+
+    /// Control steps since the world was built in which every substep was undone (the capsule moved only if it
+    /// was then pushed out of the wall; before stop 41 it did not move at all).
+    pub fn frozen_steps(&self) -> u64 {
+        self.frozen_steps
     }
 
     /// Control steps since reset.
