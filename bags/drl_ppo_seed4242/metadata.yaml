@@ -2,10 +2,10 @@ rosbag2_bagfile_information:
   version: 5
   storage_identifier: mcap
   duration:
-    nanoseconds: 64952613081
+    nanoseconds: 31717592152
   starting_time:
-    nanoseconds_since_epoch: 1797509626425640295
-  message_count: 258109
+    nanoseconds_since_epoch: 1798202070682376295
+  message_count: 270422
   topics_with_message_count:
   - topic_metadata:
       name: /capsule/camera/pose
@@ -27,7 +27,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 28655
+    message_count: 30023
   - topic_metadata:
       name: /capsule/odom
       type: nav_msgs/msg/Odometry
@@ -48,7 +48,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 28655
+    message_count: 30023
   - topic_metadata:
       name: /clock
       type: rosgraph_msgs/msg/Clock
@@ -69,7 +69,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 28655
+    message_count: 30019
   - topic_metadata:
       name: /coverage
       type: magscan_msgs/msg/Coverage
@@ -90,7 +90,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 28655
+    message_count: 30023
   - topic_metadata:
       name: /coverage/map
       type: sensor_msgs/msg/PointCloud2
@@ -111,7 +111,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 115
+    message_count: 120
   - topic_metadata:
       name: /coverage/regions
       type: sensor_msgs/msg/PointCloud2
@@ -132,7 +132,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 28655
+    message_count: 30023
   - topic_metadata:
       name: /episode
       type: magscan_msgs/msg/Episode
@@ -174,7 +174,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 28652
+    message_count: 30020
   - topic_metadata:
       name: /magnet/initial_pose
       type: geometry_msgs/msg/PoseStamped
@@ -216,7 +216,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 28675
+    message_count: 30043
   - topic_metadata:
       name: /stomach/mesh
       type: visualization_msgs/msg/Marker
@@ -258,7 +258,7 @@ rosbag2_bagfile_information:
             sec: 0
             nsec: 0
           avoid_ros_namespace_conventions: false
-    message_count: 57330
+    message_count: 60066
   - topic_metadata:
       name: /tf_static
       type: tf2_msgs/msg/TFMessage
@@ -287,7 +287,7 @@ rosbag2_bagfile_information:
   files:
   - path: drl_ppo_seed4242_0.mcap
     starting_time:
-      nanoseconds_since_epoch: 1797509626425640295
+      nanoseconds_since_epoch: 1798202070682376295
     duration:
-      nanoseconds: 64952613081
-    message_count: 258109
+      nanoseconds: 31717592152
+    message_count: 270422
