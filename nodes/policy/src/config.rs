@@ -148,7 +148,7 @@ pub struct EnvSettings {
     /// Capsule reward and termination rules (extension; absent = the paper's Algorithm 2 constants).
     /// Saved with the config in every checkpoint, so the run can be told apart from a paper-reward run.
     pub reward: Option<RewardConfig>,
-    /// Capsule stomach of each environment, environment i getting `stomachs[i % len]` (extension;
+    /// Capsule stomach of each environment, environment i getting `stomachs[i % len]`, num_envs a multiple of len (extension;
     /// empty = every environment uses the world's stomach): `builtin`, `builtin:SEED`, `family:[FORM:]SEED`, `freeform:SEED` or a mesh file.
     /// Training on several shapes is for a policy that must cope with stomachs it has not seen.
     #[serde(skip_serializing_if = "Vec::is_empty")]
@@ -298,12 +298,14 @@ pub fn parse_config(text: &str, origin: &str) -> crate::Result<Behavior> {
     if let Some((key, value)) = raw.env_settings.reward.as_ref().and_then(RewardConfig::first_non_finite) {
         fail!(Config, "{origin}: env_settings.reward.{key} must be a finite number, not {value}");
     }
-    if raw.env_settings.stomachs.len() > raw.env_settings.num_envs {
-        fail!(Config, 
-            "{origin}: env_settings.stomachs lists {} shapes but num_envs is {}: every shape needs an environment",
-            raw.env_settings.stomachs.len(),
-            raw.env_settings.num_envs
-        );
+    let (shapes, envs) = (raw.env_settings.stomachs.len(), raw.env_settings.num_envs);
+    if shapes > envs {
+        fail!(Config, "{origin}: env_settings.stomachs lists {shapes} shapes but num_envs is {envs}: every shape needs an environment");
+    }
+    // Environment i gets stomachs[i % len]: a list that does not divide the environments would give its
+    // first shapes one environment more than the others, a weighting nobody wrote down.
+    if shapes > 0 && envs % shapes != 0 {
+        fail!(Config, "{origin}: env_settings.stomachs lists {shapes} shapes for num_envs {envs}, which is not a multiple of it: the shapes would get unequal shares of the environments (list one entry per environment to weight them)");
     }
     match &trainer {
         Trainer::Ppo(h) => h.validate().map_err(|e| Error::Config(format!("{at}.hyperparameters: {e}")))?,

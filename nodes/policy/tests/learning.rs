@@ -131,6 +131,19 @@ fn config_errors_name_the_bad_key() {
     assert!(e.contains("env_settings.reward.frontier_shaping") && !e.contains('\n'), "{e}");
 }
 
+/// `env_settings.stomachs` is cycled over the environments (`stomachs[i % len]`): 3 shapes for 8
+/// environments gave the first two shapes 3 environments each and the last 2, silently.
+#[test]
+fn regression_a_stomach_list_that_does_not_divide_the_environments_is_refused() {
+    let config = |envs: usize, stomachs: &str| format!("behaviors:\n  b:\n    trainer_type: ppo\nenv_settings:\n  num_envs: {envs}\n  stomachs: {stomachs}\n");
+    let e = parse_config(&config(8, "[builtin, \"family:*\", \"freeform:*\"]"), "x.yaml").unwrap_err().to_string();
+    assert!(e.contains("env_settings.stomachs") && e.contains("3 shapes") && e.contains("num_envs 8") && !e.contains('\n'), "{e}");
+    assert!(parse_config(&config(6, "[builtin, \"family:*\", \"freeform:*\"]"), "x.yaml").is_ok());
+    assert!(parse_config(&config(8, "[builtin, builtin, builtin, \"family:*\"]"), "x.yaml").is_ok(), "repeated entries weight shapes");
+    let e = parse_config(&config(2, "[builtin, builtin, builtin]"), "x.yaml").unwrap_err().to_string();
+    assert!(e.contains("every shape needs an environment"), "{e}");
+}
+
 #[test]
 fn shipped_configs_parse_with_table_one_values() {
     let root = repo_root().join("configs");
