@@ -470,7 +470,7 @@ fn env_settings_reward_overrides_the_paper_constants_and_names_bad_keys() {
 #[test]
 fn env_settings_stomachs_give_each_environment_its_shape_and_bad_lists_are_errors() {
     let config = |settings: &str| format!("behaviors:\n  b:\n    trainer_type: ppo\nenv_settings: {settings}\n");
-    let b = parse_config(&config("{num_envs: 3, stomachs: [builtin, \"builtin:101\"]}"), "x.yaml").unwrap();
+    let b = parse_config(&config("{num_envs: 4, stomachs: [builtin, \"builtin:101\"]}"), "x.yaml").unwrap();
     let envs = magscan_policy::commands::capsule_envs(&sim_core::env::EnvConfig::default(), &b.env_settings).unwrap();
     let shapes: Vec<_> = envs.iter().map(|e| e.world().mesh().vertices.clone()).collect();
     assert_eq!(shapes[0], shapes[2], "environment 2 cycles back to the first shape");
