@@ -136,6 +136,10 @@ pub struct EpisodeResult {
     pub frozen_steps: u64,
     /// Times the capsule was pushed out of the wall in the episode ([`crate::world::World::wall_pushes`]).
     pub wall_pushes: u64,
+    /// The magnet's centre's lowest height above the stomach's highest point after any of the episode's control
+    /// steps, m (negative: below it). The model has no body, so nothing keeps the magnet out of the abdomen: this says how close to the
+    /// stomach a real magnet would have had to be.
+    pub magnet_clearance_min_m: f64,
 }
 
 /// Runs one episode of `policy` from `seed`; calls `on_step` with every step's trace row.
@@ -173,6 +177,8 @@ fn run_from(env: &mut CapsuleEnv, mut obs: Vec<f32>, mut act: impl FnMut(&Capsul
     let mut total_reward = 0.0;
     let w = env.world();
     let (recoveries_before, frozen_before, pushes_before) = (w.wall_recoveries(), w.frozen_steps(), w.wall_pushes());
+    let stomach_top_z = w.mesh().bounds().1.z;
+    let mut magnet_clearance_min_m = f64::INFINITY;
     loop {
         let action = act(env, &obs);
         let step = env.step(&action);
@@ -182,6 +188,7 @@ fn run_from(env: &mut CapsuleEnv, mut obs: Vec<f32>, mut act: impl FnMut(&Capsul
         let (cam, q) = state.camera_pose();
         let qq = q.quaternion();
         let m = w.magnet_position();
+        magnet_clearance_min_m = magnet_clearance_min_m.min(m.z - stomach_top_z);
         let row = TraceRow {
             t: step.info.time_s,
             cam: [cam.x, cam.y, cam.z],
@@ -198,7 +205,7 @@ fn run_from(env: &mut CapsuleEnv, mut obs: Vec<f32>, mut act: impl FnMut(&Capsul
             let coverage_at = env.episode().report_coverage().finished_map(final_coverage);
             let (wall_recoveries, wall_pushes) = (w.wall_recoveries() - recoveries_before, w.wall_pushes() - pushes_before);
             let frozen_steps = w.frozen_steps() - frozen_before;
-            return EpisodeResult { coverage_at, final_coverage, steps: w.steps(), reason, total_reward, wall_recoveries, frozen_steps, wall_pushes };
+            return EpisodeResult { coverage_at, final_coverage, steps: w.steps(), reason, total_reward, wall_recoveries, frozen_steps, wall_pushes, magnet_clearance_min_m };
         }
     }
 }

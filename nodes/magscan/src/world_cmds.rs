@@ -311,7 +311,7 @@ impl WorldEval {
     fn json_episodes(&self) -> Vec<serde_json::Value> {
         self.episodes
             .iter()
-            .map(|e| serde_json::json!({"coverage_at": e.coverage_at, "final_coverage": e.final_coverage, "steps": e.steps, "reason": e.reason, "wall_recoveries": e.wall_recoveries, "frozen_steps": e.frozen_steps, "wall_pushes": e.wall_pushes}))
+            .map(|e| serde_json::json!({"coverage_at": e.coverage_at, "final_coverage": e.final_coverage, "steps": e.steps, "reason": e.reason, "wall_recoveries": e.wall_recoveries, "frozen_steps": e.frozen_steps, "wall_pushes": e.wall_pushes, "magnet_clearance_min_m": e.magnet_clearance_min_m}))
             .collect()
     }
 }
@@ -512,6 +512,9 @@ pub fn eval(mut a: EvalArgs) -> anyhow::Result<()> {
         if !pushed.is_empty() {
             println!("capsule pushed out of the wall (wedged into a crease) in {} of {} episodes; pushes: {}", pushed.len(), r.episodes.len(), pushed.iter().sum::<u64>());
         }
+        if let Some(below) = magnet_below_stomach_top(&r.episodes) {
+            println!("magnet's centre below the stomach's highest point {below}; {MAGNET_BELOW_TOP_ADVICE}");
+        }
         if let Some(j) = planner_json_for(&policy, r.planner.iter()) {
             print_planner_cost(&j);
         }
@@ -619,6 +622,22 @@ fn print_planner_cost(p: &serde_json::Value) {
     );
 }
 
+/// The episodes whose magnet went below the stomach's highest point, where no magnet outside the body can
+/// be (the model has no body): `in 2 of 4 episodes, lowest 3.5 mm below it`, or `None`.
+fn magnet_below_stomach_top(episodes: &[sim_core::rollout::EpisodeResult]) -> Option<String> {
+    let below: Vec<f64> = episodes.iter().map(|e| e.magnet_clearance_min_m).filter(|&c| c < 0.0).collect();
+    let lowest = below.iter().copied().fold(f64::INFINITY, f64::min);
+    (!below.is_empty()).then(|| format!("in {} of {} episodes, lowest {:.1} mm below it", below.len(), episodes.len(), -lowest * 1e3))
+}
+
+/// The lowest [`sim_core::rollout::EpisodeResult::magnet_clearance_min_m`] of `episodes`.
+fn magnet_clearance_min(episodes: &[sim_core::rollout::EpisodeResult]) -> f64 {
+    episodes.iter().map(|e| e.magnet_clearance_min_m).fold(f64::INFINITY, f64::min)
+}
+
+/// What to say when the magnet went below a stomach's top: the figures rest on a magnet inside the body.
+const MAGNET_BELOW_TOP_ADVICE: &str = "the model has no body: raise actuator.workspace_min's z above the stomach's top to keep it out, as configs/world_outside_body.yaml does";
+
 /// `magscan eval --stomach-set FILE`: the same episodes on every stomach of the set; one row per
 /// stomach and the mean over stomachs (each stomach weighs the same).
 fn eval_stomach_set(
@@ -650,7 +669,7 @@ fn eval_stomach_set(
             "policy": policy_name,
             "stomach_set": set_path.display().to_string(),
             "stomachs": rows.iter().zip(&means).map(|((e, r), m)| serde_json::json!({
-                "stomach": e.label, "scale": e.scale, "mean_coverage_at": m, "episodes": r.json_episodes(),
+                "stomach": e.label, "scale": e.scale, "mean_coverage_at": m, "magnet_clearance_min_m": magnet_clearance_min(&r.episodes), "episodes": r.json_episodes(),
             })).collect::<Vec<_>>(),
             "mean_coverage_at": overall,
             "env_steps_per_s": steps as f64 / secs,
@@ -674,6 +693,10 @@ fn eval_stomach_set(
         }
         row(&format!("mean of {}", rows.len()), &overall, "");
         println!("{:.0} env-steps/s", steps as f64 / secs);
+        let below: Vec<String> = rows.iter().filter_map(|(e, r)| magnet_below_stomach_top(&r.episodes).map(|b| format!("{} ({b})", e.label))).collect();
+        if !below.is_empty() {
+            println!("magnet's centre below the stomach's highest point on {}; {MAGNET_BELOW_TOP_ADVICE}", below.join(", "));
+        }
         if let Some(p) = &planner {
             print_planner_cost(p);
         }
