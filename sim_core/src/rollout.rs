@@ -137,8 +137,8 @@ pub struct EpisodeResult {
     /// Times the capsule was pushed out of the wall in the episode ([`crate::world::World::wall_pushes`]).
     pub wall_pushes: u64,
     /// The magnet's centre's lowest height above the stomach's highest point after any of the episode's control
-    /// steps, m (negative: below it). The model has no body, so nothing keeps the magnet out of the abdomen: this says how close to the
-    /// stomach a real magnet would have had to be.
+    /// steps, m (negative: below it). The model has no body, so nothing but the workspace floor keeps the magnet
+    /// out of the abdomen: this says how close to the stomach a real magnet would have had to be.
     pub magnet_clearance_min_m: f64,
 }
 
