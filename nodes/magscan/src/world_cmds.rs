@@ -625,9 +625,8 @@ fn print_planner_cost(p: &serde_json::Value) {
 /// The episodes whose magnet went below the stomach's highest point, where no magnet outside the body can
 /// be (the model has no body): `in 2 of 4 episodes, lowest 3.5 mm below it`, or `None`.
 fn magnet_below_stomach_top(episodes: &[sim_core::rollout::EpisodeResult]) -> Option<String> {
-    let below: Vec<f64> = episodes.iter().map(|e| e.magnet_clearance_min_m).filter(|&c| c < 0.0).collect();
-    let lowest = below.iter().copied().fold(f64::INFINITY, f64::min);
-    (!below.is_empty()).then(|| format!("in {} of {} episodes, lowest {:.1} mm below it", below.len(), episodes.len(), -lowest * 1e3))
+    let below = episodes.iter().filter(|e| e.magnet_clearance_min_m < 0.0).count();
+    (below > 0).then(|| format!("in {below} of {} episodes, lowest {:.1} mm below it", episodes.len(), -magnet_clearance_min(episodes) * 1e3))
 }
 
 /// The lowest [`sim_core::rollout::EpisodeResult::magnet_clearance_min_m`] of `episodes`.

@@ -6,8 +6,9 @@ use std::path::Path;
 mod common;
 use common::{json, magscan};
 
-fn repo(p: &str) -> String {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..").join(p).to_str().unwrap().to_string()
+/// `p` in the repository, as a string for the command line.
+fn in_repo(p: &str) -> String {
+    common::repo().join(p).to_str().unwrap().to_string()
 }
 
 /// The highest vertex z of the mesh `magscan stomach --export` writes for `stomach_args`, m.
@@ -22,7 +23,7 @@ fn stomach_top(stomach_args: &[&str], dir: &Path) -> f64 {
 #[test]
 fn the_magnets_lowest_height_over_the_stomachs_top_is_reported_and_below_it_is_said() {
     let dir = tempfile::tempdir().unwrap();
-    let (tall_world, bean) = (repo("configs/world_tall_stomach.yaml"), repo("tests/data/bean_900ml.obj"));
+    let (tall_world, bean) = (in_repo("configs/world_tall_stomach.yaml"), in_repo("tests/data/bean_900ml.obj"));
     // The 80 mm tall 900 ml bean in the tall-stomach world: gap mode holds the magnet 70 mm above a capsule
     // resting on its floor, lower than the stomach's top.
     let stomach = ["--stomach", bean.as_str(), "--stomach-scale", "0.001"];

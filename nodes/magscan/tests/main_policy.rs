@@ -2,13 +2,9 @@
 //! training records beside it, and the shipped DRL bag is its run (`bags/record.sh` records the bag with it,
 //! lock-step, sampled, in the policy's own world, as `closed_loop.sh` runs it).
 
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 mod common;
-use common::{json, magscan};
-
-fn repo() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("../..")
-}
+use common::{json, magscan, repo};
 
 fn main_policy_dir() -> PathBuf {
     let file = repo().join("nodes/policy/trained/MAIN_POLICY");
@@ -30,7 +26,7 @@ fn the_shipped_drl_bag_is_the_main_policys_run_on_its_seeds() {
     let bag = magscan_bag::compare::bag_coverage(&repo().join("bags/drl_ppo_seed4242")).unwrap();
     let policy = main_policy_dir().join("policy.safetensors");
     let episodes = 2;
-    let out = magscan(&["eval", "--policy", policy.to_str().unwrap(), "--episodes", "2", "--seed", "4242", "--action-mode", "sample:0", "--json"]);
+    let out = magscan(&["eval", "--policy", policy.to_str().unwrap(), "--episodes", &episodes.to_string(), "--seed", "4242", "--action-mode", "sample:0", "--json"]);
     let eval = json(&out);
     assert!(bag.episodes.len() >= episodes, "{} episodes in the bag", bag.episodes.len());
     for (i, recorded) in bag.episodes.iter().take(episodes).enumerate() {
